@@ -1,0 +1,57 @@
+"""The ``encircle`` command.
+
+Each subcommand lives in :mod:`analysis.commands` as a module exposing
+``register(subparsers)`` (adds its parser, sets ``func``) and is listed in
+:data:`COMMANDS`. Bad input raises :class:`encircle_core.errors.ConfigError`, which
+:func:`main` turns into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from encircle_core.errors import ConfigError
+
+COMMANDS = ("simulate", "scenarios", "verify", "certify", "bench", "report", "campaign")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, as argparse but shorter
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="encircle", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"analysis.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"analysis.commands.{name}":
+                raise
+            continue
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"encircle {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("encircle: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Claim modules: each exports ``CLAIMS`` (see :mod:`proofs.registry`)."""
