@@ -1,0 +1,156 @@
+"""Reference trajectory planners (exosystems), Eqs. (2)-(6).
+
+Stepping scheme (the planner as implemented, analysed in ``proofs/``):
+
+* radius, Eq. (2): exact, ``rho_{k+1} = R + (rho_k - R) exp(-K_rho h)``;
+* phases (and Omega^r in Version 3): explicit Euler at step ``h`` with the neighbour terms
+  frozen over the step, both updated from the state at step k:
+  ``phi_{k+1} = phi_k + h phi'_k`` and ``Omega_{k+1} = Omega_k + h K_Omega e_k``.
+
+Discretization error: on the linear error dynamics ``e' = M e`` the Euler map is
+``I + h M``, so a mode with eigenvalue ``lambda`` decays per unit time by
+``log|1 + h lambda| / h = Re(lambda) + O(h |lambda|^2)``; the local error is
+``h^2 |M|^2 |e| / 2`` per step and the global error over a horizon T is O(h). Euler is exact
+on the splay state (where e = 0 and every phase rate is the same constant) and it preserves
+every linear invariant of the flow exactly, among them ``1' e = 0``. It is stable for
+Version 1 iff ``K_phi h < 1`` (for even n; slightly more for odd n); see ``proofs/`` for
+all versions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from encircle_core.control.ordering import RingNeighbours
+from encircle_core.errors import ConfigError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PlannerGains:
+    """Gains of the exosystems.
+
+    Parameters
+    ----------
+    version
+        1 (Eq. 3, given Omega), 2 (Eq. 4, given escape window s) or 3 (Eqs. 5-6).
+    R
+        Encirclement radius (m), Eq. (2).
+    K_rho, K_phi
+        Radius and phase gains (1/s), Eqs. (2)-(6).
+    Omega
+        Angular speed (rad/s), Version 1.
+    s
+        Escape window (s), Version 2.
+    K_Omega
+        Frequency-agreement gain (1/s^2), Version 3.
+    """
+
+    version: int
+    R: float
+    K_rho: float
+    K_phi: float
+    Omega: float | None = None
+    s: float | None = None
+    K_Omega: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.version not in (1, 2, 3):
+            raise ConfigError(f"planner version must be 1, 2 or 3, not {self.version!r}")
+        for name in ("R", "K_rho", "K_phi"):
+            _positive(name, getattr(self, name))
+        needed = {1: "Omega", 2: "s", 3: "K_Omega"}[self.version]
+        value = getattr(self, needed)
+        if value is None:
+            raise ConfigError(f"planner Version {self.version} needs {needed}")
+        if needed == "Omega":
+            if not np.isfinite(value) or value == 0.0:
+                raise ConfigError(f"Omega must be finite and nonzero, not {value!r}")
+        else:
+            _positive(needed, value)
+
+
+def _positive(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+        raise ConfigError(f"{name} must be a positive finite number, not {value!r}")
+
+
+class PlannerRates(NamedTuple):
+    """Reference outputs' first and second time derivatives (and Omega^r' in Version 3)."""
+
+    drho: FloatArray
+    ddrho: FloatArray
+    dphi: FloatArray
+    ddphi: FloatArray
+    dOmega: FloatArray
+
+
+def radius_rates(rho_r: FloatArray, gains: PlannerGains) -> tuple[FloatArray, FloatArray]:
+    """Eq. (2): ``rho^r' = K_rho (R - rho^r)`` and ``rho^r'' = -K_rho rho^r'``."""
+    drho = gains.K_rho * (gains.R - rho_r)
+    return drho, -gains.K_rho * drho
+
+
+def radius_step(rho_r: FloatArray, gains: PlannerGains, h: float) -> FloatArray:
+    """Exact flow of Eq. (2) over ``h`` seconds."""
+    return gains.R + (rho_r - gains.R) * np.exp(-gains.K_rho * h)
+
+
+def phase_rates(
+    nb: RingNeighbours, Omega_r: FloatArray, xi: FloatArray, gains: PlannerGains
+) -> tuple[FloatArray, FloatArray]:
+    """``phi^r'`` and ``Omega^r'`` from the neighbour terms.
+
+    Version 1, Eq. (3): ``phi' = Omega + K_phi e``;
+    Version 2, Eq. (4): ``phi' = Delta / s + K_phi e``;
+    Version 3, Eqs. (5)-(6): ``Omega' = K_Omega e``, ``phi' = Omega^r + K_phi e + xi``;
+    with ``e_i = phi_bar_i - phi_i``. ``Omega'`` is zero for Versions 1-2.
+    """
+    e = nb.phase_error
+    if gains.version == 1:
+        return gains.Omega + gains.K_phi * e, np.zeros_like(e)
+    if gains.version == 2:
+        return nb.delta / gains.s + gains.K_phi * e, np.zeros_like(e)
+    return Omega_r + gains.K_phi * e + xi, gains.K_Omega * e
+
+
+def planner_rates(
+    rho_r: FloatArray,
+    nb: RingNeighbours,
+    Omega_r: FloatArray,
+    xi: FloatArray,
+    gains: PlannerGains,
+    neighbour_dphi: tuple[FloatArray, FloatArray] | None = None,
+) -> PlannerRates:
+    """First and second derivatives of the reference outputs (what the DFL needs).
+
+    ``phi^r''`` differentiates Eqs. (3)-(6) along the flow, which needs the neighbours'
+    rates: ``e_i' = (phi'_{succ} + phi'_{pred}) / 2 - phi'_i`` and
+    ``Delta_i' = (phi'_{succ} - phi'_{pred}) / 2``. By default they are taken from the
+    rates computed here for every robot (each robot broadcasts its reference phase and
+    rate); ``neighbour_dphi = (dphi_succ, dphi_pred)`` overrides them.
+    """
+    drho, ddrho = radius_rates(rho_r, gains)
+    dphi, dOmega = phase_rates(nb, Omega_r, xi, gains)
+    if neighbour_dphi is None:
+        neighbour_dphi = (dphi[nb.succ], dphi[nb.pred])
+    d_succ, d_pred = neighbour_dphi
+    de = 0.5 * (d_succ + d_pred) - dphi
+    ddphi = gains.K_phi * de
+    if gains.version == 2:
+        ddphi = ddphi + 0.5 * (d_succ - d_pred) / gains.s
+    elif gains.version == 3:
+        ddphi = ddphi + dOmega
+    return PlannerRates(drho, ddrho, dphi, ddphi, dOmega)
+
+
+def phase_step(
+    phi_r: FloatArray, Omega_r: FloatArray, rates: PlannerRates, h: float
+) -> tuple[FloatArray, FloatArray]:
+    """Explicit Euler step of the phase exosystems (see the module notes)."""
+    return phi_r + h * rates.dphi, Omega_r + h * rates.dOmega

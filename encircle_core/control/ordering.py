@@ -1,0 +1,114 @@
+"""Cyclic phase ordering on S^1 and the neighbour quantities of Eqs. (3)-(6).
+
+For robot i with successor i+1 and predecessor i-1 in the counterclockwise order of the
+phases, let ``a_i in (0, 2 pi]`` be the angle from phi_i forward to phi_{i+1} and
+``b_i in (0, 2 pi]`` the angle from phi_{i-1} forward to phi_i. Then
+
+* ``phi_bar_i - phi_i = (a_i - b_i) / 2``   (mean of successor and predecessor, on S^1),
+* ``Delta_i = (a_i + b_i) / 2``              (half the phase difference from predecessor
+  to successor, so that ``n_hat_i = 2 pi / Delta_i``, Version 2).
+
+This is the Appendix's ``C phi + b`` and ``D phi + g`` with the wrap at 2 pi carried by the
+gaps instead of by b and g. The small team sizes read as follows:
+
+* n = 1: the robot is its own successor and predecessor, ``a = b = 2 pi``: ``phi_bar = phi``
+  and ``Delta = 2 pi`` (so ``n_hat = 1``);
+* n = 2: the other robot is both neighbours, ``a + b = 2 pi``: ``phi_bar - phi = a - pi`` and
+  ``Delta = pi`` (``n_hat = 2``); in the Appendix's matrices the two entries 1/2 of C's first
+  row land on one column (C = [[0, 1], [1, 0]], D = 0, b = (-pi, pi), g = (pi, pi)).
+
+Robots with equal phases are ordered by index (the later index is ahead), so the order is
+always a strict cyclic order and the gaps sum to 2 pi.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from encircle_core.control.geometry import TWO_PI, wrap_2pi
+
+
+class RingNeighbours(NamedTuple):
+    """Successor and predecessor of every robot and the gaps to them (radians)."""
+
+    succ: NDArray[np.intp]
+    pred: NDArray[np.intp]
+    gap_ahead: NDArray[np.float64]
+    gap_behind: NDArray[np.float64]
+
+    @property
+    def phase_error(self) -> NDArray[np.float64]:
+        """``phi_bar_i - phi_i``, the i-th entry of e_phi."""
+        return 0.5 * (self.gap_ahead - self.gap_behind)
+
+    @property
+    def delta(self) -> NDArray[np.float64]:
+        """``Delta_i`` of Version 2, Eq. (4)."""
+        return 0.5 * (self.gap_ahead + self.gap_behind)
+
+
+def ring_neighbours(phases: ArrayLike) -> RingNeighbours:
+    """Neighbours on the ring formed by all ``phases`` (everyone hears everyone).
+
+    O(n log n): one sort. Equal phases are ordered by index.
+    """
+    phi = wrap_2pi(phases)
+    n = phi.shape[0]
+    order = np.argsort(phi, kind="stable")
+    s = phi[order]
+    gaps = np.empty(n)
+    gaps[:-1] = s[1:] - s[:-1]
+    gaps[-1] = s[0] + TWO_PI - s[-1]
+    succ = np.empty(n, dtype=np.intp)
+    pred = np.empty(n, dtype=np.intp)
+    succ[order] = np.roll(order, -1)
+    pred[order] = np.roll(order, 1)
+    gap_ahead = np.empty(n)
+    gap_behind = np.empty(n)
+    gap_ahead[order] = gaps
+    gap_behind[order] = np.roll(gaps, 1)
+    return RingNeighbours(succ, pred, gap_ahead, gap_behind)
+
+
+def heard_neighbours(phases: ArrayLike, hears: ArrayLike) -> RingNeighbours:
+    """Neighbours of each robot among the robots it hears.
+
+    Parameters
+    ----------
+    phases
+        ``(n,)`` phases.
+    hears
+        ``(n, n)`` boolean, ``hears[i, j]``: robot i holds robot j's phase. The diagonal is
+        ignored. A robot that hears nobody is alone on its ring (n = 1 above).
+
+    Returns
+    -------
+    RingNeighbours
+        For robot i, built from the phases i hears only, so robots joining or leaving
+        re-wire the ring. When everyone hears everyone it equals :func:`ring_neighbours`.
+    """
+    phi = wrap_2pi(phases)
+    n = phi.shape[0]
+    hears = np.asarray(hears, dtype=bool).copy()
+    np.fill_diagonal(hears, False)
+    idx = np.arange(n)
+    later = idx[None, :] > idx[:, None]
+    ahead = wrap_2pi(phi[None, :] - phi[:, None])
+    ahead = np.where((ahead == 0.0) & ~later, TWO_PI, ahead)
+    behind = wrap_2pi(phi[:, None] - phi[None, :])
+    behind = np.where((behind == 0.0) & later, TWO_PI, behind)
+    ahead = np.where(hears, ahead, np.inf)
+    behind = np.where(hears, behind, np.inf)
+    succ = np.argmin(ahead, axis=1)
+    pred = np.argmin(behind, axis=1)
+    gap_ahead = ahead[idx, succ]
+    gap_behind = behind[idx, pred]
+    alone = ~hears.any(axis=1)
+    succ = np.where(alone, idx, succ)
+    pred = np.where(alone, idx, pred)
+    gap_ahead = np.where(alone, TWO_PI, gap_ahead)
+    gap_behind = np.where(alone, TWO_PI, gap_behind)
+    return RingNeighbours(succ, pred, gap_ahead, gap_behind)

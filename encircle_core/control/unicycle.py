@@ -1,0 +1,66 @@
+"""Unicycle kinematics: wheel-speed saturation and exact integration over a control step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from encircle_core.control.geometry import wrap_angle
+from encircle_core.errors import ConfigError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Khepera III-class robot (m, m/s).
+
+    Parameters
+    ----------
+    wheel_base
+        Distance between the wheels.
+    max_wheel_speed
+        Saturation of each wheel's linear speed.
+    body_diameter
+        Used to reject robots placed on the target or on each other.
+    """
+
+    wheel_base: float = 0.089
+    max_wheel_speed: float = 0.3
+    body_diameter: float = 0.13
+
+    def __post_init__(self) -> None:
+        for name in ("wheel_base", "max_wheel_speed", "body_diameter"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"robot {name} must be a positive finite number, "
+                                  f"not {value!r}")
+
+
+def saturate_wheels(
+    v: FloatArray, omega: FloatArray, params: RobotParams
+) -> tuple[FloatArray, FloatArray]:
+    """Scale ``(v, omega)`` so that both wheel speeds ``v +- omega b / 2`` stay within the
+    limit; the curvature ``omega / v`` (hence the path) is kept."""
+    half = 0.5 * params.wheel_base
+    peak = np.abs(v) + np.abs(omega) * half
+    scale = np.minimum(1.0, params.max_wheel_speed / np.maximum(peak, 1e-300))
+    return v * scale, omega * scale
+
+
+def unicycle_step(pose: FloatArray, v: FloatArray, omega: FloatArray, h: float) -> FloatArray:
+    """Exact unicycle motion over ``h`` for ``(v, omega)`` held constant.
+
+    The chord of the arc: ``v h sinc(omega h / 2)`` along ``theta + omega h / 2``, which is
+    exact for every omega, omega = 0 included.
+    """
+    half = 0.5 * omega * h
+    chord = v * h * np.sinc(half / np.pi)
+    heading = pose[..., 2] + half
+    out = np.empty_like(pose)
+    out[..., 0] = pose[..., 0] + chord * np.cos(heading)
+    out[..., 1] = pose[..., 1] + chord * np.sin(heading)
+    out[..., 2] = wrap_angle(pose[..., 2] + omega * h)
+    return out
