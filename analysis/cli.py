@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from encircle_core.errors import ConfigError
 
-COMMANDS = ("simulate", "scenarios", "verify", "certify", "bench", "report", "campaign")
+COMMANDS = ("simulate", "scenarios", "plot", "verify", "certify", "bench", "report", "campaign")
 
 
 class _Parser(argparse.ArgumentParser):

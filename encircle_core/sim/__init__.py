@@ -1,0 +1,1 @@
+"""Scenarios, the world and the simulation loop."""

@@ -1,0 +1,94 @@
+"""Steady-state metrics of a run (Fig. 5): consecutive distances, distance to the target
+and angular speed about it, over the last ``window`` seconds before each event and at the
+end, against the values the paper expects for the n robots then active."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from encircle_core.control.geometry import TWO_PI
+
+if TYPE_CHECKING:
+    from encircle_core.sim.simulate import Run
+
+
+def formation_series(
+    t: NDArray[np.float64], pose: NDArray[np.float64], active: NDArray[np.bool_],
+    target: NDArray[np.float64],
+) -> dict[str, NDArray[np.float64]]:
+    """Per-sample Fig. 5 quantities, NaN where a robot is absent.
+
+    Returns ``rho`` (T, N) distance to the target, ``phase_rate`` (T, N) angular speed
+    about the target (central differences of the unwrapped phase), and ``gap_dist``
+    (T, N) the distance from each robot to its successor in the cyclic phase order.
+    """
+    rel = pose[..., :2] - target[:, None, :]
+    rho = np.hypot(rel[..., 0], rel[..., 1])
+    phase = np.arctan2(rel[..., 1], rel[..., 0])
+    rate = np.full(rho.shape, np.nan)
+    both = active[2:] & active[:-2] & active[1:-1]
+    dphi = np.angle(np.exp(1j * (phase[2:] - phase[:-2])))
+    rate[1:-1] = np.where(both, dphi / (t[2:] - t[:-2])[:, None], np.nan)
+    gap = np.full(rho.shape, np.nan)
+    for k in range(len(t)):
+        idx = np.flatnonzero(active[k])
+        if len(idx) < 2:
+            continue
+        order = idx[np.argsort(np.mod(phase[k, idx], TWO_PI), kind="stable")]
+        nxt = np.roll(order, -1)
+        gap[k, order] = np.linalg.norm(pose[k, nxt, :2] - pose[k, order, :2], axis=-1)
+    return {"rho": rho, "phase_rate": rate, "gap_dist": gap}
+
+
+def expected_angular_speed(run: Run, n: int, k: int) -> float:
+    """The angular speed the paper predicts for the n robots active at sample k.
+
+    Version 1: Omega. Version 2: 2 pi / (n s). Version 3: the average of Omega_i^r + xi_i,
+    which the flow keeps constant between events (it is xi_bar when all Omega_i^r start at
+    0 together, as in Prop. 3).
+    """
+    p = run.scenario.planner
+    if p.version == 1:
+        return float(p.Omega)
+    if p.version == 2:
+        return TWO_PI / (n * p.s)
+    a = run.arrays
+    on = a["active"][k]
+    return float(np.mean(a["Omega_r"][k, on] + run.forcing[on]))
+
+
+def run_metrics(run: Run, window: float = 30.0) -> dict[str, Any]:
+    """Relative errors of the Fig. 5 quantities in each steady-state window."""
+    a = run.arrays
+    series = formation_series(a["t"], a["pose"], a["active"], a["target"])
+    R = run.scenario.planner.R
+    t = a["t"]
+    ends = sorted({e["time"] for e in run.events if e["time"] > window}) + [float(t[-1])]
+    windows = []
+    for end in ends:
+        sel = (t >= end - window) & (t < end - 1e-9) if end < t[-1] else (t >= end - window)
+        ks = np.flatnonzero(sel)
+        if len(ks) < 3:
+            continue
+        k_last = ks[-1]
+        n = int(a["active"][k_last].sum())
+        entry: dict[str, Any] = {"start": float(t[ks[0]]), "end": float(t[k_last]), "n": n}
+        rho = series["rho"][ks][:, a["active"][k_last]]
+        entry["target_distance_expected"] = R
+        entry["target_distance_max_rel_err"] = float(np.nanmax(np.abs(rho - R)) / R)
+        if n >= 2:
+            want = 2 * R * np.sin(np.pi / n)
+            gap = series["gap_dist"][ks][:, a["active"][k_last]]
+            entry["consecutive_distance_expected"] = want
+            entry["consecutive_distance_max_rel_err"] = float(
+                np.nanmax(np.abs(gap - want)) / want)
+        rate = series["phase_rate"][ks][:, a["active"][k_last]]
+        want_w = expected_angular_speed(run, n, k_last)
+        entry["angular_speed_expected"] = want_w
+        entry["angular_speed_max_rel_err"] = float(np.nanmax(np.abs(rate - want_w))
+                                                   / abs(want_w))
+        windows.append(entry)
+    return {"window_seconds": window, "windows": windows}

@@ -1,0 +1,46 @@
+"""``run.npz`` and ``run.json`` (DESIGN.md section 5), written atomically."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from encircle_core.io import write_atomic, write_json_atomic
+from encircle_core.sim.simulate import Run
+
+
+def run_json(run: Run) -> dict[str, Any]:
+    """The facts of a run: scenario as run, seed, localization, robot ids, events, metrics."""
+    return {
+        "scenario": run.scenario.model_dump(mode="json"),
+        "seed": run.seed,
+        "localization": run.localization,
+        "robot_ids": run.ids,
+        "duration": float(run.arrays["t"][-1]),
+        "events": run.events,
+        "metrics": run.metrics,
+        "arrays": {k: list(v.shape) for k, v in run.arrays.items()},
+    }
+
+
+def save_run(run: Run, out_dir: str | Path) -> tuple[Path, Path]:
+    """Write ``out_dir/run.npz`` and ``out_dir/run.json``; returns their paths."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        from encircle_core.errors import ConfigError
+
+        raise ConfigError(f"--out {str(out)!r} exists and is not a directory")
+    npz = write_atomic(out / "run.npz", lambda fh: np.savez_compressed(fh, **run.arrays))
+    js = write_json_atomic(out / "run.json", run_json(run))
+    return npz, js
+
+
+def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Read back ``run.npz`` arrays and ``run.json``."""
+    d = Path(run_dir)
+    with np.load(d / "run.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    return arrays, json.loads((d / "run.json").read_text())

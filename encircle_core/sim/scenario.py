@@ -1,0 +1,267 @@
+"""Scenarios: YAML files validated into typed, frozen configuration.
+
+Every problem is reported as a :class:`~encircle_core.errors.ConfigError` whose one-line
+message names the offending key and value. Built-in scenarios are the YAML files in
+``encircle_core/sim/scenarios/``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from encircle_core.control.dfl import TrackerGains
+from encircle_core.control.exosystems import PlannerGains
+from encircle_core.control.unicycle import RobotParams
+from encircle_core.errors import ConfigError
+
+Pos = Annotated[float, Field(gt=0)]
+NonNeg = Annotated[float, Field(ge=0)]
+Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+class PlannerConfig(_Model):
+    """Exosystem of Section 4 (see :class:`encircle_core.control.exosystems.PlannerGains`)."""
+
+    version: Literal[1, 2, 3] = 1
+    R: Pos
+    K_rho: Pos
+    K_phi: Pos
+    Omega: float | None = None
+    s: Pos | None = None
+    K_Omega: Pos | None = None
+    xi: dict[int, float] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _version_fields(self) -> PlannerConfig:
+        need = {1: "Omega", 2: "s", 3: "K_Omega"}[self.version]
+        if getattr(self, need) is None:
+            raise ValueError(f"Version {self.version} needs planner.{need}")
+        if self.version == 1 and self.Omega == 0:
+            raise ValueError("planner.Omega must be nonzero (a standing reference makes "
+                             "the DFL tracker singular)")
+        if self.version == 3 and not any(self.xi.values()):
+            raise ValueError("Version 3 needs a nonzero forcing term in planner.xi (with "
+                             "all xi_i = 0 the reference stops and the DFL is singular)")
+        return self
+
+    def gains(self) -> PlannerGains:
+        return PlannerGains(self.version, self.R, self.K_rho, self.K_phi, self.Omega,
+                            self.s, self.K_Omega)
+
+
+class TrackerConfig(_Model):
+    """DFL gains (:class:`encircle_core.control.dfl.TrackerGains`)."""
+
+    Kp: Pos = 1.0
+    Kd: Pos = 2.0
+    xi_min: Pos = 0.005
+
+    def gains(self) -> TrackerGains:
+        return TrackerGains(self.Kp, self.Kd, self.xi_min)
+
+
+class RobotConfig(_Model):
+    """Khepera III-class hardware (:class:`encircle_core.control.unicycle.RobotParams`)."""
+
+    wheel_base: Pos = 0.089
+    max_wheel_speed: Pos = 0.3
+    body_diameter: Pos = 0.13
+
+    def params(self) -> RobotParams:
+        return RobotParams(self.wheel_base, self.max_wheel_speed, self.body_diameter)
+
+
+class RadioConfig(_Model):
+    """Communication set D_c: a disc of ``range`` metres; ``multihop`` relays within a
+    connected component."""
+
+    range: Pos = 3.0
+    multihop: bool = True
+
+
+class TargetConfig(_Model):
+    """The target: static at ``position``, or piecewise-linear through ``waypoints``
+    ``[t, x, y]`` (held at the last one). ``cooperating``: it says so over the radio."""
+
+    position: Vec2 = Field(default_factory=lambda: [0.0, 0.0])
+    waypoints: list[Vec3] | None = None
+    cooperating: bool = True
+
+    @model_validator(mode="after")
+    def _times_increase(self) -> TargetConfig:
+        if self.waypoints is not None:
+            times = [w[0] for w in self.waypoints]
+            if not times or any(b <= a for a, b in itertools.pairwise(times)):
+                raise ValueError("target.waypoints times must be strictly increasing")
+        return self
+
+
+class RobotSpec(_Model):
+    """A robot: ``id``, initial ``pose`` [x, y, theta], ``active`` at t = 0 or not (a
+    robot inactive at t = 0 takes part from its ``join`` event on)."""
+
+    id: Annotated[int, Field(ge=0)]
+    pose: Vec3
+    active: bool = True
+
+
+class Event(_Model):
+    """``join`` (the robot starts at its pose) or ``kidnap`` (it is removed)."""
+
+    time: NonNeg
+    kind: Literal["join", "kidnap"]
+    robot: Annotated[int, Field(ge=0)]
+
+
+class Scenario(_Model):
+    """A whole run."""
+
+    name: str
+    description: str = ""
+    duration: Pos
+    dt: Pos = 0.05
+    seed: Annotated[int, Field(ge=0)] = 0
+    record_every: Annotated[int, Field(ge=1)] = 1
+    reference_only: bool = False
+    planner: PlannerConfig
+    tracker: TrackerConfig = Field(default_factory=TrackerConfig)
+    robot: RobotConfig = Field(default_factory=RobotConfig)
+    radio: RadioConfig = Field(default_factory=RadioConfig)
+    target: TargetConfig = Field(default_factory=TargetConfig)
+    robots: Annotated[list[RobotSpec], Field(min_length=1)]
+    events: list[Event] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        ids = [r.id for r in self.robots]
+        dup = sorted({i for i in ids if ids.count(i) > 1})
+        if dup:
+            raise ValueError(f"robot id {dup[0]} is used twice")
+        known = set(ids)
+        for key in self.planner.xi:
+            if key not in known:
+                raise ValueError(f"planner.xi names robot {key}, which is not in robots")
+        active = {r.id: r.active for r in self.robots}
+        joined = set()
+        for k, ev in enumerate(sorted(self.events, key=lambda e: e.time)):
+            if ev.robot not in known:
+                raise ValueError(f"event {k} ({ev.kind} at t={ev.time}) names robot "
+                                 f"{ev.robot}, which is not in robots")
+            if ev.kind == "join":
+                if active[ev.robot] or ev.robot in joined:
+                    raise ValueError(f"robot {ev.robot} joins at t={ev.time} but is "
+                                     "already taking part")
+                joined.add(ev.robot)
+                active[ev.robot] = True
+            elif not active[ev.robot]:
+                raise ValueError(f"robot {ev.robot} is kidnapped at t={ev.time} but is "
+                                 "not taking part then")
+            else:
+                active[ev.robot] = False
+        if not any(r.active for r in self.robots):
+            raise ValueError("no robot is active at t = 0")
+        for r in self.robots:
+            if not r.active and r.id not in joined:
+                raise ValueError(f"robot {r.id} is inactive and never joins")
+        self._check_placement()
+        return self
+
+    def _check_placement(self) -> None:
+        body = self.robot.body_diameter
+        joins = {e.robot: e.time for e in self.events if e.kind == "join"}
+        for r in self.robots:
+            tx, ty = self.target_position(joins.get(r.id, 0.0))
+            d = math.hypot(r.pose[0] - tx, r.pose[1] - ty)
+            if d < body:
+                raise ValueError(f"robot {r.id} is on the target ({d:.3g} m from it; "
+                                 f"at least the body diameter {body} m is needed)")
+        for a, b in itertools.combinations(self.robots, 2):
+            d = math.hypot(a.pose[0] - b.pose[0], a.pose[1] - b.pose[1])
+            if d < body:
+                raise ValueError(f"robots {a.id} and {b.id} are on each other ({d:.3g} m "
+                                 f"apart; body diameter {body} m)")
+
+    def target_position(self, t: float) -> tuple[float, float]:
+        """The target's position at time ``t``."""
+        wps = self.target.waypoints
+        if not wps:
+            return self.target.position[0], self.target.position[1]
+        if t <= wps[0][0]:
+            return wps[0][1], wps[0][2]
+        for (t0, x0, y0), (t1, x1, y1) in itertools.pairwise(wps):
+            if t <= t1:
+                w = (t - t0) / (t1 - t0)
+                return x0 + w * (x1 - x0), y0 + w * (y1 - y0)
+        return wps[-1][1], wps[-1][2]
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios."""
+    root = resources.files("encircle_core.sim") / "scenarios"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def builtin_text(name: str) -> str:
+    """The YAML text of a built-in scenario."""
+    if name not in builtin_names():
+        raise ConfigError(f"unknown scenario {name!r} (built-in: {', '.join(builtin_names())};"
+                          " or give a YAML file)")
+    return (resources.files("encircle_core.sim") / "scenarios" / f"{name}.yaml").read_text()
+
+
+def parse_scenario(text: str, origin: str = "<string>") -> Scenario:
+    """Validate YAML text into a :class:`Scenario`."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{origin}: malformed YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{origin}: a scenario is a YAML mapping, not "
+                          f"{type(data).__name__}")
+    return scenario_from_dict(data, origin)
+
+
+def scenario_from_dict(data: dict[str, Any], origin: str = "<dict>") -> Scenario:
+    """Validate a mapping into a :class:`Scenario`."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{origin}: {_first_error(exc)}") from None
+
+
+def _first_error(exc: ValidationError) -> str:
+    err = exc.errors(include_url=False)[0]
+    loc = ".".join(str(p) for p in err["loc"])
+    msg = err["msg"].removeprefix("Value error, ")
+    if err["type"] == "extra_forbidden":
+        return f"unknown key {loc!r}"
+    if err["type"] == "missing":
+        return f"missing key {loc!r}"
+    if "input" in err and err["type"] not in ("value_error", "assertion_error") and loc:
+        return f"{loc}: {msg} (got {err['input']!r})"
+    return f"{loc}: {msg}" if loc else msg
+
+
+def load_scenario(spec: str) -> Scenario:
+    """A built-in scenario by name, or a YAML file by path."""
+    path = Path(spec)
+    if spec.endswith((".yaml", ".yml")) or path.exists():
+        if not path.is_file():
+            raise ConfigError(f"scenario file {spec!r} does not exist")
+        return parse_scenario(path.read_text(), origin=str(path))
+    return parse_scenario(builtin_text(spec), origin=spec)
