@@ -20,6 +20,7 @@ from encircle_core.control.exosystems import (
     radius_step,
 )
 from encircle_core.control.flatness import cartesian_reference, flat_map
+from encircle_core.control.geometry import pose_of_polar
 from encircle_core.control.ordering import RingNeighbours
 from encircle_core.control.unicycle import RobotParams, saturate_wheels
 
@@ -44,6 +45,11 @@ class ControlOutput(NamedTuple):
     next_state: ControllerState
 
 
+def output_of_polar(polar: FloatArray) -> FloatArray:
+    """Target-frame pose ``(x, y, theta)`` from ``(rho, gamma, phi)`` (Fig. 2)."""
+    return pose_of_polar(polar)
+
+
 def init_state(
     polar0: FloatArray,
     nb: RingNeighbours,
@@ -63,13 +69,14 @@ def init_state(
 
 def control_step(
     state: ControllerState,
-    polar: FloatArray,
+    rel_pose: FloatArray,
     nb: RingNeighbours,
     forcing: FloatArray,
     gains: PlannerGains,
     tracker: TrackerGains,
     robot: RobotParams,
     h: float,
+    neighbour_dphi: tuple[FloatArray, FloatArray] | None = None,
 ) -> ControlOutput:
     """One control period.
 
@@ -77,21 +84,25 @@ def control_step(
     ----------
     state
         Controller state at step k.
-    polar
-        ``(n, 3)`` the robots' own estimates of ``(rho, gamma, phi)`` about the target.
+    rel_pose
+        ``(n, 3)`` each robot's own estimate of its pose ``(x, y, theta)`` in the
+        target-centred frame (:func:`output_of_polar` converts a ``(rho, gamma, phi)``
+        estimate).
     nb
         Ring neighbours from the reference phases each robot hears.
     forcing
         ``(n,)`` Version 3 forcing terms xi_i (ignored by Versions 1-2).
+    neighbour_dphi
+        The successors' and predecessors' reference phase rates, as broadcast; by default
+        taken from this call's own rates (see
+        :func:`~encircle_core.control.exosystems.planner_rates`).
     """
-    rates = planner_rates(state.rho_r, nb, state.Omega_r, forcing, gains)
-    y_d, dy_d, ddy_d = cartesian_reference(
+    rates = planner_rates(state.rho_r, nb, state.Omega_r, forcing, gains, neighbour_dphi)
+    ref = cartesian_reference(
         state.rho_r, rates.drho, rates.ddrho, state.phi_r, rates.dphi, rates.ddphi
     )
-    rho, gamma, phi = polar[:, 0], polar[:, 1], polar[:, 2]
-    y = np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)
-    theta = phi + np.pi - gamma
-    a, omega = dfl_control(y_d, dy_d, ddy_d, y, theta, state.xi, tracker)
+    a, omega = dfl_control(ref, rel_pose[:, 0], rel_pose[:, 1], rel_pose[:, 2], state.xi,
+                           tracker)
     v, omega = saturate_wheels(state.xi, omega, robot)
     xi = np.maximum(v + h * a, tracker.xi_min)
     phi_r, Omega_r = phase_step(state.phi_r, state.Omega_r, rates, h)

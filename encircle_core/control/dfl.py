@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from encircle_core.control.flatness import CartesianReference
 from encircle_core.errors import ConfigError
 
 FloatArray = NDArray[np.float64]
@@ -61,9 +62,8 @@ def init_xi(v_ref: FloatArray, gains: TrackerGains) -> FloatArray:
 
 
 def dfl_control(
-    y_d: FloatArray,
-    dy_d: FloatArray,
-    ddy_d: FloatArray,
+    ref: CartesianReference,
+    x: FloatArray,
     y: FloatArray,
     theta: FloatArray,
     xi: FloatArray,
@@ -73,18 +73,19 @@ def dfl_control(
 
     Parameters
     ----------
-    y_d, dy_d, ddy_d
-        ``(n, 2)`` reference output and its derivatives.
-    y
-        ``(n, 2)`` measured wheel-centre position (same frame as ``y_d``).
+    ref
+        Reference output and its derivatives (:func:`~encircle_core.control.flatness.
+        cartesian_reference`).
+    x, y
+        ``(n,)`` measured wheel-centre position, in the frame of ``ref``.
     theta
         ``(n,)`` measured heading.
     xi
         ``(n,)`` compensator state (forward speed), ``>= xi_min``.
     """
     c, s = np.cos(theta), np.sin(theta)
-    u1 = ddy_d[:, 0] + gains.Kp * (y_d[:, 0] - y[:, 0]) + gains.Kd * (dy_d[:, 0] - xi * c)
-    u2 = ddy_d[:, 1] + gains.Kp * (y_d[:, 1] - y[:, 1]) + gains.Kd * (dy_d[:, 1] - xi * s)
+    u1 = ref.ddx + gains.Kp * (ref.x - x) + gains.Kd * (ref.dx - xi * c)
+    u2 = ref.ddy + gains.Kp * (ref.y - y) + gains.Kd * (ref.dy - xi * s)
     a = u1 * c + u2 * s
     omega = (u2 * c - u1 * s) / np.maximum(xi, gains.xi_min)
     return a, omega

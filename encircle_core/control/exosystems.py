@@ -98,7 +98,7 @@ def radius_rates(rho_r: FloatArray, gains: PlannerGains) -> tuple[FloatArray, Fl
 
 def radius_step(rho_r: FloatArray, gains: PlannerGains, h: float) -> FloatArray:
     """Exact flow of Eq. (2) over ``h`` seconds."""
-    return gains.R + (rho_r - gains.R) * np.exp(-gains.K_rho * h)
+    return gains.R + (rho_r - gains.R) * float(np.exp(-gains.K_rho * h))
 
 
 def phase_rates(

@@ -60,6 +60,18 @@ def flat_map(
     return FlatReference(gamma, v, omega, wrap_angle(phi + np.pi - gamma))
 
 
+class CartesianReference(NamedTuple):
+    """The DFL's reference output ``y_d = rho (cos phi, sin phi)`` and two derivatives,
+    component by component, in the target-centred frame."""
+
+    x: FloatArray
+    y: FloatArray
+    dx: FloatArray
+    dy: FloatArray
+    ddx: FloatArray
+    ddy: FloatArray
+
+
 def cartesian_reference(
     rho: FloatArray,
     drho: FloatArray,
@@ -67,15 +79,19 @@ def cartesian_reference(
     phi: FloatArray,
     dphi: FloatArray,
     ddphi: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The DFL's reference output ``y_d = rho (cos phi, sin phi)`` and its two derivatives.
+) -> CartesianReference:
+    """``y_d``, ``y_d'``, ``y_d''`` from the flat outputs and their derivatives.
 
-    Returns ``(y, y', y'')``, each ``(n, 2)``, in the target-centred frame.
+    With ``u = (cos phi, sin phi)`` and ``w = (-sin phi, cos phi)``:
+    ``y_d' = rho' u + rho phi' w`` and
+    ``y_d'' = (rho'' - rho phi'^2) u + (2 rho' phi' + rho phi'') w``.
     """
     c, s = np.cos(phi), np.sin(phi)
-    u = np.stack([c, s], axis=-1)
-    w = np.stack([-s, c], axis=-1)
-    y = rho[:, None] * u
-    dy = drho[:, None] * u + (rho * dphi)[:, None] * w
-    ddy = (ddrho - rho * dphi**2)[:, None] * u + (2.0 * drho * dphi + rho * ddphi)[:, None] * w
-    return y, dy, ddy
+    a = rho * dphi
+    b1 = ddrho - a * dphi
+    b2 = 2.0 * drho * dphi + rho * ddphi
+    return CartesianReference(
+        rho * c, rho * s,
+        drho * c - a * s, drho * s + a * c,
+        b1 * c - b2 * s, b1 * s + b2 * c,
+    )

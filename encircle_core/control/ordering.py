@@ -55,21 +55,24 @@ def ring_neighbours(phases: ArrayLike) -> RingNeighbours:
 
     O(n log n): one sort. Equal phases are ordered by index.
     """
-    phi = wrap_2pi(phases)
+    phi = np.mod(np.asarray(phases, dtype=float), TWO_PI)
     n = phi.shape[0]
     order = np.argsort(phi, kind="stable")
-    s = phi[order]
+    s = phi.take(order)
     gaps = np.empty(n)
-    gaps[:-1] = s[1:] - s[:-1]
+    np.subtract(s[1:], s[:-1], out=gaps[:-1])
     gaps[-1] = s[0] + TWO_PI - s[-1]
-    succ = np.empty(n, dtype=np.intp)
-    pred = np.empty(n, dtype=np.intp)
-    succ[order] = np.roll(order, -1)
-    pred[order] = np.roll(order, 1)
+    nxt = np.empty_like(order)
+    nxt[:-1] = order[1:]
+    nxt[-1] = order[0]
+    succ = np.empty_like(order)
+    pred = np.empty_like(order)
+    succ[order] = nxt
+    pred[nxt] = order
     gap_ahead = np.empty(n)
     gap_behind = np.empty(n)
     gap_ahead[order] = gaps
-    gap_behind[order] = np.roll(gaps, 1)
+    gap_behind[nxt] = gaps
     return RingNeighbours(succ, pred, gap_ahead, gap_behind)
 
 

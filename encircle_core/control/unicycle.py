@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from encircle_core.control.geometry import wrap_angle
 from encircle_core.errors import ConfigError
 
 FloatArray = NDArray[np.float64]
@@ -54,13 +53,15 @@ def unicycle_step(pose: FloatArray, v: FloatArray, omega: FloatArray, h: float) 
     """Exact unicycle motion over ``h`` for ``(v, omega)`` held constant.
 
     The chord of the arc: ``v h sinc(omega h / 2)`` along ``theta + omega h / 2``, which is
-    exact for every omega, omega = 0 included.
+    exact for every omega, omega = 0 included. The heading is returned in [-pi, pi).
     """
-    half = 0.5 * omega * h
-    chord = v * h * np.sinc(half / np.pi)
+    half = 0.5 * h * omega
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sinc = np.where(half != 0.0, np.sin(half) / half, 1.0)
+    chord = h * v * sinc
     heading = pose[..., 2] + half
     out = np.empty_like(pose)
     out[..., 0] = pose[..., 0] + chord * np.cos(heading)
     out[..., 1] = pose[..., 1] + chord * np.sin(heading)
-    out[..., 2] = wrap_angle(pose[..., 2] + omega * h)
+    out[..., 2] = np.mod(pose[..., 2] + h * omega + np.pi, 2.0 * np.pi) - np.pi
     return out

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from encircle_core.control.controller import ControllerState, control_step
+from encircle_core.control.controller import ControllerState, control_step, output_of_polar
 from encircle_core.control.dfl import init_xi
 from encircle_core.control.exosystems import planner_rates
 from encircle_core.control.flatness import flat_map
@@ -140,7 +140,7 @@ def simulate(
         sub = ControllerState(*(a[idx] for a in ctrl))
         hears = hearing_matrix(pose[idx, :2], scenario.radio.range, scenario.radio.multihop)
         nb = heard_neighbours(sub.phi_r, hears)
-        res = control_step(sub, polar, nb, forcing[idx], gains, tracker, robot, dt)
+        res = control_step(sub, output_of_polar(polar), nb, forcing[idx], gains, tracker, robot, dt)
         v, omega = res.v, res.omega
         if scenario.reference_only:
             r = res.rates

@@ -9,7 +9,7 @@ reference_only: true
 planner:
   version: 1
   R: 1.0
-  K_rho: 0.1
+  K_rho: 0.2
   K_phi: 0.2
   Omega: 0.1
 target:
