@@ -85,9 +85,10 @@ def cast_rays(origins: ArrayLike, headings: ArrayLike, beam_angles: ArrayLike,
 
     Notes
     -----
-    Culling is conservative (intervals padded by one beam, segments passing within 1e-9 m
-    of an origin or spanning nearly pi take every beam), so the result equals :func:`cast_rays_bruteforce` up to
-    floating-point ties; the exact test decides every hit.
+    Culling is conservative (intervals padded by one beam; segments passing within 1e-9 m
+    of an origin or spanning nearly pi take every beam), so the result equals
+    :func:`cast_rays_bruteforce` up to floating-point ties; the exact test decides every
+    hit.
     """
     o, h, a, s, own, exc = _prepare(origins, headings, beam_angles, segments, owner, exclude)
     n_r, n_b, n_s = o.shape[0], a.shape[0], s.shape[0]
