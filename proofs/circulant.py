@@ -103,6 +103,11 @@ def eig_D(m: sp.Expr = m_sym, n: sp.Expr = n_sym) -> sp.Expr:
     return sp.I * sp.sin(2 * sp.pi * m / n)
 
 
+def eig_prop1(m: sp.Expr = m_sym, n: sp.Expr = n_sym) -> sp.Expr:
+    """Eigenvalue of ``K_phi (C - I)`` (Prop. 1): ``K_phi (cos(2 pi m/n) - 1)``."""
+    return Kphi * eig_C_minus_I(m, n)
+
+
 def eig_prop2(m: sp.Expr = m_sym, n: sp.Expr = n_sym) -> sp.Expr:
     """Eigenvalue of ``K_phi (C - I) + f D`` (Prop. 2): ``K_phi (cos - 1) + i f sin``."""
     return Kphi * eig_C_minus_I(m, n) + f_sym * eig_D(m, n)
