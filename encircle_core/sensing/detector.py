@@ -11,11 +11,13 @@ Algorithm, per scan (vectorized over all robots' scans at once):
    end of the scan is rejected, its extent being unknown), that have at least
    ``min_points`` beams, and whose width fits the marker: ``min_width <= w <= max_width
    + width_tolerance`` with ``w`` the chord between the extreme points plus one beam
-   spacing at the segment's range (the sampling loses about one spacing on average).
-4. Report the mean of the segment's points, pushed ``depth_correction`` away from the
-   observer along the normal of the segment's chord (the beams hit the marker's front
-   face, its centre lies half a thickness behind), as an anonymous relative position in
-   the robot frame.
+   spacing at the segment's range (the sampling loses about one spacing on average),
+   and whose fitted face is seen within ``max_incidence`` of its normal.
+4. Fit a line to the segment's points (total least squares), take the midpoint of the
+   face's estimated ends on it (the extreme points, pushed outwards by the expected
+   sampling gap, see ``_end_gap``), and push it half a marker thickness away from the
+   observer (the beams hit the front face; the centre lies behind). This is the
+   anonymous relative position, in the robot frame.
 
 Covariance (see :func:`detect`): range noise averaged over the ``n`` points along the
 line of sight, plus the sampling (quantization) error of the segment's ends along the
@@ -57,8 +59,12 @@ class DetectorParams:
         Slack above ``max_width`` for range noise and beam sampling.
     min_points
         Fewest beams in a detected segment (2 rejects single-beam noise spikes).
-    depth_correction
-        Distance added behind the seen face (half the marker thickness).
+    max_incidence
+        Largest angle [rad] between the line of sight and the fitted face's normal: a
+        face seen closer to edge-on gives an unreliable position and is rejected.
+    marker_thickness
+        Thickness of the marker [m] the detector assumes (for the depth offset of the
+        centre behind the seen face and the visible edge).
     cov_floor
         Standard deviation of an isotropic floor added to every covariance.
     """
@@ -69,21 +75,25 @@ class DetectorParams:
     max_width: float = 0.12
     width_tolerance: float = 0.03
     min_points: int = 2
-    depth_correction: float = 0.0015
-    cov_floor: float = 0.001
+    max_incidence: float = float(np.deg2rad(80.0))
+    marker_thickness: float = 0.003
+    cov_floor: float = 0.0003
 
     def __post_init__(self) -> None:
         for key in ("jump", "max_width"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"detector {key} must be positive, got {v}")
-        for key in ("min_width", "width_tolerance", "depth_correction", "cov_floor"):
+        for key in ("min_width", "width_tolerance", "marker_thickness", "cov_floor"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v >= 0):
                 raise ConfigError(f"detector {key} must be >= 0, got {v}")
         if self.min_width > self.max_width:
             raise ConfigError(f"detector min_width ({self.min_width}) exceeds max_width "
                               f"({self.max_width})")
+        if not (0 < self.max_incidence <= np.pi / 2):
+            raise ConfigError(f"detector max_incidence must be in (0, pi/2], got "
+                              f"{self.max_incidence}")
         if not (0 < self.breakpoint_angle < np.pi / 2):
             raise ConfigError(f"detector breakpoint_angle must be in (0, pi/2), got "
                               f"{self.breakpoint_angle}")
@@ -212,30 +222,32 @@ def extract_features(ranges: ArrayLike, laser: LaserParams | None = None,
     nrm *= np.where(np.einsum("ki,ki->k", nrm, ub) < 0, -1.0, 1.0)[:, None]
     chord = np.hypot(*(p1 - p0).T)
     width = chord + rbar * laser.resolution
+    cos_m = np.einsum("ki,ki->k", ub, nrm)  # cosine of the incidence on the face
     accepted = ((n >= params.min_points) & (width >= params.min_width)
-                & (width <= params.max_width + params.width_tolerance))
+                & (width <= params.max_width + params.width_tolerance)
+                & (cos_m >= np.cos(params.max_incidence)))
     # beam spacing on the face at each end: r dalpha / |cos(incidence)|
     u0 = p0 / np.hypot(*p0.T)[:, None]
     u1 = p1 / np.hypot(*p1.T)[:, None]
     cos0 = np.maximum(np.abs(np.einsum("ki,ki->k", u0, nrm)), 0.05)
     cos1 = np.maximum(np.abs(np.einsum("ki,ki->k", u1, nrm)), 0.05)
-    h0 = rr[i0] * laser.resolution / cos0
-    h1 = rr[i1] * laser.resolution / cos1
-    # midpoint of the extreme points projected on the line; each end of the face lies
-    # on average half a spacing beyond its extreme point
+    # each end of the face lies beyond its extreme point by the sampling gap; at the end
+    # whose thin edge face is visible, beams may hit that edge instead (gap 0)
+    ut0, ut1 = np.einsum("ki,ki->k", u0, t), np.einsum("ki,ki->k", u1, t)
+    ext0, var0 = _end_gap(rr[i0], cos0, np.maximum(ut0, 0.0), laser.resolution,
+                          params.marker_thickness)
+    ext1, var1 = _end_gap(rr[i1], cos1, np.maximum(-ut1, 0.0), laser.resolution,
+                          params.marker_thickness)
     m = np.stack([mx, my], axis=-1)
-    s_0 = np.einsum("ki,ki->k", p0 - m, t) - h0 / 2
-    s_1 = np.einsum("ki,ki->k", p1 - m, t) + h1 / 2
+    s_0 = np.einsum("ki,ki->k", p0 - m, t) - ext0
+    s_1 = np.einsum("ki,ki->k", p1 - m, t) + ext1
     s_mid = 0.5 * (s_0 + s_1)
-    pts = m + s_mid[:, None] * t + params.depth_correction * nrm
+    pts = m + s_mid[:, None] * t + 0.5 * params.marker_thickness * nrm
     sig0 = laser.range_sigma + laser.range_sigma_rel * rr[i0]
     sig1 = laser.range_sigma + laser.range_sigma_rel * rr[i1]
     sigm = laser.range_sigma + laser.range_sigma_rel * rbar
     sss = np.bincount(seg, (dx * t[seg, 0] + dy * t[seg, 1]) ** 2, k)
-    var_t = ((h0**2 + h1**2) / 48.0
-             + 0.25 * ((sig0 * np.einsum("ki,ki->k", u0, t)) ** 2
-                       + (sig1 * np.einsum("ki,ki->k", u1, t)) ** 2))
-    cos_m = np.einsum("ki,ki->k", ub, nrm)
+    var_t = 0.25 * (var0 + var1 + (sig0 * ut0) ** 2 + (sig1 * ut1) ** 2)
     var_n = (sigm * cos_m) ** 2 / n * (1.0 + n * s_mid**2 / np.maximum(sss, 1e-12))
     covs = (var_t[:, None, None] * t[:, :, None] * t[:, None, :]
             + var_n[:, None, None] * nrm[:, :, None] * nrm[:, None, :]
@@ -249,15 +261,36 @@ def _breakpoint(r: NDArray[np.float64], laser: LaserParams, params: DetectorPara
     """Adaptive range-jump threshold at range r (Borges & Aldon 2004).
 
     Two consecutive beams on a surface seen at up to ``90 deg - breakpoint_angle`` from
-    its normal differ in range by at most ``r sin(da) / sin(lambda - da)``; add
-    ``3 sigma`` for noise and never go below ``jump``.
+    its normal differ in range by at most ``r sin(da) / sin(lambda - da)``; add four
+    standard deviations of the difference of two noisy ranges (``4 sqrt(2) sigma``, so
+    that noise alone splits a 40-beam marker in well under 1 % of the scans) and never
+    go below ``jump``.
     """
     da = laser.resolution
     lam = params.breakpoint_angle
     with np.errstate(invalid="ignore"):
         d = (r * np.sin(da) / np.sin(lam - da)
-             + 3.0 * (laser.range_sigma + laser.range_sigma_rel * r))
+             + 4.0 * np.sqrt(2.0) * (laser.range_sigma + laser.range_sigma_rel * r))
     return np.maximum(np.where(np.isfinite(r), d, 0.0), params.jump)
+
+
+def _end_gap(r: NDArray[np.float64], cos_inc: NDArray[np.float64],
+             sin_edge: NDArray[np.float64], da: float, thickness: float
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean and variance of the distance from an extreme point to the face's true end.
+
+    Beams are ``da`` apart at a uniformly random phase. Beyond the end of the face its
+    thin edge (``thickness``) subtends ``w = thickness * sin_edge / r`` more, where it
+    is visible (``sin_edge > 0``); a beam there stops the segment at the end itself.
+    With ``g ~ U(0, da)`` the angle from the last hit to the far side of the edge, the
+    gap along the face is ``max(g - w, 0) * r / cos_inc``.
+    """
+    w = thickness * sin_edge / r
+    a = np.maximum(da - w, 0.0)
+    scale = r / cos_inc
+    mean = a**2 / (2.0 * da) * scale
+    second = a**3 / (3.0 * da) * scale**2
+    return mean, np.maximum(second - mean**2, 0.0)
 
 
 def _empty_features() -> Features:
