@@ -7,6 +7,7 @@ with ``rho = |(x, y)|``, ``phi = atan2(y, x)`` and ``gamma = phi + pi - th`` (Fi
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 import sympy as sp
@@ -87,6 +88,7 @@ def check_flat_map() -> dict[str, str]:
     return out
 
 
+@lru_cache(maxsize=1)
 def flat_map_numeric() -> Callable[..., tuple[np.ndarray, ...]]:
     """Lambdified flat map: ``(r0, r1, r2, p0, p1, p2) -> (gamma, v, omega, th)``."""
     fm = flat_map_symbolic()
