@@ -25,7 +25,8 @@ def _order_v1() -> Result:
     search = od.search_crossing(lambda x: Case(1, od.phases_from_free(x), K_phi=1.0, Omega=0.5),
                                 5, rng, t_end=10.0, starts=2, maxfev=200)
     ok = metzler and min(kern.values()) >= -1e-12 and flow_err < 1e-9 and search["ratio"] > 1 - 1e-6
-    ev = {"gap_flow": "d' = K_phi (C - I) d (constants cancel, all n)", "taps_V2(f=0 for V1)": _taps(),
+    ev = {"gap_flow": "d' = K_phi (C - I) d (constants cancel, all n)",
+          "taps_V2(f=0 for V1)": _taps(),
           "argument": "K_phi(C - I) is Metzler with zero row sums => exp(G t) row-stochastic, >= 0 "
                       "=> min_i d_i(t) >= min_i d_i(0) > 0 for every t, n, K_phi, Omega",
           "kernel_min_n_2_16": min(kern.values()), "gap_flow_vs_phase_flow_error": flow_err,
@@ -63,7 +64,7 @@ def _order_v3() -> Result:
           "xi_equal_note": "with xi = const, Omega^r(0) = 0 the order is kept for every initial "
                            "order iff K_Omega/K_phi^2 <= r*(n) (numeric, bisection on the kernel)",
           "nonconstant_xi": "n >= 4, xi_i > xi_{i+1} for some i (always, unless xi is constant): "
-                            "d_i = d_{i+-1} = eps gives d_i'(0) <= xi_{i+1} - xi_i + 2 K_phi eps < 0",
+                            "d_i = d_{i+-1} = eps: d_i'(0) <= xi_{i+1} - xi_i + 2 K_phi eps < 0",
           "single_forcing_counterexample": forced}
     if eq["t_cross"] is not None:
         return Result("refuted", ("expm", "bisection"), ev, counterexample=eq)
@@ -87,8 +88,8 @@ def _collision_free() -> Result:
     if cx["t_cross"] is not None:
         return Result("conditional", ("sympy", "expm"), ev, counterexample=cx,
                       condition="distinct initial positions and: Version 1 (any gains); Version 2 "
-                                "with K_phi >= 1/s or n <= 2; Version 3 only when its phases do not "
-                                "cross (order-v3), or all initial radii distinct")
+                                "with K_phi >= 1/s or n <= 2; Version 3 only when its phases do "
+                                "not cross (order-v3), or all initial radii distinct")
     return Result("open", ("sympy",), ev)
 
 

@@ -53,7 +53,8 @@ def _sensing() -> Result:
                 fails.append((n, Om))
     b2 = splay_bearings(2, 0.3, R)
     ahead_pos = {k: v["ahead"] for k, v in rows.items() if k.endswith("+0.3")}
-    ev = {"checked": "n = 2..40, Omega = +-0.3, half-angle (pi + 1e-3)/2, radius max(R, 2R sin pi/n)",
+    ev = {"checked": "n = 2..40, Omega = +-0.3, half-angle (pi + 1e-3)/2, "
+                     "radius max(R, 2R sin pi/n)",
           "target_bearing": "+-pi/2 exactly: the eps > 0 is needed",
           "neighbour_ahead_for_Omega>0": sorted(set(ahead_pos.values())),
           "parenthetical": "the robot ahead (the one a frontal sector sees) is the successor when "
@@ -83,7 +84,8 @@ def _initial() -> Result:
                       "half-angle pi/2 + eps/2 for all eps iff |gamma^r| <= pi/2 iff rho^r >= R, "
                       "and rho^r >= R for all t iff rho^0 >= R (Eq. 2); then rho^r decreases "
                       "monotonically so the range condition is kept",
-          "robots_inside_move_out": "rho^0 < R => rho^r' > 0: 'all the robots will get closer' fails"}
+          "robots_inside_move_out": "rho^0 < R => rho^r' > 0: 'all the robots will get "
+                                    "closer' fails"}
     if abs(float(gam)) > np.pi / 2:
         return Result("conditional", ("flatness-map", "closed-form"), ev,
                       condition="rho_i^0 >= R for every robot (reference level, ideal tracking)",
