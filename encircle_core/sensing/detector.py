@@ -12,7 +12,9 @@ Algorithm, per scan (vectorized over all robots' scans at once):
    ``min_points`` beams, and whose width fits the marker: ``min_width <= w <= max_width
    + width_tolerance`` with ``w`` the chord between the extreme points plus one beam
    spacing at the segment's range (the sampling loses about one spacing on average),
-   and whose fitted face is seen within ``max_incidence`` of its normal.
+   whose fitted face is seen within ``max_incidence`` of its normal, and that are not
+   possibly cut by the range limit (next to a no-return beam, within about one beam's
+   range step plus 4 sigma of ``max_range``).
 4. Fit a line to the segment's points (total least squares), take the midpoint of the
    face's estimated ends on it (the extreme points, pushed outwards by the expected
    sampling gap, see ``_end_gap``), and push it half a marker thickness away from the
@@ -195,6 +197,7 @@ def extract_features(ranges: ArrayLike, laser: LaserParams | None = None,
         indent = (fin_seg & (left - r[starts] > thr[starts])
                   & (right - r[ends] > thr[ends]))
     s0, s1 = starts[indent], ends[indent]
+    open_l, open_r = np.isposinf(left[indent]), np.isposinf(right[indent])
     if s0.size == 0:
         return _empty_features()
     n = s1 - s0 + 1
@@ -223,9 +226,16 @@ def extract_features(ranges: ArrayLike, laser: LaserParams | None = None,
     chord = np.hypot(*(p1 - p0).T)
     width = chord + rbar * laser.resolution
     cos_m = np.einsum("ki,ki->k", ub, nrm)  # cosine of the incidence on the face
+    # a segment ending next to a no-return beam near max_range may be cut by the range
+    # limit (the rest of the object lies beyond it): its extent is unknown, reject it
+    tan_m = np.sqrt(np.maximum(1.0 - cos_m**2, 0.0)) / np.maximum(cos_m, 0.05)
+    near_max = rbar > laser.max_range - 4 * (laser.range_sigma
+                                             + laser.range_sigma_rel * rbar)
+    cut = ((open_l & ((r[s0] > _cut_range(r[s0], tan_m, laser)) | near_max))
+           | (open_r & ((r[s1] > _cut_range(r[s1], tan_m, laser)) | near_max)))
     accepted = ((n >= params.min_points) & (width >= params.min_width)
                 & (width <= params.max_width + params.width_tolerance)
-                & (cos_m >= np.cos(params.max_incidence)))
+                & (cos_m >= np.cos(params.max_incidence)) & ~cut)
     # beam spacing on the face at each end: r dalpha / |cos(incidence)|
     u0 = p0 / np.hypot(*p0.T)[:, None]
     u1 = p1 / np.hypot(*p1.T)[:, None]
@@ -261,8 +271,8 @@ def _breakpoint(r: NDArray[np.float64], laser: LaserParams, params: DetectorPara
     """Adaptive range-jump threshold at range r (Borges & Aldon 2004).
 
     Two consecutive beams on a surface seen at up to ``90 deg - breakpoint_angle`` from
-    its normal differ in range by at most ``r sin(da) / sin(lambda - da)``; add four
-    standard deviations of the difference of two noisy ranges (``4 sqrt(2) sigma``, so
+    its normal differ in range by at most ``r sin(da) / sin(lambda - da)``; add five
+    standard deviations of the difference of two noisy ranges (``5 sqrt(2) sigma``, so
     that noise alone splits a 40-beam marker in well under 1 % of the scans) and never
     go below ``jump``.
     """
@@ -270,8 +280,21 @@ def _breakpoint(r: NDArray[np.float64], laser: LaserParams, params: DetectorPara
     lam = params.breakpoint_angle
     with np.errstate(invalid="ignore"):
         d = (r * np.sin(da) / np.sin(lam - da)
-             + 4.0 * np.sqrt(2.0) * (laser.range_sigma + laser.range_sigma_rel * r))
+             + 5.0 * np.sqrt(2.0) * (laser.range_sigma + laser.range_sigma_rel * r))
     return np.maximum(np.where(np.isfinite(r), d, 0.0), params.jump)
+
+
+def _cut_range(r: NDArray[np.float64], tan_inc: NDArray[np.float64], laser: LaserParams
+               ) -> NDArray[np.float64]:
+    """Range beyond which a segment next to a no-return beam may be cut by max_range.
+
+    The next beam on a face seen at incidence ``inc`` is about ``r da tan(inc)``
+    farther; allow four standard deviations of the difference of two noisy ranges more
+    (noise pushes readings past ``max_range`` too). In open space the detector's
+    effective range is thus about ``max_range - 6 sigma``.
+    """
+    sig = laser.range_sigma + laser.range_sigma_rel * r
+    return laser.max_range - (r * laser.resolution * tan_inc + 4 * np.sqrt(2.0) * sig)
 
 
 def _end_gap(r: NDArray[np.float64], cos_inc: NDArray[np.float64],
