@@ -1,0 +1,81 @@
+"""Every claim of the paper runs, and its computed verdict is pinned (a regression fails)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from analysis.commands.verify import jsonable
+from proofs.registry import VERDICTS, all_claims, run_claims
+
+REQUIRED = ("kinematics-polar", "flatness", "dfl", "eq2-radius", "prop1", "prop2", "prop3",
+            "lemma", "appendix-circulant-definitions", "appendix-identities",
+            "prop3-eigen-relation", "footnote3-laplacian", "footnote4-laplacian", "order-v1",
+            "order-v2", "order-v3", "prop3-single-forcing", "sec5-sensing", "sec5-initial",
+            "reference-collision-free", "fig5-steady-state")
+
+EXPECTED = {
+    "kinematics-polar": "refuted", "flatness": "conditional", "dfl": "conditional",
+    "eq2-radius": "proved", "sec4-init-typo": "refuted",
+    "lemma": "proved", "prop1": "proved", "prop2": "proved", "prop3": "proved",
+    "prop3-block-order": "refuted", "prop3-eigen-relation": "conditional",
+    "prop3-smallest-eigenvalue": "conditional", "prop2-nhat": "proved",
+    "appendix-circulant-definitions": "refuted", "appendix-identities": "conditional",
+    "circulant-spectra": "proved", "footnote3-laplacian": "conditional",
+    "footnote4-laplacian": "conditional",
+    "order-v1": "proved", "order-v2": "conditional", "order-v3": "refuted",
+    "reference-collision-free": "conditional",
+    "sec5-sensing": "conditional", "sec5-initial": "conditional",
+    "prop3-single-forcing": "conditional", "fig5-steady-state": "proved",
+}
+
+
+@pytest.fixture(scope="module")
+def records() -> dict[str, dict]:
+    return {r["id"]: r for r in run_claims(sorted(EXPECTED))}
+
+
+def test_required_ids_present() -> None:
+    ids = {c.id for c in all_claims()}
+    assert set(REQUIRED) <= ids
+    assert set(EXPECTED) <= ids
+
+
+@pytest.mark.parametrize("cid", sorted(EXPECTED))
+def test_verdict_pinned(records: dict[str, dict], cid: str) -> None:
+    rec = records[cid]
+    assert rec["status"] == "ok", rec["evidence"]
+    assert rec["verdict"] in VERDICTS
+    assert rec["verdict"] == EXPECTED[cid]
+    if rec["verdict"] in ("refuted", "conditional"):
+        assert rec["counterexample"]
+    if rec["verdict"] == "conditional":
+        assert rec["condition"]
+
+
+def test_records_are_valid_json(records: dict[str, dict]) -> None:
+    text = json.dumps({"claims": jsonable(list(records.values()))}, allow_nan=False)
+    back = json.loads(text)
+    for rec in back["claims"]:
+        assert {"id", "source", "statement", "methods", "verdict", "evidence"} <= set(rec)
+
+
+def test_phase_counterexamples_have_documented_form(records: dict[str, dict]) -> None:
+    import math
+
+    for cid in ("order-v2", "order-v3"):
+        cx = records[cid]["counterexample"]
+        assert {"version", "n", "gains", "xi", "phi0", "Omega0", "t_cross"} <= set(cx)
+        assert set(cx["gains"]) == {"K_phi", "Omega", "s", "K_Omega"}
+        phi = cx["phi0"]
+        assert len(phi) == cx["n"] == len(cx["xi"]) == len(cx["Omega0"])
+        assert all(0 <= p < 2 * math.pi for p in phi)
+        assert all(a < b for a, b in zip(phi, phi[1:], strict=False))
+        assert cx["t_cross"] > 0
+
+
+def test_no_verdict_is_a_literal_in_the_registry() -> None:
+    for c in all_claims():
+        assert callable(c.check)
+        assert not hasattr(c, "verdict")
