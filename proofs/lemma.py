@@ -17,7 +17,7 @@ k1, k2, mu, lam = sp.symbols("k1 k2 mu lambda")
 
 
 def lemma_symbolic() -> dict[str, str]:
-    """Proof on the span of u: A acts on ``(a u, c u)`` as the 2x2 matrix ``[[0, k1], [mu, k2 mu]]``.
+    """Proof on span{u}: A acts on ``(a u, c u)`` as the 2x2 matrix ``[[0, k1], [mu, k2 mu]]``.
 
     The residual ``A (k1, lam) - lam (k1, lam)`` is reduced modulo the quadratic; both
     components vanish. The general ``n`` enters only through ``B u = mu u``.

@@ -226,8 +226,8 @@ CLAIMS = (
           "exponentially for any R, Omega, initial phases", lambda: _prop12(1)),
     Claim("prop2", "Sec. 4, Prop. 2", "(2),(4): rho^r -> R, phi^r -> bar phi^r, phi^r' -> 2pi/(ns) "
           "exponentially for any R, s, initial phases", lambda: _prop12(2)),
-    Claim("prop3", "Sec. 4, Prop. 3", "(2),(5-6): rho^r -> R, phi^r -> bar phi^r, phi^r' -> mean xi "
-          "exponentially for any R and initial phases", _prop3),
+    Claim("prop3", "Sec. 4, Prop. 3", "(2),(5-6): rho^r -> R, phi^r -> bar phi^r, "
+          "phi^r' -> mean xi exponentially for any R and initial phases", _prop3),
     Claim("prop3-block-order", "Appendix, proof of Prop. 3", "e = (e_phi, e_Omega) obeys "
           "e' = [[0, K_Omega I], [C-I, K_phi(C-I)]] e", _block_order),
     Claim("prop3-eigen-relation", "Appendix, proof of Prop. 3", "real parts of the eigenvalues of "

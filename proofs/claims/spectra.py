@@ -45,10 +45,10 @@ def _identities() -> Result:
     gen_ok = (gen["1'b"] == "0" and gen["(C-I)g - Db"] == "{}"
               and gen["(P-I)b - 2pi(C-I)e_n"] == "{}" and gen["(P-I)g - 2pi D e_n"] == "{}")
     printed_fails = [n for n in small if not small[n]["(C-I)g - D_printed b = 0"]]
-    ev = {"general_n_ge_%d" % idn.N_GENERIC: gen,
-          "exact_n_lt_%d" % idn.N_GENERIC: {k: all(small[n][k] for n in small) for k in keys},
+    ev = {f"general_n_ge_{idn.N_GENERIC}": gen,
+          f"exact_n_lt_{idn.N_GENERIC}": {k: all(small[n][k] for n in small) for k in keys},
           "commute": "C and D are polynomials in the shift P, hence commute (all n)",
-          "kernel": "ker(C - I) = span{1}: rank n - 1 (exact n < 8; closed-form spectrum for all n)",
+          "kernel": "ker(C - I) = span{1}: rank n - 1 (exact n < 8; closed-form spectrum, all n)",
           "printed_D_identity_fails_for_n": printed_fails + [f">= {idn.N_GENERIC} (general)"]}
     if small_ok and gen_ok and printed_fails and gen["(C-I)g - D_printed b"] != "{}":
         return Result("conditional", ("sympy-exact", "index-calculus"), ev,
