@@ -1,0 +1,1 @@
+"""Figures for the report: each module exposes functions that write a PNG."""
