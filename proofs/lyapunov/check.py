@@ -33,7 +33,7 @@ def check_dense(A: np.ndarray, P: np.ndarray, alpha: float, version: int, n: int
                 ) -> dict[str, float | bool]:
     """Eigenvalue check of ``P > 0`` and ``A'P + PA + 2 alpha P <= 0`` on ``1'e = 0``.
 
-    Returns ``p_min``, ``lmi_max``, ``lmi_max_rel`` (divided by ``||A|| ||P||`` on the
+    Returns ``p_min``, ``lmi_max``, ``lmi_max_rel`` (divided by ``||A||_F ||P||_F`` on the
     subspace), ``invariant`` (residual of ``A V = V (V'AV)``) and ``ok``.
     """
     V = own_basis(version, n)
@@ -47,7 +47,7 @@ def check_dense(A: np.ndarray, P: np.ndarray, alpha: float, version: int, n: int
     L = 0.5 * (L + L.T)
     p_min = float(np.linalg.eigvalsh(Ps)[0])
     l_max = float(np.linalg.eigvalsh(L)[-1])
-    scale = float(np.linalg.norm(As, 2) * np.linalg.norm(Ps, 2))
+    scale = float(np.linalg.norm(As) * np.linalg.norm(Ps))  # Frobenius: cheap at scale
     inv = float(np.max(np.abs(A @ V - V @ As))) if V.size else 0.0
     return {"p_min": p_min, "lmi_max": l_max, "lmi_max_rel": l_max / scale,
             "invariant": inv, "ok": bool(p_min > 0 and l_max <= 0 and inv < 1e-9)}
