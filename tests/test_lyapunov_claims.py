@@ -1,0 +1,48 @@
+"""The lyapunov-* claims run, and their verdicts follow from their evidence."""
+
+from __future__ import annotations
+
+import pytest
+
+from proofs.registry import all_claims, run_claim
+
+IDS = ("lyapunov-v1", "lyapunov-v2", "lyapunov-v3", "lyapunov-sampled-data",
+       "lyapunov-l2gain", "lyapunov-tracker", "lyapunov-control-crosscheck")
+
+
+@pytest.fixture(scope="module")
+def records():
+    claims = {c.id: c for c in all_claims()}
+    return {i: run_claim(claims[i]) for i in IDS}
+
+
+def test_all_present_and_ran(records):
+    for i in IDS:
+        assert records[i]["status"] == "ok", records[i]["evidence"]
+
+
+@pytest.mark.parametrize("cid", ["lyapunov-v1", "lyapunov-v2", "lyapunov-v3"])
+def test_version_claims_confirmed_with_residuals(records, cid):
+    r = records[cid]
+    assert r["verdict"] == "confirmed"
+    ev = r["evidence"]
+    assert ev["full_n5"]["rational"]["ok"] and ev["full_n5"]["numpy"]["lmi_max"] < 0
+    assert 0.99 <= ev["reduced_n300"]["ratio"] <= 1.0
+    assert ev["reduced_n300"]["blocks"]["lmi_max_rel"] < 0
+    assert all(x["ok"] for x in ev["all_n"]["instances"].values())
+
+
+def test_sampled_data_is_conditional_with_counterexample(records):
+    r = records["lyapunov-sampled-data"]
+    assert r["verdict"] == "conditional"
+    assert r["counterexample"]["growth"] > 1e2
+    assert "K_phi h < 2/m_max" in r["condition"]
+    ev = r["evidence"]
+    assert ev["v3_lower_bound_check"]["K_Omega_h2_equal_K_phi_h_plus"] > 1
+
+
+def test_l2gain_monte_carlo_below_bound(records):
+    ev = records["lyapunov-l2gain"]["evidence"]
+    for v in (1, 2, 3):
+        assert ev[f"v{v}_n6"]["mc_over_gamma"] <= 1 + 1e-3
+    assert records["lyapunov-l2gain"]["verdict"] == "confirmed"
