@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from proofs.lyapunov import alln, check, pyctrl, ring, sampled, sdp, tracker
+from proofs.lyapunov import alln, check, exact, pyctrl, ring, sampled, sdp, tracker
 
 G = ring.Gains(K_phi=1.0, Omega=0.06, s=10.0, K_Omega=0.25)
 
@@ -160,3 +160,10 @@ def test_python_control_agrees(version):
     unstable = sampled.euler_matrix(version, 6, ring.Gains(K_phi=12.0, K_Omega=0.25), 0.1)
     W6 = ring.subspace_basis(version, 6)
     assert not pyctrl.dlyap_pd(W6.T @ unstable @ W6)[0]
+
+
+def test_exact_proof_rejects_a_tampered_family():
+    fam = alln.family(3, G)
+    assert exact.prove_family(fam)["ok"]
+    fam.pieces[-1].c *= 1.1  # claims a faster rate than the mode sqrt(2) has
+    assert not exact.prove_family(fam)["ok"]

@@ -6,7 +6,8 @@ import pytest
 
 from proofs.registry import all_claims, run_claim
 
-IDS = ("lyapunov-v1", "lyapunov-v2", "lyapunov-v3", "lyapunov-sampled-data",
+IDS = ("lyapunov-v1", "lyapunov-v2", "lyapunov-v3", "lyapunov-all-n-proof",
+       "lyapunov-sampled-data",
        "lyapunov-l2gain", "lyapunov-tracker", "lyapunov-control-crosscheck")
 
 
@@ -46,3 +47,11 @@ def test_l2gain_monte_carlo_below_bound(records):
     for v in (1, 2, 3):
         assert ev[f"v{v}_n6"]["mc_over_gamma"] <= 1 + 1e-3
     assert records["lyapunov-l2gain"]["verdict"] == "confirmed"
+
+
+def test_alln_family_is_proved_exactly(records):
+    r = records["lyapunov-all-n-proof"]
+    assert r["verdict"] == "proved"
+    for v in (1, 2, 3):
+        proof = r["evidence"][f"v{v}"]["proof"]
+        assert proof["covers_sqrt2"] and all(p["M_pd"] and p["Q_pd"] for p in proof["pieces"])

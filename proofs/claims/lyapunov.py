@@ -70,6 +70,28 @@ def _version_check(version: int) -> Result:
                   "fractions", "fft"), ev)
 
 
+def _alln_proof() -> Result:
+    from proofs.lyapunov import alln, exact
+
+    g = _gains()
+    ev: dict[str, object] = {"gains": GAINS}
+    ok = True
+    for version in (1, 2, 3):
+        fam = alln.family(version, g)
+        proof = exact.prove_family(fam)
+        ok &= bool(proof["ok"])
+        first = fam.pieces[0]
+        ev[f"v{version}"] = {
+            "rate": f"alpha_n = min_k alpha(sigma_k); alpha = {first.c:.6g} sigma^2 for "
+                    f"sigma <= {first.hi:.4g}, constants "
+                    f"{[round(p.c, 6) for p in fam.pieces[1:]]} on the other pieces",
+            "pieces": [{"sigma": [p.lo, p.hi], "profile": "c*sigma^2" if p.quadratic else "c",
+                        "c": p.c} for p in fam.pieces],
+            "proof": proof}
+    return Result("proved" if ok else "open", ("sos", "clarabel", "fractions", "bernstein"),
+                  ev)
+
+
 def _sampled_check() -> Result:
     from proofs.lyapunov import ring, sampled
 
@@ -187,6 +209,11 @@ CLAIMS = (
     Claim("lyapunov-v3", _SRC % "3", "Version 3 error dynamics on (e_Omega, e_phi) admit "
           "Lyapunov certificates within 1% of the spectral rate (full, reduced, all-n)",
           lambda: _version_check(3)),
+    Claim("lyapunov-all-n-proof", "Appendix, proofs of Propositions 1-3 (every n)",
+          "For every n >= 2 the error of each version decays at least at the rate "
+          "alpha_n = min_k alpha(sigma_k) of one polynomial Lyapunov family, "
+          "sigma_k^2 = 1 - cos(2 pi k/n); alpha(sigma) = c sigma^2 on the slow modes "
+          "(c ~ K_phi for Versions 1-2, K_phi/2 for Version 3)", _alln_proof),
     Claim("lyapunov-sampled-data", "Sec. 4, Eqs. (3)-(6) as implemented (Euler at h)",
           "Propositions 1-3 (exponential convergence) hold for the sampled planner",
           _sampled_check),
