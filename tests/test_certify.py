@@ -94,10 +94,10 @@ def test_reduced_n300_passes_independent_check(tmp_path, version):
     assert 0.99 <= ratio <= 1.0
 
 
-@pytest.mark.parametrize("version", [1, 3])
-def test_alln_n1000_passes_independent_check(tmp_path, version):
-    z = run_certify(tmp_path, version, 1000, "all-n")
-    ratio = independent_check(z, version, 1000)
+@pytest.mark.parametrize(("version", "n"), [(1, 1000), (2, 600), (3, 300)])
+def test_alln_n_about_1000_passes_independent_check(tmp_path, version, n):
+    z = run_certify(tmp_path, version, n, "all-n")
+    ratio = independent_check(z, version, n)
     assert 0.9 <= ratio <= 1.0
 
 
