@@ -83,3 +83,30 @@ def test_encircle_core_planner_converges_below_and_diverges_above(version, n):
         e = np.max(np.abs(run.phase_error), axis=1)
         growth = e[-1] / e[0] if converges else np.max(e) / e[0]
         assert (growth < 1e-2) if converges else (growth > 1e2), (fac, growth)
+
+
+@pytest.mark.parametrize("a", [0.1, 0.5, 1.0])
+def test_version3_komega_bound_certified(a):
+    lo, hi = sampled.b_range_closed_form(6, a)
+    b_cert = sampled.certified_b_max(6, a)
+    assert 0.999 * hi <= b_cert <= hi and lo < b_cert
+    assert sampled.spectral_radius(3, 6, a, 1.001 * hi) > 1
+
+
+@pytest.mark.parametrize("use_core", [False, True])
+def test_version3_komega_bound_confirmed_by_simulation(use_core):
+    n, a = 6, 0.5
+    b_cert = sampled.certified_b_max(n, a)
+    for fac, converges in ((0.98, True), (1.02, False)):
+        K_Omega = fac * b_cert / H**2
+        if use_core:
+            exo = pytest.importorskip("encircle_core.control.exosystems")
+            pg = exo.PlannerGains(version=3, R=0.5, K_rho=1.0, K_phi=a / H, K_Omega=K_Omega)
+            phi0 = (2 * np.pi * np.arange(n) / n
+                    + 1e-6 * np.random.default_rng(3).standard_normal(n))
+            e = np.max(np.abs(exo.run_exosystem(phi0, pg, H, 6000).phase_error), axis=1)
+        else:
+            g = ring.Gains(K_phi=a / H, Omega=G.Omega, s=G.s, K_Omega=K_Omega)
+            e = sampled.simulate_phases(3, n, g, H, 6000, np.random.default_rng(7))
+        growth = e[-1] / e[0] if converges else np.max(e) / e[0]
+        assert (growth < 1e-2) if converges else (growth > 1e2), (fac, growth)

@@ -22,7 +22,7 @@ from analysis.io import write_atomic
 from encircle_core.errors import ConfigError
 
 GAIN_KEYS = ("K_phi", "Omega", "s", "K_Omega")
-FULL_LIMIT = 200  # the naive SDP beyond this n takes minutes and gigabytes
+FULL_LIMIT = 60  # the naive SDP stalls beyond this n (about 40 s at n = 40, see the bench)
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -191,3 +191,38 @@ def simulate_phases(version: int, n: int, gains: ring.Gains, h: float, steps: in
         phi = phi + h * dphi
         Om = Om + h * dOm
     return out
+
+
+def b_range_closed_form(n: int, a: float) -> tuple[float, float]:
+    """Version 3: the stable interval of ``b = K_Omega h^2`` at ``a = K_phi h``:
+    ``max(0, a - 2/m_max, 2a - 4/m_max) < b < a`` (empty if the ends cross)."""
+    m = float(np.max(ring.mode_m(n, ring.frequencies(n))))
+    return max(0.0, a - 2 / m, 2 * a - 4 / m), a
+
+
+def certified_b_max(n: int, a: float, *, rtol: float = 1e-4) -> float:
+    """Version 3: largest ``b = K_Omega h^2`` with a discrete-time certificate at
+    ``a = K_phi h`` (SDP feasibility, bisected from the middle of the stable range)."""
+    M0 = euler_blocks(3, n, a, 0.0)
+    M1 = euler_blocks(3, n, a, 1.0) - M0
+    prob, par, Ps = dlyap_problem((M0, M1), len(M0), 2)
+    lo, hi = b_range_closed_form(n, a)
+    start = 0.5 * (lo + hi)
+    best: dict[str, float] = {}
+
+    def feasible(delta: float) -> bool:
+        par.value = start + delta
+        if solve(prob, ("CLARABEL",)) is None or Ps[0].value is None:
+            return False
+        M = M0 + (start + delta) * M1
+        ok = all(np.linalg.eigvalsh(np.asarray(p.value))[0] > 0 and
+                 np.linalg.eigvalsh(Mk.T @ np.asarray(p.value) @ Mk - np.asarray(p.value))[-1]
+                 < 0 for p, Mk in zip(Ps, M, strict=True))
+        if ok:
+            best["b"] = start + delta
+        return ok
+
+    bisect(feasible, 1.02 * hi - start, rtol=rtol)
+    if "b" not in best:
+        raise RuntimeError("no discrete-time certificate")
+    return best["b"]
