@@ -124,6 +124,10 @@ def _sampled_check() -> Result:
                        "gains": {**GAINS, "K_phi": 1.01 * a_cert / H},
                        "phi0": "splay + 1e-6 N(0,1), seed 7", "steps": 4000,
                        "growth": sims["1.01"]}
+    a0 = g.K_phi * H
+    ev["v3_K_Omega_h2_max_at_default_K_phi_h"] = {
+        "K_phi_h": a0, "certified": sampled.certified_b_max(6, a0),
+        "closed_form": sampled.b_range_closed_form(6, a0)}
     ev["v3_lower_bound_check"] = {"K_Omega_h2_equal_K_phi_h_plus": sampled.spectral_radius(
         3, 7, 0.01, 0.0101), "below": sampled.spectral_radius(3, 7, 0.01, 0.0099)}
     cond = ("explicit Euler at period h: Version 1 K_phi h < 2/m_max (m_max = 2 for even n, "
