@@ -85,6 +85,7 @@ def test_full_n5_passes_independent_check(tmp_path, version):
     ratio = independent_check(z, version, 5)
     assert 0.99 <= ratio <= 1.0
     assert abs(float(z["ratio"]) - ratio) < 1e-9
+    assert bool(z["check_exact_ok"]) and float(z["check_exact_lmi_min_pivot"]) > 0
 
 
 @pytest.mark.parametrize("version", [1, 2, 3])

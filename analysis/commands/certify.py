@@ -93,6 +93,9 @@ def run(args: argparse.Namespace) -> int:
     if cert.P is not None:
         out.update(A=cert.A, P=cert.P, basis=cert.basis)
         res.update(check.check_dense(cert.A, cert.P, cert.alpha, version, n))
+        if cert.A.shape[0] <= 24:  # small n: also exactly, in rationals
+            ex = check.check_exact(cert.A, cert.P, cert.alpha, version, n)
+            res.update({"exact_ok": ex["ok"], "exact_lmi_min_pivot": ex["lmi_min_pivot"]})
     if cert.P_blocks is not None:
         out.update(A_blocks=cert.A_blocks, P_blocks=cert.P_blocks)
         blk = check.check_blocks(cert.A_blocks, cert.P_blocks, cert.alpha, version, n, gains)

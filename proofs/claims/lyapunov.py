@@ -124,6 +124,11 @@ def _sampled_check() -> Result:
                        "gains": {**GAINS, "K_phi": 1.01 * a_cert / H},
                        "phi0": "splay + 1e-6 N(0,1), seed 7", "steps": 4000,
                        "growth": sims["1.01"]}
+    for h in (0.05, 0.1):  # encircle_core's default control period, and the scan period
+        ev[f"K_phi_max_per_s_at_h_{h}"] = {
+            f"v{v}_n{n}": sampled.a_max_closed_form(
+                v, n, {1: 0.0, 2: h / g.s, 3: g.K_Omega * h * h}[v]) / h
+            for v in (1, 2, 3) for n in (5, 6)}
     a0 = g.K_phi * H
     ev["v3_K_Omega_h2_max_at_default_K_phi_h"] = {
         "K_phi_h": a0, "certified": sampled.certified_b_max(6, a0),
