@@ -154,3 +154,58 @@ def phase_step(
 ) -> tuple[FloatArray, FloatArray]:
     """Explicit Euler step of the phase exosystems (see the module notes)."""
     return phi_r + h * rates.dphi, Omega_r + h * rates.dOmega
+
+
+class ExosystemRun(NamedTuple):
+    """Time series of :func:`run_exosystem` (rows are steps 0..steps)."""
+
+    t: FloatArray
+    rho_r: FloatArray
+    phi_r: FloatArray
+    Omega_r: FloatArray
+    dphi: FloatArray
+    phase_error: FloatArray
+
+
+def run_exosystem(
+    phi0: FloatArray,
+    gains: PlannerGains,
+    h: float,
+    steps: int,
+    *,
+    rho0: FloatArray | None = None,
+    xi: FloatArray | None = None,
+    Omega0: FloatArray | None = None,
+) -> ExosystemRun:
+    """Step the planner alone (Eqs. 2-6, the scheme of the module notes), everyone hearing
+    everyone, the ring re-derived from the phases at every step.
+
+    Parameters
+    ----------
+    phi0
+        ``(n,)`` initial reference phases.
+    rho0
+        ``(n,)`` initial reference radii (default: R).
+    xi
+        ``(n,)`` Version 3 forcing terms (default 0).
+    Omega0
+        ``(n,)`` initial Omega^r (default 0, as in Eq. 5).
+    """
+    from encircle_core.control.ordering import ring_neighbours
+
+    phi = np.array(phi0, dtype=float)
+    n = phi.shape[0]
+    rho = np.full(n, gains.R) if rho0 is None else np.array(rho0, dtype=float)
+    xi = np.zeros(n) if xi is None else np.asarray(xi, dtype=float)
+    Om = np.zeros(n) if Omega0 is None else np.array(Omega0, dtype=float)
+    out = {k: np.empty((steps + 1, n)) for k in ("rho", "phi", "Om", "dphi", "e")}
+    for k in range(steps + 1):
+        nb = ring_neighbours(phi)
+        dphi, dOm = phase_rates(nb, Om, xi, gains)
+        out["rho"][k], out["phi"][k], out["Om"][k] = rho, phi, Om
+        out["dphi"][k], out["e"][k] = dphi, nb.phase_error
+        phi = phi + h * dphi
+        Om = Om + h * dOm
+        rho = radius_step(rho, gains, h)
+    return ExosystemRun(np.arange(steps + 1) * h, out["rho"], out["phi"], out["Om"],
+                        out["dphi"], out["e"])

@@ -55,13 +55,13 @@ def ring_neighbours(phases: ArrayLike) -> RingNeighbours:
 
     O(n log n): one sort. Equal phases are ordered by index.
     """
-    phi = np.mod(np.asarray(phases, dtype=float), TWO_PI)
+    phi = wrap_2pi(phases)
     n = phi.shape[0]
     order = np.argsort(phi, kind="stable")
     s = phi.take(order)
     gaps = np.empty(n)
     np.subtract(s[1:], s[:-1], out=gaps[:-1])
-    gaps[-1] = s[0] + TWO_PI - s[-1]
+    gaps[-1] = (s[0] - s[-1]) + TWO_PI
     nxt = np.empty_like(order)
     nxt[:-1] = order[1:]
     nxt[-1] = order[0]
@@ -99,14 +99,13 @@ def heard_neighbours(phases: ArrayLike, hears: ArrayLike) -> RingNeighbours:
     np.fill_diagonal(hears, False)
     idx = np.arange(n)
     later = idx[None, :] > idx[:, None]
-    ahead = wrap_2pi(phi[None, :] - phi[:, None])
-    ahead = np.where((ahead == 0.0) & ~later, TWO_PI, ahead)
-    behind = wrap_2pi(phi[:, None] - phi[None, :])
-    behind = np.where((behind == 0.0) & later, TWO_PI, behind)
+    diff = phi[None, :] - phi[:, None]  # phi_j - phi_i
+    ahead = np.where((diff > 0) | ((diff == 0) & later), diff, diff + TWO_PI)
+    behind = np.where((diff < 0) | ((diff == 0) & ~later), -diff, TWO_PI - diff)
     ahead = np.where(hears, ahead, np.inf)
     behind = np.where(hears, behind, np.inf)
     succ = np.argmin(ahead, axis=1)
-    pred = np.argmin(behind, axis=1)
+    pred = n - 1 - np.argmin(behind[:, ::-1], axis=1)  # the last of a tie is nearest
     gap_ahead = ahead[idx, succ]
     gap_behind = behind[idx, pred]
     alone = ~hears.any(axis=1)
