@@ -79,13 +79,16 @@ def solve(prob: cp.Problem, solvers: tuple[str, ...] = SOLVERS) -> str | None:
 
 
 def bisect(feasible: Callable[[float], bool], hi: float, *, rtol: float = 2e-4,
-           max_iter: int = 60) -> float:
+           max_iter: int = 60, guess: float = 0.9) -> float:
     """Largest ``alpha`` in ``[0, hi]`` with ``feasible(alpha)`` (quasi-convex: the
-    feasible set is an interval ``[0, alpha*)``); returns ``0`` if even ``0`` fails."""
-    lo = 0.0
+    feasible set is an interval ``[0, alpha*)``); returns ``0`` if even ``0`` fails.
+    ``guess * hi`` is tried first as the lower end (the bracket is usually tight)."""
+    lo = guess * hi
     if not feasible(lo):
-        return 0.0
-    if feasible(hi):
+        hi, lo = lo, 0.0
+        if not feasible(lo):
+            return 0.0
+    elif feasible(hi):
         return hi
     for _ in range(max_iter):
         if hi - lo <= rtol * hi:
