@@ -10,7 +10,7 @@ planner:
   version: 1
   R: 1.0
   K_rho: 0.2
-  K_phi: 0.2
+  K_phi: 0.4
   Omega: 0.1
 target:
   position: [0.0, 0.0]
