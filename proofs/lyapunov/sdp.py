@@ -132,9 +132,13 @@ def max_decay_certificate(A: np.ndarray, *, hi: float | None = None,
     prob = cp.Problem(cp.Minimize(0), [X >> np.eye(d), -L >> EPS * np.eye(d)])
     best: dict[str, Any] = {}
 
+    # Clarabel (interior point) while it fits in memory; it reports numerical failure at
+    # infeasible points, which counts as infeasible (no slow first-order fallback there).
+    solvers = ("CLARABEL",) if d <= 100 else ("SCS",)
+
     def feasible(alpha: float) -> bool:
         a.value = alpha
-        name = solve(prob)
+        name = solve(prob, solvers)
         if name is None or X.value is None:
             return False
         P = _sym(X.value)
