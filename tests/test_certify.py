@@ -41,8 +41,9 @@ def subspace(version: int, n: int) -> np.ndarray:
     return vt[ones.shape[0]:].T
 
 
-def true_rate(version: int, n: int, g: dict[str, float], A: np.ndarray) -> float:
-    if A.shape[0] <= 400:
+def true_rate(version: int, n: int, g: dict[str, float], A: np.ndarray | None = None
+              ) -> float:
+    if A is not None and A.shape[0] <= 400:
         V = subspace(version, n)
         return -float(np.max(np.linalg.eigvals(V.T @ A @ V).real))
     # large n: the Lemma's quadratic per ring eigenvalue mu of C - I (closed form)
@@ -106,7 +107,7 @@ def test_reduced_n10000_certifies_blockwise(tmp_path):
     z = run_certify(tmp_path, 3, 10_000, "reduced")
     assert not bool(z["dense"])
     assert bool(z["check_blocks_ok"])
-    rate = true_rate(3, 10_000, GAINS, np.zeros((10**6, 0)))
+    rate = true_rate(3, 10_000, GAINS)
     assert 0.99 <= float(z["alpha"]) / rate <= 1.0
 
 
