@@ -156,7 +156,7 @@ def _l2_check() -> Result:
         gamma, _ = l2gain.brl_gain(A, B, C)
         sweep, w = l2gain.hinf_sweep(A, B, C)
         mc = l2gain.monte_carlo_gain(version, 6, g, np.random.default_rng(5), samples=16,
-                                     horizon=100.0)
+                                     horizon=100.0, dt=0.05)
         best = max(mc.values())
         ok &= abs(gamma - sweep) <= 1e-5 * sweep and best <= gamma * (1 + 1e-3)
         ev[f"v{version}_n6"] = {"gamma_brl": gamma, "gamma_sweep": sweep, "peak_w": w,
