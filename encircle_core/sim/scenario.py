@@ -41,7 +41,7 @@ class PlannerConfig(_Model):
     Omega: float | None = None
     s: Pos | None = None
     K_Omega: Pos | None = None
-    xi: dict[int, float] = Field(default_factory=dict)
+    xi: dict[Annotated[int, Field(strict=False)], float] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _version_fields(self) -> PlannerConfig:
