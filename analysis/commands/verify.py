@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 from analysis.io import write_json_atomic
@@ -88,6 +89,24 @@ def jsonable(obj: Any) -> Any:
     return str(obj)
 
 
+def write_claims(path: str | Path, records: list[dict[str, Any]]) -> Path:
+    """Write the claims file ``{"claims": [...]}`` (DESIGN.md section 5) atomically.
+
+    Parameters
+    ----------
+    path
+        Where to write it.
+    records
+        Claim records as :func:`proofs.registry.run_claims` returns them; they pass
+        through :func:`jsonable` first.
+
+    Returns
+    -------
+    The path written.
+    """
+    return write_json_atomic(path, {"claims": jsonable(records)})
+
+
 def run(args: argparse.Namespace) -> int:
     from proofs.registry import run_claims
 
@@ -96,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     except KeyError as exc:
         raise ConfigError(str(exc.args[0])) from None
     print(format_table(records))
-    write_json_atomic(args.json, {"claims": jsonable(records)})
+    write_claims(args.json, records)
     print(f"wrote {args.json}")
     crashed = [r["id"] for r in records if r.get("status") == "crashed"]
     if crashed:

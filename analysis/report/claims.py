@@ -1,0 +1,125 @@
+"""Section 1: every claim of the paper, machine-checked (what ``encircle verify`` runs).
+
+Writes ``claims.json`` into the report with :func:`analysis.commands.verify.write_claims`
+and tabulates the verdicts; refuted and conditional claims get the paper's statement, the
+exact condition and the re-runnable counterexample.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from analysis.report.base import Context, SectionResult, cell, code_block, table
+
+TITLE = "1. The paper's claims, machine-checked"
+_ORDER = ("refuted", "conditional", "open", "confirmed", "proved")
+_MEANING = {
+    "proved": "for every n, by a machine-checked general argument",
+    "confirmed": "held in every case tried, no general proof",
+    "conditional": "holds exactly under the stated condition, false outside it",
+    "refuted": "false as stated",
+    "open": "not settled",
+}
+
+
+def verdict_of(rec: dict[str, Any]) -> str:
+    """The verdict shown: ``CRASHED`` for a check that raised."""
+    return "CRASHED" if rec.get("status") == "crashed" else str(rec["verdict"])
+
+
+def evidence_line(rec: dict[str, Any], width: int = 140) -> str:
+    """One line of evidence: the first scalar entry, else compact JSON, clipped."""
+    ev = rec.get("evidence") or {}
+    if rec.get("status") == "crashed":
+        text = "check crashed: " + str(ev.get("error", ""))
+    else:
+        scalars = [(k, v) for k, v in ev.items() if isinstance(v, str | int | float)
+                   and not isinstance(v, bool)]
+        if scalars:
+            text = f"{scalars[0][0]}: {scalars[0][1]}"
+        else:
+            text = json.dumps(ev, separators=(",", ":"), default=str)
+    text = " ".join(text.split())
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _counts(records: list[dict[str, Any]]) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for r in records:
+        counts[verdict_of(r)] = counts.get(verdict_of(r), 0) + 1
+    return counts
+
+
+def _detail(rec: dict[str, Any]) -> str:
+    parts = [f"### `{rec['id']}` — {verdict_of(rec)}",
+             f"**Where in the paper:** {rec['source']}.",
+             f"**The paper says:** {rec['statement']}"]
+    if rec.get("condition"):
+        parts.append(f"**It holds exactly when:** {rec['condition']}")
+    if verdict_of(rec) == "refuted":
+        parts.append("**Verdict: the paper is wrong here** — the statement is false as "
+                     "printed; the counterexample below re-runs the failure.")
+    elif verdict_of(rec) == "conditional":
+        parts.append("**Verdict: true only under the condition above** — the paper states "
+                     "it without that condition; the counterexample lies outside it.")
+    if rec.get("counterexample") is not None:
+        parts += ["Counterexample:", code_block(rec["counterexample"])]
+    parts += ["Evidence (ours; where it quotes the paper, the paper's expression is shown "
+              "beside the derived one):", code_block(rec.get("evidence", {}))]
+    return "\n\n".join(parts)
+
+
+def build(ctx: Context) -> SectionResult:
+    """Run every claim check, write ``claims.json``, and tabulate the verdicts.
+
+    Parameters
+    ----------
+    ctx
+        The report being built (quick mode runs every claim too: they are the report's
+        core and take well under a minute).
+
+    Returns
+    -------
+    The section's Markdown; ``claims.json`` is written next to ``index.md``.
+    """
+    from analysis.commands.verify import jsonable, write_claims
+    from proofs.registry import run_claims
+
+    records = jsonable(run_claims())
+    write_claims(ctx.root / "claims.json", records)
+    counts = _counts(records)
+    wrong = [r for r in records if verdict_of(r) == "refuted"]
+    cond = [r for r in records if verdict_of(r) == "conditional"]
+    crashed = [r for r in records if verdict_of(r) == "CRASHED"]
+    md = [f"## {TITLE}",
+          f"{len(records)} claims checked by `encircle verify` (the same code; its file is "
+          f"[claims.json](claims.json)): "
+          + ", ".join(f"**{counts[v]} {v}**" for v in (*_ORDER, "CRASHED") if v in counts)
+          + ".",
+          "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items())]
+    if crashed:
+        md.append(f"> **{len(crashed)} check(s) crashed** and have no verdict: "
+                  + ", ".join(f"`{r['id']}`" for r in crashed) + ".")
+    md += ["### Where the paper is wrong",
+           "The paper is **wrong as printed** in these statements (verdict `refuted`):",
+           "\n".join(f"- `{r['id']}` ({r['source']}): {cell(r['statement'])}"
+                     for r in wrong) or "- none",
+           "And these hold **only under a condition the paper does not state** "
+           "(verdict `conditional`):",
+           "\n".join(f"- `{r['id']}` ({r['source']}): holds iff {cell(r['condition'])}"
+                     for r in cond) or "- none",
+           "### All claims",
+           table(("id", "source", "verdict", "methods", "evidence (one line)", "s"),
+                 [(f"`{r['id']}`", r["source"], verdict_of(r),
+                   ", ".join(r.get("methods", [])) or "-", evidence_line(r),
+                   float(r.get("seconds", 0.0)))
+                  for r in sorted(records, key=lambda r: _rank(r))]),
+           "### Refuted and conditional claims in detail"]
+    md += [_detail(r) for r in wrong + cond + crashed]
+    return SectionResult("\n\n".join(md), errors=[f"claim {r['id']} crashed" for r in crashed])
+
+
+def _rank(rec: dict[str, Any]) -> int:
+    v = verdict_of(rec)
+    return -1 if v == "CRASHED" else _ORDER.index(v)
