@@ -36,8 +36,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"encircle report: error: {exc} (previous report left as it was)",
               file=sys.stderr)
         return 1
-    total = sum(res.seconds.values())
-    print(f"wrote {res.out / 'index.html'} and {res.out / 'index.md'} in {total:.0f} s")
+    print(f"wrote {res.out / 'index.html'} and {res.out / 'index.md'} in {res.wall:.0f} s")
     if res.missing:
         print(f"missing inputs (said so in the report): {', '.join(res.missing)}",
               file=sys.stderr)

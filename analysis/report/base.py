@@ -78,11 +78,24 @@ class SectionResult:
 
 @dataclass(frozen=True)
 class Section:
-    """One section of the report: a name for the progress bar and the function that
-    builds it."""
+    """One section of the report.
+
+    Parameters
+    ----------
+    name
+        Its name for the progress bar and error messages.
+    build
+        The module-level function that builds it.
+    background
+        Run it in a child process beside the others (it must not depend on them).
+    exclusive
+        Run it after the background sections are done (timings want a quiet machine).
+    """
 
     name: str
     build: Callable[[Context], SectionResult]
+    background: bool = False
+    exclusive: bool = False
 
 
 def fmt(value: Any, digits: int = 4) -> str:

@@ -19,17 +19,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from analysis.report import bench, claims, lyapunov, paper_figures, sensing
+from analysis.report.background import Background, ChildError
 from analysis.report.base import Context, Section, SectionResult, table
 from analysis.report.html import anchor, page
 from encircle_core.errors import ConfigError
 from encircle_core.io import write_atomic
 
 SECTIONS: tuple[Section, ...] = (
-    Section("claims", claims.build),
+    Section("claims", claims.build, background=True),
     Section("paper figures", paper_figures.build),
     Section("sensing", sensing.build),
     Section("lyapunov", lyapunov.build),
-    Section("benchmarks", bench.build),
+    Section("benchmarks", bench.build, exclusive=True),
 )
 TITLE = "encircle: a machine-checked report on Franchi et al., IFAC 2010"
 # What a folder may hold, besides a previous report's index.md, for us to replace it.
@@ -47,6 +48,7 @@ class BuildResult:
 
     out: Path
     seconds: dict[str, float] = field(default_factory=dict)
+    wall: float = 0.0
     missing: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
 
@@ -76,14 +78,15 @@ def _commit() -> str:
         return "unknown (not a git checkout)"
 
 
-def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, float]
-            ) -> str:
+def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, float],
+            wall: float, sections: Sequence[Section] | None = None) -> str:
     toc = []
     for res in results.values():
         title = res.markdown.splitlines()[0].lstrip("#").strip()
         toc.append(f"- [{title}](#{anchor(title)})")
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    rows = [(name, f"{seconds[name]:.1f}",
+    bg = {s.name for s in (SECTIONS if sections is None else sections) if s.background}
+    rows = [(name + (" *" if name in bg else ""), f"{seconds[name]:.1f}",
              ", ".join(results[name].missing + results[name].errors) or "-")
             for name in results]
     return "\n\n".join([
@@ -95,13 +98,14 @@ def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, 
         "checkout's code.",
         f"Generated {stamp} from commit {_commit()}, "
         f"{'**quick mode** (reduced sizes)' if ctx.quick else 'full mode'}, "
-        f"in {sum(seconds.values()):.0f} s.",
+        f"in {wall:.0f} s (sections marked * ran in a background process, beside the "
+        f"others).",
         "\n".join(toc),
         table(("section", "seconds", "missing inputs / crashed checks"), rows)])
 
 
 def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
-                 sections: Sequence[Section] = SECTIONS, progress: bool = True
+                 sections: Sequence[Section] | None = None, progress: bool = True
                  ) -> BuildResult:
     """Regenerate the report in ``out`` (``index.md``, ``index.html``, ``figures/``,
     ``claims.json``, ``runs/``), atomically.
@@ -115,7 +119,7 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
     seed
         Base seed of every random draw.
     sections
-        The sections, in order.
+        The sections, in order (default :data:`SECTIONS`, looked up at call time).
     progress
         Show a progress bar over the sections (on stderr).
 
@@ -130,8 +134,7 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
     ReportError
         A section raised; the previous report is intact.
     """
-    from tqdm import tqdm
-
+    sections = SECTIONS if sections is None else sections
     out = Path(out)
     check_out(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -139,27 +142,12 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
     try:
         tmp.chmod(0o755)  # mkdtemp makes it private; the report is for reading
         ctx = Context(root=tmp, quick=quick, seed=seed)
-        results: dict[str, SectionResult] = {}
-        seconds: dict[str, float] = {}
-        bar = tqdm(sections, desc="encircle report", unit="section", disable=not progress)
-        for sec in bar:
-            bar.set_postfix_str(sec.name)
-            t0 = time.perf_counter()
-            try:
-                res = sec.build(ctx)
-            except Exception as exc:
-                bar.close()
-                msg = " ".join(str(exc).split()) or "no message"
-                raise ReportError(f"section {sec.name!r} failed: {type(exc).__name__}: "
-                                  f"{msg}") from exc
-            seconds[sec.name] = time.perf_counter() - t0
-            for fig in res.figures:
-                if not (tmp / fig).is_file():
-                    raise ReportError(f"section {sec.name!r} names a figure it did not "
-                                      f"write: {fig}")
-            results[sec.name] = res
-        md = _header(ctx, results, seconds) + "\n\n" + "\n\n".join(
-            r.markdown for r in results.values()) + "\n"
+        t0 = time.perf_counter()
+        runs = _run_sections(ctx, sections, progress)
+        seconds = {name: sec for name, (_, sec) in runs.items()}
+        results = {name: res for name, (res, _) in runs.items()}
+        head = _header(ctx, results, seconds, time.perf_counter() - t0, sections)
+        md = "\n\n".join([head, *(r.markdown for r in results.values())]) + "\n"
         write_atomic(tmp / "index.md", lambda fh: fh.write(md.encode()))
         text = page(TITLE, md)
         write_atomic(tmp / "index.html", lambda fh: fh.write(text.encode()))
@@ -168,9 +156,51 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return BuildResult(out, seconds,
+    return BuildResult(out, seconds, time.perf_counter() - t0,
                        [m for r in results.values() for m in r.missing],
                        [e for r in results.values() for e in r.errors])
+
+
+def _run_one(sec: Section, ctx: Context) -> tuple[SectionResult, float]:
+    t0 = time.perf_counter()
+    res = sec.build(ctx)
+    return res, time.perf_counter() - t0
+
+
+def _run_sections(ctx: Context, sections: Sequence[Section], progress: bool
+                  ) -> dict[str, tuple[SectionResult, float]]:
+    """Run the sections (background ones in child processes, started first; exclusive ones
+    last, alone), check the figures they name, and return ``{name: (result, seconds)}`` in
+    section order."""
+    from tqdm import tqdm
+
+    done: dict[str, tuple[SectionResult, float]] = {}
+    children = {s.name: Background(_run_one, s, ctx) for s in sections if s.background}
+    bar = tqdm(total=len(sections), desc="encircle report", unit="section",
+               disable=not progress)
+    try:
+        order = ([s for s in sections if not (s.background or s.exclusive)]
+                 + [s for s in sections if s.background]
+                 + [s for s in sections if s.exclusive and not s.background])
+        for sec in order:
+            bar.set_postfix_str(sec.name)
+            try:
+                done[sec.name] = (children.pop(sec.name).result() if sec.background
+                                  else _run_one(sec, ctx))
+            except Exception as exc:
+                msg = " ".join(str(exc).split()) or "no message"
+                kind = "" if isinstance(exc, ChildError) else f"{type(exc).__name__}: "
+                raise ReportError(f"section {sec.name!r} failed: {kind}{msg}") from exc
+            for fig in done[sec.name][0].figures:
+                if not (ctx.root / fig).is_file():
+                    raise ReportError(f"section {sec.name!r} names a figure it did not "
+                                      f"write: {fig}")
+            bar.update()
+    finally:
+        bar.close()
+        for child in children.values():
+            child.stop()
+    return {s.name: done[s.name] for s in sections}
 
 
 def _readable(root: Path) -> None:

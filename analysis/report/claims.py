@@ -44,6 +44,22 @@ def evidence_line(rec: dict[str, Any], width: int = 140) -> str:
     return text if len(text) <= width else text[: width - 3] + "..."
 
 
+def paper_vs_ours(rec: dict[str, Any]) -> str:
+    """What the claim's evidence says is right instead: a table of the paper's expressions
+    beside ours when the evidence holds both (``paper`` and ``derived``), else its
+    ``corrected`` entry, else nothing."""
+    ev = rec.get("evidence") or {}
+    paper, ours = ev.get("paper"), ev.get("derived")
+    if isinstance(paper, dict) and isinstance(ours, dict):
+        keys = list(dict.fromkeys([*paper, *ours]))
+        return table(("quantity", "paper", "ours (derived)"),
+                     [(k, f"`{paper.get(k, '-')}`", f"`{ours.get(k, '-')}`") for k in keys])
+    for key in ("corrected", "matrix_correct_for_order"):
+        if isinstance(ev.get(key), str):
+            return f"**Correct ({key.replace('_', ' ')}):** {ev[key]}"
+    return ""
+
+
 def _counts(records: list[dict[str, Any]]) -> dict[str, int]:
     counts: dict[str, int] = {}
     for r in records:
@@ -57,6 +73,8 @@ def _detail(rec: dict[str, Any]) -> str:
              f"**The paper says:** {rec['statement']}"]
     if rec.get("condition"):
         parts.append(f"**It holds exactly when:** {rec['condition']}")
+    if fix := paper_vs_ours(rec):
+        parts.append(fix)
     if verdict_of(rec) == "refuted":
         parts.append("**Verdict: the paper is wrong here** — the statement is false as "
                      "printed; the counterexample below re-runs the failure.")

@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from analysis.report.base import Context, SectionResult, image, missing_note, table  # noqa: E402
 
 TITLE = "4. Lyapunov certificates"
-SIZES = {False: (2, 3, 4, 5, 6, 8, 10), True: (2, 3, 4)}
+SIZES = {False: (2, 3, 4, 5, 6, 8, 10), True: (2, 3)}
 FULL_MAX_N = 10  # the naive SDP is cheap up to here (see the certify benchmark)
 
 
@@ -81,7 +81,7 @@ def build(ctx: Context) -> SectionResult:
     Parameters
     ----------
     ctx
-        The report being built; ``--quick`` certifies n = 2..4 only.
+        The report being built; ``--quick`` certifies n = 2, 3 only.
 
     Returns
     -------

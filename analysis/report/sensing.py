@@ -53,8 +53,8 @@ def build(ctx: Context) -> SectionResult:
           "The paper's sensor is a Hokuyo URG-04LX limited to 2 m (Sec. 6) and each robot "
           "carries a cardboard marker that others detect as an indentation in their scans; "
           "the paper gives no detection figures, so these numbers are ours only.",
-          image(ctx, scan_png, "One scan of robot R0 among four robots, the target, posts "
-                "and walls, with its anonymous detections and their covariances"),
+          image(ctx, scan_png, "One scan of robot R0 (five robots on the circle, the target, "
+                "posts and walls), with its anonymous detections and their covariances"),
           f"In this scan robot R0 reports **{scan['n_detections']} detections**; "
           f"**{scan['n_markers_in_view']} markers** (other robots and the target) lie inside "
           "its perception set D_p.",
