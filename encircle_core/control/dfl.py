@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from encircle_core.control.flatness import CartesianReference
-from encircle_core.errors import ConfigError
+from encircle_core.errors import require_positive
 
 FloatArray = NDArray[np.float64]
 
@@ -41,11 +41,7 @@ class TrackerGains:
     xi_min: float = 0.005
 
     def __post_init__(self) -> None:
-        for name in ("Kp", "Kd", "xi_min"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"tracker {name} must be a positive finite number, "
-                                  f"not {value!r}")
+        require_positive("tracker", self, ("Kp", "Kd", "xi_min"))
 
     @property
     def rate(self) -> float:

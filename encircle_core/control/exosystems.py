@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from encircle_core.control.ordering import RingNeighbours
-from encircle_core.errors import ConfigError
+from encircle_core.errors import ConfigError, require_positive
 
 FloatArray = NDArray[np.float64]
 
@@ -62,8 +62,7 @@ class PlannerGains:
     def __post_init__(self) -> None:
         if self.version not in (1, 2, 3):
             raise ConfigError(f"planner version must be 1, 2 or 3, not {self.version!r}")
-        for name in ("R", "K_rho", "K_phi"):
-            _positive(name, getattr(self, name))
+        require_positive("planner", self, ("R", "K_rho", "K_phi"))
         needed = {1: "Omega", 2: "s", 3: "K_Omega"}[self.version]
         value = getattr(self, needed)
         if value is None:
@@ -72,12 +71,7 @@ class PlannerGains:
             if not np.isfinite(value) or value == 0.0:
                 raise ConfigError(f"Omega must be finite and nonzero, not {value!r}")
         else:
-            _positive(needed, value)
-
-
-def _positive(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
-        raise ConfigError(f"{name} must be a positive finite number, not {value!r}")
+            require_positive("planner", self, (needed,))
 
 
 class PlannerRates(NamedTuple):
@@ -138,7 +132,7 @@ def planner_rates(
     drho, ddrho = radius_rates(rho_r, gains)
     dphi, dOmega = phase_rates(nb, Omega_r, xi, gains)
     if neighbour_dphi is None:
-        neighbour_dphi = (dphi[nb.succ], dphi[nb.pred])
+        neighbour_dphi = (dphi.take(nb.succ), dphi.take(nb.pred))
     d_succ, d_pred = neighbour_dphi
     de = 0.5 * (d_succ + d_pred) - dphi
     ddphi = gains.K_phi * de

@@ -57,11 +57,15 @@ def ring_neighbours(phases: ArrayLike) -> RingNeighbours:
     """
     phi = wrap_2pi(phases)
     n = phi.shape[0]
-    order = np.argsort(phi, kind="stable")
+    order = np.argsort(phi)
     s = phi.take(order)
     gaps = np.empty(n)
     np.subtract(s[1:], s[:-1], out=gaps[:-1])
     gaps[-1] = (s[0] - s[-1]) + TWO_PI
+    if n > 1 and not gaps[:-1].all():  # equal phases: redo with a stable sort (by index)
+        order = np.argsort(phi, kind="stable")
+        s = phi.take(order)
+        np.subtract(s[1:], s[:-1], out=gaps[:-1])
     nxt = np.empty_like(order)
     nxt[:-1] = order[1:]
     nxt[-1] = order[0]

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from encircle_core.errors import ConfigError
+from encircle_core.errors import require_positive
 
 FloatArray = NDArray[np.float64]
 
@@ -31,11 +31,7 @@ class RobotParams:
     body_diameter: float = 0.13
 
     def __post_init__(self) -> None:
-        for name in ("wheel_base", "max_wheel_speed", "body_diameter"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"robot {name} must be a positive finite number, "
-                                  f"not {value!r}")
+        require_positive("robot", self, ("wheel_base", "max_wheel_speed", "body_diameter"))
 
 
 def saturate_wheels(
