@@ -23,8 +23,12 @@ def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
 
 def wrap_2pi(a: ArrayLike) -> NDArray[np.float64]:
     """Wrap angles to [0, 2 pi)."""
-    w = np.mod(np.asarray(a, dtype=float), TWO_PI)
-    return np.where(w >= TWO_PI, 0.0, w)
+    a = np.asarray(a, dtype=float)
+    w = a - TWO_PI * np.floor(a * (1.0 / TWO_PI))
+    edge = (w >= TWO_PI) | (w < 0.0)  # round-off next to a multiple of 2 pi
+    if edge.any():
+        w = np.where(edge, 0.0, w)
+    return w
 
 
 def polar_of_pose(pose: ArrayLike, target: ArrayLike = (0.0, 0.0)) -> NDArray[np.float64]:

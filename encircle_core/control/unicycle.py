@@ -9,6 +9,8 @@ from numpy.typing import NDArray
 
 from encircle_core.errors import require_positive
 
+TWO_PI = 2.0 * np.pi
+
 FloatArray = NDArray[np.float64]
 
 
@@ -52,12 +54,14 @@ def unicycle_step(pose: FloatArray, v: FloatArray, omega: FloatArray, h: float) 
     exact for every omega, omega = 0 included. The heading is returned in [-pi, pi).
     """
     half = 0.5 * h * omega
-    with np.errstate(invalid="ignore", divide="ignore"):
-        sinc = np.where(half != 0.0, np.sin(half) / half, 1.0)
-    chord = h * v * sinc
+    still = half == 0.0
+    chord = h * v * (np.sin(half) / np.where(still, 1.0, half))
+    if still.any():
+        chord = np.where(still, h * v, chord)
     heading = pose[..., 2] + half
     out = np.empty_like(pose)
     out[..., 0] = pose[..., 0] + chord * np.cos(heading)
     out[..., 1] = pose[..., 1] + chord * np.sin(heading)
-    out[..., 2] = np.mod(pose[..., 2] + h * omega + np.pi, 2.0 * np.pi) - np.pi
+    th = pose[..., 2] + h * omega
+    out[..., 2] = th - TWO_PI * np.floor((th + np.pi) * (1.0 / TWO_PI))
     return out
