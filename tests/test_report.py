@@ -68,7 +68,9 @@ def _referenced(built: Path) -> tuple[set[str], set[str]]:
 def test_figures_referenced_exist_as_valid_pngs(built: Path) -> None:
     md, page = _referenced(built)
     assert md == page
-    assert len(md) >= 7  # 2 trajectories, Fig. 5, scan, statistics, Lyapunov rates, ...
+    assert len(md) >= 6  # 2 trajectories, Fig. 5, scan, statistics, Lyapunov rates
+    on_disk = {p.relative_to(built).as_posix() for p in (built / "figures").glob("*.png")}
+    assert on_disk == md, "figures written but not shown, or shown but not written"
     for rel in md:
         path = built / rel
         assert path.parent == built / "figures"
@@ -162,3 +164,38 @@ def test_markdown_subset_to_html() -> None:
     assert "<ul>\n<li>one</li>\n<li>two</li>\n</ul>" in out
     assert "<blockquote><strong>Not available: x.</strong> why</blockquote>" in out
     assert '<img src="figures/f.png" alt="caption">' in out
+
+
+def test_lyapunov_section_says_when_its_api_is_missing(tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    from analysis.report import lyapunov
+
+    monkeypatch.setitem(sys.modules, "proofs.lyapunov", None)  # import now fails
+    res = lyapunov.build(Context(root=tmp_path, quick=True))
+    assert res.missing == ["lyapunov"] and res.figures == []
+    assert "Not available: Lyapunov certificates" in res.markdown
+
+
+def test_bench_section_reports_a_failing_group(tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    from types import SimpleNamespace
+
+    import analysis.bench
+    from analysis.report import bench
+
+    def broken(quick: bool) -> list[dict]:
+        raise ValueError("no baseline")
+
+    def fine(quick: bool) -> list[dict]:
+        return [{"name": "x-rate", "value": 2.0, "unit": "ops/s", "baseline": 1.0,
+                 "ratio": 2.0}]
+
+    monkeypatch.setattr(analysis.bench, "available", lambda: {
+        "broken": SimpleNamespace(run=broken, __doc__="Broken."),
+        "fine": SimpleNamespace(run=fine, __doc__="Fine.")})
+    res = bench.build(Context(root=tmp_path, quick=True))
+    assert res.missing == ["broken"]
+    assert "Not available: benchmark `broken`" in res.markdown and "no baseline" in res.markdown
+    assert "| `x-rate` | 2 | ops/s | 1 | 2x |" in res.markdown

@@ -25,11 +25,12 @@ def _records(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
     """The group's records and the mode they were measured in. Full mode runs in a child
     process limited to :data:`BUDGET` seconds; past it, quick mode runs instead."""
     if quick:
-        return run_group(name, True), "quick"
+        return run_group(name, True), "quick mode"
     try:
-        return Background(run_group, name, False).result(timeout=BUDGET), "full"
+        return Background(run_group, name, False).result(timeout=BUDGET), "full mode"
     except TimeoutError:
-        return run_group(name, True), f"quick (full mode exceeded the {BUDGET:.0f} s budget)"
+        return (run_group(name, True),
+                f"**quick mode**: full mode exceeded the {BUDGET:.0f} s budget")
 
 
 def build(ctx: Context) -> SectionResult:
@@ -72,7 +73,7 @@ def build(ctx: Context) -> SectionResult:
             continue
         took = time.perf_counter() - t0
         doc = (module.__doc__ or "").strip().split("\n\n")[0]
-        md += [f"### `{name}` ({mode} mode, {took:.1f} s)", " ".join(doc.split()),
+        md += [f"### `{name}` ({mode}; {took:.1f} s)", " ".join(doc.split()),
                table(("benchmark", "value", "unit", "baseline", "ratio"),
                      [(f"`{r['name']}`", r["value"], r["unit"], r["baseline"],
                        "-" if r["ratio"] is None else f"{r['ratio']:.3g}x")
