@@ -7,7 +7,9 @@ speed-up (> 1 means faster than the baseline):
   the same ``n`` when it still runs (``None`` beyond, where it stalls);
 * ``certify-v{V}-alln-n{N}``: all-n family (computed once per call) plus instantiation;
   baseline the reduced method at the same ``n``;
-* ``certify-v{V}-full-n{N}``: the naive method alone (no baseline).
+* ``certify-v{V}-full-n{N}``: the naive method alone (no baseline); sizes grow until one
+  takes longer than :data:`FULL_STALL` (measured: V1 n = 40 takes about 45 s, V3 n = 40
+  about 13 min).
 
 :func:`timings` gives the raw seconds and :func:`figure` plots them.
 """
@@ -21,7 +23,7 @@ from typing import Any
 from analysis.bench import record
 
 NAME = "certify"
-FULL_STALL = 30.0  # seconds: stop growing n for the full method beyond this
+FULL_STALL = 3.0  # seconds: the next size (time grows ~30x per doubling of n) would stall
 
 
 def _sizes(quick: bool) -> tuple[list[int], list[int]]:
