@@ -121,11 +121,11 @@ def build(ctx: Context) -> SectionResult:
                   + ", ".join(f"`{r['id']}`" for r in crashed) + ".")
     md += ["### Where the paper is wrong",
            "The paper is **wrong as printed** in these statements (verdict `refuted`):",
-           "\n".join(f"- `{r['id']}` ({r['source']}): {cell(r['statement'])}"
+           "\n".join(f"- {_link(r)} ({r['source']}): {cell(r['statement'])}"
                      for r in wrong) or "- none",
            "And these hold **only under a condition the paper does not state** "
            "(verdict `conditional`):",
-           "\n".join(f"- `{r['id']}` ({r['source']}): holds iff {cell(r['condition'])}"
+           "\n".join(f"- {_link(r)} ({r['source']}): holds iff {cell(r['condition'])}"
                      for r in cond) or "- none",
            "### All claims",
            table(("id", "source", "verdict", "methods", "evidence (one line)", "s"),
@@ -136,6 +136,13 @@ def build(ctx: Context) -> SectionResult:
            "### Refuted and conditional claims in detail"]
     md += [_detail(r) for r in wrong + cond + crashed]
     return SectionResult("\n\n".join(md), errors=[f"claim {r['id']} crashed" for r in crashed])
+
+
+def _link(rec: dict[str, Any]) -> str:
+    """A link to the claim's detail below (the heading's anchor, see :mod:`.html`)."""
+    from analysis.report.html import anchor
+
+    return f"[{rec['id']}](#{anchor(rec['id'] + ' ' + verdict_of(rec))})"
 
 
 def _rank(rec: dict[str, Any]) -> int:

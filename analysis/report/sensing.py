@@ -14,11 +14,22 @@ TITLE = "3. Sensing: laser scans and marker detection"
 TRIALS = {False: 6000, True: 600}  # single-marker trials: full, --quick
 
 
-def _binned(edges: np.ndarray, pd: np.ndarray, counts: np.ndarray, unit: str,
-            digits: int = 2) -> str:
-    rows = [(f"{edges[k]:.{digits}g}-{edges[k + 1]:.{digits}g} {unit}",
+def _bins(edges: np.ndarray, pd: np.ndarray, counts: np.ndarray, unit: str
+          ) -> list[tuple[Any, ...]]:
+    return [(f"{edges[k]:.2g}-{edges[k + 1]:.2g} {unit}",
              float(pd[k]) if counts[k] else None, int(counts[k])) for k in range(len(pd))]
-    return table(("bin", "Pd", "trials"), rows)
+
+
+def pd_table(stats: dict[str, Any]) -> str:
+    """Pd by range and Pd by viewing angle, side by side (empty cells pad the shorter)."""
+    by_range = _bins(stats["range_edges"], stats["pd_range"], stats["n_range"], "m")
+    by_angle = _bins(stats["angle_edges_deg"], stats["pd_angle"], stats["n_angle"], "deg")
+    rows = []
+    for k in range(max(len(by_range), len(by_angle))):
+        left = by_range[k] if k < len(by_range) else ("", "", "")
+        right = by_angle[k] if k < len(by_angle) else ("", "", "")
+        rows.append((*left, *right))
+    return table(("range", "Pd", "trials", "viewing angle", "Pd", "trials"), rows)
 
 
 def _nees_rows(stats: dict[str, Any]) -> list[tuple[Any, ...]]:
@@ -67,8 +78,7 @@ def build(ctx: Context) -> SectionResult:
           "mean 2 if the covariances are right; 95% bounds for the sample mean):",
           table(("detections", "NEES mean", "95% bounds", "detections used", "test"),
                 _nees_rows(stats)),
-          "Probability of detection against range (viewing angle uniform 0-90 deg):",
-          _binned(stats["range_edges"], stats["pd_range"], stats["n_range"], "m"),
-          "Probability of detection against viewing angle (0 = face-on; range 0.1-1.8 m):",
-          _binned(stats["angle_edges_deg"], stats["pd_angle"], stats["n_angle"], "deg")]
+          "Probability of detection (Pd) against range (viewing angle uniform 0-90 deg) and "
+          "against viewing angle (0 = face-on; range 0.1-1.8 m):",
+          pd_table(stats)]
     return SectionResult("\n\n".join(md), figures=[ctx.rel(scan_png), ctx.rel(stats_png)])
