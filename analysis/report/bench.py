@@ -10,7 +10,7 @@ from analysis.report.background import Background, ChildError
 from analysis.report.base import Context, SectionResult, cell, missing_note, table
 
 TITLE = "5. Benchmarks"
-BUDGET = 90.0  # seconds per group in full mode; beyond it the group's quick mode is shown
+BUDGET = 60.0  # seconds per group in full mode; beyond it the group's quick mode is shown
 
 
 def run_group(name: str, quick: bool) -> list[dict[str, Any]]:
