@@ -16,7 +16,8 @@ TITLE = "2. The paper's figures, reproduced"
 PAPER_FIG4 = {"version": 1, "R": 0.5, "Omega": 0.06,
               "events": [(200.0, "join"), (310.0, "kidnap"), (600.0, "kidnap")]}
 # (scenario, paper figure, duration in --quick or None for the full length)
-RUNS = (("paper-fig3", "Fig. 3", None), ("paper-fig4", "Figs. 4-5", 300.0))
+RUNS = (("paper-fig3", "Fig. 3", None), ("paper-fig4", "Figs. 4-5", 300.0),
+        ("paper-fig6", "Fig. 6", 120.0))
 
 
 def _simulate(ctx: Context, name: str, quick_duration: float | None) -> tuple[Any, Any]:
@@ -108,7 +109,8 @@ def build(ctx: Context) -> SectionResult:
             run, (arrays, info) = _simulate(ctx, name, quick_duration)
         except ConfigError as exc:
             md.append(f"### {fig}: `{name}`")
-            md.append(missing_note(f"scenario `{name}`", str(exc)))
+            md.append(missing_note(f"scenario `{name}`", f"{exc}; the paper's {fig} is "
+                                   "not reproduced yet."))
             missing.append(name)
             continue
         T = float(arrays["t"][-1])
