@@ -1,0 +1,338 @@
+"""Multi-hypothesis EKF on the relative pose of robot j in robot i's frame.
+
+This is a *reconstruction* of the multi-EKF of Franchi, Oriolo and Stegagno (2009), which
+the IFAC 2010 paper only cites; its details are not available here. The choices made:
+
+State
+    One EKF per hypothesis on ``q = (x, y, theta)``, the pose of j in i's frame, with a
+    log-weight. All hypotheses are stored as arrays and processed together
+    (``(H, 3)`` states, ``(H, 3, 3)`` covariances, ``(H,)`` log-weights).
+
+Prediction (:meth:`MultiEKF.predict`)
+    Both robots report odometry increments ``u = (dx, dy, dtheta)`` in their own frame
+    (the pose at the end of the step in the frame at its start). Then
+    ``q' = (-) u_i (+) q (+) u_j``, linearized exactly (:mod:`.se2` Jacobians), with the
+    increments' covariances as process noise. By default a covariance grows with the
+    increment (``odo_*`` parameters): standard deviations ``floor + rel * |step|``.
+
+Update (:meth:`MultiEKF.update`)
+    i's detections are compared with ``h1(q) = t + R(theta) e`` (where j's marker should
+    be) and j's with ``h2(q) = R(theta)'(e - t)`` (where i's marker should be),
+    ``e = (offset, 0)``. Each hypothesis takes the nearest detection in Mahalanobis
+    distance (innovation covariance ``H P H' + C_det``) within the chi-square gate, and is
+    updated sequentially (h1, then h2 re-linearized), Joseph form.
+
+Weights
+    Likelihood ratio against "all detections are clutter": an associated detection
+    multiplies the weight by ``p_detect N(nu; 0, S) / clutter_density``; a predicted
+    marker inside the observer's perception set with no associated detection by
+    ``1 - p_detect``; one outside it by 1. Weights are normalized after each update,
+    hypotheses below ``prune_weight`` are dropped (never the best), near duplicates
+    (``merge_distance``, ``merge_angle``) are merged into the heavier one, weights summed.
+    :meth:`MultiEKF.spawn` adds fresh hypotheses (e.g. from a new registration).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import logsumexp
+
+from encircle_core.control.geometry import wrap_angle
+from encircle_core.errors import ConfigError
+from encircle_core.localization.registration import Hypothesis, marker_predictions
+from encircle_core.localization.se2 import (
+    compose,
+    compose_jacobians,
+    inverse,
+    inverse_jacobian,
+    rot,
+)
+from encircle_core.sensing.perception import PerceptionSet
+
+__all__ = ["MultiEKFParams", "MultiEKF", "odometry_cov"]
+
+_J = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class MultiEKFParams:
+    """Parameters of the multi-hypothesis EKF.
+
+    Parameters
+    ----------
+    offset
+        Marker centre's x in its carrier's frame [m] (as in the registration).
+    gate
+        Chi-square (2 dof) association gate.
+    p_detect
+        Probability that a marker inside the perception set is detected, in (0, 1).
+    clutter_density
+        Density of false or foreign detections [1/m^2] (likelihood-ratio reference).
+    prune_weight
+        Hypotheses with a normalized weight below this are dropped.
+    merge_distance, merge_angle
+        Hypotheses closer than both [m, rad] are merged.
+    odo_floor_xy, odo_rel_xy
+        Position noise of an odometry increment: std ``floor + rel * distance`` [m].
+    odo_floor_theta, odo_rel_theta, odo_theta_per_m
+        Heading noise: std ``floor + rel * |dtheta| + per_m * distance`` [rad].
+    perception
+        Perception set of both robots, for the missed-detection factor.
+    """
+
+    offset: float = 0.0
+    gate: float = 13.82
+    p_detect: float = 0.9
+    clutter_density: float = 1.0
+    prune_weight: float = 1e-3
+    merge_distance: float = 0.05
+    merge_angle: float = 0.05
+    odo_floor_xy: float = 1e-4
+    odo_rel_xy: float = 0.05
+    odo_floor_theta: float = 1e-4
+    odo_rel_theta: float = 0.05
+    odo_theta_per_m: float = 0.05
+    perception: PerceptionSet = field(default_factory=PerceptionSet)
+
+    def __post_init__(self) -> None:
+        def number(key: str) -> float:
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v):
+                raise ConfigError(f"multi-EKF {key} must be a finite number, got {v!r}")
+            return float(v)
+
+        number("offset")
+        for key in ("gate", "clutter_density", "merge_distance", "merge_angle"):
+            if number(key) <= 0:
+                raise ConfigError(f"multi-EKF {key} must be positive, got {getattr(self, key)}")
+        for key in ("odo_floor_xy", "odo_rel_xy", "odo_floor_theta", "odo_rel_theta",
+                    "odo_theta_per_m"):
+            if number(key) < 0:
+                raise ConfigError(f"multi-EKF {key} must be >= 0, got {getattr(self, key)}")
+        if not 0 < number("p_detect") < 1:
+            raise ConfigError(f"multi-EKF p_detect must be in (0, 1), got {self.p_detect}")
+        if not 0 <= number("prune_weight") < 1:
+            raise ConfigError(f"multi-EKF prune_weight must be in [0, 1), got "
+                              f"{self.prune_weight}")
+        if not isinstance(self.perception, PerceptionSet):
+            raise ConfigError("multi-EKF perception must be a PerceptionSet")
+
+
+def odometry_cov(u: ArrayLike, params: MultiEKFParams) -> NDArray[np.float64]:
+    """Default covariance ``(3, 3)`` of an odometry increment ``u = (dx, dy, dtheta)``."""
+    u = np.asarray(u, dtype=float)
+    dist = float(np.hypot(u[0], u[1]))
+    sxy = params.odo_floor_xy + params.odo_rel_xy * dist
+    sth = (params.odo_floor_theta + params.odo_rel_theta * abs(float(u[2]))
+           + params.odo_theta_per_m * dist)
+    return np.diag([sxy**2, sxy**2, sth**2])
+
+
+def _increment(u: ArrayLike, name: str) -> NDArray[np.float64]:
+    v = np.asarray(u, dtype=float)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ConfigError(f"{name} must be 3 finite numbers (dx, dy, dtheta), got {u!r}")
+    return v
+
+
+class MultiEKF:
+    """A bank of EKFs, one per relative-pose hypothesis of j in i's frame.
+
+    Parameters
+    ----------
+    poses
+        ``(H, 3)`` initial states.
+    covs
+        ``(H, 3, 3)`` initial covariances.
+    weights
+        ``(H,)`` initial weights (normalized here); uniform by default.
+    params
+        Filter parameters.
+    """
+
+    def __init__(self, poses: ArrayLike, covs: ArrayLike, weights: ArrayLike | None = None,
+                 params: MultiEKFParams | None = None) -> None:
+        self.params = MultiEKFParams() if params is None else params
+        x = np.asarray(poses, dtype=float).reshape(-1, 3)
+        p = np.asarray(covs, dtype=float).reshape(-1, 3, 3)
+        if len(x) == 0 or len(p) != len(x):
+            raise ConfigError(f"multi-EKF needs >= 1 hypothesis with one covariance each, "
+                              f"got {len(x)} poses and {len(p)} covariances")
+        w = np.ones(len(x)) if weights is None else np.asarray(weights, dtype=float)
+        if w.shape != (len(x),) or not np.all(np.isfinite(w) & (w > 0)):
+            raise ConfigError("multi-EKF weights must be positive and finite, one per pose")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(p))):
+            raise ConfigError("multi-EKF poses and covariances must be finite")
+        self.x = x.copy()
+        self.x[:, 2] = wrap_angle(self.x[:, 2])
+        self.P = 0.5 * (p + np.swapaxes(p, -1, -2))
+        self.logw = np.log(w) - logsumexp(np.log(w))
+
+    @classmethod
+    def from_hypotheses(cls, hyps: Sequence[Hypothesis], params: MultiEKFParams | None = None
+                        ) -> MultiEKF:
+        """A filter bank with one EKF per registration hypothesis, equal weights."""
+        if len(hyps) == 0:
+            raise ConfigError("multi-EKF needs at least one hypothesis")
+        return cls(np.stack([h.pose for h in hyps]), np.stack([h.cov for h in hyps]),
+                   None, params)
+
+    # ------------------------------------------------------------------ views
+    @property
+    def weights(self) -> NDArray[np.float64]:
+        """``(H,)`` normalized weights."""
+        return np.exp(self.logw)
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def dominant(self) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+        """State, covariance and weight of the heaviest hypothesis."""
+        k = int(np.argmax(self.logw))
+        return self.x[k].copy(), self.P[k].copy(), float(np.exp(self.logw[k]))
+
+    # ------------------------------------------------------------- prediction
+    def predict(self, u_i: ArrayLike, u_j: ArrayLike, cov_i: ArrayLike | None = None,
+                cov_j: ArrayLike | None = None) -> None:
+        """Propagate every hypothesis with both robots' odometry increments.
+
+        Parameters
+        ----------
+        u_i, u_j
+            ``(3,)`` increments ``(dx, dy, dtheta)`` of i and j, each in its own frame.
+        cov_i, cov_j
+            ``(3, 3)`` their covariances; default :func:`odometry_cov`.
+        """
+        ui, uj = _increment(u_i, "odometry of i"), _increment(u_j, "odometry of j")
+        qi = odometry_cov(ui, self.params) if cov_i is None else np.asarray(cov_i, float)
+        qj = odometry_cov(uj, self.params) if cov_j is None else np.asarray(cov_j, float)
+        a = inverse(ui)
+        b = compose(self.x, uj)  # (H, 3)
+        j_q, j_uj = compose_jacobians(self.x, uj)
+        ja, jb = compose_jacobians(a, b)
+        f = jb @ j_q
+        g_j = jb @ j_uj
+        g_i = ja @ inverse_jacobian(ui)
+        self.x = compose(a, b)
+        self.P = (f @ self.P @ np.swapaxes(f, -1, -2) + g_i @ qi @ np.swapaxes(g_i, -1, -2)
+                  + g_j @ qj @ np.swapaxes(g_j, -1, -2))
+
+    # ----------------------------------------------------------------- update
+    def _measure(self, which: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Predicted marker ``(H, 2)`` and its Jacobian ``(H, 2, 3)`` (0: i sees j, 1: j sees i)."""
+        e = np.array([self.params.offset, 0.0])
+        z_ij, z_ji = marker_predictions(self.x, self.params.offset)
+        r = rot(self.x[:, 2])
+        h = np.zeros((len(self.x), 2, 3))
+        if which == 0:
+            h[:, :, :2] = np.eye(2)
+            h[:, :, 2] = (r @ _J) @ e
+            return z_ij, h
+        rt = np.swapaxes(r, -1, -2)
+        h[:, :, :2] = -rt
+        h[:, :, 2] = -np.einsum("hij,jk,hk->hi", rt, _J, e - self.x[:, :2])
+        return z_ji, h
+
+    def _update_one(self, which: int, points: NDArray[np.float64], covs: NDArray[np.float64]
+                    ) -> NDArray[np.float64]:
+        """Gated nearest-neighbour update with one robot's detections; log-likelihoods."""
+        prm = self.params
+        z, h = self._measure(which)
+        visible = prm.perception.contains(z)
+        loglik = np.where(visible, np.log1p(-prm.p_detect), 0.0)
+        if len(points) == 0:
+            return loglik
+        hp = h @ self.P @ np.swapaxes(h, -1, -2)  # (H, 2, 2)
+        s = hp[:, None] + covs[None]  # (H, K, 2, 2)
+        nu = points[None] - z[:, None]  # (H, K, 2)
+        d2 = np.einsum("hki,hki->hk", nu, np.linalg.solve(s, nu[..., None])[..., 0])
+        k = np.argmin(d2, axis=1)
+        hs = np.arange(len(self.x))
+        ok = d2[hs, k] <= prm.gate
+        if not ok.any():
+            return loglik
+        hh, kk = hs[ok], k[ok]
+        s_ok, nu_ok = s[hh, kk], nu[hh, kk]
+        sign, logdet = np.linalg.slogdet(s_ok)
+        loglik[hh] = (np.log(prm.p_detect) - np.log(prm.clutter_density)
+                      - np.log(2 * np.pi) - 0.5 * logdet - 0.5 * d2[hh, kk])
+        p, hm = self.P[hh], h[hh]
+        gain = p @ np.swapaxes(hm, -1, -2) @ np.linalg.inv(s_ok)  # (n, 3, 2)
+        self.x[hh] = self.x[hh] + np.einsum("nij,nj->ni", gain, nu_ok)
+        self.x[hh, 2] = wrap_angle(self.x[hh, 2])
+        ikh = np.eye(3) - gain @ hm
+        self.P[hh] = (ikh @ p @ np.swapaxes(ikh, -1, -2)
+                      + gain @ covs[kk] @ np.swapaxes(gain, -1, -2))
+        return loglik
+
+    def update(self, points_i: ArrayLike, covs_i: ArrayLike, points_j: ArrayLike,
+               covs_j: ArrayLike) -> NDArray[np.float64]:
+        """Update with both robots' anonymous detections, then reweight, prune and merge.
+
+        Parameters
+        ----------
+        points_i, covs_i
+            ``(Ki, 2)``, ``(Ki, 2, 2)`` i's detections in i's frame.
+        points_j, covs_j
+            ``(Kj, 2)``, ``(Kj, 2, 2)`` j's detections in j's frame.
+
+        Returns
+        -------
+        ``(H,)`` log-likelihood ratio of each hypothesis for this update (before pruning).
+        """
+        pi_ = np.asarray(points_i, dtype=float).reshape(-1, 2)
+        ci = np.asarray(covs_i, dtype=float).reshape(-1, 2, 2)
+        pj = np.asarray(points_j, dtype=float).reshape(-1, 2)
+        cj = np.asarray(covs_j, dtype=float).reshape(-1, 2, 2)
+        if len(pi_) != len(ci) or len(pj) != len(cj):
+            raise ConfigError("multi-EKF update: one covariance per detection is required")
+        ll = self._update_one(0, pi_, ci) + self._update_one(1, pj, cj)
+        self.logw = self.logw + ll
+        self.logw -= logsumexp(self.logw)
+        self._prune_and_merge()
+        return ll
+
+    def spawn(self, hyps: Sequence[Hypothesis], weight: float = 0.01) -> None:
+        """Add hypotheses (e.g. from a new registration), each with normalized ``weight``.
+
+        New hypotheses that duplicate an existing one are merged into it.
+        """
+        if not 0 < weight < 1:
+            raise ConfigError(f"spawn weight must be in (0, 1), got {weight}")
+        if len(hyps) == 0:
+            return
+        n = len(hyps)
+        self.x = np.concatenate([self.x, np.stack([h.pose for h in hyps])])
+        self.P = np.concatenate([self.P, np.stack([h.cov for h in hyps])])
+        self.logw = np.concatenate([self.logw + np.log1p(-min(n * weight, 0.5)),
+                                    np.full(n, np.log(weight))])
+        self.logw -= logsumexp(self.logw)
+        self._prune_and_merge()
+
+    def _prune_and_merge(self) -> None:
+        prm = self.params
+        order = np.argsort(-self.logw, kind="stable")
+        keep = order[self.logw[order] >= np.log(prm.prune_weight)] if prm.prune_weight > 0 \
+            else order
+        if len(keep) == 0:
+            keep = order[:1]
+        reps: list[int] = []
+        mass: list[float] = []
+        for k in keep:
+            for m, r in enumerate(reps):
+                if (np.hypot(*(self.x[k, :2] - self.x[r, :2])) < prm.merge_distance
+                        and abs(float(wrap_angle(self.x[k, 2] - self.x[r, 2])))
+                        < prm.merge_angle):
+                    mass[m] = float(np.logaddexp(mass[m], self.logw[k]))
+                    break
+            else:
+                reps.append(int(k))
+                mass.append(float(self.logw[k]))
+        idx = np.array(reps)
+        self.x, self.P = self.x[idx], self.P[idx]
+        lw = np.array(mass)
+        self.logw = lw - logsumexp(lw)
