@@ -18,6 +18,9 @@ def write_atomic(path: str | os.PathLike, writer: Callable[[IO[bytes]], None]) -
     try:
         with os.fdopen(fd, "wb") as fh:
             writer(fh)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual permissions
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
