@@ -22,7 +22,14 @@ from encircle_core.localization import (
     transform,
 )
 from encircle_core.localization.se2 import compose_jacobians, inverse_jacobian
-from encircle_core.sensing import MarkerParams, PerceptionSet
+from encircle_core.sensing import (
+    LaserParams,
+    MarkerParams,
+    PerceptionSet,
+    detect,
+    scan,
+    scene_segments,
+)
 
 OFFSET = MarkerParams().offset
 SIG_ALONG, SIG_ACROSS = 0.005, 0.01
@@ -187,6 +194,33 @@ def test_symmetric_start_is_disambiguated_by_motion(rng):
     assert np.all(err[-10:, 0] < 0.03) and np.all(err[-10:, 1] < np.deg2rad(3.0))
     first = int(np.argmax(err[:, 2] > 0.9))
     assert first < 30  # the true hypothesis takes over within a few tens of steps
+
+
+def test_laser_and_detector_end_to_end(rng):
+    """Real ray casting and detector on the symmetric triangle: register, then track."""
+    laser = LaserParams()
+    world = triangle()
+
+    def detections(world):
+        d = detect(scan(world, scene_segments(world, MarkerParams()), laser, rng), laser)
+        return d[0].points, d[0].covs, d[1].points, d[1].covs
+
+    hyps = register(*detections(world), RegistrationParams(offset=OFFSET))
+    assert len(hyps) >= 2
+    ekf = MultiEKF.from_hypotheses(hyps, PARAMS)
+    v, w = np.array([0.08, 0.05, 0.1]), np.array([0.2, -0.15, 0.05])
+    for _ in range(30):
+        new = unicycle_step(world, v, w)
+        u = [relative_pose(world[r], new[r]) for r in (0, 1)]
+        u = [ur + rng.multivariate_normal(np.zeros(3), odometry_cov(ur, PARAMS)) for ur in u]
+        world = new
+        ekf.predict(u[0], u[1])
+        ekf.update(*detections(world))
+    q, _, wt = ekf.dominant()
+    truth = relative_pose(world[0], world[1])
+    assert np.hypot(*(q[:2] - truth[:2])) < 0.03
+    assert abs(wrap_angle(q[2] - truth[2])) < np.deg2rad(3.0)
+    assert wt > 0.99
 
 
 def test_wrong_hypothesis_alone_loses_track_but_keeps_its_weight(rng):
