@@ -18,6 +18,7 @@ from encircle_core.localization import (
     marker_predictions,
     odometry_cov,
     register,
+    register_detections,
     relative_pose,
     transform,
 )
@@ -202,10 +203,9 @@ def test_laser_and_detector_end_to_end(rng):
     world = triangle()
 
     def detections(world):
-        d = detect(scan(world, scene_segments(world, MarkerParams()), laser, rng), laser)
-        return d[0].points, d[0].covs, d[1].points, d[1].covs
+        return detect(scan(world, scene_segments(world, MarkerParams()), laser, rng), laser)[:2]
 
-    hyps = register(*detections(world), RegistrationParams(offset=OFFSET))
+    hyps = register_detections(*detections(world), RegistrationParams(offset=OFFSET))
     assert len(hyps) >= 2
     ekf = MultiEKF.from_hypotheses(hyps, PARAMS)
     v, w = np.array([0.08, 0.05, 0.1]), np.array([0.2, -0.15, 0.05])
@@ -215,7 +215,7 @@ def test_laser_and_detector_end_to_end(rng):
         u = [ur + rng.multivariate_normal(np.zeros(3), odometry_cov(ur, PARAMS)) for ur in u]
         world = new
         ekf.predict(u[0], u[1])
-        ekf.update(*detections(world))
+        ekf.update_detections(*detections(world))
     q, _, wt = ekf.dominant()
     truth = relative_pose(world[0], world[1])
     assert np.hypot(*(q[:2] - truth[:2])) < 0.03
@@ -271,6 +271,19 @@ def test_weights_follow_the_innovation_likelihood():
         assert np.isclose(ll[k], expect)
     assert ll[0] > ll[1] and ekf.weights[0] > ekf.weights[1]
     assert np.isclose(ekf.weights[0] / ekf.weights[1], np.exp(ll[0] - ll[1]))
+
+
+def test_missed_detection_penalizes_only_markers_that_should_be_seen():
+    """Nothing detected: face-on views cost log(1 - p_d) each; an edge-on one costs nothing."""
+    x = np.array([[1.0, 0.0, np.pi], [1.0, 0.0, np.pi / 2], [-1.0, 0.0, 0.0]])
+    prm = MultiEKFParams(offset=OFFSET, prune_weight=0.0)
+    ekf = MultiEKF(x, np.tile(1e-4 * np.eye(3), (3, 1, 1)), params=prm)
+    empty = (np.zeros((0, 2)), np.zeros((0, 2, 2)))
+    ll = ekf.update(*empty, *empty)
+    miss = np.log1p(-prm.p_detect)
+    # face to face; j seen edge-on by i (i still face-on for j); j behind i, in i's blind
+    # zone, facing i (so j should see i's marker)
+    assert np.allclose(ll, [2 * miss, miss, miss])
 
 
 # ------------------------------------------------------------------- prune, merge, spawn

@@ -25,10 +25,12 @@ Update (:meth:`MultiEKF.update`)
 Weights
     Likelihood ratio against "all detections are clutter": an associated detection
     multiplies the weight by ``p_detect N(nu; 0, S) / clutter_density``; a predicted
-    marker inside the observer's perception set with no associated detection by
-    ``1 - p_detect``; one outside it by 1. Weights are normalized after each update,
-    hypotheses below ``prune_weight`` are dropped (never the best), near duplicates
-    (``merge_distance``, ``merge_angle``) are merged into the heavier one, weights summed.
+    marker inside the observer's perception set and seen within ``max_incidence`` of its
+    face normal, with no associated detection, by ``1 - p_detect``; any other by 1.
+    Weights are normalized after each update, hypotheses below ``prune_weight`` are
+    dropped (never the best), near duplicates (``merge_distance``, ``merge_angle``) are
+    merged into the heavier one, weights summed (no moment matching: the heavier state and
+    covariance are kept).
     :meth:`MultiEKF.spawn` adds fresh hypotheses (e.g. from a new registration).
 """
 
@@ -51,6 +53,7 @@ from encircle_core.localization.se2 import (
     inverse_jacobian,
     rot,
 )
+from encircle_core.sensing.detector import Detections
 from encircle_core.sensing.perception import PerceptionSet
 
 __all__ = ["MultiEKFParams", "MultiEKF", "odometry_cov"]
@@ -82,6 +85,12 @@ class MultiEKFParams:
         Heading noise: std ``floor + rel * |dtheta| + per_m * distance`` [rad].
     perception
         Perception set of both robots, for the missed-detection factor.
+    max_incidence
+        A predicted marker seen more than this [rad] off its face normal counts as not
+        visible (the detector rejects it; :class:`~encircle_core.sensing.DetectorParams`).
+    marker_yaw
+        Angle of the marker's face normal from its carrier's x axis [rad]
+        (:class:`~encircle_core.sensing.MarkerParams`).
     """
 
     offset: float = 0.0
@@ -97,6 +106,8 @@ class MultiEKFParams:
     odo_rel_theta: float = 0.05
     odo_theta_per_m: float = 0.05
     perception: PerceptionSet = field(default_factory=PerceptionSet)
+    max_incidence: float = float(np.deg2rad(80.0))
+    marker_yaw: float = 0.0
 
     def __post_init__(self) -> None:
         def number(key: str) -> float:
@@ -106,6 +117,10 @@ class MultiEKFParams:
             return float(v)
 
         number("offset")
+        number("marker_yaw")
+        if not 0 < number("max_incidence") <= np.pi / 2:
+            raise ConfigError(f"multi-EKF max_incidence must be in (0, pi/2], got "
+                              f"{self.max_incidence}")
         for key in ("gate", "clutter_density", "merge_distance", "merge_angle"):
             if number(key) <= 0:
                 raise ConfigError(f"multi-EKF {key} must be positive, got {getattr(self, key)}")
@@ -237,12 +252,20 @@ class MultiEKF:
         h[:, :, 2] = -np.einsum("hij,jk,hk->hi", rt, _J, e - self.x[:, :2])
         return z_ji, h
 
+    def _visible(self, which: int, z: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether each hypothesis' predicted marker ``z (H, 2)`` should be detected."""
+        prm = self.params
+        normal = (self.x[:, 2] if which == 0 else -self.x[:, 2]) + prm.marker_yaw
+        dist = np.maximum(np.linalg.norm(z, axis=1), 1e-12)
+        cos_inc = np.abs(z[:, 0] * np.cos(normal) + z[:, 1] * np.sin(normal)) / dist
+        return prm.perception.contains(z) & (cos_inc >= np.cos(prm.max_incidence))
+
     def _update_one(self, which: int, points: NDArray[np.float64], covs: NDArray[np.float64]
                     ) -> NDArray[np.float64]:
         """Gated nearest-neighbour update with one robot's detections; log-likelihoods."""
         prm = self.params
         z, h = self._measure(which)
-        visible = prm.perception.contains(z)
+        visible = self._visible(which, z)
         loglik = np.where(visible, np.log1p(-prm.p_detect), 0.0)
         if len(points) == 0:
             return loglik
@@ -295,6 +318,10 @@ class MultiEKF:
         self.logw -= logsumexp(self.logw)
         self._prune_and_merge()
         return ll
+
+    def update_detections(self, det_i: Detections, det_j: Detections) -> NDArray[np.float64]:
+        """:meth:`update` with two :class:`~encircle_core.sensing.Detections` (i's, j's)."""
+        return self.update(det_i.points, det_i.covs, det_j.points, det_j.covs)
 
     def spawn(self, hyps: Sequence[Hypothesis], weight: float = 0.01) -> None:
         """Add hypotheses (e.g. from a new registration), each with normalized ``weight``.

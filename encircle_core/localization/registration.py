@@ -47,9 +47,10 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.control.geometry import wrap_angle
 from encircle_core.errors import ConfigError
 from encircle_core.localization.se2 import rot
+from encircle_core.sensing.detector import Detections
 
 __all__ = ["RegistrationParams", "Hypothesis", "two_point_pose", "two_point_cov",
-           "marker_predictions", "register", "merge_duplicates"]
+           "marker_predictions", "register", "register_detections", "merge_duplicates"]
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -322,3 +323,9 @@ def register(points_i: ArrayLike, covs_i: ArrayLike, points_j: ArrayLike, covs_j
     hyps = [Hypothesis(q[h], p[h], int(score[h]), (int(ia[h]), int(jb[h])))
             for h in order if keep[h]]
     return merge_duplicates(hyps, params.merge_distance, params.merge_angle)
+
+
+def register_detections(det_i: Detections, det_j: Detections,
+                        params: RegistrationParams | None = None) -> list[Hypothesis]:
+    """:func:`register` on two :class:`~encircle_core.sensing.Detections` (i's, then j's)."""
+    return register(det_i.points, det_i.covs, det_j.points, det_j.covs, params)
