@@ -110,6 +110,19 @@ def test_se2_jacobians_match_finite_differences(v):
             assert np.allclose(num / (2 * h), jac[:, k], atol=1e-5)
 
 
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(-3, 3), min_size=6, max_size=6))
+def test_se2_group_identities(v):
+    a, b = np.array(v[:3]), np.array(v[3:])
+    assert np.allclose(compose(a, inverse(a)), 0.0, atol=1e-12)
+    ab_inv = inverse(compose(a, b))
+    ref = compose(inverse(b), inverse(a))
+    assert np.allclose(ab_inv[:2], ref[:2], atol=1e-12)
+    assert abs(wrap_angle(ab_inv[2] - ref[2])) < 1e-12
+    p = np.array([0.3, -0.7])
+    assert np.allclose(transform(compose(a, b), p), transform(a, transform(b, p)))
+
+
 def test_noise_free_prediction_tracks_the_true_relative_pose(rng):
     world = np.array([[0.0, 0.0, 0.3], [1.0, 0.5, -2.0]])
     ekf = MultiEKF(relative_pose(world[0], world[1])[None], 1e-4 * np.eye(3)[None],

@@ -90,6 +90,21 @@ def test_two_point_pose_round_trips(x, y, th, offset):
     assert abs(wrap_angle(got[2] - th)) < 1e-9
 
 
+@settings(max_examples=100, deadline=None)
+@given(x=st.floats(-2, 2), y=st.floats(-2, 2), th=st.floats(-np.pi, np.pi))
+def test_register_recovers_a_noise_free_mutual_sighting(x, y, th):
+    q = np.array([x, y, th])
+    z_ij, z_ji = marker_predictions(q, OFFSET)
+    if np.hypot(*(z_ij - [OFFSET, 0.0])) < 0.1:
+        return
+    c = 1e-4 * np.eye(2)[None]
+    hyps = register(z_ij[None], c, z_ji[None], c, RegistrationParams(offset=OFFSET))
+    assert len(hyps) == 1 and hyps[0].pair == (0, 0)
+    assert np.allclose(hyps[0].pose[:2], q[:2], atol=1e-9)
+    assert abs(wrap_angle(hyps[0].pose[2] - th)) < 1e-9
+    assert np.all(np.linalg.eigvalsh(hyps[0].cov) > 0)
+
+
 def test_marker_predictions_match_the_scene_marker_convention(rng):
     world = rng.uniform(-2, 2, (2, 3))
     z_ij, z_ji = marker_predictions(relative_pose(world[0], world[1]), OFFSET)
