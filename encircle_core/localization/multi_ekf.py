@@ -326,7 +326,9 @@ class MultiEKF:
     def spawn(self, hyps: Sequence[Hypothesis], weight: float = 0.01) -> None:
         """Add hypotheses (e.g. from a new registration), each with normalized ``weight``.
 
-        New hypotheses that duplicate an existing one are merged into it.
+        The existing weights are scaled by ``1 - n * weight``; when the ``n`` new ones would
+        take more than half the mass, the result is renormalized (so each gets less than
+        ``weight``). New hypotheses that duplicate an existing one are merged into it.
         """
         if not 0 < weight < 1:
             raise ConfigError(f"spawn weight must be in (0, 1), got {weight}")
