@@ -129,7 +129,8 @@ def one_run(base: dict[str, Any], fault: str, seed: int, tol: float) -> dict[str
     rec, gap, rho = recovery(run.arrays, sc.planner.R, t_fault, tol)
     return {"seed": seed, "fault": fault, "fault_time": round(t_fault, 6), "robot": robot,
             "param": param, "n_after": int(run.arrays["active"][-1].sum()),
-            "success": bool(np.isfinite(rec)), "recovery_time": rec, "final_gap_err": gap, "final_rho_err": rho}
+            "success": bool(np.isfinite(rec)), "recovery_time": rec, "final_gap_err": gap,
+            "final_rho_err": rho}
 
 
 def run_campaign(scenario: Scenario, fault: str, seeds: Iterable[int], *,
