@@ -80,7 +80,6 @@ def test_malformed_yaml(text, needle, tmp_path, capsys):
     (["simulate", "paper-fig4", "--duration", "-5"], "--duration"),
     (["simulate", "paper-fig4", "--duration", "nan"], "--duration"),
     (["simulate", "paper-fig4", "--seed", "-1"], "--seed"),
-    (["simulate", "paper-fig4", "--localization", "laser"], "laser localization"),
     (["simulate", "paper-fig4", "--localization", "sonar"], "invalid choice"),
     (["scenarios", "show", "nope"], "unknown scenario"),
     (["bench", "--only", "nope"], "unknown benchmark"),

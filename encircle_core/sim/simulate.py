@@ -1,5 +1,7 @@
-"""The simulation loop with ideal localization: world -> (true polar state) -> controller
--> world, at the control period ``dt``. See DESIGN.md section 5 for the run file."""
+"""The simulation loop, at the control period ``dt``: world -> (true polar state) ->
+controller -> world with ideal localization, or world -> on-board laser, detector and
+mutual localizer (:mod:`encircle_core.sim.agent`) -> controller -> world with laser
+localization. See DESIGN.md section 5 for the run file."""
 
 from __future__ import annotations
 
@@ -9,7 +11,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from encircle_core.control.controller import ControllerState, control_step, output_of_polar
+from encircle_core.control.controller import (
+    ControllerState,
+    ControlOutput,
+    control_step,
+    output_of_polar,
+)
 from encircle_core.control.dfl import init_xi
 from encircle_core.control.exosystems import planner_rates
 from encircle_core.control.flatness import flat_map
@@ -17,6 +24,8 @@ from encircle_core.control.geometry import polar_of_pose, pose_of_polar, wrap_an
 from encircle_core.control.ordering import heard_neighbours
 from encircle_core.control.unicycle import unicycle_step
 from encircle_core.errors import ConfigError
+from encircle_core.localization.se2 import relative_pose
+from encircle_core.sim.agent import TARGET, AgentParams, Agents, localization_metrics
 from encircle_core.sim.radio_ideal import hearing_matrix
 from encircle_core.sim.scenario import Scenario
 
@@ -50,6 +59,9 @@ def simulate(
     ----------
     localization
         ``"ideal"``: each robot knows its true (rho, gamma, phi) about the target.
+        ``"laser"``: each robot estimates it with its laser, detector and mutual
+        localizer (:mod:`encircle_core.sim.agent`); it stands still until it has an
+        estimate (``est_polar`` NaN until then).
     seed
         Overrides the scenario's seed (the source of every random number of the run).
     duration
@@ -58,16 +70,15 @@ def simulate(
     if localization not in LOCALIZATION_MODES:
         raise ConfigError(f"unknown localization {localization!r} "
                           f"(choose from {', '.join(LOCALIZATION_MODES)})")
-    if localization == "laser":
-        raise ConfigError("laser localization is not available yet; use --localization "
-                          "ideal")
     if duration is not None and not (np.isfinite(duration) and duration > 0):
         raise ConfigError(f"duration must be a positive number of seconds, not {duration!r}")
     seed = scenario.seed if seed is None else seed
     if seed < 0:
         raise ConfigError(f"seed must be a non-negative integer, not {seed}")
-    rng = np.random.default_rng(seed)  # noqa: F841 - ideal mode draws nothing yet
+    rng = np.random.default_rng(seed)  # ideal mode draws nothing
     T = scenario.duration if duration is None else float(duration)
+    if localization == "laser":
+        return _simulate_laser(scenario, seed, rng, T)
     dt = scenario.dt
     steps = int(round(T / dt))
     gains = scenario.planner.gains()
@@ -170,4 +181,137 @@ def simulate(
 
     run = Run(scenario, seed, localization, ids, forcing, out, happened)
     run.metrics = run_metrics(run)
+    return run
+
+
+def _simulate_laser(scenario: Scenario, seed: int, rng: np.random.Generator, T: float) -> Run:
+    """The loop with the on-board agents of :mod:`encircle_core.sim.agent` in it.
+
+    World -> laser scans (every ``round(laser period / dt)`` steps) and noisy odometry ->
+    mutual localizers -> each robot's pose in the target frame -> controller -> world.
+    A robot without an estimate commands ``v = omega = 0`` and is not on the ring; its
+    exosystem starts at its first estimate (as :func:`simulate` starts it at the truth).
+    """
+    from encircle_core.sim.metrics import run_metrics
+
+    dt = scenario.dt
+    steps = int(round(T / dt))
+    gains = scenario.planner.gains()
+    tracker = scenario.tracker.gains()
+    robot = scenario.robot.params()
+    ids = [r.id for r in scenario.robots]
+    col = {rid: k for k, rid in enumerate(ids)}
+    N = len(ids)
+    forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
+    aparams = AgentParams()
+    agents = Agents(aparams, rng)
+    scan_every = max(1, int(round(aparams.laser.period / dt)))
+    radio = scenario.radio
+
+    pose = np.full((N, 3), np.nan)
+    active = np.zeros(N, dtype=bool)
+    ready = np.zeros(N, dtype=bool)
+    ctrl = ControllerState(*(np.zeros(N) for _ in range(4)))
+    pending = sorted(scenario.events, key=lambda e: e.time)
+    rec_idx = np.arange(0, steps + 1, scenario.record_every)
+    Tn = len(rec_idx)
+    out = {
+        "t": rec_idx * dt,
+        "pose": np.full((Tn, N, 3), np.nan),
+        "active": np.zeros((Tn, N), dtype=bool),
+        "target": np.zeros((Tn, 2)),
+        "est_polar": np.full((Tn, N, 3), np.nan),
+        "ref": np.full((Tn, N, 2), np.nan),
+        "cmd": np.full((Tn, N, 2), np.nan),
+        "Omega_r": np.full((Tn, N), np.nan),
+    }
+    happened: list[dict[str, Any]] = []
+    r_slot = 0
+
+    def start(cols: NDArray[np.int64], est: NDArray[np.float64]) -> None:
+        """Exosystems of the robots ``cols`` at their first estimate (see ``join``)."""
+        rho_r, phi_r, Om, xi = ctrl
+        polar = polar_of_pose(est[cols])
+        rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
+        idx = np.flatnonzero(ready)
+        nb = heard_neighbours(phi_r[idx], hearing_matrix(pose[idx, :2], radio.range,
+                                                         radio.multihop))
+        rates = planner_rates(rho_r[idx], nb, Om[idx], forcing[idx], gains)
+        ref = flat_map(rho_r[idx], rates.drho, rates.ddrho, phi_r[idx], rates.dphi,
+                       rates.ddphi)
+        pick = np.isin(idx, cols)
+        xi[idx[pick]] = init_xi(ref.v[pick], tracker)
+
+    for r in scenario.robots:
+        if r.active:
+            pose[col[r.id]] = r.pose
+            active[col[r.id]] = True
+            agents.join(r.id)
+    target_pose = np.array([*scenario.target_position(0.0), 0.0])
+    for k in range(steps + 1):
+        t = k * dt
+        while pending and pending[0].time <= t + 1e-9:
+            ev = pending.pop(0)
+            c = col[ev.robot]
+            if ev.kind == "join":
+                pose[c] = scenario.robots[c].pose
+                active[c] = True
+                agents.join(ev.robot)
+            else:
+                active[c] = ready[c] = False
+                pose[c] = np.nan
+                agents.leave(ev.robot)
+            happened.append({"time": round(t, 9), "kind": ev.kind, "robot": ev.robot,
+                             "scheduled": ev.time})
+        on = np.flatnonzero(active)
+        carriers = [ids[c] for c in on] + [TARGET]
+        world = np.vstack([pose[on], target_pose])
+        hears = hearing_matrix(world[:, :2], radio.range, radio.multihop)
+        if k % scan_every == 0:
+            agents.sense(carriers, world, hears)
+        est = np.full((N, 3), np.nan)
+        for c in on:
+            q = agents.pose_in_target_frame(ids[c])
+            if q is not None:
+                est[c] = q
+        has = active & np.isfinite(est[:, 0])
+        ready &= has
+        new = np.flatnonzero(has & ~ready)
+        ready |= has
+        if len(new):
+            start(new, est)
+        idx = np.flatnonzero(ready)
+        v, omega = np.zeros(N), np.zeros(N)
+        res: ControlOutput | None = None
+        if len(idx):
+            sub = ControllerState(*(a[idx] for a in ctrl))
+            nb = heard_neighbours(sub.phi_r, hearing_matrix(pose[idx, :2], radio.range,
+                                                            radio.multihop))
+            res = control_step(sub, est[idx], nb, forcing[idx], gains, tracker, robot, dt)
+            v[idx], omega[idx] = res.v, res.omega
+        if r_slot < Tn and rec_idx[r_slot] == k:
+            out["pose"][r_slot] = pose
+            out["active"][r_slot] = active
+            out["target"][r_slot] = target_pose[:2]
+            out["est_polar"][r_slot, idx] = polar_of_pose(est[idx])
+            out["ref"][r_slot, idx, 0] = ctrl.rho_r[idx]
+            out["ref"][r_slot, idx, 1] = wrap_angle(ctrl.phi_r[idx])
+            out["cmd"][r_slot, on, 0] = v[on]
+            out["cmd"][r_slot, on, 1] = omega[on]
+            out["Omega_r"][r_slot, idx] = ctrl.Omega_r[idx]
+            r_slot += 1
+        if k == steps:
+            break
+        before = world.copy()
+        pose[on] = unicycle_step(pose[on], v[on], omega[on], dt)
+        target_pose = np.array([*scenario.target_position(t + dt), 0.0])
+        after = np.vstack([pose[on], target_pose])
+        agents.odometry(carriers, relative_pose(before, after))
+        if res is not None:
+            for full, part in zip(ctrl, res.next_state, strict=True):
+                full[idx] = part
+
+    run = Run(scenario, seed, "laser", ids, forcing, out, happened)
+    run.metrics = run_metrics(run)
+    run.metrics["localization"] = localization_metrics(run, run.metrics["window_seconds"])
     return run

@@ -1,0 +1,324 @@
+"""The on-board agents of the laser simulation: sensor -> detector -> mutual localizer.
+
+A thin stateful shell over the pure functions of :mod:`encircle_core.sensing` and
+:mod:`encircle_core.localization` (DESIGN.md section 4, Fig. 1). The world is passed in;
+nothing here reads the truth except to build the scene and the odometry it corrupts.
+
+Choices made (documented here because the paper leaves them open)
+-------------------------------------------------------------------
+Carriers
+    Every active robot and the target carry the same cardboard marker and the same laser
+    (:class:`~encircle_core.sensing.LaserParams`; 10 Hz, scans every
+    ``round(period / dt)`` control steps, the estimators predicting with odometry in
+    between). The *cooperating target* is a robot that says so: it scans, detects and
+    broadcasts its anonymous detections and its odometry, but keeps no filters itself
+    and does not move by its own controller (stationary, or moved by the scenario's
+    waypoints). Its heading is fixed at 0 in the world (a target translating along its
+    waypoints without turning), which makes the target-centred frame below axis-aligned
+    with the world frame, so ``est_polar`` and the true polar coordinates are directly
+    comparable.
+Radio
+    The ideal disc (``radio.range``, multi-hop) over the carriers' true positions: robot
+    i holds, each step, the odometry increment and (at scan steps) the detections of
+    every carrier it hears. No loss, no delay.
+Mutual localizer (per robot i, per carrier j it hears)
+    When i holds no filter on j, it runs the multiple registration
+    (:func:`~encircle_core.localization.register_detections`) on its and j's detections
+    of the same scan; surviving hypotheses start a :class:`~encircle_core.localization.MultiEKF`
+    on the pose of j in i's frame. Later scans' registrations are spawned into the bank
+    with a small weight (``spawn_weight``). Each control step the bank is predicted with both
+    odometry increments; each scan it is updated with both detection sets. A filter whose
+    carrier is not heard (kidnapped, out of radio range) is dropped, and registration
+    starts again when it is heard again.
+Common frame and control
+    Robot i's configuration is the pose of i in the *target's* frame: the inverse of the
+    dominant hypothesis of its filter on the target. All robots thus express their
+    (rho, gamma, phi) and their reference phases in the same target-centred frame (x
+    axis: the target's heading), so the phases they broadcast need no rotation. Filters
+    on other robots are kept (the paper's mutual localization) but the controller only
+    needs the one on the target.
+Odometry
+    The increment over a step (end pose in the start frame) plus Gaussian noise with
+    standard deviations ``rel_xy * d`` (position) and ``rel_theta * |dtheta| +
+    theta_per_m * d`` (heading), d the distance travelled: noise grows with distance and
+    a standing carrier's odometry is exact. The filters assume the larger default model
+    of :class:`~encircle_core.localization.MultiEKFParams`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from encircle_core.localization.multi_ekf import MultiEKF, MultiEKFParams
+from encircle_core.localization.registration import RegistrationParams, register_detections
+from encircle_core.localization.se2 import compose, inverse
+from encircle_core.sensing.detector import Detections, DetectorParams, detect
+from encircle_core.sensing.laser import LaserParams, scan
+from encircle_core.sensing.scene import MarkerParams, scene_segments
+
+__all__ = ["TARGET", "AgentParams", "noisy_increments", "Localizer", "Agents",
+           "estimation_errors", "localization_metrics"]
+
+TARGET = -1
+"""Carrier id of the target (robot ids are >= 0)."""
+
+
+def _default_registration() -> RegistrationParams:
+    return RegistrationParams(offset=MarkerParams().offset)
+
+
+def _default_ekf() -> MultiEKFParams:
+    return MultiEKFParams(offset=MarkerParams().offset)
+
+
+@dataclass(frozen=True)
+class AgentParams:
+    """Sensing and localization parameters of every on-board agent.
+
+    Parameters
+    ----------
+    laser, detector, marker
+        Sensor, detector and marker models (the marker is the same on every carrier).
+    registration, ekf
+        Mutual localizer parameters; their ``offset`` must be ``marker.offset``.
+    odo_rel_xy, odo_rel_theta, odo_theta_per_m
+        Odometry noise actually applied (see the module notes) [-, -, rad/m].
+    track_robots
+        Also keep filters on the other robots (True), or only on the target.
+    spawn_weight
+        Every scan, the registration also runs for the carriers i already tracks and its
+        hypotheses are spawned into the bank with this weight (duplicates merge), so that
+        a registration made from a wrong pair (the true mutual sighting not yet in view)
+        can be overturned once the true one shows; 0 registers only once.
+    respawn_every
+        Spawn every this many scans (10: once a second); 0 never.
+    """
+
+    laser: LaserParams = field(default_factory=LaserParams)
+    detector: DetectorParams = field(default_factory=DetectorParams)
+    marker: MarkerParams = field(default_factory=MarkerParams)
+    registration: RegistrationParams = field(default_factory=_default_registration)
+    ekf: MultiEKFParams = field(default_factory=_default_ekf)
+    odo_rel_xy: float = 0.02
+    odo_rel_theta: float = 0.02
+    odo_theta_per_m: float = 0.02
+    track_robots: bool = True
+    spawn_weight: float = 0.01
+    respawn_every: int = 10
+
+
+def noisy_increments(u: ArrayLike, params: AgentParams, rng: np.random.Generator
+                     ) -> NDArray[np.float64]:
+    """Odometry readings ``(n, 3)`` of the true increments ``u (n, 3)``.
+
+    Standard deviations ``odo_rel_xy * d`` on x and y and ``odo_rel_theta * |dtheta| +
+    odo_theta_per_m * d`` on the heading, ``d = hypot(dx, dy)``; one draw of
+    ``rng.standard_normal((n, 3))``.
+    """
+    u = np.asarray(u, dtype=float).reshape(-1, 3)
+    d = np.hypot(u[:, 0], u[:, 1])
+    sxy = params.odo_rel_xy * d
+    sth = params.odo_rel_theta * np.abs(u[:, 2]) + params.odo_theta_per_m * d
+    return u + np.stack([sxy, sxy, sth], -1) * rng.standard_normal(u.shape)
+
+
+class Localizer:
+    """Robot i's mutual localizer: one :class:`MultiEKF` per carrier it tracks."""
+
+    def __init__(self, params: AgentParams) -> None:
+        self.params = params
+        self.filters: dict[int, MultiEKF] = {}
+
+    def predict(self, u_own: NDArray[np.float64], odometry: dict[int, NDArray[np.float64]]
+                ) -> None:
+        """Predict every filter with i's and j's increments; drop those of unheard j."""
+        for j in list(self.filters):
+            if j in odometry:
+                self.filters[j].predict(u_own, odometry[j])
+            else:
+                del self.filters[j]
+
+    def observe(self, own: Detections, heard: dict[int, Detections],
+                respawn: bool = True) -> None:
+        """Update with a scan: register the carriers without a filter, update the others
+        (and, when ``respawn``, spawn their fresh registrations into the bank)."""
+        for j in list(self.filters):
+            if j not in heard:
+                del self.filters[j]
+        for j, det in heard.items():
+            f = self.filters.get(j)
+            if f is not None:
+                f.update_detections(own, det)
+                if not respawn or self.params.spawn_weight <= 0:
+                    continue
+            hyps = register_detections(own, det, self.params.registration)
+            if not hyps:
+                continue
+            if f is None:
+                self.filters[j] = MultiEKF.from_hypotheses(hyps, self.params.ekf)
+            else:
+                f.spawn(hyps, self.params.spawn_weight)
+
+    def estimate(self, j: int) -> tuple[NDArray[np.float64], float] | None:
+        """Dominant pose of j in i's frame and its weight, or None without a filter."""
+        f = self.filters.get(j)
+        if f is None:
+            return None
+        q, _, w = f.dominant()
+        return q, w
+
+
+class Agents:
+    """The on-board stacks of all robots, and the target's sensor and radio.
+
+    Parameters
+    ----------
+    params
+        Sensing and localization parameters.
+    rng
+        The run's generator: laser noise and dropouts, odometry noise.
+    """
+
+    def __init__(self, params: AgentParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.rng = rng
+        self.localizers: dict[int, Localizer] = {}
+        self.odo: dict[int, NDArray[np.float64]] = {}
+        self._scans = -1
+
+    def join(self, rid: int) -> None:
+        """Robot ``rid`` starts (again) with no filters."""
+        self.localizers[rid] = Localizer(self.params)
+        self.odo.pop(rid, None)
+
+    def leave(self, rid: int) -> None:
+        """Robot ``rid`` is removed from the world."""
+        self.localizers.pop(rid, None)
+        self.odo.pop(rid, None)
+
+    def _heard(self, carriers: list[int], hears: NDArray[np.bool_], i: int
+               ) -> list[int]:
+        row = hears[carriers.index(i)]
+        keep = [c for c, h in zip(carriers, row, strict=True) if h]
+        if not self.params.track_robots:
+            keep = [c for c in keep if c == TARGET]
+        return keep
+
+    def odometry(self, carriers: list[int], true_increments: ArrayLike) -> None:
+        """Read every carrier's odometry over a control step (accumulated until a scan).
+
+        Parameters
+        ----------
+        carriers
+            Ids of the carriers (robots, then :data:`TARGET`), in the rows' order.
+        true_increments
+            ``(C, 3)`` true increments (end pose in the start frame).
+        """
+        u = noisy_increments(true_increments, self.params, self.rng)
+        for c, uc in zip(carriers, u, strict=True):
+            self.odo[c] = compose(self.odo.get(c, np.zeros(3)), uc)
+
+    def sense(self, carriers: list[int], poses: ArrayLike, hears: NDArray[np.bool_]) -> None:
+        """Predict with the accumulated odometry, then scan, detect and update.
+
+        Every carrier scans the scene of all markers (robots and target); robot i holds
+        the odometry and detections of the carriers it hears.
+
+        Parameters
+        ----------
+        carriers
+            Carrier ids in the order of ``poses``' rows.
+        poses
+            ``(C, 3)`` true world poses of the carriers.
+        hears
+            ``(C, C)`` who holds whose broadcast this step.
+        """
+        prm = self.params
+        odo = {c: self.odo.get(c, np.zeros(3)) for c in carriers}
+        self.odo = {}
+        self._scans += 1
+        p = np.asarray(poses, dtype=float).reshape(-1, 3)
+        ranges = scan(p, scene_segments(p, prm.marker), prm.laser, self.rng)
+        dets = dict(zip(carriers, detect(ranges, prm.laser, prm.detector), strict=True))
+        respawn = prm.respawn_every > 0 and self._scans % prm.respawn_every == 0
+        for i, loc in self.localizers.items():
+            heard = self._heard(carriers, hears, i)
+            loc.predict(odo[i], {j: odo[j] for j in heard})
+            loc.observe(dets[i], {j: dets[j] for j in heard}, respawn)
+
+    def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
+        """Robot ``rid``'s estimate of its own pose ``(x, y, theta)`` in the target's frame.
+
+        The inverse of the dominant hypothesis of its filter on the target; None while it
+        has none.
+        """
+        loc = self.localizers.get(rid)
+        est = None if loc is None else loc.estimate(TARGET)
+        if est is None:
+            return None
+        zero = np.zeros(3)
+        q = compose(compose(inverse(self.odo.get(rid, zero)), est[0]),
+                    self.odo.get(TARGET, zero))
+        return inverse(q)
+
+
+def estimation_errors(arrays: dict[str, NDArray]) -> tuple[NDArray[np.float64],
+                                                            NDArray[np.float64]]:
+    """Errors ``(T, N)`` of ``est_polar``'s rho [m] and phi [rad, wrapped] against the truth.
+
+    NaN where a robot is absent or has no estimate. The truth is the polar state about the
+    target in the world frame, which is the target frame (heading 0, see module notes).
+    """
+    from encircle_core.control.geometry import polar_of_pose, wrap_angle
+
+    truth = polar_of_pose(arrays["pose"], arrays["target"][:, None, :])
+    est = arrays["est_polar"]
+    return est[..., 0] - truth[..., 0], wrap_angle(est[..., 2] - truth[..., 2])
+
+
+def localization_metrics(run: object, window: float = 30.0) -> dict[str, object]:
+    """Estimation errors of rho and phi per steady-state window and over the whole run.
+
+    Parameters
+    ----------
+    run
+        A :class:`~encircle_core.sim.simulate.Run` whose ``metrics["windows"]`` are set.
+    window
+        Window length [s] (as in :func:`~encircle_core.sim.metrics.run_metrics`).
+
+    Returns
+    -------
+    ``{"mode", "windows": [{"start", "end", "rho_max_abs_err", "rho_rms_err",
+    "phi_max_abs_err", "phi_rms_err"}], "whole_run": {...}, "first_estimate_time":
+    {robot id: s or None}}``; errors in m and rad over the samples with an estimate.
+    """
+    a = run.arrays  # type: ignore[attr-defined]
+    t = a["t"]
+    e_rho, e_phi = estimation_errors(a)
+
+    def stats(sel: NDArray[np.bool_]) -> dict[str, float | None]:
+        r, p = e_rho[sel], e_phi[sel]
+        ok = np.isfinite(r) & np.isfinite(p)
+        if not ok.any():
+            return {"rho_max_abs_err": None, "rho_rms_err": None,
+                    "phi_max_abs_err": None, "phi_rms_err": None}
+        r, p = r[ok], p[ok]
+        return {"rho_max_abs_err": float(np.max(np.abs(r))),
+                "rho_rms_err": float(np.sqrt(np.mean(r**2))),
+                "phi_max_abs_err": float(np.max(np.abs(p))),
+                "phi_rms_err": float(np.sqrt(np.mean(p**2)))}
+
+    windows = []
+    for w in run.metrics.get("windows", []):  # type: ignore[attr-defined]
+        sel = (t >= w["start"]) & (t <= w["end"])
+        windows.append({"start": w["start"], "end": w["end"], **stats(sel)})
+    has = np.isfinite(a["est_polar"][..., 0])
+    first = {}
+    for c, rid in enumerate(run.ids):  # type: ignore[attr-defined]
+        k = np.flatnonzero(has[:, c])
+        first[str(rid)] = float(t[k[0]]) if len(k) else None
+    return {"mode": "laser", "window_seconds": window, "windows": windows,
+            "whole_run": stats(np.ones(len(t), dtype=bool)), "first_estimate_time": first}
