@@ -71,7 +71,11 @@ def _default_registration() -> RegistrationParams:
 
 
 def _default_ekf() -> MultiEKFParams:
-    return MultiEKFParams(offset=MarkerParams().offset)
+    # p_detect 0.5, not 0.9: the visibility model knows no occlusion by other robots, and a
+    # true hypothesis whose marker is hidden must not lose a factor 10 per scan to a wrong
+    # one predicting it out of view (measured on paper-fig4: brief wrong dominants shrink
+    # from ~16 s to ~1.5 s per robot over 300 s).
+    return MultiEKFParams(offset=MarkerParams().offset, p_detect=0.5)
 
 
 @dataclass(frozen=True)
@@ -83,7 +87,9 @@ class AgentParams:
     laser, detector, marker
         Sensor, detector and marker models (the marker is the same on every carrier).
     registration, ekf
-        Mutual localizer parameters; their ``offset`` must be ``marker.offset``.
+        Mutual localizer parameters; their ``offset`` must be ``marker.offset``. The
+        filter's ``p_detect`` is 0.5 here (a soft missed-detection penalty, as occlusion
+        by other robots is not modelled).
     odo_rel_xy, odo_rel_theta, odo_theta_per_m
         Odometry noise actually applied (see the module notes) [-, -, rad/m].
     track_robots
@@ -162,13 +168,10 @@ class Localizer:
             else:
                 f.spawn(hyps, self.params.spawn_weight)
 
-    def estimate(self, j: int) -> tuple[NDArray[np.float64], float] | None:
-        """Dominant pose of j in i's frame and its weight, or None without a filter."""
+    def estimate(self, j: int) -> NDArray[np.float64] | None:
+        """Dominant pose of j in i's frame, or None without a filter."""
         f = self.filters.get(j)
-        if f is None:
-            return None
-        q, _, w = f.dominant()
-        return q, w
+        return None if f is None else f.dominant()[0]
 
 
 class Agents:
@@ -260,7 +263,7 @@ class Agents:
         if est is None:
             return None
         zero = np.zeros(3)
-        q = compose(compose(inverse(self.odo.get(rid, zero)), est[0]),
+        q = compose(compose(inverse(self.odo.get(rid, zero)), est),
                     self.odo.get(TARGET, zero))
         return inverse(q)
 
