@@ -9,14 +9,13 @@ Choices made (documented here because the paper leaves them open)
 Carriers
     Every active robot and the target carry the same cardboard marker and the same laser
     (:class:`~encircle_core.sensing.LaserParams`; 10 Hz, scans every
-    ``round(period / dt)`` control steps, the estimators predicting with odometry in
-    between). The *cooperating target* is a robot that says so: it scans, detects and
-    broadcasts its anonymous detections and its odometry, but keeps no filters itself
-    and does not move by its own controller (stationary, or moved by the scenario's
-    waypoints). Its heading is fixed at 0 in the world (a target translating along its
-    waypoints without turning), which makes the target-centred frame below axis-aligned
-    with the world frame, so ``est_polar`` and the true polar coordinates are directly
-    comparable.
+    ``round(period / dt)`` control steps). The *cooperating target* is a robot that
+    says so: it scans, detects and broadcasts its anonymous detections and its
+    odometry, but keeps no filters itself and does not move by its own controller
+    (stationary, or moved by the scenario's waypoints). Its heading is fixed at 0 in
+    the world (a target translating along its waypoints without turning), which makes
+    the target-centred frame below axis-aligned with the world frame, so ``est_polar``
+    and the true polar coordinates are directly comparable.
 Radio
     The ideal disc (``radio.range``, multi-hop) over the carriers' true positions: robot
     i holds, each step, the odometry increment and (at scan steps) the detections of
@@ -26,8 +25,10 @@ Mutual localizer (per robot i, per carrier j it hears)
     (:func:`~encircle_core.localization.register_detections`) on its and j's detections
     of the same scan; surviving hypotheses start a :class:`~encircle_core.localization.MultiEKF`
     on the pose of j in i's frame. Later scans' registrations are spawned into the bank
-    with a small weight (``spawn_weight``). Each control step the bank is predicted with both
-    odometry increments; each scan it is updated with both detection sets. A filter whose
+    with a small weight (``spawn_weight``, every ``respawn_every`` scans). Both robots'
+    odometry increments are composed between scans; at each scan the bank is predicted
+    with them and updated with both detection sets. Between scans the estimate i acts on
+    is the dominant hypothesis moved by the increments accumulated since the scan. A filter whose
     carrier is not heard (kidnapped, out of radio range) is dropped, and registration
     starts again when it is heard again.
 Common frame and control
