@@ -95,38 +95,17 @@ def simulate(
     pending = sorted(scenario.events, key=lambda e: e.time)
     starters = [col[r.id] for r in scenario.robots if r.active]
 
-    rec_idx = np.arange(0, steps + 1, scenario.record_every)
+    rec_idx, out = _run_arrays(steps, scenario.record_every, dt, N)
     Tn = len(rec_idx)
-    out = {
-        "t": rec_idx * dt,
-        "pose": np.full((Tn, N, 3), np.nan),
-        "active": np.zeros((Tn, N), dtype=bool),
-        "target": np.zeros((Tn, 2)),
-        "est_polar": np.full((Tn, N, 3), np.nan),
-        "ref": np.full((Tn, N, 2), np.nan),
-        "cmd": np.full((Tn, N, 2), np.nan),
-        "Omega_r": np.full((Tn, N), np.nan),
-    }
     happened: list[dict[str, Any]] = []
     r_slot = 0
 
     def join(cols: list[int], t: float, target: NDArray[np.float64]) -> None:
-        nonlocal ctrl
         for c in cols:
             pose[c] = scenario.robots[c].pose
         active[cols] = True
-        polar = polar_of_pose(pose[cols], target)
-        rho_r, phi_r, Om, xi = (a.copy() for a in ctrl)
-        rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
-        idx = np.flatnonzero(active)
-        nb = heard_neighbours(phi_r[idx], hearing_matrix(pose[idx, :2],
-                              scenario.radio.range, scenario.radio.multihop))
-        rates = planner_rates(rho_r[idx], nb, Om[idx], forcing[idx], gains)
-        ref = flat_map(rho_r[idx], rates.drho, rates.ddrho, phi_r[idx], rates.dphi,
-                       rates.ddphi)
-        pick = np.isin(idx, cols)
-        xi[idx[pick]] = init_xi(ref.v[pick], tracker)
-        ctrl = ControllerState(rho_r, phi_r, Om, xi)
+        _start_exosystems(ctrl, np.asarray(cols), polar_of_pose(pose[cols], target),
+                          np.flatnonzero(active), pose, scenario, forcing)
 
     for k in range(steps + 1):
         t = k * dt
@@ -184,6 +163,43 @@ def simulate(
     return run
 
 
+def _run_arrays(steps: int, every: int, dt: float,
+                N: int) -> tuple[NDArray[np.int64], dict[str, NDArray[Any]]]:
+    """Recorded step indices and the empty arrays of ``run.npz`` (DESIGN.md section 5)."""
+    rec_idx = np.arange(0, steps + 1, every)
+    Tn = len(rec_idx)
+    return rec_idx, {
+        "t": rec_idx * dt,
+        "pose": np.full((Tn, N, 3), np.nan),
+        "active": np.zeros((Tn, N), dtype=bool),
+        "target": np.zeros((Tn, 2)),
+        "est_polar": np.full((Tn, N, 3), np.nan),
+        "ref": np.full((Tn, N, 2), np.nan),
+        "cmd": np.full((Tn, N, 2), np.nan),
+        "Omega_r": np.full((Tn, N), np.nan),
+    }
+
+
+def _start_exosystems(ctrl: ControllerState, cols: NDArray[np.int64],
+                      polar: NDArray[np.float64], ring: NDArray[np.int64],
+                      pose: NDArray[np.float64], scenario: Scenario,
+                      forcing: NDArray[np.float64]) -> None:
+    """Start the exosystems of robots ``cols`` at their ``polar`` estimate, in place:
+    ``rho^r = rho``, ``phi^r = phi``, ``Omega^r = 0``, and the DFL's xi at the reference
+    speed given the neighbours on ``ring`` (the robots on the ring, ``cols`` among them)."""
+    rho_r, phi_r, Om, xi = ctrl
+    rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
+    radio = scenario.radio
+    nb = heard_neighbours(phi_r[ring], hearing_matrix(pose[ring, :2], radio.range,
+                                                      radio.multihop))
+    gains = scenario.planner.gains()
+    rates = planner_rates(rho_r[ring], nb, Om[ring], forcing[ring], gains)
+    ref = flat_map(rho_r[ring], rates.drho, rates.ddrho, phi_r[ring], rates.dphi,
+                   rates.ddphi)
+    pick = np.isin(ring, cols)
+    xi[ring[pick]] = init_xi(ref.v[pick], scenario.tracker.gains())
+
+
 def _simulate_laser(scenario: Scenario, seed: int, rng: np.random.Generator, T: float) -> Run:
     """The loop with the on-board agents of :mod:`encircle_core.sim.agent` in it.
 
@@ -213,34 +229,15 @@ def _simulate_laser(scenario: Scenario, seed: int, rng: np.random.Generator, T: 
     ready = np.zeros(N, dtype=bool)
     ctrl = ControllerState(*(np.zeros(N) for _ in range(4)))
     pending = sorted(scenario.events, key=lambda e: e.time)
-    rec_idx = np.arange(0, steps + 1, scenario.record_every)
+    rec_idx, out = _run_arrays(steps, scenario.record_every, dt, N)
     Tn = len(rec_idx)
-    out = {
-        "t": rec_idx * dt,
-        "pose": np.full((Tn, N, 3), np.nan),
-        "active": np.zeros((Tn, N), dtype=bool),
-        "target": np.zeros((Tn, 2)),
-        "est_polar": np.full((Tn, N, 3), np.nan),
-        "ref": np.full((Tn, N, 2), np.nan),
-        "cmd": np.full((Tn, N, 2), np.nan),
-        "Omega_r": np.full((Tn, N), np.nan),
-    }
     happened: list[dict[str, Any]] = []
     r_slot = 0
 
     def start(cols: NDArray[np.int64], est: NDArray[np.float64]) -> None:
         """Exosystems of the robots ``cols`` at their first estimate (see ``join``)."""
-        rho_r, phi_r, Om, xi = ctrl
-        polar = polar_of_pose(est[cols])
-        rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
-        idx = np.flatnonzero(ready)
-        nb = heard_neighbours(phi_r[idx], hearing_matrix(pose[idx, :2], radio.range,
-                                                         radio.multihop))
-        rates = planner_rates(rho_r[idx], nb, Om[idx], forcing[idx], gains)
-        ref = flat_map(rho_r[idx], rates.drho, rates.ddrho, phi_r[idx], rates.dphi,
-                       rates.ddphi)
-        pick = np.isin(idx, cols)
-        xi[idx[pick]] = init_xi(ref.v[pick], tracker)
+        _start_exosystems(ctrl, cols, polar_of_pose(est[cols]), np.flatnonzero(ready), pose,
+                          scenario, forcing)
 
     for r in scenario.robots:
         if r.active:
