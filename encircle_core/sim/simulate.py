@@ -79,15 +79,7 @@ def simulate(
     T = scenario.duration if duration is None else float(duration)
     if localization == "laser":
         return _simulate_laser(scenario, seed, rng, T)
-    dt = scenario.dt
-    steps = int(round(T / dt))
-    gains = scenario.planner.gains()
-    tracker = scenario.tracker.gains()
-    robot = scenario.robot.params()
-    ids = [r.id for r in scenario.robots]
-    col = {rid: k for k, rid in enumerate(ids)}
-    N = len(ids)
-    forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
+    dt, steps, gains, tracker, robot, ids, col, N, forcing = _setup(scenario, T)
 
     pose = np.full((N, 3), np.nan)
     active = np.zeros(N, dtype=bool)
@@ -163,6 +155,16 @@ def simulate(
     return run
 
 
+def _setup(scenario: Scenario, T: float) -> tuple[Any, ...]:
+    """What both loops derive from the scenario: ``dt, steps, gains, tracker, robot, ids,
+    col (id -> column), N, forcing``."""
+    ids = [r.id for r in scenario.robots]
+    forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
+    return (scenario.dt, int(round(T / scenario.dt)), scenario.planner.gains(),
+            scenario.tracker.gains(), scenario.robot.params(), ids,
+            {rid: k for k, rid in enumerate(ids)}, len(ids), forcing)
+
+
 def _run_arrays(steps: int, every: int, dt: float,
                 N: int) -> tuple[NDArray[np.int64], dict[str, NDArray[Any]]]:
     """Recorded step indices and the empty arrays of ``run.npz`` (DESIGN.md section 5)."""
@@ -210,15 +212,7 @@ def _simulate_laser(scenario: Scenario, seed: int, rng: np.random.Generator, T: 
     """
     from encircle_core.sim.metrics import run_metrics
 
-    dt = scenario.dt
-    steps = int(round(T / dt))
-    gains = scenario.planner.gains()
-    tracker = scenario.tracker.gains()
-    robot = scenario.robot.params()
-    ids = [r.id for r in scenario.robots]
-    col = {rid: k for k, rid in enumerate(ids)}
-    N = len(ids)
-    forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
+    dt, steps, gains, tracker, robot, ids, col, N, forcing = _setup(scenario, T)
     aparams = AgentParams()
     agents = Agents(aparams, rng)
     scan_every = max(1, int(round(aparams.laser.period / dt)))
