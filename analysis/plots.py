@@ -12,9 +12,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
 
+from encircle_core.errors import ConfigError  # noqa: E402
 from encircle_core.io import write_atomic  # noqa: E402
 from encircle_core.sim.metrics import formation_series  # noqa: E402
-from encircle_core.sim.runfile import load_run  # noqa: E402
+from encircle_core.sim.run import Run  # noqa: E402
+from encircle_core.sim.runfile import read_run  # noqa: E402
 
 
 def _robot_marker(ax: Any, x: float, y: float, th: float, size: float, color: Any) -> None:
@@ -114,9 +116,29 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
-def plot_run(run_dir: str | Path, out: str | Path | None = None) -> list[Path]:
-    """Write ``trajectories.png`` and ``fig5.png`` for the run in ``run_dir``."""
-    arrays, info = load_run(run_dir)
-    out = Path(out or run_dir)
+def plot_run(run: Run | str | Path, out: str | Path | None = None) -> list[Path]:
+    """Write ``trajectories.png`` and ``fig5.png`` of a run.
+
+    Parameters
+    ----------
+    run
+        A :class:`encircle_core.Run`, or a folder written by ``Run.save`` /
+        ``encircle simulate``.
+    out
+        Folder for the figures; by default the run's folder (required for a ``Run``).
+
+    Returns
+    -------
+    list of Path
+        The figures written.
+    """
+    if isinstance(run, Run):
+        if out is None:
+            raise ConfigError("plot_run needs an output folder for a Run held in memory")
+        arrays, info = run.arrays, run.to_json()
+    else:
+        arrays, info = read_run(run)
+        out = out or run
+    out = Path(out)
     return [plot_trajectories(arrays, info, out / "trajectories.png"),
             plot_fig5(arrays, info, out / "fig5.png")]

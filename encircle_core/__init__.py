@@ -1,0 +1,49 @@
+"""encircle_core: the runtime of the encircle suite (docs/architecture.md).
+
+The front door, in the manner of python-control's ``import control as ct``::
+
+    import encircle_core as ec
+    sc = ec.load_scenario("paper-fig4")          # a built-in name or a YAML path
+    run = ec.simulate(sc.with_gains(K_phi=0.2), duration=100.0, localization="ideal")
+    run.save("out/dir"); again = ec.load_run("out/dir")
+
+Names are loaded on first use (PEP 562), so that ``import encircle_core`` and the
+command line start fast; :data:`__all__` lists every public name.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Public name -> the module that defines it.
+_EXPORTS: dict[str, str] = {
+    "ConfigError": "encircle_core.errors",
+    "GAIN_NAMES": "encircle_core.sim.scenario",
+    "Scenario": "encircle_core.sim.scenario",
+    "builtin_names": "encircle_core.sim.scenario",
+    "load_scenario": "encircle_core.sim.scenario",
+    "parse_scenario": "encircle_core.sim.scenario",
+    "scenario_from_dict": "encircle_core.sim.scenario",
+    "LOCALIZATION_MODES": "encircle_core.sim.simulate",
+    "simulate": "encircle_core.sim.simulate",
+    "Run": "encircle_core.sim.run",
+    "load_run": "encircle_core.sim.run",
+    "run_metrics": "encircle_core.sim.metrics",
+    "formation_series": "encircle_core.sim.metrics",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'encircle_core' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

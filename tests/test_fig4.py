@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from analysis.cli import main
-from encircle_core.sim.runfile import load_run
+from encircle_core.sim.runfile import read_run
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def test_windows_match_paper_steady_states(fig4_run):
 
 
 def test_run_files_follow_the_contract(fig4_run):
-    arrays, info = load_run(fig4_run)
+    arrays, info = read_run(fig4_run)
     T, N = arrays["t"].shape[0], 4
     shapes = {"pose": (T, N, 3), "active": (T, N), "target": (T, 2),
               "est_polar": (T, N, 3), "ref": (T, N, 2), "cmd": (T, N, 2)}

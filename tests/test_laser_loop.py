@@ -11,7 +11,7 @@ import pytest
 from analysis.cli import main
 from encircle_core.sim.agent import AgentParams, estimation_errors, noisy_increments
 from encircle_core.sim.metrics import formation_series
-from encircle_core.sim.runfile import load_run
+from encircle_core.sim.runfile import read_run
 from encircle_core.sim.scenario import load_scenario
 from encircle_core.sim.simulate import simulate
 
@@ -24,7 +24,7 @@ def laser_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("laser")
     assert main(["simulate", "paper-fig4", "--localization", "laser", "--duration",
                  str(DURATION), "--out", str(out)]) == 0
-    return load_run(out)
+    return read_run(out)
 
 
 def test_formation_converges_with_laser_localization(laser_run):

@@ -6,7 +6,7 @@ import numpy as np
 import yaml
 
 from analysis.cli import main
-from encircle_core.sim.runfile import load_run
+from encircle_core.sim.runfile import read_run
 from encircle_core.sim.scenario import builtin_names, builtin_text, parse_scenario
 
 
@@ -35,8 +35,8 @@ def test_same_seed_same_numbers_and_overrides(tmp_path):
     for k in ("a", "b"):
         assert main(["simulate", "paper-fig4", "--duration", "20", "--seed", "7", "--out",
                      str(tmp_path / k)]) == 0
-    a, ia = load_run(tmp_path / "a")
-    b, _ = load_run(tmp_path / "b")
+    a, ia = read_run(tmp_path / "a")
+    b, _ = read_run(tmp_path / "b")
     for key in a:
         assert np.array_equal(a[key], b[key], equal_nan=True), key
     assert ia["seed"] == 7
@@ -52,7 +52,7 @@ def test_user_yaml_with_moving_target(tmp_path):
     path = tmp_path / "moving.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main(["simulate", str(path), "--out", str(tmp_path / "m")]) == 0
-    arrays, info = load_run(tmp_path / "m")
+    arrays, info = read_run(tmp_path / "m")
     assert np.allclose(arrays["target"][-1], [0.6, 0.0])
     w = info["metrics"]["windows"][-1]
     # a target moving at a tenth of the robots' speed is still encircled

@@ -23,7 +23,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from encircle_core.errors import ConfigError
-    from encircle_core.sim.runfile import save_run
     from encircle_core.sim.scenario import load_scenario
     from encircle_core.sim.simulate import simulate
 
@@ -36,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     result = simulate(scenario, localization=args.localization, seed=args.seed,
                       duration=args.duration)
     out = args.out or f"runs/{scenario.name}"
-    npz, js = save_run(result, out)
+    npz, js = result.save(out)
     print(f"wrote {npz}")
     print(f"wrote {js}")
     for w in result.metrics["windows"]:

@@ -21,14 +21,14 @@ RUNS = (("paper-fig3", "Fig. 3", None), ("paper-fig4", "Figs. 4-5", 300.0),
 
 
 def _simulate(ctx: Context, name: str, quick_duration: float | None) -> tuple[Any, Any]:
-    from encircle_core.sim.runfile import load_run, save_run
+    from encircle_core.sim.runfile import read_run, save_run
     from encircle_core.sim.scenario import load_scenario
     from encircle_core.sim.simulate import simulate
 
     scenario = load_scenario(name)
     run = simulate(scenario, duration=quick_duration if ctx.quick else None)
     save_run(run, ctx.root / "runs" / name)
-    return run, load_run(ctx.root / "runs" / name)
+    return run, read_run(ctx.root / "runs" / name)
 
 
 def window_means(arrays: dict[str, np.ndarray], window: dict[str, Any]) -> dict[str, float]:

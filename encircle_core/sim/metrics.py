@@ -12,7 +12,9 @@ from numpy.typing import NDArray
 from encircle_core.control.geometry import TWO_PI
 
 if TYPE_CHECKING:
-    from encircle_core.sim.simulate import Run
+    from encircle_core.sim.run import Run
+
+__all__ = ["expected_angular_speed", "formation_series", "run_metrics", "steady_windows"]
 
 
 def formation_series(
@@ -60,19 +62,41 @@ def expected_angular_speed(run: Run, n: int, k: int) -> float:
     return float(np.mean(a["Omega_r"][k, on] + run.forcing[on]))
 
 
+def steady_windows(t: NDArray[np.float64], event_times: list[float],
+                   window: float) -> list[NDArray[np.int64]]:
+    """Sample indices of the steady-state windows: the last ``window`` seconds of each
+    stretch between events, and of the stretch after the last one.
+
+    A window never straddles an event: it holds only samples strictly after the previous
+    event and strictly before the next one (the last stretch includes the final sample).
+    A stretch shorter than ``window`` is not at a steady state and gives no window; so a
+    run that stops at an event reports nothing after it.
+    """
+    cuts = sorted({float(e) for e in event_times if t[0] < e <= t[-1]})
+    starts = [float(t[0]), *cuts]
+    ends = [*cuts, float(t[-1])]
+    out = []
+    for i, (start, end) in enumerate(zip(starts, ends, strict=True)):
+        if end - start < window - 1e-9:
+            continue
+        after = t >= start if i == 0 else t > start + 1e-9
+        before = t <= end if i == len(cuts) else t < end - 1e-9
+        sel = after & before & (t >= end - window)
+        ks = np.flatnonzero(sel)
+        if len(ks) >= 3:
+            out.append(ks)
+    return out
+
+
 def run_metrics(run: Run, window: float = 30.0) -> dict[str, Any]:
-    """Relative errors of the Fig. 5 quantities in each steady-state window."""
+    """Relative errors of the Fig. 5 quantities in each steady-state window
+    (:func:`steady_windows`)."""
     a = run.arrays
     series = formation_series(a["t"], a["pose"], a["active"], a["target"])
     R = run.scenario.planner.R
     t = a["t"]
-    ends = sorted({e["time"] for e in run.events if e["time"] > window}) + [float(t[-1])]
     windows = []
-    for end in ends:
-        sel = (t >= end - window) & (t < end - 1e-9) if end < t[-1] else (t >= end - window)
-        ks = np.flatnonzero(sel)
-        if len(ks) < 3:
-            continue
+    for ks in steady_windows(t, [e["time"] for e in run.events], window):
         k_last = ks[-1]
         n = int(a["active"][k_last].sum())
         entry: dict[str, Any] = {"start": float(t[ks[0]]), "end": float(t[k_last]), "n": n}

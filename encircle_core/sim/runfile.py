@@ -1,15 +1,17 @@
-"""``run.npz`` and ``run.json`` (DESIGN.md section 5), written atomically."""
+"""``run.npz`` and ``run.json`` (docs/architecture.md, "Run files"), written atomically."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from encircle_core.io import write_atomic, write_json_atomic
-from encircle_core.sim.simulate import Run
+
+if TYPE_CHECKING:
+    from encircle_core.sim.run import Run
 
 
 def run_json(run: Run) -> dict[str, Any]:
@@ -32,14 +34,15 @@ def save_run(run: Run, out_dir: str | Path) -> tuple[Path, Path]:
     if out.exists() and not out.is_dir():
         from encircle_core.errors import ConfigError
 
-        raise ConfigError(f"--out {str(out)!r} exists and is not a directory")
+        raise ConfigError(f"output folder {str(out)!r} exists and is not a directory")
     npz = write_atomic(out / "run.npz", lambda fh: np.savez_compressed(fh, **run.arrays))
     js = write_json_atomic(out / "run.json", run_json(run))
     return npz, js
 
 
-def load_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Read back ``run.npz`` arrays and ``run.json``."""
+def read_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Read back ``run.npz`` arrays and ``run.json`` (see
+    :func:`encircle_core.sim.run.load_run` for a :class:`Run`)."""
     d = Path(run_dir)
     with np.load(d / "run.npz") as z:
         arrays = {k: z[k] for k in z.files}

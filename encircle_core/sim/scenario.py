@@ -7,6 +7,7 @@ message names the offending key and value. Built-in scenarios are the YAML files
 
 from __future__ import annotations
 
+import difflib
 import itertools
 import math
 from importlib import resources
@@ -20,6 +21,15 @@ from encircle_core.control.dfl import TrackerGains
 from encircle_core.control.exosystems import PlannerGains
 from encircle_core.control.unicycle import RobotParams
 from encircle_core.errors import ConfigError
+
+__all__ = ["GAIN_NAMES", "Scenario", "builtin_names", "builtin_text", "load_scenario",
+           "parse_scenario", "scenario_from_dict"]
+
+#: Gains by their scenario names, and the section that holds each
+#: (:meth:`Scenario.with_gains`).
+GAIN_NAMES: dict[str, str] = {"K_rho": "planner", "K_phi": "planner", "Omega": "planner",
+                              "s": "planner", "K_Omega": "planner", "Kp": "tracker",
+                              "Kd": "tracker", "xi_min": "tracker"}
 
 Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
@@ -192,6 +202,50 @@ class Scenario(_Model):
             if d < body:
                 raise ValueError(f"robots {a.id} and {b.id} are on each other ({d:.3g} m "
                                  f"apart; body diameter {body} m)")
+
+    def replace(self, **updates: Any) -> Scenario:
+        """A new scenario with top-level keys replaced, validated like a loaded one.
+
+        Raises
+        ------
+        ConfigError
+            When the result is not a valid scenario (one line naming the key and value).
+        """
+        data = self.model_dump(mode="python")
+        data.update(updates)
+        return scenario_from_dict(data, origin=self.name)
+
+    def with_gains(self, **gains: float) -> Scenario:
+        """A new validated scenario with planner or tracker gains replaced.
+
+        Parameters
+        ----------
+        **gains
+            By their scenario names: ``K_rho``, ``K_phi``, ``Omega``, ``s``, ``K_Omega``
+            (planner, Eqs. (2)-(6)), ``Kp``, ``Kd``, ``xi_min`` (DFL tracker).
+
+        Raises
+        ------
+        ConfigError
+            For an unknown gain name, or a value the scenario does not accept (a
+            non-positive gain, NaN, a wrong type); the message names it.
+
+        Examples
+        --------
+        >>> import encircle_core as ec
+        >>> ec.load_scenario("paper-fig4").with_gains(K_phi=0.2).planner.K_phi
+        0.2
+        """
+        data = self.model_dump(mode="python")
+        for name, value in gains.items():
+            section = GAIN_NAMES.get(name)
+            if section is None:
+                close = difflib.get_close_matches(name, GAIN_NAMES, n=1)
+                hint = f" (did you mean {close[0]}?)" if close else ""
+                raise ConfigError(f"unknown gain {name!r}{hint}; gains are "
+                                  f"{', '.join(GAIN_NAMES)}")
+            data[section][name] = value
+        return scenario_from_dict(data, origin=self.name)
 
     def target_position(self, t: float) -> tuple[float, float]:
         """The target's position at time ``t``."""

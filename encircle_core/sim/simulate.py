@@ -5,7 +5,6 @@ localization. See DESIGN.md section 5 for the run file."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -26,24 +25,14 @@ from encircle_core.control.unicycle import unicycle_step
 from encircle_core.errors import ConfigError
 from encircle_core.localization.se2 import relative_pose
 from encircle_core.sim.agent import TARGET, AgentParams, Agents, localization_metrics
+from encircle_core.sim.metrics import run_metrics
 from encircle_core.sim.radio_ideal import hearing_matrix
+from encircle_core.sim.run import Run
 from encircle_core.sim.scenario import Scenario
 
+__all__ = ["LOCALIZATION_MODES", "simulate"]
+
 LOCALIZATION_MODES = ("ideal", "laser")
-
-
-@dataclass
-class Run:
-    """A finished run: the arrays of ``run.npz`` and the facts of ``run.json``."""
-
-    scenario: Scenario
-    seed: int
-    localization: str
-    ids: list[int]
-    forcing: NDArray[np.float64]
-    arrays: dict[str, NDArray[Any]]
-    events: list[dict[str, Any]] = field(default_factory=list)
-    metrics: dict[str, Any] = field(default_factory=dict)
 
 
 def simulate(
@@ -66,6 +55,17 @@ def simulate(
         Overrides the scenario's seed (the source of every random number of the run).
     duration
         Overrides the scenario's duration (s).
+
+    Returns
+    -------
+    Run
+        The recorded run; ``run.scenario`` is the scenario as run (its ``duration`` and
+        ``seed`` are the ones used).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown localization mode, a non-positive duration or a negative seed.
     """
     if localization not in LOCALIZATION_MODES:
         raise ConfigError(f"unknown localization {localization!r} "
@@ -77,6 +77,7 @@ def simulate(
         raise ConfigError(f"seed must be a non-negative integer, not {seed}")
     rng = np.random.default_rng(seed)  # ideal mode draws nothing
     T = scenario.duration if duration is None else float(duration)
+    scenario = scenario.replace(duration=T, seed=seed)
     if localization == "laser":
         return _simulate_laser(scenario, seed, rng, T)
     dt, steps, gains, tracker, robot, ids, col, N, forcing = _setup(scenario, T)
@@ -148,8 +149,6 @@ def simulate(
         nxt = res.next_state
         for full, part in zip(ctrl, nxt, strict=True):
             full[idx] = part
-    from encircle_core.sim.metrics import run_metrics
-
     run = Run(scenario, seed, localization, ids, forcing, out, happened)
     run.metrics = run_metrics(run)
     return run
@@ -210,8 +209,6 @@ def _simulate_laser(scenario: Scenario, seed: int, rng: np.random.Generator, T: 
     A robot without an estimate commands ``v = omega = 0`` and is not on the ring; its
     exosystem starts at its first estimate (as :func:`simulate` starts it at the truth).
     """
-    from encircle_core.sim.metrics import run_metrics
-
     dt, steps, gains, tracker, robot, ids, col, N, forcing = _setup(scenario, T)
     aparams = AgentParams()
     agents = Agents(aparams, rng)

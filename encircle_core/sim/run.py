@@ -1,0 +1,83 @@
+"""A finished run: the arrays of ``run.npz`` and the facts of ``run.json``
+(docs/architecture.md, "Run files"), with saving and loading."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from encircle_core.errors import ConfigError
+from encircle_core.sim import runfile
+from encircle_core.sim.scenario import Scenario, scenario_from_dict
+
+__all__ = ["Run", "load_run"]
+
+
+@dataclass
+class Run:
+    """A finished run.
+
+    Attributes
+    ----------
+    scenario
+        The scenario as run: its ``duration`` and ``seed`` are the ones actually used.
+    seed
+        The seed of the run's ``numpy.random.Generator``.
+    localization
+        ``"ideal"`` or ``"laser"``.
+    ids
+        Robot ids, in the column order of the arrays.
+    forcing
+        ``(N,)`` the Version 3 forcing terms per column (zeros for Versions 1-2).
+    arrays
+        The ``run.npz`` arrays: ``t``, ``pose``, ``active``, ``target``, ``est_polar``,
+        ``ref``, ``cmd``, ``Omega_r``.
+    events
+        The events as they happened (``time``, ``kind``, ``robot``, ``scheduled``).
+    metrics
+        Steady-state metrics (:func:`encircle_core.sim.metrics.run_metrics`) and, with the
+        laser, localization metrics.
+    """
+
+    scenario: Scenario
+    seed: int
+    localization: str
+    ids: list[int]
+    forcing: NDArray[np.float64]
+    arrays: dict[str, NDArray[Any]]
+    events: list[dict[str, Any]] = field(default_factory=list)
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+    def save(self, out_dir: str | Path) -> tuple[Path, Path]:
+        """Write ``out_dir/run.npz`` and ``out_dir/run.json`` atomically; return the paths."""
+        return runfile.save_run(self, out_dir)
+
+    def to_json(self) -> dict[str, Any]:
+        """The content of ``run.json``."""
+        return runfile.run_json(self)
+
+
+def load_run(run_dir: str | Path) -> Run:
+    """Read a run written by :meth:`Run.save` (or ``encircle simulate``) back.
+
+    Raises
+    ------
+    ConfigError
+        When ``run_dir`` holds no ``run.npz`` and ``run.json``, or they do not describe a run.
+    """
+    d = Path(run_dir)
+    if not (d / "run.npz").is_file() or not (d / "run.json").is_file():
+        raise ConfigError(f"{str(d)!r} holds no run.npz and run.json")
+    arrays, info = runfile.read_run(d)
+    try:
+        scenario = scenario_from_dict(info["scenario"], origin=f"{d}/run.json")
+        ids = [int(i) for i in info["robot_ids"]]
+        forcing = np.array([scenario.planner.xi.get(i, 0.0) for i in ids], dtype=float)
+        return Run(scenario, int(info["seed"]), str(info["localization"]), ids, forcing,
+                   arrays, list(info.get("events", [])), dict(info.get("metrics", {})))
+    except KeyError as exc:
+        raise ConfigError(f"{d}/run.json lacks the key {exc.args[0]!r}") from None

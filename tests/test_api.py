@@ -1,0 +1,82 @@
+"""The Python front door: with_gains validates, a Run round-trips through its files, the
+scenario of a run is the one run, and steady-state windows never straddle an event."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import encircle_core as ec
+from encircle_core.sim.metrics import steady_windows
+
+
+@pytest.fixture(scope="module")
+def fig4() -> ec.Scenario:
+    return ec.load_scenario("paper-fig4")
+
+
+@pytest.mark.parametrize("name, value", [("K_rho", 0.3), ("K_phi", 0.2), ("Omega", -0.1),
+                                         ("Kp", 2.0), ("Kd", 3.0), ("xi_min", 0.01)])
+def test_with_gains_sets_the_gain(fig4: ec.Scenario, name: str, value: float) -> None:
+    new = fig4.with_gains(**{name: value})
+    section = new.planner if ec.GAIN_NAMES[name] == "planner" else new.tracker
+    assert getattr(section, name) == value
+    assert getattr(fig4.planner if section is new.planner else fig4.tracker, name) != value
+
+
+@pytest.mark.parametrize("gains, words", [
+    ({"K_phi": -5.0}, "planner.K_phi"), ({"Kp": 0.0}, "tracker.Kp"),
+    ({"K_rho": float("nan")}, "planner.K_rho"), ({"Kd": "2"}, "tracker.Kd"),
+    ({"K_roh": 1.0}, "did you mean K_rho"), ({"gain": 1.0}, "unknown gain 'gain'"),
+    ({"Omega": 0.0}, "Omega must be nonzero"),
+])
+def test_with_gains_rejects_bad_gains_in_one_line(fig4: ec.Scenario, gains: dict,
+                                                  words: str) -> None:
+    with pytest.raises(ec.ConfigError) as info:
+        fig4.with_gains(**gains)
+    assert words in str(info.value) and "\n" not in str(info.value)
+
+
+def test_version3_gains_on_a_version3_scenario(fig4: ec.Scenario) -> None:
+    data = fig4.model_dump(mode="python")
+    data["planner"] = {"version": 3, "R": 0.5, "K_rho": 0.1, "K_phi": 0.1, "K_Omega": 0.05,
+                       "xi": {1: 0.06}}
+    v3 = ec.scenario_from_dict(data).with_gains(K_Omega=0.02)
+    assert v3.planner.K_Omega == 0.02 and v3.planner.xi == {1: 0.06}
+
+
+def test_run_round_trip_and_scenario_as_run(fig4: ec.Scenario, tmp_path: Path) -> None:
+    run = ec.simulate(fig4, duration=20.0, localization="ideal", seed=3)
+    assert run.scenario.duration == 20.0 and run.scenario.seed == 3
+    assert fig4.duration == 700.0
+    run.save(tmp_path / "r")
+    again = ec.load_run(tmp_path / "r")
+    assert again.scenario == run.scenario and again.ids == run.ids
+    assert again.seed == 3 and again.localization == "ideal"
+    for key, arr in run.arrays.items():
+        np.testing.assert_array_equal(again.arrays[key], arr)
+    assert again.metrics == run.metrics
+
+
+def test_load_run_of_an_empty_folder_is_a_config_error(tmp_path: Path) -> None:
+    with pytest.raises(ec.ConfigError, match="holds no run.npz"):
+        ec.load_run(tmp_path)
+
+
+def test_run_ending_on_an_event_has_no_window_across_it(fig4: ec.Scenario) -> None:
+    run = ec.simulate(fig4, duration=200.0, localization="ideal")
+    wins = run.metrics["windows"]
+    assert [w["n"] for w in wins] == [3]
+    assert wins[0]["end"] < 200.0
+    assert wins[0]["target_distance_max_rel_err"] < 0.02
+
+
+@pytest.mark.parametrize("events", [[], [50.0], [50.0, 60.0], [100.0, 199.95], [10.0]])
+def test_steady_windows_stay_between_events(events: list[float]) -> None:
+    t = np.arange(0.0, 200.0 + 1e-9, 0.1)
+    for ks in steady_windows(t, events, 30.0):
+        lo, hi = t[ks[0]], t[ks[-1]]
+        assert hi - lo <= 30.0 + 1e-9
+        assert not any(lo <= e <= hi for e in events if e > t[0])
