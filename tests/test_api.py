@@ -80,3 +80,19 @@ def test_steady_windows_stay_between_events(events: list[float]) -> None:
         lo, hi = t[ks[0]], t[ks[-1]]
         assert hi - lo <= 30.0 + 1e-9
         assert not any(lo <= e <= hi for e in events if e > t[0])
+
+
+@pytest.mark.parametrize("update, words", [({"K_phi": -5}, "unknown key 'K_phi'"),
+                                           ({"duration": -1.0}, "duration"),
+                                           ({"dt": float("nan")}, "dt")])
+def test_model_copy_with_update_validates(fig4: ec.Scenario, update: dict,
+                                          words: str) -> None:
+    with pytest.raises(ec.ConfigError, match=words):
+        fig4.model_copy(update=update)
+
+
+def test_model_copy_of_a_section_validates(fig4: ec.Scenario) -> None:
+    with pytest.raises(ec.ConfigError, match="K_phi"):
+        fig4.planner.model_copy(update={"K_phi": -5.0})
+    assert fig4.planner.model_copy(update={"K_phi": 0.3}).K_phi == 0.3
+    assert fig4.model_copy(update={"duration": 5.0}).duration == 5.0

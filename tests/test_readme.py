@@ -47,3 +47,29 @@ def test_front_door_declares_all() -> None:
         assert getattr(ec, name) is not None
     with pytest.raises(AttributeError):
         ec.no_such_name  # noqa: B018
+
+
+def _scenario_block() -> str:
+    section = README.read_text().split("## Scenario files", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```yaml\n(.*?)```", section, flags=re.S)[0]
+
+
+def test_readme_scenario_example_is_a_valid_scenario() -> None:
+    import encircle_core as ec
+
+    sc = ec.parse_scenario(_scenario_block(), "README")
+    assert sc.planner.version == 1 and [e.kind for e in sc.events] == ["join", "kidnap"]
+
+
+@pytest.mark.parametrize("version, keys", [(2, ("s",)), (3, ("K_Omega", "xi"))])
+def test_readme_scenario_comments_give_valid_versions(version: int, keys: tuple) -> None:
+    import encircle_core as ec
+
+    text = _scenario_block().replace("version: 1", f"version: {version}")
+    text = text.replace("  Omega: 0.06", "  # Omega")
+    for key in keys:
+        text = text.replace(f"  # {key}:", f"  {key}:")
+    assert ec.parse_scenario(text, "README").planner.version == version
+    text = text.replace("  waypoints:", "  waypoints:").replace("# waypoints:", "waypoints:")
+    text = text.replace("  position: [0.0, 0.0]", "  # position")
+    assert ec.parse_scenario(text, "README").target.waypoints[1] == [100, 0, 0]

@@ -40,6 +40,19 @@ Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
+    def model_copy(self, *, update: dict[str, Any] | None = None,
+                   deep: bool = False) -> Any:
+        """A copy; with ``update``, validated like a loaded model (pydantic's own
+        ``model_copy`` would accept ``K_phi=-5`` silently). Raises :class:`ConfigError`."""
+        if not update:
+            return super().model_copy(deep=deep)
+        data = self.model_dump(mode="python")
+        data.update(update)
+        try:
+            return type(self).model_validate(data)
+        except ValidationError as exc:
+            raise ConfigError(f"{type(self).__name__}: {_first_error(exc)}") from None
+
 
 class PlannerConfig(_Model):
     """Exosystem of Section 4 (see :class:`encircle_core.control.exosystems.PlannerGains`)."""
