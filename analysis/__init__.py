@@ -7,18 +7,11 @@ command line starts without matplotlib.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from encircle_core.lazy import lazy_exports
 
 _EXPORTS: dict[str, str] = {"plot_run": "analysis.plots"}
 
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'analysis' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
