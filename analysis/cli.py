@@ -16,7 +16,8 @@ from collections.abc import Sequence
 
 from encircle_core.errors import ConfigError
 
-COMMANDS = ("simulate", "scenarios", "plot", "verify", "certify", "bench", "report", "campaign")
+COMMANDS = ("simulate", "scenarios", "plot", "verify", "certify", "bench", "report", "campaign",
+            "design")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,5 +1,5 @@
 """``encircle simulate SCENARIO [--out DIR] [--localization ideal|laser] [--seed N]
-[--duration S] [--plot]``."""
+[--duration S] [--gains FILE.json] [--plot]``."""
 
 from __future__ import annotations
 
@@ -16,6 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="overrides the scenario's seed")
     p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                    help="overrides the scenario's duration")
+    p.add_argument("--gains", default=None, metavar="FILE.json",
+                   help="apply the gains of a file written by `encircle design`")
     p.add_argument("--plot", action="store_true",
                    help="also write the trajectory and Fig. 5 plots into DIR")
     p.set_defaults(func=run)
@@ -32,6 +34,10 @@ def run(args: argparse.Namespace) -> int:
     if args.seed is not None and args.seed < 0:
         raise ConfigError(f"--seed must be a non-negative integer, not {args.seed}")
     scenario = load_scenario(args.scenario)
+    if args.gains is not None:
+        from analysis.design.gainsfile import load_gains
+
+        scenario = scenario.with_gains(**load_gains(args.gains))
     result = simulate(scenario, localization=args.localization, seed=args.seed,
                       duration=args.duration)
     out = args.out or f"runs/{scenario.name}"
