@@ -1,0 +1,170 @@
+"""Gain design (`encircle design`, analysis.design): the transcription is the simulator's
+loop, the designed gains settle sooner than the hand-picked ones in simulation with the
+wheel limit kept, and bad input or a non-converging solver gets one line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import encircle_core as ec
+from analysis.cli import main
+from analysis.design import load_gains, peak_wheel_speed, settle_times
+from analysis.design.model import NX, build_model, data_rows, initial_state
+from analysis.design.optimize import DesignOptions, design_gains, rollout
+from encircle_core.sim.scenario import builtin_text
+
+
+@pytest.fixture(scope="module")
+def fig4():
+    return ec.load_scenario("paper-fig4")
+
+
+@pytest.fixture(scope="module")
+def designed(tmp_path_factory):
+    """`encircle design paper-fig4 --quick` run once for the module."""
+    out = tmp_path_factory.mktemp("design") / "gains.json"
+    assert main(["design", "paper-fig4", "--quick", "--out", str(out)]) == 0
+    return out
+
+
+def _one_line_error(capsys, argv, status=2):
+    assert main(argv) == status
+    err = capsys.readouterr().err.strip()
+    assert err and "\n" not in err and "Traceback" not in err, err
+    return err
+
+
+def test_transcription_is_the_simulated_loop(fig4):
+    """The casadi step reproduces `ec.simulate` (ideal) to round-off over 30 s, for the
+    hand-picked gains and for others; a wrong gain in the model makes it differ."""
+    steps = 600
+    for gains in ({}, {"K_rho": 0.25, "K_phi": 0.2, "Kp": 0.8, "Kd": 1.2}):
+        sc = fig4.with_gains(**gains)
+        model = build_model(sc, sc.dt)
+        p = np.array([sc.planner.K_rho, sc.planner.K_phi, sc.tracker.Kp, sc.tracker.Kd])
+        roll = rollout(sc, model, p, steps)
+        run = ec.simulate(sc, duration=steps * sc.dt, localization="ideal")
+        k = np.arange(0, steps + 1, sc.record_every)
+        for i, c in enumerate(model.order):
+            got = roll["x"][NX * i:NX * i + 2, k].T
+            assert np.max(np.abs(got - run.arrays["pose"][:, c, :2])) < 1e-9
+        wrong = rollout(sc, model, p * np.array([1, 1, 1.01, 1]), steps)
+        assert np.max(np.abs(wrong["x"] - roll["x"])) > 1e-6
+
+
+def test_initial_state_starts_where_the_simulator_does(fig4):
+    model = build_model(fig4, fig4.dt)
+    p = [fig4.planner.K_rho, fig4.planner.K_phi, fig4.tracker.Kp, fig4.tracker.Kd]
+    x0 = np.array(initial_state(fig4, model, p)).ravel()
+    run = ec.simulate(fig4, duration=1.0, localization="ideal")
+    v0 = run.arrays["cmd"][0, model.order, 0]
+    assert np.allclose(x0[3::NX], v0, atol=1e-12)  # xi(0) = commanded speed at t = 0
+    assert data_rows(fig4, 0.05, 3).shape == (5, 3)
+
+
+def test_design_file_and_solver_report(designed, fig4):
+    data = json.loads(designed.read_text())
+    assert set(data) >= {"gains", "objective", "predicted", "solver"}
+    assert set(data["gains"]) == {"K_rho", "K_phi", "Kp", "Kd"}
+    s = data["solver"]
+    assert s["name"] == "ipopt" and s["success"]
+    assert s["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert s["iterations"] > 0
+    assert data["objective"] < data["objective_start"]
+    assert data["predicted"]["peak_wheel_speed"] <= fig4.robot.max_wheel_speed
+    assert load_gains(designed) == data["gains"]
+    # the sampled-data condition of proofs holds with the designed K_phi (Version 1, n <= 4)
+    assert data["gains"]["K_phi"] * fig4.dt < 2 / 2.0
+
+
+def test_designed_gains_settle_sooner_ideal(designed, fig4):
+    """Ideal localization, up to the first event (200 s): 2% band of every quantity."""
+    gains = load_gains(designed)
+    hand = ec.simulate(fig4, duration=200.0, localization="ideal")
+    new = ec.simulate(fig4.with_gains(**gains), duration=200.0, localization="ideal")
+    st_hand, st_new = settle_times(hand), settle_times(new)
+    assert st_hand["settle_time"] is not None and st_new["settle_time"] is not None
+    assert st_new["settle_time"] < 0.6 * st_hand["settle_time"], (st_new, st_hand)
+    assert peak_wheel_speed(new) <= fig4.robot.max_wheel_speed + 1e-12
+    # the prediction of the model (coarse grid) is what the simulation does, within 2 s
+    predicted = json.loads(designed.read_text())["predicted"]["settle_time"]
+    assert abs(predicted - st_new["settle_time"]) < 2.0
+
+
+def test_simulate_applies_gains_file(designed, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", "paper-fig4", "--localization", "ideal", "--duration", "2",
+                 "--gains", str(designed), "--out", str(out)]) == 0
+    capsys.readouterr()
+    info = json.loads((out / "run.json").read_text())
+    gains = load_gains(designed)
+    assert info["scenario"]["planner"]["K_phi"] == gains["K_phi"]
+    assert info["scenario"]["tracker"]["Kp"] == gains["Kp"]
+
+
+@pytest.mark.slow
+def test_designed_gains_settle_sooner_laser(designed, fig4):
+    """Laser localization in the loop, the first 100 s (shortened: the laser loop is slow)."""
+    gains = load_gains(designed)
+    hand = ec.simulate(fig4, duration=100.0, localization="laser", seed=1)
+    new = ec.simulate(fig4.with_gains(**gains), duration=100.0, localization="laser", seed=1)
+    st_hand, st_new = settle_times(hand), settle_times(new)
+    assert st_new["settle_time"] is not None
+    assert st_hand["settle_time"] is None or st_new["settle_time"] < st_hand["settle_time"]
+    assert peak_wheel_speed(new) <= fig4.robot.max_wheel_speed + 1e-12
+
+
+def test_design_bad_input_one_line(capsys, tmp_path):
+    out = str(tmp_path / "g.json")
+    assert "unknown scenario" in _one_line_error(capsys, ["design", "nope", "--out", out])
+    _one_line_error(capsys, ["design", "paper-fig4", "--horizon", "-1", "--out", out])
+    _one_line_error(capsys, ["design", "paper-fig4", "--horizon", "500", "--out", out])
+    _one_line_error(capsys, ["design", "paper-fig4", "--max-iter", "0", "--out", out])
+    _one_line_error(capsys, ["design", "paper-fig4", "--max-turn-rate", "nan", "--out", out])
+    v3 = tmp_path / "v3.yaml"
+    yaml_text = builtin_text("paper-fig4").replace(
+        "  version: 1\n", "  version: 3\n  K_Omega: 0.01\n  xi: {1: 0.05}\n")
+    v3.write_text(yaml_text)
+    assert "Version 3" in _one_line_error(capsys, ["design", str(v3), "--out", out])
+    assert not (tmp_path / "g.json").exists()
+
+
+def test_design_not_converging_exit_1(capsys, tmp_path):
+    out = tmp_path / "g.json"
+    err = _one_line_error(capsys, ["design", "paper-fig4", "--quick", "--max-iter", "2",
+                                   "--out", str(out)], status=1)
+    assert "did not converge" in err and "Maximum_Iterations_Exceeded" in err
+    assert not out.exists()
+
+
+def test_design_options_rejected(fig4):
+    with pytest.raises(ec.ConfigError, match="interval"):
+        design_gains(fig4, DesignOptions(h=0.3, interval=1.0))
+    with pytest.raises(ec.ConfigError, match="unknown design gain"):
+        design_gains(fig4, DesignOptions(bounds={"K_roh": (0.1, 1.0)}))
+    with pytest.raises(ec.ConfigError, match="objective"):
+        design_gains(fig4, DesignOptions(objective="fastest"))
+
+
+@pytest.mark.parametrize("content, needle", [
+    (None, "does not exist"),
+    ("{not json", "not valid JSON"),
+    ('{"K_phi": 0.2}', "no non-empty \"gains\""),
+    ('{"gains": {"K_roh": 0.2}}', "unknown gain 'K_roh'"),
+    ('{"gains": {"K_phi": -0.2}}', "K_phi must be a positive"),
+    ('{"gains": {"Kp": NaN}}', "Kp must be a positive"),
+    ('{"gains": {"Kd": "2"}}', "Kd must be a positive"),
+    ('{"gains": {"Omega": 0}}', "Omega must be a finite nonzero"),
+])
+def test_simulate_gains_bad_file_one_line(capsys, tmp_path, content, needle):
+    path = tmp_path / "gains.json"
+    if content is not None:
+        path.write_text(content)
+    err = _one_line_error(capsys, ["simulate", "paper-fig4", "--localization", "ideal",
+                                   "--duration", "1", "--gains", str(path),
+                                   "--out", str(tmp_path / "run")])
+    assert needle in err
+    assert not (tmp_path / "run").exists()
