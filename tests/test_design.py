@@ -13,7 +13,7 @@ import encircle_core as ec
 from analysis.cli import main
 from analysis.design import load_gains, peak_wheel_speed, settle_times
 from analysis.design.model import NX, build_model, data_rows, initial_state
-from analysis.design.optimize import DesignOptions, design_gains, rollout
+from analysis.design.optimize import DesignOptions, _kphi_bounds, design_gains, rollout
 from encircle_core.sim.scenario import builtin_text
 
 
@@ -129,6 +129,7 @@ def test_design_bad_input_one_line(capsys, tmp_path):
         "  version: 1\n", "  version: 3\n  K_Omega: 0.01\n  xi: {1: 0.05}\n")
     v3.write_text(yaml_text)
     assert "Version 3" in _one_line_error(capsys, ["design", str(v3), "--out", out])
+    assert "reference_only" in _one_line_error(capsys, ["design", "paper-fig3", "--out", out])
     assert not (tmp_path / "g.json").exists()
 
 
@@ -168,3 +169,30 @@ def test_simulate_gains_bad_file_one_line(capsys, tmp_path, content, needle):
                                    "--out", str(tmp_path / "run")])
     assert needle in err
     assert not (tmp_path / "run").exists()
+
+
+def test_sampled_data_condition_from_proofs_bounds_K_phi(fig4):
+    """At a coarse dt the sampled-data bound K_phi dt < 2 / m_max (proofs) is the upper
+    bound of K_phi, for the largest m_max of the team sizes the scenario goes through."""
+    from proofs.lyapunov.sampled import a_max_closed_form
+
+    sc = fig4.replace(dt=0.5)
+    lo, hi, notes = _kphi_bounds(sc, 0.01, 5.0)
+    assert hi * 0.5 == pytest.approx(min(a_max_closed_form(1, n) for n in (2, 3, 4)),
+                                     rel=1e-5)
+    assert hi * 0.5 == pytest.approx(1.0, rel=1e-5)  # m_max = 2 for n = 2 and 4
+    assert any("n=4" in x for x in notes)
+    assert _kphi_bounds(fig4, 0.01, 5.0)[1] == 5.0  # at dt = 0.05 the bound is 20 1/s
+
+
+def test_version2_design_keeps_K_phi_s_at_least_one(fig4):
+    """Version 2 (s fixed so that 2 pi / (n s) = 0.06 rad/s for n = 3): converges on a
+    short coarse horizon with K_phi s >= 1."""
+    data = fig4.model_dump(mode="python")
+    data["planner"].update(version=2, Omega=None, s=2 * np.pi / (3 * 0.06))
+    sc = ec.scenario_from_dict(data)
+    res = design_gains(sc, DesignOptions(h=0.2, interval=2.0, horizon=40.0))
+    assert res.solver["success"]
+    assert res.gains["K_phi"] * sc.planner.s >= 1 - 1e-9
+    assert "K_phi s >= 1 (phase order kept)" in res.solver["conditions"]
+    assert res.objective < res.objective_start

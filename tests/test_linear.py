@@ -63,6 +63,7 @@ def test_pole_map_matches_the_appendix_spectrum():
         want = np.repeat(-0.1 * ring.mode_m(n, ring.frequencies(n)), 2)[: n - 1]
         assert np.allclose(np.sort(poles["planner"].real), np.sort(want))
         assert np.allclose(poles["tracker"], [-1.0, -1.0])
+        assert np.allclose(poles["radius"], [-0.1])
     # Version 2: the real parts are -K_phi m_k, imaginary parts +-sin(2 pi k / n) / s
     poles = pole_map(GAINS[2], 5, Kp=1.0, Kd=3.0)["planner"]
     assert np.allclose(np.sort(np.abs(poles.imag)), np.sort(np.repeat(

@@ -1,8 +1,8 @@
 """Gain design for the encirclement loop (docs/architecture.md): the closed loop of a
 scenario's first stretch transcribed with casadi (:mod:`.model`), multiple shooting and
 IPOPT (:mod:`.optimize`), settle times of simulated runs (:mod:`.settle`), gains files
-(:mod:`.gainsfile`), the linear analyses with python-control (:mod:`.linear`) and the
-figures (:mod:`.figures`).
+(:mod:`.gainsfile`), validation by simulation (:mod:`.validate`), the linear analyses
+with python-control (:mod:`.linear`) and the figures (:mod:`.figures`).
 
 Names load on first use, so that ``import analysis.design`` does not import casadi.
 """
@@ -23,6 +23,11 @@ _EXPORTS: dict[str, str] = {
     "settle_times": "analysis.design.settle",
     "formation_errors": "analysis.design.settle",
     "peak_wheel_speed": "analysis.design.settle",
+    "compare_gains": "analysis.design.validate",
+    "validation_summary": "analysis.design.validate",
+    "plot_formation_errors": "analysis.design.figures",
+    "plot_wheel_speeds": "analysis.design.figures",
+    "plot_pole_map": "analysis.design.figures",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -6,12 +6,12 @@
   settle time marked;
 * :func:`plot_wheel_speeds`: the largest wheel speed ``|v +- omega b / 2|`` of the
   recorded commands against time, with ``max_wheel_speed``;
-* :func:`plot_pole_map`: the planner's error poles (Appendix, on ``1'e = 0``) and the DFL
-  error poles of each gain set, for the team sizes the scenario goes through.
+* :func:`plot_pole_map`: the planner's phase-error poles (Appendix, on ``1'e = 0``) for
+  the team sizes the scenario goes through, the radius pole ``-K_rho`` and the DFL
+  error poles, of each gain set.
 
 Each takes runs (or gain sets) by label and writes one PNG atomically; each returns the
-path. :func:`compare_gains` simulates a scenario with both gain sets (what the report
-and the gain-design notebook call).
+path. :func:`analysis.design.validate.compare_gains` makes the runs.
 """
 
 from __future__ import annotations
@@ -37,9 +37,8 @@ from analysis.design.settle import (  # noqa: E402
 from encircle_core.io import write_atomic  # noqa: E402
 from encircle_core.sim.run import Run  # noqa: E402
 from encircle_core.sim.scenario import Scenario  # noqa: E402
-from encircle_core.sim.simulate import simulate  # noqa: E402
 
-__all__ = ["compare_gains", "plot_formation_errors", "plot_pole_map", "plot_wheel_speeds"]
+__all__ = ["plot_formation_errors", "plot_pole_map", "plot_wheel_speeds"]
 
 _LABELS = {"radius": "|rho - R| / R", "spacing": "|d - 2R sin(pi/n)| / 2R sin(pi/n)",
            "phase": "|gap - 2pi/n| / (2pi/n)", "angular_speed": "|w - Omega| / Omega"}
@@ -52,20 +51,6 @@ def _save(fig: Any, path: str | Path) -> Path:
     return out
 
 
-def compare_gains(scenario: Scenario, gains: Mapping[str, float], *,
-                  duration: float | None = None, localization: str = "ideal",
-                  seed: int | None = None) -> dict[str, Run]:
-    """Simulate ``scenario`` with its own gains (``"hand-picked"``) and with ``gains``
-    (``"designed"``), by default up to its first event."""
-    if duration is None:
-        times = [e.time for e in scenario.events if e.time > 0]
-        duration = min([*times, scenario.duration])
-    return {"hand-picked": simulate(scenario, duration=duration, localization=localization,
-                                    seed=seed),
-            "designed": simulate(scenario.with_gains(**gains), duration=duration,
-                                 localization=localization, seed=seed)}
-
-
 def plot_formation_errors(runs: Mapping[str, Run], path: str | Path, *,
                           band: float = 0.02) -> Path:
     """Formation errors against time (log scale), one panel per quantity, for each run."""
@@ -73,16 +58,14 @@ def plot_formation_errors(runs: Mapping[str, Run], path: str | Path, *,
     for k, (label, run) in enumerate(runs.items()):
         err = formation_errors(run)
         st = settle_times(run, band)
-        color = f"C{k}"
-        for ax, q in zip(axes, QUANTITIES, strict=True):
-            ax.semilogy(err["t"], np.maximum(err[q], 1e-9), color=color, lw=1.0,
-                        label=label)
+        total = st["settle_time"]
+        text = f"{label}: settles at {'never' if total is None else f'{total:.1f} s'}"
+        for j, (ax, q) in enumerate(zip(axes, QUANTITIES, strict=True)):
+            ax.semilogy(err["t"], np.maximum(err[q], 1e-9), color=f"C{k}", lw=1.0,
+                        label=text if j == 0 else None)
             ts = st["per_quantity"][q]
             if ts is not None:
-                ax.axvline(ts, color=color, ls=":", lw=0.9)
-        total = st["settle_time"]
-        axes[0].plot([], [], " ", label=f"{label}: settles at "
-                     f"{'never' if total is None else f'{total:.1f} s'}")
+                ax.axvline(ts, color=f"C{k}", ls=":", lw=0.9)
     for ax, q in zip(axes, QUANTITIES, strict=True):
         ax.axhline(band, color="0.3", ls="--", lw=0.8)
         ax.set_ylabel(_LABELS[q], fontsize=8)
@@ -130,6 +113,8 @@ def plot_pole_map(scenario: Scenario, gain_sets: Mapping[str, Mapping[str, float
             poles = pole_map(sc.planner.gains(), n, tr.Kp, tr.Kd)
             ax.plot(poles["planner"].real, poles["planner"].imag, markers[j % 7],
                     color=f"C{k}", mfc="none", label=f"{label}: planner n={n}")
+        ax.plot(poles["radius"].real, poles["radius"].imag, "+", color=f"C{k}", ms=9,
+                label=f"{label}: radius")
         ax.plot(poles["tracker"].real, poles["tracker"].imag, "x", color=f"C{k}", ms=8,
                 label=f"{label}: DFL")
     ax.axvline(0, color="0.5", lw=0.8)

@@ -62,8 +62,10 @@ def tracker_system(Kp: float, Kd: float) -> ct.StateSpace:
 
 
 def pole_map(gains: PlannerGains, n: int, Kp: float, Kd: float) -> dict[str, NDArray[Any]]:
-    """Poles of the planner's error dynamics on ``1'e = 0`` and of the DFL error."""
+    """Poles of the planner's phase-error dynamics on ``1'e = 0``, of the radius error
+    (Eq. (2): ``-K_rho``) and of the DFL error."""
     return {"planner": np.asarray(ct.poles(planner_system(gains, n, reduced=True))),
+            "radius": np.array([-gains.K_rho + 0j]),
             "tracker": np.asarray(ct.poles(tracker_system(Kp, Kd)))}
 
 

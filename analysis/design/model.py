@@ -23,7 +23,9 @@ model, so that a design at ``h = dt`` predicts what ``encircle simulate`` does):
 * **Wheel saturation** and the **xi clamp** are not modelled: the design constrains the
   wheel speeds ``|v +- omega b / 2| <= max_wheel_speed`` and ``xi >= xi_min`` at every
   step, so along a feasible design neither acts and the smooth model is exact.
-* The radio is ideal within the first stretch (every robot hears every other: checked).
+* The radio: the team is one ring at t = 0 (checked) and is assumed to stay one; the
+  design does not model a robot dropping out of radio range during the transient.
+* Scenarios with ``reference_only`` (no tracker in the loop) are rejected.
 * Version 3 is not supported (its frequency-agreement state and forcing terms would need
   a different parametrization); the design rejects it.
 """
@@ -104,6 +106,9 @@ def _sinc(z: ca.SX) -> ca.SX:
 def _active_team(scenario: Scenario) -> tuple[NDArray[np.int64], float]:
     if scenario.planner.version == 3:
         raise ConfigError("gain design supports planner Versions 1 and 2, not Version 3")
+    if scenario.reference_only:
+        raise ConfigError("gain design needs the tracker in the loop (the scenario is "
+                          "reference_only)")
     cols = np.array([k for k, r in enumerate(scenario.robots) if r.active])
     if len(cols) < 2:
         raise ConfigError("gain design needs at least 2 robots active at t = 0")
@@ -124,15 +129,23 @@ def ring_order(scenario: Scenario) -> NDArray[np.int64]:
     cols, _ = _active_team(scenario)
     pose0 = np.array([scenario.robots[c].pose for c in cols])
     target = np.array(scenario.target_position(0.0))
-    d = np.linalg.norm(pose0[:, None, :2] - pose0[None, :, :2], axis=-1)
-    if not scenario.radio.multihop and np.any(d > scenario.radio.range):
-        raise ConfigError("gain design needs every robot active at t = 0 to hear every "
-                          "other (radio range)")
+    hears = np.linalg.norm(pose0[:, None, :2] - pose0[None, :, :2], axis=-1) <= (
+        scenario.radio.range)
+    if scenario.radio.multihop:  # the connected component of the first robot
+        reach = hears[0].copy()
+        for _ in range(len(cols)):
+            reach = reach | hears[reach].any(axis=0)
+        one_ring = bool(reach.all())
+    else:
+        one_ring = bool(hears.all())
+    if not one_ring:
+        raise ConfigError("gain design needs the robots active at t = 0 on one ring (each "
+                          "heard by the others at t = 0, within the radio range)")
     phi = wrap_2pi(polar_of_pose(pose0, target)[:, 2])
     return cols[np.argsort(phi, kind="stable")]
 
 
-def build_model(scenario: Scenario, h: float, objective: str = "itse",
+def build_model(scenario: Scenario, h: float, objective: str = "band",
                 band: float = 0.02) -> LoopModel:
     """The casadi step of the loop at period ``h`` (see the module notes).
 

@@ -168,16 +168,15 @@ def _kphi_bounds(scenario: Scenario, lo: float, hi: float) -> tuple[float, float
     notes = []
     for n in team_sizes(scenario):
         a_max = a_max_closed_form(pl.version, n, b)
-        if a_max / dt < hi:
-            hi = a_max / dt * (1 - 1e-6)
-            notes.append(f"K_phi dt < {a_max:.6g} (n={n})")
+        hi = min(hi, a_max / dt * (1 - 1e-6))
+        notes.append(f"K_phi dt < {a_max:.6g} (sampled-data stability, n={n})")
         a_min = a_min_closed_form(pl.version, n, b)
-        if a_min / dt > lo:
-            lo = a_min / dt * (1 + 1e-6)
-            notes.append(f"K_phi dt > {a_min:.6g} (n={n})")
-    if pl.version == 2 and 1.0 / pl.s > lo:
-        lo = 1.0 / pl.s
-        notes.append("K_phi s >= 1 (order kept)")
+        if a_min > 0:
+            lo = max(lo, a_min / dt * (1 + 1e-6))
+            notes.append(f"K_phi dt > {a_min:.6g} (sampled-data stability, n={n})")
+    if pl.version == 2:
+        lo = max(lo, 1.0 / pl.s)
+        notes.append("K_phi s >= 1 (phase order kept)")
     if lo >= hi:
         raise ConfigError(f"no admissible K_phi: the bounds and conditions leave [{lo:.4g}, "
                           f"{hi:.4g}]")
