@@ -107,10 +107,11 @@ def test_simulate_applies_gains_file(designed, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_designed_gains_settle_sooner_laser(designed, fig4):
-    """Laser localization in the loop, the first 100 s (shortened: the laser loop is slow)."""
+    """Laser localization in the loop, the first 60 s only (the laser loop is slow; measured
+    with seed 1: hand-picked 43.8 s, designed 21.4 s)."""
     gains = load_gains(designed)
-    hand = ec.simulate(fig4, duration=100.0, localization="laser", seed=1)
-    new = ec.simulate(fig4.with_gains(**gains), duration=100.0, localization="laser", seed=1)
+    hand = ec.simulate(fig4, duration=60.0, localization="laser", seed=1)
+    new = ec.simulate(fig4.with_gains(**gains), duration=60.0, localization="laser", seed=1)
     st_hand, st_new = settle_times(hand), settle_times(new)
     assert st_new["settle_time"] is not None
     assert st_hand["settle_time"] is None or st_new["settle_time"] < st_hand["settle_time"]

@@ -1,5 +1,5 @@
 """``encircle design SCENARIO [--out gains.json] [--quick] [--horizon S]
-[--max-turn-rate W] [--max-iter N]``: gains by multiple shooting and IPOPT
+[--max-turn-rate W] [--objective band|itse] [--max-iter N]``: gains by multiple shooting and IPOPT
 (:mod:`analysis.design`).
 
 Exit status: 0 when IPOPT converged and the file is written; 2 for bad input (one line);
@@ -24,6 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="design horizon (default: up to the first event)")
     p.add_argument("--max-turn-rate", type=float, default=math.pi, metavar="RAD_PER_S",
                    help="turn-rate limit (default pi rad/s)")
+    p.add_argument("--objective", default="band", choices=("band", "itse"),
+                   help="smoothed time outside the 2%% band (default) or ITSE")
     p.add_argument("--max-iter", type=int, default=300, metavar="N",
                    help="IPOPT iteration limit (default 300)")
     p.set_defaults(func=run)
@@ -44,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"{flag} must be a positive number, not {val}")
     scenario = load_scenario(args.scenario)
     opts = DesignOptions.quick(scenario) if args.quick else DesignOptions()
-    opts = replace(opts, max_turn_rate=args.max_turn_rate, max_iter=args.max_iter)
+    opts = replace(opts, max_turn_rate=args.max_turn_rate, max_iter=args.max_iter,
+                   objective=args.objective)
     if args.horizon is not None:
         opts = replace(opts, horizon=args.horizon)
     try:

@@ -142,8 +142,9 @@ class DesignResult:
         return {"gains": self.gains, "objective": self.objective,
                 "objective_start": self.objective_start, "predicted": self.predicted,
                 "solver": self.solver,
-                "grid": {"h": o.h, "interval": o.interval, "horizon": o.horizon,
-                         "max_turn_rate": o.max_turn_rate}}
+                "problem": {"objective": o.objective, "h": o.h, "interval": o.interval,
+                            "horizon": o.horizon, "max_turn_rate": o.max_turn_rate,
+                            "bounds": {k: list(v) for k, v in o.bounds.items()}}}
 
 
 def _first_event(scenario: Scenario) -> float:
