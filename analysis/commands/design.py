@@ -51,7 +51,12 @@ def run(args: argparse.Namespace) -> int:
     if args.horizon is not None:
         opts = replace(opts, horizon=args.horizon)
     try:
-        result = design_gains(scenario, opts)
+        start = None
+        if not args.quick:  # warm start from the coarse grid
+            start = design_gains(scenario, replace(DesignOptions.quick(scenario),
+                                                   max_turn_rate=args.max_turn_rate,
+                                                   objective=args.objective)).gains
+        result = design_gains(scenario, opts, start=start)
     except DesignError as exc:
         print(f"encircle design: {exc}", file=sys.stderr)
         return 1

@@ -19,8 +19,9 @@ Problem (for the robots active at t = 0, from t = 0 up to the first event):
   trades phase speed for radius speed (the angular-speed error is large early and
   grows with K_phi) and settles about twice as late as ``"band"``;
 * **constraints** at every period: both wheel speeds ``|v +- omega b / 2| <=
-  max_wheel_speed``, the turn rate ``|omega| <= max_turn_rate`` (default pi rad/s: an
-  18 deg turn between two 10 Hz laser scans, which the mutual localizer still follows),
+  max_wheel_speed``, the turn rate ``|omega| <= max_turn_rate`` (default pi rad/s, at
+  most 18 deg between two 10 Hz laser scans: a choice, not a measured limit of the
+  localizer; the hand-picked paper-fig4 gains peak at 3.0 rad/s, just inside it),
   ``xi >= xi_min`` (so neither the saturation nor the clamp acts: the model is exact);
   the sampled-data stability of the planner at the scenario's ``dt``,
   ``K_phi dt < a_max(n)`` (:func:`proofs.lyapunov.sampled.a_max_closed_form`, Version 1:
@@ -28,8 +29,9 @@ Problem (for the robots active at t = 0, from t = 0 up to the first event):
   ``K_phi s >= 1`` (phase order kept, claim ``order-v2``) and its lower stability bound;
   gain bounds.
 
-Start: the scenario's own gains and the state they produce (a feasible point when the
-hand-picked gains respect the limits).
+Start: the scenario's own gains (or given ones, e.g. a quick design's) and the state they
+produce (a feasible point when those gains respect the limits). ``encircle design``
+without ``--quick`` solves the quick problem first and warm-starts the full one from it.
 """
 
 from __future__ import annotations
@@ -241,7 +243,8 @@ def _predicted(roll: dict[str, NDArray[np.float64]], n: int, band: float = 0.02
             "min_xi": float(path[:, 3].min())}
 
 
-def design_gains(scenario: Scenario, options: DesignOptions | None = None) -> DesignResult:
+def design_gains(scenario: Scenario, options: DesignOptions | None = None, *,
+                 start: dict[str, float] | None = None) -> DesignResult:
     """Design ``K_rho, K_phi, Kp, Kd`` for the first stretch of ``scenario`` (module notes).
 
     Parameters
@@ -251,6 +254,9 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None) -> De
         are the starting point.
     options
         Grid, horizon, limits and solver settings (default: the exact grid at ``dt``).
+    start
+        Initial gains by name (default the scenario's own), e.g. a quick design's result
+        to warm-start the full one.
 
     Returns
     -------
@@ -270,12 +276,18 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None) -> De
     n = model.n
     steps = nodes * per
     pl, tr, rb = scenario.planner, scenario.tracker, scenario.robot
-    start = np.array([pl.K_rho, pl.K_phi, tr.Kp, tr.Kd], dtype=float)
+    own = np.array([pl.K_rho, pl.K_phi, tr.Kp, tr.Kd], dtype=float)
+    unknown = set(start or {}) - set(DESIGN_GAINS)
+    if unknown:
+        raise ConfigError(f"unknown design gain {sorted(unknown)[0]!r} in the start")
+    first = {**dict(zip(DESIGN_GAINS, own, strict=True)), **(start or {})}
+    x_start = np.array([first[g] for g in DESIGN_GAINS], dtype=float)
     lo = np.array([o.bounds.get(g, GAIN_BOUNDS[g])[0] for g in DESIGN_GAINS])
     hi = np.array([o.bounds.get(g, GAIN_BOUNDS[g])[1] for g in DESIGN_GAINS])
     lo[1], hi[1], notes = _kphi_bounds(scenario, lo[1], hi[1])
-    start = np.clip(start, lo, hi)
-    guess = rollout(scenario, model, start, steps)
+    x_start = np.clip(x_start, lo, hi)
+    guess = rollout(scenario, model, x_start, steps)
+    own_cost = rollout(scenario, model, own, steps)["cost"].sum()
     norm = 1.0 / (n * o.horizon**2 / 2) if o.objective == "itse" else 1.0 / (n * o.horizon)
 
     F = model.step.mapaccum(per).expand()  # one interval, as an SX function
@@ -297,7 +309,7 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None) -> De
     ghi = [np.zeros(nx * nodes), phi_, np.full(n, np.inf)]
     J = ca.sum2(L) * norm
     w = ca.vertcat(p, ca.vec(Xn))
-    w0 = np.concatenate([start, guess["x"][:, per::per].T.ravel()])  # vec is column-major
+    w0 = np.concatenate([x_start, guess["x"][:, per::per].T.ravel()])  # vec is column-major
     wlo = np.concatenate([lo, np.full(len(w0) - 4, -np.inf)])
     whi = np.concatenate([hi, np.full(len(w0) - 4, np.inf)])
     nlp = {"x": w, "f": J, "g": ca.vertcat(*g)}
@@ -314,7 +326,8 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None) -> De
     info = {"name": "ipopt", "return_status": status, "success": status in CONVERGED,
             "iterations": int(stats.get("iter_count", -1)), "time_s": round(elapsed, 3),
             "variables": int(w.shape[0]), "constraints": int(sum(len(a) for a in glo)),
-            "conditions": notes}
+            "conditions": notes,
+            "start": {g: float(v) for g, v in zip(DESIGN_GAINS, x_start, strict=True)}}
     if status not in CONVERGED:
         raise DesignError(f"IPOPT did not converge: {status} after {info['iterations']} "
                           f"iterations ({elapsed:.1f} s)")
@@ -322,5 +335,5 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None) -> De
     best = rollout(scenario, model, gains_v, steps)
     pred = _predicted(best, n)
     gains = {name: float(v) for name, v in zip(DESIGN_GAINS, gains_v, strict=True)}
-    return DesignResult(gains, float(sol["f"]), float(guess["cost"].sum() * norm),
+    return DesignResult(gains, float(sol["f"]), float(own_cost * norm),
                         pred, info, o)
