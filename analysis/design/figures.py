@@ -53,7 +53,8 @@ def _save(fig: Any, path: str | Path) -> Path:
 
 def plot_formation_errors(runs: Mapping[str, Run], path: str | Path, *,
                           band: float = 0.02) -> Path:
-    """Formation errors against time (log scale), one panel per quantity, for each run."""
+    """Formation errors against time (log scale, floored at 1e-9), one panel per quantity,
+    for each run; the band dashed and each run's settle time per quantity dotted."""
     fig, axes = plt.subplots(len(QUANTITIES), 1, figsize=(7.0, 8.0), sharex=True)
     for k, (label, run) in enumerate(runs.items()):
         err = formation_errors(run)
