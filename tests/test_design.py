@@ -107,14 +107,21 @@ def test_simulate_applies_gains_file(designed, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_designed_gains_settle_sooner_laser(designed, fig4):
-    """Laser localization in the loop, the first 60 s only (the laser loop is slow; measured
-    with seed 1: hand-picked 43.8 s, designed 21.4 s)."""
+    """Laser localization in the loop, the first 60 s only (the laser loop is slow).
+
+    The Must-hold quantities (the 2% bands of R and of 2 R sin(pi/n)) and the phase gaps
+    settle sooner with the designed gains (measured with seed 1: radius 43.8 s against
+    19.3 s). The angular speed is not asserted here: with the laser its error (central
+    differences over 0.1 s of the true phase) hovers around 1% and its isolated spikes
+    above 2% decide its settle time (over 200 s: 197.7 s hand-picked, 170.4 s designed).
+    """
     gains = load_gains(designed)
     hand = ec.simulate(fig4, duration=60.0, localization="laser", seed=1)
     new = ec.simulate(fig4.with_gains(**gains), duration=60.0, localization="laser", seed=1)
-    st_hand, st_new = settle_times(hand), settle_times(new)
-    assert st_new["settle_time"] is not None
-    assert st_hand["settle_time"] is None or st_new["settle_time"] < st_hand["settle_time"]
+    st_hand, st_new = settle_times(hand)["per_quantity"], settle_times(new)["per_quantity"]
+    for q in ("radius", "spacing", "phase"):
+        assert st_new[q] is not None, q
+        assert st_hand[q] is None or st_new[q] < st_hand[q], (q, st_new, st_hand)
     assert peak_wheel_speed(new) <= fig4.robot.max_wheel_speed + 1e-12
 
 

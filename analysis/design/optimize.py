@@ -108,7 +108,15 @@ class DesignOptions:
     @classmethod
     def quick(cls, scenario: Scenario) -> DesignOptions:
         """A coarser grid: the loop at ``h = 4 dt`` (0.2 s for ``dt = 0.05``) over the
-        first 60 s at most, shooting every 2 s."""
+        first 60 s at most, shooting every 2 s.
+
+        Why it is enough: the slowest closed-loop time constants of the designs are
+        seconds (planner and DFL poles within about 1 1/s, so ``|lambda| h <= 0.2``), the
+        limits bind at t = 0 where the commands do not depend on ``h``, and the designs
+        settle well within 60 s. Measured on ``paper-fig4``: the quick design predicts
+        a settle time of 14.8 s and the simulation at ``dt`` of its gains settles at
+        14.8 s; the full design (at ``dt``, 200 s) reaches the same settle time.
+        """
         return cls(h=4 * scenario.dt, interval=2.0, horizon=min(60.0, _first_event(scenario)))
 
 
