@@ -4,6 +4,17 @@ IPOPT (:mod:`.optimize`), settle times of simulated runs (:mod:`.settle`), gains
 (:mod:`.gainsfile`), validation by simulation (:mod:`.validate`), the linear analyses
 with python-control (:mod:`.linear`) and the figures (:mod:`.figures`).
 
+Example (what ``encircle design paper-fig4 --quick`` and a notebook do)::
+
+    import encircle_core as ec
+    from analysis.design import (DesignOptions, compare_gains, design_gains,
+                                 plot_formation_errors, validation_summary)
+    sc = ec.load_scenario("paper-fig4")
+    res = design_gains(sc, DesignOptions.quick(sc))   # res.gains, res.solver, res.predicted
+    runs = compare_gains(sc, res.gains)                # ideal, up to the first event
+    validation_summary(runs)["designed"]["settle_time"]
+    plot_formation_errors(runs, "out/design-errors.png")
+
 Names load on first use, so that ``import analysis.design`` does not import casadi.
 """
 
