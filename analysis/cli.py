@@ -14,7 +14,7 @@ import os
 import sys
 from collections.abc import Sequence
 
-from encircle_core.errors import ConfigError
+from encircle_core.errors import ConfigError, SimulationError
 
 COMMANDS = ("simulate", "scenarios", "plot", "verify", "certify", "bench", "report", "campaign")
 
@@ -49,6 +49,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"encircle {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except SimulationError as exc:
+        print(f"encircle {args.command}: the run stopped: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("encircle: interrupted", file=sys.stderr)
         return 130

@@ -15,3 +15,8 @@ def require_positive(owner: str, obj: object, names: tuple[str, ...]) -> None:
         if not (ok and math.isfinite(value) and value > 0):
             raise ConfigError(f"{owner} {name} must be a positive finite number, "
                               f"not {value!r}")
+
+
+class SimulationError(RuntimeError):
+    """A run cannot go on (e.g. a robot reached the target, where its polar coordinates are
+    undefined); the message says when and why."""

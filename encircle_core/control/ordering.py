@@ -19,6 +19,13 @@ gaps instead of by b and g. The small team sizes read as follows:
 
 Robots with equal phases are ordered by index (the later index is ahead), so the order is
 always a strict cyclic order and the gaps sum to 2 pi.
+
+Three ways to the same neighbours: :func:`heard_neighbours` from an ``n x n`` hearing
+matrix (the reference, O(n^2)); :func:`component_rings` when everyone hears its whole
+group (one sort, O(n log n)); :func:`pair_neighbours` from the list of who hears whom
+(O(E log E) for E links). Their gaps agree bit for bit (each is the same difference of
+wrapped phases); a neighbour's index can differ only between two robots whose phases differ
+by less than the rounding of that gap.
 """
 
 from __future__ import annotations
@@ -117,4 +124,71 @@ def heard_neighbours(phases: ArrayLike, hears: ArrayLike) -> RingNeighbours:
     pred = np.where(alone, idx, pred)
     gap_ahead = np.where(alone, TWO_PI, gap_ahead)
     gap_behind = np.where(alone, TWO_PI, gap_behind)
+    return RingNeighbours(succ, pred, gap_ahead, gap_behind)
+
+
+def component_rings(phases: ArrayLike, labels: ArrayLike) -> RingNeighbours:
+    """Neighbours when each robot hears exactly the robots with its label: one ring per
+    label, from one sort by (label, wrapped phase, index).
+
+    Equals :func:`heard_neighbours` with ``hears[i, j] = labels[i] == labels[j]``; a label
+    held by one robot alone gives it the n = 1 ring.
+    """
+    phi = wrap_2pi(phases)
+    lab = np.asarray(labels)
+    n = phi.shape[0]
+    pos = np.arange(n)
+    order = np.lexsort((pos, phi, lab))
+    s = phi.take(order)
+    ls = lab.take(order)
+    last = np.ones(n, dtype=bool)
+    np.not_equal(ls[1:], ls[:-1], out=last[:-1])
+    first = np.empty(n, dtype=bool)
+    first[0] = True
+    first[1:] = last[:-1]
+    block = np.maximum.accumulate(np.where(first, pos, 0))
+    nxt_pos = pos + 1
+    nxt_pos[last] = block[last]
+    gaps = np.empty(n)
+    inner = ~last
+    gaps[inner] = s[nxt_pos[inner]] - s[inner]
+    gaps[last] = (s[block[last]] - s[last]) + TWO_PI
+    nxt = order.take(nxt_pos)
+    succ = np.empty(n, dtype=np.intp)
+    pred = np.empty(n, dtype=np.intp)
+    gap_ahead = np.empty(n)
+    gap_behind = np.empty(n)
+    succ[order] = nxt
+    pred[nxt] = order
+    gap_ahead[order] = gaps
+    gap_behind[nxt] = gaps
+    return RingNeighbours(succ, pred, gap_ahead, gap_behind)
+
+
+def pair_neighbours(phases: ArrayLike, i: ArrayLike, j: ArrayLike) -> RingNeighbours:
+    """Neighbours from a list of directed links: robot ``i[k]`` holds robot ``j[k]``'s
+    phase (no self-links, no repeats).
+
+    Equals :func:`heard_neighbours` with ``hears[i, j] = True`` on the listed links:
+    the same ahead and behind angles, the lowest index on a tie ahead, the highest on a tie
+    behind; a robot with no link is alone (n = 1).
+    """
+    phi = wrap_2pi(phases)
+    n = phi.shape[0]
+    i = np.asarray(i, dtype=np.intp)
+    j = np.asarray(j, dtype=np.intp)
+    diff = phi.take(j) - phi.take(i)
+    ahead = np.where((diff > 0) | ((diff == 0) & (j > i)), diff, diff + TWO_PI)
+    behind = np.where((diff < 0) | ((diff == 0) & (j < i)), -diff, TWO_PI - diff)
+    own = np.arange(n)
+    succ, pred = own.copy(), own.copy()
+    gap_ahead, gap_behind = np.full(n, TWO_PI), np.full(n, TWO_PI)
+    for angle, tie, nb, gap in ((ahead, j, succ, gap_ahead), (behind, -j, pred, gap_behind)):
+        o = np.lexsort((tie, angle, i))
+        io = i.take(o)
+        head = np.ones(len(o), dtype=bool)
+        np.not_equal(io[1:], io[:-1], out=head[1:])
+        pick = o[head]
+        nb[i.take(pick)] = j.take(pick)
+        gap[i.take(pick)] = angle.take(pick)
     return RingNeighbours(succ, pred, gap_ahead, gap_behind)

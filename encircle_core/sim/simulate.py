@@ -21,15 +21,15 @@ from encircle_core.control.dfl import init_xi
 from encircle_core.control.exosystems import planner_rates
 from encircle_core.control.flatness import flat_map
 from encircle_core.control.geometry import polar_of_pose, pose_of_polar, wrap_angle
-from encircle_core.control.ordering import heard_neighbours
 from encircle_core.control.unicycle import unicycle_step
-from encircle_core.errors import ConfigError
+from encircle_core.errors import ConfigError, SimulationError
 from encircle_core.localization.se2 import relative_pose
 from encircle_core.sim.agent import TARGET, AgentParams, Agents, localization_metrics
-from encircle_core.sim.radio_ideal import hearing_matrix
+from encircle_core.sim.radio_ideal import hearing_matrix, radio_neighbours
 from encircle_core.sim.scenario import Scenario
 
 LOCALIZATION_MODES = ("ideal", "laser")
+ENGINES = ("compiled", "numpy")
 
 
 @dataclass
@@ -52,6 +52,7 @@ def simulate(
     localization: str = "ideal",
     seed: int | None = None,
     duration: float | None = None,
+    engine: str = "compiled",
 ) -> Run:
     """Run ``scenario`` and return the recorded :class:`Run`.
 
@@ -66,7 +67,18 @@ def simulate(
         Overrides the scenario's seed (the source of every random number of the run).
     duration
         Overrides the scenario's duration (s).
+    engine
+        Ideal localization only: ``"compiled"`` runs the numba kernel
+        (:func:`encircle_core.kernel.run_ideal_compiled`), ``"numpy"`` the reference loop
+        below; they agree to rounding (the tests hold them to 1e-9).
+
+    Raises
+    ------
+    SimulationError
+        When a robot reaches the target's position.
     """
+    if engine not in ENGINES:
+        raise ConfigError(f"unknown engine {engine!r} (choose from {', '.join(ENGINES)})")
     if localization not in LOCALIZATION_MODES:
         raise ConfigError(f"unknown localization {localization!r} "
                           f"(choose from {', '.join(LOCALIZATION_MODES)})")
@@ -79,6 +91,16 @@ def simulate(
     T = scenario.duration if duration is None else float(duration)
     if localization == "laser":
         return _simulate_laser(scenario, seed, rng, T)
+    if engine == "compiled":
+        from encircle_core.kernel import run_ideal_compiled
+        from encircle_core.sim.metrics import run_metrics
+
+        arrays, events = run_ideal_compiled(scenario, T)
+        ids = [r.id for r in scenario.robots]
+        forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
+        run = Run(scenario, seed, localization, ids, forcing, arrays, events)
+        run.metrics = run_metrics(run)
+        return run
     dt, steps, gains, tracker, robot, ids, col, N, forcing = _setup(scenario, T)
 
     pose = np.full((N, 3), np.nan)
@@ -117,11 +139,11 @@ def simulate(
         idx = np.flatnonzero(active)
         polar = polar_of_pose(pose[idx], target)
         if np.any(polar[:, 0] < 1e-9):
-            raise ConfigError(f"t={t:.2f} s: a robot reached the target's position; "
-                              "its polar coordinates are undefined")
+            raise SimulationError(f"t={t:.2f} s: a robot reached the target's position; "
+                                  "its polar coordinates are undefined")
         sub = ControllerState(*(a[idx] for a in ctrl))
-        hears = hearing_matrix(pose[idx, :2], scenario.radio.range, scenario.radio.multihop)
-        nb = heard_neighbours(sub.phi_r, hears)
+        nb = radio_neighbours(sub.phi_r, pose[idx, :2], scenario.radio.range,
+                              scenario.radio.multihop)
         res = control_step(sub, output_of_polar(polar), nb, forcing[idx], gains, tracker, robot, dt)
         v, omega = res.v, res.omega
         if scenario.reference_only:
@@ -192,8 +214,7 @@ def _start_exosystems(ctrl: ControllerState, cols: NDArray[np.int64],
     rho_r, phi_r, Om, xi = ctrl
     rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
     radio = scenario.radio
-    nb = heard_neighbours(phi_r[ring], hearing_matrix(pose[ring, :2], radio.range,
-                                                      radio.multihop))
+    nb = radio_neighbours(phi_r[ring], pose[ring, :2], radio.range, radio.multihop)
     gains = scenario.planner.gains()
     rates = planner_rates(rho_r[ring], nb, Om[ring], forcing[ring], gains)
     ref = flat_map(rho_r[ring], rates.drho, rates.ddrho, phi_r[ring], rates.dphi,
@@ -276,8 +297,7 @@ def _simulate_laser(scenario: Scenario, seed: int, rng: np.random.Generator, T: 
         res: ControlOutput | None = None
         if len(idx):
             sub = ControllerState(*(a[idx] for a in ctrl))
-            nb = heard_neighbours(sub.phi_r, hearing_matrix(pose[idx, :2], radio.range,
-                                                            radio.multihop))
+            nb = radio_neighbours(sub.phi_r, pose[idx, :2], radio.range, radio.multihop)
             res = control_step(sub, est[idx], nb, forcing[idx], gains, tracker, robot, dt)
             v[idx], omega[idx] = res.v, res.omega
         if r_slot < Tn and rec_idx[r_slot] == k:

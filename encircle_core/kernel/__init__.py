@@ -1,0 +1,17 @@
+"""Compiled (numba, ``@njit(cache=True)``) kernels of the simulator, checked against the
+numpy reference implementation by the tests: the control period
+(:mod:`~encircle_core.kernel.control`), the ring from the radio
+(:mod:`~encircle_core.kernel.ring`) and the ideal-localization loop
+(:mod:`~encircle_core.kernel.ideal_loop`). The first call compiles them (about 10 s on a
+fresh clone, cached in ``__pycache__`` afterwards; :mod:`~encircle_core.kernel.cache`
+drops that cache when the sources change)."""
+
+from pathlib import Path
+
+from encircle_core.kernel.cache import refresh_cache
+
+refresh_cache(Path(__file__).parent)
+
+from encircle_core.kernel.ideal_loop import run_ideal_compiled  # noqa: E402
+
+__all__ = ["run_ideal_compiled"]

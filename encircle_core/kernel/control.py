@@ -1,0 +1,163 @@
+"""Compiled (numba) transcription of one control period, robot by robot.
+
+The same arithmetic, in the same order, as the numpy reference
+(:mod:`encircle_core.control.exosystems` Eqs. (2)-(6), :mod:`~encircle_core.control.flatness`,
+:mod:`~encircle_core.control.dfl`, :mod:`~encircle_core.control.unicycle`), so that the two
+agree to rounding: only the transcendental functions (sin, cos, atan2, exp, sqrt) may come
+from a different library (LLVM's libm instead of numpy's loops), a few units in the last
+place apart. ``exp(-K_rho h)`` of the exact radius flow is computed once by numpy and passed
+in, so Eq. (2) is bit for bit the reference.
+
+Gains travel as one float array, ``prm`` (see :func:`pack_params`), so that every version
+of the planner is one compiled function.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from encircle_core.control.dfl import TrackerGains
+from encircle_core.control.exosystems import PlannerGains
+from encircle_core.control.unicycle import RobotParams
+
+PI = np.pi
+TWO_PI = 2.0 * np.pi
+INV_TWO_PI = 1.0 / TWO_PI
+
+# slots of the parameter array
+P_VERSION, P_R, P_KRHO, P_KPHI, P_OMEGA, P_S, P_KOMEGA = 0, 1, 2, 3, 4, 5, 6
+P_KP, P_KD, P_XIMIN, P_WHEELBASE, P_MAXWHEEL, P_H, P_DECAY = 7, 8, 9, 10, 11, 12, 13
+N_PARAMS = 14
+
+
+def pack_params(gains: PlannerGains, tracker: TrackerGains, robot: RobotParams,
+                h: float) -> NDArray[np.float64]:
+    """The gains, limits and period as the kernel's parameter array.
+
+    Unused gains of the other planner versions are NaN. ``prm[P_DECAY]`` is
+    ``exp(-K_rho h)`` computed by numpy, as :func:`~encircle_core.control.exosystems.
+    radius_step` computes it.
+    """
+    def opt(x: float | None) -> float:
+        return np.nan if x is None else float(x)
+
+    prm = np.empty(N_PARAMS)
+    prm[:] = (gains.version, gains.R, gains.K_rho, gains.K_phi, opt(gains.Omega), opt(gains.s),
+              opt(gains.K_Omega), tracker.Kp, tracker.Kd, tracker.xi_min, robot.wheel_base,
+              robot.max_wheel_speed, h, float(np.exp(-gains.K_rho * h)))
+    return prm
+
+
+@njit(cache=True)
+def wrap_angle(a: float) -> float:
+    """To (-pi, pi], as :func:`encircle_core.control.geometry.wrap_angle`."""
+    w = (a + PI) % TWO_PI - PI
+    return PI if w == -PI else w
+
+
+@njit(cache=True)
+def wrap_2pi(a: float) -> float:
+    """To [0, 2 pi), as :func:`encircle_core.control.geometry.wrap_2pi`."""
+    w = a - TWO_PI * np.floor(a * INV_TWO_PI)
+    if w >= TWO_PI or w < 0.0:
+        return 0.0
+    return w
+
+
+@njit(cache=True)
+def planner_rates(rho_r, Om, forcing, succ, pred, gap_ahead, gap_behind, prm,
+                  drho, ddrho, dphi, ddphi, dOm):
+    """Eqs. (2)-(6) and their derivatives for every robot of the ring, into the last five
+    arrays (as :func:`encircle_core.control.exosystems.planner_rates`, each robot's
+    neighbours' rates taken from this call's own rates)."""
+    m = rho_r.shape[0]
+    version = int(prm[P_VERSION])
+    R, K_rho, K_phi = prm[P_R], prm[P_KRHO], prm[P_KPHI]
+    for i in range(m):
+        e = 0.5 * (gap_ahead[i] - gap_behind[i])
+        if version == 1:
+            dphi[i] = prm[P_OMEGA] + K_phi * e
+            dOm[i] = 0.0
+        elif version == 2:
+            delta = 0.5 * (gap_ahead[i] + gap_behind[i])
+            dphi[i] = delta / prm[P_S] + K_phi * e
+            dOm[i] = 0.0
+        else:
+            dphi[i] = Om[i] + K_phi * e + forcing[i]
+            dOm[i] = prm[P_KOMEGA] * e
+        d = K_rho * (R - rho_r[i])
+        drho[i] = d
+        ddrho[i] = -K_rho * d
+    for i in range(m):
+        d_succ = dphi[succ[i]]
+        d_pred = dphi[pred[i]]
+        dd = K_phi * (0.5 * (d_succ + d_pred) - dphi[i])
+        if version == 2:
+            dd = dd + 0.5 * (d_succ - d_pred) / prm[P_S]
+        elif version == 3:
+            dd = dd + dOm[i]
+        ddphi[i] = dd
+
+
+@njit(cache=True)
+def flat_speed(rho, drho, dphi):
+    """``v^r = sqrt(rho'^2 + rho^2 phi'^2)`` of the flatness map."""
+    N = rho * dphi
+    M = -drho
+    return np.sqrt(M * M + N * N)
+
+
+@njit(cache=True)
+def flat_gamma_omega(rho, drho, ddrho, dphi, ddphi):
+    """``gamma^r`` and ``omega^r`` of the flatness map (omega 0 where v^r = 0)."""
+    N = rho * dphi
+    M = -drho
+    dN = drho * dphi + rho * ddphi
+    dM = -ddrho
+    v2 = M * M + N * N
+    gamma = np.arctan2(N, M)
+    if v2 > 0.0:
+        return gamma, dphi - (M * dN - N * dM) / v2
+    return gamma, 0.0
+
+
+@njit(cache=True)
+def dfl_saturated(rho, drho, ddrho, phi, dphi, ddphi, x, y, theta, xi, prm):
+    """Cartesian reference, DFL law and wheel saturation for one robot.
+
+    Returns ``(v, omega, xi_next)``: the saturated commands and the compensator state at
+    the next step, ``max(v + h a, xi_min)``.
+    """
+    c = np.cos(phi)
+    s = np.sin(phi)
+    a = rho * dphi
+    b1 = ddrho - a * dphi
+    b2 = 2.0 * drho * dphi + rho * ddphi
+    ct = np.cos(theta)
+    st = np.sin(theta)
+    Kp, Kd, xi_min = prm[P_KP], prm[P_KD], prm[P_XIMIN]
+    u1 = (b1 * c - b2 * s) + Kp * (rho * c - x) + Kd * ((drho * c - a * s) - xi * ct)
+    u2 = (b1 * s + b2 * c) + Kp * (rho * s - y) + Kd * ((drho * s + a * c) - xi * st)
+    acc = u1 * ct + u2 * st
+    omega = (u2 * ct - u1 * st) / max(xi, xi_min)
+    peak = abs(xi) + abs(omega) * (0.5 * prm[P_WHEELBASE])
+    scale = min(1.0, prm[P_MAXWHEEL] / max(peak, 1e-300))
+    v = xi * scale
+    omega = omega * scale
+    return v, omega, max(v + prm[P_H] * acc, xi_min)
+
+
+@njit(cache=True)
+def unicycle_step(x, y, theta, v, omega, h):
+    """Exact motion over ``h`` for held ``(v, omega)``; heading in [-pi, pi)."""
+    half = 0.5 * h * omega
+    if half == 0.0:
+        chord = h * v
+    else:
+        chord = h * v * (np.sin(half) / half)
+    heading = theta + half
+    th = theta + h * omega
+    return (x + chord * np.cos(heading), y + chord * np.sin(heading),
+            th - TWO_PI * np.floor((th + PI) * INV_TWO_PI))

@@ -1,0 +1,223 @@
+"""Compiled ring of Eqs. (3)-(6) from the radio disc D_c: who hears whom, then each
+robot's successor and predecessor among the phases it holds.
+
+Same semantics as the hearing-matrix reference (:func:`encircle_core.sim.radio_ideal.
+hearing_matrix` with :func:`encircle_core.control.ordering.heard_neighbours`), without the
+``n x n`` matrix:
+
+* links: ``sqrt(dx^2 + dy^2) <= range``, the reference's formula, on candidates from one
+  sort by x (a robot within range is within range in x, also after rounding);
+* if the team's bounding box has a diagonal within range, everyone hears everyone (rounding
+  is monotone, so every computed distance is within the computed diagonal): one ring,
+  one sort, O(n log n);
+* ``multihop``: connected components by union-find; every member of a component hears the
+  whole component, so each component is one ring, from one stable sort of its wrapped
+  phases (equal phases ordered by index);
+* no ``multihop``: a component whose bounding box is within range is a clique and gets its
+  ring from one sort as well; in any other component each robot picks, among the robots
+  within range, the nearest phase ahead and behind (ties by index exactly as the matrix
+  reference: the lowest index ahead, the highest behind), O(robots in its x-strip).
+
+Gaps are the differences of the wrapped phases, computed as the reference computes them, so
+they agree bit for bit; successor indices can differ from the matrix reference only between
+two robots whose phases differ by less than the rounding of the gap (the gaps are the same).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from encircle_core.kernel.control import TWO_PI, wrap_2pi
+
+SMALL_SORT = 24  # insertion sort below this many members
+
+
+@njit(cache=True)
+def _stable_order(members, w):
+    """``members`` (ascending indices) sorted by ``w``, equal values by index."""
+    m = members.shape[0]
+    if m > SMALL_SORT:
+        keys = np.empty(m)
+        for k in range(m):
+            keys[k] = w[members[k]]
+        return members[np.argsort(keys, kind="mergesort")]
+    out = members.copy()
+    for k in range(1, m):
+        cur = out[k]
+        key = w[cur]
+        j = k - 1
+        while j >= 0 and w[out[j]] > key:
+            out[j + 1] = out[j]
+            j -= 1
+        out[j + 1] = cur
+    return out
+
+
+@njit(cache=True)
+def sort_ring(members, w, succ, pred, gap_ahead, gap_behind):
+    """One ring of ``members`` (ascending indices) from one stable sort of their wrapped
+    phases ``w`` (as :func:`encircle_core.control.ordering.ring_neighbours`)."""
+    order = _stable_order(members, w)
+    m = order.shape[0]
+    for k in range(m):
+        i = order[k]
+        if k + 1 < m:
+            j = order[k + 1]
+            gap = w[j] - w[i]
+        else:
+            j = order[0]
+            gap = (w[j] - w[i]) + TWO_PI
+        succ[i] = j
+        gap_ahead[i] = gap
+        pred[j] = i
+        gap_behind[j] = gap
+
+
+@njit(cache=True)
+def _find(parent, i):
+    root = i
+    while parent[root] != root:
+        root = parent[root]
+    while parent[i] != root:
+        nxt = parent[i]
+        parent[i] = root
+        i = nxt
+    return root
+
+
+@njit(cache=True)
+def _within_box(x, y, members, r):
+    """Whether the bounding box of ``members`` has a diagonal of at most ``r``."""
+    x0 = x1 = x[members[0]]
+    y0 = y1 = y[members[0]]
+    for k in range(1, members.shape[0]):
+        i = members[k]
+        x0 = min(x0, x[i])
+        x1 = max(x1, x[i])
+        y0 = min(y0, y[i])
+        y1 = max(y1, y[i])
+    w = x1 - x0
+    h = y1 - y0
+    return np.sqrt(w * w + h * h) <= r
+
+
+@njit(cache=True)
+def _linked(x, y, i, j, r):
+    dx = x[i] - x[j]
+    dy = y[i] - y[j]
+    return np.sqrt(dx * dx + dy * dy) <= r
+
+
+@njit(cache=True)
+def disc_components(x, y, r, by_x):
+    """Connected components of the disc graph: ``label`` (0.. in order of the lowest
+    index of each component) and their count. ``by_x``: the indices sorted by x."""
+    m = x.shape[0]
+    parent = np.arange(m)
+    lim = r * (1.0 + 1e-12)
+    for a in range(m):
+        i = by_x[a]
+        for b in range(a + 1, m):
+            j = by_x[b]
+            if x[j] - x[i] > lim:
+                break
+            ri = _find(parent, i)
+            rj = _find(parent, j)
+            if ri != rj and _linked(x, y, i, j, r):
+                if ri < rj:
+                    parent[rj] = ri
+                else:
+                    parent[ri] = rj
+    label = np.full(m, -1)
+    count = 0
+    for i in range(m):
+        root = _find(parent, i)
+        if label[root] < 0:
+            label[root] = count
+            count += 1
+        label[i] = label[root]
+    return label, count
+
+
+@njit(cache=True)
+def _nearest_heard(x, y, w, i, rank, by_x, r, succ, pred, gap_ahead, gap_behind):
+    """Robot ``i``'s successor and predecessor among the robots within ``r`` of it, with
+    the matrix reference's ahead/behind angles and tie rules."""
+    m = x.shape[0]
+    lim = r * (1.0 + 1e-12)
+    best_a = np.inf
+    best_b = np.inf
+    sa = -1
+    pb = -1
+    for direction in (1, -1):
+        b = rank[i] + direction
+        while 0 <= b < m:
+            j = by_x[b]
+            if abs(x[j] - x[i]) > lim:
+                break
+            b += direction
+            if not _linked(x, y, i, j, r):
+                continue
+            diff = w[j] - w[i]
+            if diff > 0.0 or (diff == 0.0 and j > i):
+                ahead = diff
+            else:
+                ahead = diff + TWO_PI
+            if diff < 0.0 or (diff == 0.0 and j < i):
+                behind = -diff
+            else:
+                behind = TWO_PI - diff
+            if ahead < best_a or (ahead == best_a and j < sa):
+                best_a = ahead
+                sa = j
+            if behind < best_b or (behind == best_b and j > pb):
+                best_b = behind
+                pb = j
+    if sa < 0:
+        succ[i] = i
+        pred[i] = i
+        gap_ahead[i] = TWO_PI
+        gap_behind[i] = TWO_PI
+    else:
+        succ[i] = sa
+        pred[i] = pb
+        gap_ahead[i] = best_a
+        gap_behind[i] = best_b
+
+
+@njit(cache=True)
+def radio_ring(x, y, phases, r, multihop, succ, pred, gap_ahead, gap_behind):
+    """The ring of every robot from its heard phases (see the module notes), into the last
+    four arrays. ``x, y``: world positions; ``phases``: reference phases (any real)."""
+    m = x.shape[0]
+    if m == 0:
+        return
+    w = np.empty(m)
+    for i in range(m):
+        w[i] = wrap_2pi(phases[i])
+    everyone = np.arange(m)
+    if _within_box(x, y, everyone, r):
+        sort_ring(everyone, w, succ, pred, gap_ahead, gap_behind)
+        return
+    by_x = np.argsort(x, kind="mergesort")
+    label, count = disc_components(x, y, r, by_x)
+    size = np.zeros(count + 1, dtype=np.int64)
+    for i in range(m):
+        size[label[i] + 1] += 1
+    start = np.cumsum(size)
+    fill = start[:-1].copy()
+    grouped = np.empty(m, dtype=np.int64)
+    for i in range(m):  # counting sort by label keeps indices ascending in each component
+        grouped[fill[label[i]]] = i
+        fill[label[i]] += 1
+    rank = np.empty(m, dtype=np.int64)
+    for a in range(m):
+        rank[by_x[a]] = a
+    for c in range(count):
+        members = grouped[start[c]:start[c + 1]]
+        if multihop or _within_box(x, y, members, r):
+            sort_ring(members, w, succ, pred, gap_ahead, gap_behind)
+        else:
+            for i in members:
+                _nearest_heard(x, y, w, i, rank, by_x, r, succ, pred, gap_ahead, gap_behind)
