@@ -32,14 +32,19 @@ def formation_series(
     both = active[2:] & active[:-2] & active[1:-1]
     dphi = np.angle(np.exp(1j * (phase[2:] - phase[:-2])))
     rate[1:-1] = np.where(both, dphi / (t[2:] - t[:-2])[:, None], np.nan)
+    # every sample at once: the active robots sorted by phase (stably, so by index on a
+    # tie) fill the first n_k columns of ``order``; each one's successor is the next column
+    n_on = active.sum(axis=1)
+    order = np.argsort(np.where(active, np.mod(phase, TWO_PI), np.inf), axis=1, kind="stable")
+    col = np.arange(active.shape[1])
+    nxt = np.take_along_axis(order, (col + 1) % np.maximum(n_on, 1)[:, None], axis=1)
+    xy = pose[..., :2]
+    d = np.linalg.norm(np.take_along_axis(xy, nxt[..., None], axis=1)
+                       - np.take_along_axis(xy, order[..., None], axis=1), axis=-1)
+    keep = (col < n_on[:, None]) & (n_on >= 2)[:, None]
     gap = np.full(rho.shape, np.nan)
-    for k in range(len(t)):
-        idx = np.flatnonzero(active[k])
-        if len(idx) < 2:
-            continue
-        order = idx[np.argsort(np.mod(phase[k, idx], TWO_PI), kind="stable")]
-        nxt = np.roll(order, -1)
-        gap[k, order] = np.linalg.norm(pose[k, nxt, :2] - pose[k, order, :2], axis=-1)
+    rows = np.broadcast_to(np.arange(len(t))[:, None], order.shape)
+    gap[rows[keep], order[keep]] = d[keep]
     return {"rho": rho, "phase_rate": rate, "gap_dist": gap}
 
 
