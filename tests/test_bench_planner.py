@@ -1,5 +1,6 @@
-"""The planner benchmark: the vectorized step and both per-robot loops compute the same
-numbers, and `encircle bench --only planner` writes records in DESIGN.md's format."""
+"""The planner benchmark: the compiled fused step, the vectorized step and both per-robot
+loops compute the same numbers, and `encircle bench --only planner` writes records in
+DESIGN.md's format."""
 
 import json
 
@@ -15,6 +16,9 @@ def test_three_implementations_agree(rng):
         vp, vs = planner.vector_step(pose, st)
         lp, ls = planner.library_loop_step(pose, st)
         sp, ss = planner.loop_step(pose.tolist(), np.stack(st, -1).tolist())
+        cp, cs = planner.compiled_step(pose, st)
+        assert np.allclose(vp, cp, atol=1e-12, rtol=0)
+        assert np.allclose(np.stack(vs), np.stack(cs), atol=1e-12, rtol=0)
         assert np.allclose(vp, lp, atol=1e-12) and np.allclose(vp, sp, atol=1e-12)
         for a, b in zip(vs, ls, strict=True):
             assert np.allclose(a, b, atol=1e-12)
@@ -28,7 +32,8 @@ def test_bench_command_writes_records(tmp_path, capsys):
     recs = json.loads(out.read_text())["benchmarks"]
     names = {r["name"] for r in recs}
     assert {"planner_dfl_step_n10", "planner_dfl_step_n1000",
-            "planner_dfl_step_vs_scalar_n1000"} <= names
+            "planner_dfl_step_vs_scalar_n10", "planner_dfl_step_vs_scalar_n1000",
+            "planner_dfl_step_numpy_n1000"} <= names
     for r in recs:
         assert set(r) == {"name", "value", "unit", "baseline", "ratio"}
         assert r["value"] > 0 and r["baseline"] > 0

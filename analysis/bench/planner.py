@@ -1,15 +1,22 @@
 """``planner``: one planner + flatness + DFL + unicycle step for n robots.
 
-The vectorized step is :func:`encircle_core.control.controller.control_step` with the ring
-of all robots (:func:`~encircle_core.control.ordering.ring_neighbours`) and the exact
-unicycle step. Two per-robot Python loops do the same work:
+The compiled step (:func:`compiled_step`, the ``value`` of ``planner_dfl_step_n*`` and
+``planner_dfl_step_vs_scalar_n*``) is :func:`encircle_core.kernel.step.team_step`, the
+whole period fused robot by robot in numba. The numpy step (:func:`vector_step`) is
+:func:`encircle_core.control.controller.control_step` with the ring of all robots
+(:func:`~encircle_core.control.ordering.ring_neighbours`) and the exact unicycle step. Two
+per-robot Python loops do the same work:
 
-* :func:`library_loop_step` (the ``baseline`` of ``planner_dfl_step_n*``): the same library
-  functions called robot by robot, as the code runs without vectorization;
-* :func:`loop_step` (``planner_dfl_step_vs_scalar_n*``): a hand-written scalar transcription
-  with the ``math`` module, the fastest plain-Python form of the step.
+* :func:`library_loop_step`: the same library functions called robot by robot, as the code
+  runs without vectorization;
+* :func:`loop_step`: a hand-written scalar transcription with the ``math`` module, the
+  fastest plain-Python form of the step.
 
-The tests check that all three give the same numbers.
+Records: ``planner_dfl_step_n*`` (compiled, baseline the numpy step),
+``planner_dfl_step_vs_scalar_n*`` (compiled, baseline the scalar loop) and
+``planner_dfl_step_numpy_n*`` (the numpy step, baseline the library loop), in
+robot-steps per second. The compiled step is compiled (or loaded from numba's cache) before
+timing. The tests check that all four give the same numbers.
 """
 
 from __future__ import annotations
@@ -26,6 +33,8 @@ from encircle_core.control.exosystems import PlannerGains, phase_rates
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.control.ordering import RingNeighbours, ring_neighbours
 from encircle_core.control.unicycle import RobotParams, unicycle_step
+from encircle_core.kernel.control import pack_params
+from encircle_core.kernel.step import team_step
 
 NAME = "planner"
 GAINS = PlannerGains(version=1, R=0.5, K_rho=0.1, K_phi=0.1, Omega=0.06)
@@ -33,6 +42,7 @@ TRACKER = TrackerGains()
 ROBOT = RobotParams()
 H = 0.05
 ZERO = np.zeros(100_000)
+PRM = pack_params(GAINS, TRACKER, ROBOT, H)
 
 
 def make_team(n: int, rng: np.random.Generator) -> tuple[np.ndarray, ControllerState]:
@@ -50,6 +60,18 @@ def vector_step(pose: np.ndarray, st: ControllerState) -> tuple[np.ndarray, Cont
     out = control_step(st, pose, ring_neighbours(st.phi_r), ZERO[: len(pose)], GAINS, TRACKER,
                        ROBOT, H)
     return unicycle_step(pose, out.v, out.omega, H), out.next_state
+
+
+def compiled_step(pose: np.ndarray, st: ControllerState,
+                  out: tuple[np.ndarray, np.ndarray] | None = None,
+                  ) -> tuple[np.ndarray, ControllerState]:
+    """The compiled fused period (:func:`encircle_core.kernel.step.team_step`); ``out``
+    holds preallocated ``(pose, state)`` arrays to write into."""
+    state = np.stack(st)
+    new_pose, new_state = out if out is not None else (np.empty_like(pose),
+                                                       np.empty_like(state))
+    team_step(pose, state, ZERO[: len(pose)], PRM, new_pose, new_state)
+    return new_pose, ControllerState(*new_state)
 
 
 def library_loop_step(pose: np.ndarray, st: ControllerState) -> tuple[np.ndarray, ControllerState]:
@@ -131,13 +153,22 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
     out = []
     for n in sizes:
         pose, st = make_team(n, rng)
+        state = np.ascontiguousarray(np.stack(st))
+        buf = (np.empty_like(pose), np.empty_like(state))
+        zero = ZERO[:n]
+
+        def fused(p=pose, s=state, b=buf, z=zero) -> None:
+            team_step(p, s, z, PRM, b[0], b[1])
+
+        t_jit = best_time(fused, repeat=3 if quick else 7)
         t_vec = best_time(lambda p=pose, s=st: vector_step(p, s), repeat=3 if quick else 7)
         lp, ls = pose.tolist(), np.stack(st, -1).tolist()
         t_lib = best_time(lambda p=pose, s=st: library_loop_step(p, s), repeat=1 if quick else 3,
                           min_time=0.01 if quick else 0.1)
         t_loop = best_time(lambda p=lp, s=ls: loop_step(p, s), repeat=2 if quick else 3,
                            min_time=0.02 if quick else 0.1)
-        out.append(record(f"planner_dfl_step_n{n}", n / t_vec, "robot-steps/s", n / t_lib))
-        out.append(record(f"planner_dfl_step_vs_scalar_n{n}", n / t_vec, "robot-steps/s",
-                          n / t_loop))
+        unit = "robot-steps/s"
+        out.append(record(f"planner_dfl_step_n{n}", n / t_jit, unit, n / t_vec))
+        out.append(record(f"planner_dfl_step_vs_scalar_n{n}", n / t_jit, unit, n / t_loop))
+        out.append(record(f"planner_dfl_step_numpy_n{n}", n / t_vec, unit, n / t_lib))
     return out

@@ -1,0 +1,115 @@
+"""``sim``: whole ideal-localization runs, the compiled loop
+(:mod:`encircle_core.kernel`) against the numpy reference loop, both through
+:func:`encircle_core.sim.simulate.simulate` (``engine="compiled"`` / ``"numpy"``, metrics
+included) in the same process. Records are wall times in seconds, ``ratio`` =
+``baseline / value`` (the speed-up).
+
+* ``sim_fig4_ideal_700s``: the whole ``paper-fig4``;
+* ``sim_n1000_ideal_20s``: 1000 robots that all hear each other (a grid 1-4 m round the
+  target, radio range 20 m), no events, 20 s;
+* ``tune_update_n10_200s``: one slider update of the tuning notebook, 10 robots (Version 1,
+  built here), 200 s, with the Fig. 5 metrics the notebook shows;
+* ``kernel_compile_fresh_cache`` (full mode only): a child process compiling the kernels
+  into an empty numba cache and running 1 s of ``paper-fig4``; no baseline.
+
+In quick mode the numpy baselines run a fraction of the duration and are scaled to the
+whole; the record says so in ``note``. Compiled runs are timed after a first call that
+compiles the kernels (or loads them from numba's cache).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any
+
+import numpy as np
+
+from analysis.bench import best_time
+from encircle_core.sim.scenario import Scenario, load_scenario, scenario_from_dict
+from encircle_core.sim.simulate import simulate
+
+NAME = "sim"
+
+
+def seconds_record(name: str, value: float, baseline: float | None,
+                   note: str | None = None) -> dict[str, Any]:
+    """A DESIGN.md record for a wall time: ``ratio = baseline / value`` (the speed-up)."""
+    rec: dict[str, Any] = {"name": name, "value": value, "unit": "s", "baseline": baseline,
+                           "ratio": None if not baseline else baseline / value}
+    if note:
+        rec["note"] = note
+    return rec
+
+
+def grid_team(n: int, R: float, radio_range: float, name: str) -> Scenario:
+    """``n`` robots on a 0.2 m grid from 1 m outwards round the target, headings along
+    the grid's diagonal, Version 1 (K_rho = K_phi = 0.1, Omega = 0.06), no events."""
+    side = int(np.ceil(np.sqrt(4 * n))) + 20
+    g = (np.arange(side) - side // 2) * 0.2
+    xy = np.array([(x, y) for x in g for y in g])
+    d = np.hypot(xy[:, 0], xy[:, 1])
+    xy = xy[np.argsort(np.where(d >= 1.0, d, np.inf), kind="stable")][:n]
+    robots = [{"id": k + 1, "pose": [float(x), float(y), 0.7], "active": True}
+              for k, (x, y) in enumerate(xy)]
+    return scenario_from_dict({
+        "name": name, "duration": 20.0, "dt": 0.05,
+        "planner": {"version": 1, "R": R, "K_rho": 0.1, "K_phi": 0.1, "Omega": 0.06},
+        "radio": {"range": radio_range, "multihop": True}, "robots": robots}, name)
+
+
+def _wall(fn: Any) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def _compared(name: str, sc: Scenario, T: float, quick_fraction: float | None,
+              repeat: int) -> dict[str, Any]:
+    """Compiled vs numpy wall time of ``simulate(sc, duration=T)``."""
+    simulate(sc, duration=min(T, 1.0))  # compile or load the kernels
+    value = best_time(lambda: simulate(sc, duration=T), repeat=repeat, min_time=0.0)
+    if quick_fraction is None:
+        base = _wall(lambda: simulate(sc, duration=T, engine="numpy"))
+        return seconds_record(name, value, base)
+    part = T * quick_fraction
+    base = _wall(lambda: simulate(sc, duration=part, engine="numpy")) / quick_fraction
+    return seconds_record(name, value, base, note=f"baseline: the numpy loop over {part:g} s "
+                          f"of the {T:g} s, scaled by {1 / quick_fraction:g}")
+
+
+def compile_seconds() -> float:
+    """Wall time of a fresh process that imports the kernels, compiles them into an empty
+    numba cache and runs 1 s of ``paper-fig4``, minus the same process with the cache
+    warm (so imports and the run itself cancel)."""
+    code = ("from encircle_core.sim.scenario import load_scenario;"
+            "from encircle_core.kernel import run_ideal_compiled;"
+            "run_ideal_compiled(load_scenario('paper-fig4'), 1.0)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        times = []
+        for _ in range(2):  # cold, then warm
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], env=env, check=True)
+            times.append(time.perf_counter() - t0)
+    return times[0] - times[1]
+
+
+def run(quick: bool = False) -> list[dict[str, Any]]:
+    fig4 = load_scenario("paper-fig4")
+    tune = grid_team(10, 0.5, 20.0, "tune-n10")
+    big = grid_team(1000, 3.0, 20.0, "n1000")
+    out = [
+        _compared("sim_fig4_ideal_700s", fig4, fig4.duration, 0.1 if quick else None,
+                  2 if quick else 5),
+        _compared("sim_n1000_ideal_20s", big, 20.0, 0.1 if quick else None, 1 if quick else 3),
+        _compared("tune_update_n10_200s", tune, 200.0, 0.25 if quick else None,
+                  3 if quick else 7),
+    ]
+    if not quick:
+        out.append(seconds_record("kernel_compile_fresh_cache", compile_seconds(), None,
+                                  note="empty NUMBA_CACHE_DIR, minus a warm-cache run"))
+    return out
