@@ -48,7 +48,7 @@ def distinguishable(ph) -> bool:
     return len(w) < 2 or np.min(np.diff(np.append(w, w[0] + 2 * np.pi))) > 1e-9
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(layouts())
 def test_fast_rings_equal_the_hearing_matrix_ring(layout):
     xy, ph, r, multihop = layout

@@ -124,8 +124,9 @@ def flat_gamma_omega(rho, drho, ddrho, dphi, ddphi):
 
 
 @njit(cache=True)
-def dfl_saturated(rho, drho, ddrho, phi, dphi, ddphi, x, y, theta, xi, prm):
-    """Cartesian reference, DFL law and wheel saturation for one robot.
+def dfl_saturated(rho, drho, ddrho, phi, dphi, ddphi, x, y, ct, st, xi, prm):
+    """Cartesian reference, DFL law and wheel saturation for one robot at ``(x, y)`` with
+    heading cosine and sine ``ct, st``.
 
     Returns ``(v, omega, xi_next)``: the saturated commands and the compensator state at
     the next step, ``max(v + h a, xi_min)``.
@@ -135,8 +136,6 @@ def dfl_saturated(rho, drho, ddrho, phi, dphi, ddphi, x, y, theta, xi, prm):
     a = rho * dphi
     b1 = ddrho - a * dphi
     b2 = 2.0 * drho * dphi + rho * ddphi
-    ct = np.cos(theta)
-    st = np.sin(theta)
     Kp, Kd, xi_min = prm[P_KP], prm[P_KD], prm[P_XIMIN]
     u1 = (b1 * c - b2 * s) + Kp * (rho * c - x) + Kd * ((drho * c - a * s) - xi * ct)
     u2 = (b1 * s + b2 * c) + Kp * (rho * s - y) + Kd * ((drho * s + a * c) - xi * st)
@@ -160,4 +159,24 @@ def unicycle_step(x, y, theta, v, omega, h):
     heading = theta + half
     th = theta + h * omega
     return (x + chord * np.cos(heading), y + chord * np.sin(heading),
+            th - TWO_PI * np.floor((th + PI) * INV_TWO_PI))
+
+
+@njit(cache=True)
+def unicycle_step_cs(x, y, theta, ct, st, v, omega, h):
+    """:func:`unicycle_step` given ``ct, st = cos(theta), sin(theta)``: the heading of the
+    chord from the angle-sum formulas with ``cos(omega h / 2) = sqrt(1 - sin^2)`` (|omega
+    h / 2| < pi / 2 under any wheel limit that matters), one transcendental instead of
+    three; it differs from :func:`unicycle_step` by rounding only (~1e-16)."""
+    half = 0.5 * h * omega
+    if half == 0.0:
+        chord = h * v
+        ch = 1.0
+        sh = 0.0
+    else:
+        sh = np.sin(half)
+        ch = np.sqrt(1.0 - sh * sh)
+        chord = h * v * (sh / half)
+    th = theta + h * omega
+    return (x + chord * (ct * ch - st * sh), y + chord * (st * ch + ct * sh),
             th - TWO_PI * np.floor((th + PI) * INV_TWO_PI))

@@ -173,7 +173,8 @@ def ideal_loop(init_pose, starters, forcing, prm, radio_range, multihop, referen
             th = wrap_angle(phi[a] + PI - gamma[a])
             v[a], om[a], xi_next[a] = dfl_saturated(
                 rho_r[c], drho[a], ddrho[a], phi_r[c], dphi[a], ddphi[a],
-                rho[a] * np.cos(phi[a]), rho[a] * np.sin(phi[a]), th, xi[c], prm)
+                rho[a] * np.cos(phi[a]), rho[a] * np.sin(phi[a]), np.cos(th), np.sin(th),
+                xi[c], prm)
             if reference_only:
                 g, w = flat_gamma_omega(rho_r[c], drho[a], ddrho[a], dphi[a], ddphi[a])
                 pose[c, 0] = tx + rho_r[c] * np.cos(phi_r[c])

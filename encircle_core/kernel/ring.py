@@ -34,23 +34,62 @@ SMALL_SORT = 24  # insertion sort below this many members
 
 
 @njit(cache=True)
-def _stable_order(members, w):
-    """``members`` (ascending indices) sorted by ``w``, equal values by index."""
-    m = members.shape[0]
-    if m > SMALL_SORT:
-        keys = np.empty(m)
-        for k in range(m):
-            keys[k] = w[members[k]]
-        return members[np.argsort(keys, kind="mergesort")]
-    out = members.copy()
-    for k in range(1, m):
+def _insertion(out, w, lo, hi):
+    """Stable insertion sort of ``out[lo:hi]`` by ``w``, in place."""
+    for k in range(lo + 1, hi):
         cur = out[k]
         key = w[cur]
         j = k - 1
-        while j >= 0 and w[out[j]] > key:
+        while j >= lo and w[out[j]] > key:
             out[j + 1] = out[j]
             j -= 1
         out[j + 1] = cur
+
+
+@njit(cache=True)
+def _bucket_order(members, w):
+    """``members`` sorted by ``w`` in [0, 2 pi), stably: a counting pass into ~m buckets
+    by ``floor(w m / 2 pi)`` (monotone in w, rounding included, so buckets are in value
+    order), then each bucket sorted stably by the exact values."""
+    m = members.shape[0]
+    nb = 16
+    while nb < m:
+        nb *= 2
+    scale = nb / TWO_PI
+    bucket = np.empty(m, dtype=np.int64)
+    count = np.zeros(nb + 1, dtype=np.int64)
+    for k in range(m):
+        b = min(int(w[members[k]] * scale), nb - 1)
+        bucket[k] = b
+        count[b + 1] += 1
+    for b in range(nb):
+        count[b + 1] += count[b]
+    out = np.empty(m, dtype=members.dtype)
+    fill = count[:-1].copy()
+    for k in range(m):
+        b = bucket[k]
+        out[fill[b]] = members[k]
+        fill[b] += 1
+    for b in range(nb):
+        lo, hi = count[b], count[b + 1]
+        if hi - lo > SMALL_SORT:
+            part = out[lo:hi].copy()
+            keys = np.empty(hi - lo)
+            for k in range(hi - lo):
+                keys[k] = w[part[k]]
+            out[lo:hi] = part[np.argsort(keys, kind="mergesort")]
+        elif hi - lo > 1:
+            _insertion(out, w, lo, hi)
+    return out
+
+
+@njit(cache=True)
+def _stable_order(members, w):
+    """``members`` (ascending indices) sorted by ``w``, equal values by index."""
+    if members.shape[0] > SMALL_SORT:
+        return _bucket_order(members, w)
+    out = members.copy()
+    _insertion(out, w, 0, out.shape[0])
     return out
 
 

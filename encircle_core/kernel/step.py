@@ -1,7 +1,9 @@
 """One fused control period for a team in which everyone hears everyone, compiled: the
 ring from one sort, Eqs. (2)-(6), the Cartesian reference, the DFL, the wheel saturation,
-the exosystem step and the exact unicycle step, robot by robot in one pass. The numpy
-counterpart is :func:`encircle_core.control.controller.control_step` with
+the exosystem step and the exact unicycle step
+(:func:`~encircle_core.kernel.control.unicycle_step_cs`, which shares the DFL's cosine and
+sine of the heading), robot by robot in one pass. The numpy counterpart is
+:func:`encircle_core.control.controller.control_step` with
 :func:`encircle_core.control.ordering.ring_neighbours` and
 :func:`encircle_core.control.unicycle.unicycle_step` (the planner benchmark compares them).
 """
@@ -17,7 +19,7 @@ from encircle_core.kernel.control import (
     P_R,
     dfl_saturated,
     planner_rates,
-    unicycle_step,
+    unicycle_step_cs,
     wrap_2pi,
 )
 from encircle_core.kernel.ring import sort_ring
@@ -42,11 +44,12 @@ def team_step(pose, state, forcing, prm, new_pose, new_state):
     planner_rates(rho_r, Om, forcing, succ, pred, ga, gb, prm, drho, ddrho, dphi, ddphi, dOm)
     h, R, decay = prm[P_H], prm[P_R], prm[P_DECAY]
     for i in range(n):
+        ct = np.cos(pose[i, 2])
+        st = np.sin(pose[i, 2])
         v, om, xi_next = dfl_saturated(rho_r[i], drho[i], ddrho[i], phi_r[i], dphi[i],
-                                       ddphi[i], pose[i, 0], pose[i, 1], pose[i, 2], xi[i],
-                                       prm)
-        new_pose[i, 0], new_pose[i, 1], new_pose[i, 2] = unicycle_step(
-            pose[i, 0], pose[i, 1], pose[i, 2], v, om, h)
+                                       ddphi[i], pose[i, 0], pose[i, 1], ct, st, xi[i], prm)
+        new_pose[i, 0], new_pose[i, 1], new_pose[i, 2] = unicycle_step_cs(
+            pose[i, 0], pose[i, 1], pose[i, 2], ct, st, v, om, h)
         new_state[0, i] = R + (rho_r[i] - R) * decay
         new_state[1, i] = phi_r[i] + h * dphi[i]
         new_state[2, i] = Om[i] + h * dOm[i]
