@@ -89,7 +89,9 @@ def test_component_rings_and_pair_neighbours_against_the_matrix(rng):
 def test_large_team_numpy_and_compiled_agree(rng):
     xy = rng.uniform(-20, 20, (2000, 2))
     ph = rng.uniform(-np.pi, np.pi, 2000)
-    for r, multihop in ((1.0, True), (1.0, False), (3.0, False), (100.0, False)):
+    xy[:300] = rng.normal(0.0, 0.3, (300, 2))  # a dense cluster among sparse robots
+    for r, multihop in ((0.3, True), (1.0, True), (3.0, True), (1.0, False), (3.0, False),
+                        (100.0, False)):
         fast = radio_neighbours(ph, xy, r, multihop)
         comp = compiled_ring(xy, ph, r, multihop)
         for a, b in zip(fast, comp, strict=True):

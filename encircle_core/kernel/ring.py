@@ -10,9 +10,10 @@ hearing_matrix` with :func:`encircle_core.control.ordering.heard_neighbours`), w
 * if the team's bounding box has a diagonal within range, everyone hears everyone (rounding
   is monotone, so every computed distance is within the computed diagonal): one ring,
   one sort, O(n log n);
-* ``multihop``: connected components by union-find; every member of a component hears the
-  whole component, so each component is one ring, from one stable sort of its wrapped
-  phases (equal phases ordered by index);
+* ``multihop``: connected components by union-find (over cell lists of side
+  ``range / sqrt 2`` for more than 64 robots, else over an x-sorted sweep); every member
+  of a component hears the whole component, so each component is one ring, from one
+  stable sort of its wrapped phases (equal phases ordered by index);
 * no ``multihop``: a component whose bounding box is within range is a clique and gets its
   ring from one sort as well; in any other component each robot picks, among the robots
   within range, the nearest phase ahead and behind (ties by index exactly as the matrix
@@ -31,6 +32,7 @@ from numba import njit
 from encircle_core.kernel.control import TWO_PI, wrap_2pi
 
 SMALL_SORT = 24  # insertion sort below this many members
+CELL_LISTS = 64  # components from cell lists above this many robots, else an x sweep
 
 
 @njit(cache=True)
@@ -168,6 +170,90 @@ def disc_components(x, y, r, by_x):
                     parent[rj] = ri
                 else:
                     parent[ri] = rj
+    return _labels(parent)
+
+
+@njit(cache=True)
+def _first_link(x, y, cell_of, starts, a, b, r):
+    """Whether some robot of cell run ``a`` is within ``r`` of some robot of run ``b``;
+    returns one such pair (or -1, -1)."""
+    for p in range(starts[a], starts[a + 1]):
+        i = cell_of[p]
+        for q in range(starts[b], starts[b + 1]):
+            j = cell_of[q]
+            if _linked(x, y, i, j, r):
+                return i, j
+    return -1, -1
+
+
+@njit(cache=True)
+def cell_components(x, y, r):
+    """:func:`disc_components` on a grid of square cells of side ``r / sqrt 2`` (less a
+    1e-9 margin): robots in one cell are within range of each other (linked at once), and
+    two cells up to two apart are linked by the first pair within range found, so the cost
+    is O(n log n) plus the pairs tried. Returns ``(label, count)``, or ``count = -1`` when
+    the grid would not fit an int64 key (then use :func:`disc_components`)."""
+    m = x.shape[0]
+    side = r / np.sqrt(2.0) * (1.0 - 1e-9)
+    x0 = x.min()
+    y0 = y.min()
+    nx = int(np.floor((x.max() - x0) / side)) + 1
+    ny = int(np.floor((y.max() - y0) / side)) + 1
+    if float(nx) * float(ny) > 2.0 ** 62:
+        return np.zeros(m, dtype=np.int64), -1
+    key = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        key[i] = int(np.floor((x[i] - x0) / side)) * ny + int(np.floor((y[i] - y0) / side))
+    cell_of = np.argsort(key, kind="mergesort")
+    # runs of equal keys: the occupied cells
+    run_key = np.empty(m, dtype=np.int64)
+    starts = np.empty(m + 1, dtype=np.int64)
+    n_runs = 0
+    for p in range(m):
+        k = key[cell_of[p]]
+        if n_runs == 0 or run_key[n_runs - 1] != k:
+            run_key[n_runs] = k
+            starts[n_runs] = p
+            n_runs += 1
+    starts[n_runs] = m
+    parent = np.arange(m)
+    for a in range(n_runs):
+        head = cell_of[starts[a]]
+        for p in range(starts[a] + 1, starts[a + 1]):
+            parent[cell_of[p]] = head
+    keys = run_key[:n_runs]
+    for a in range(n_runs):
+        cx = keys[a] // ny
+        cy = keys[a] - cx * ny
+        for ox in range(0, 3):
+            for oy in range(-2, 3):
+                if ox == 0 and oy <= 0:
+                    continue  # each unordered pair of cells once
+                bx = cx + ox
+                by = cy + oy
+                if bx >= nx or by < 0 or by >= ny:
+                    continue
+                want = bx * ny + by
+                b = np.searchsorted(keys, want)
+                if b >= n_runs or keys[b] != want:
+                    continue
+                ra = _find(parent, cell_of[starts[a]])
+                rb = _find(parent, cell_of[starts[b]])
+                if ra == rb:
+                    continue
+                i, _ = _first_link(x, y, cell_of, starts, a, b, r)
+                if i >= 0:
+                    if ra < rb:
+                        parent[rb] = ra
+                    else:
+                        parent[ra] = rb
+    return _labels(parent)
+
+
+@njit(cache=True)
+def _labels(parent):
+    """Component labels 0.. in order of each component's lowest index, and their count."""
+    m = parent.shape[0]
     label = np.full(m, -1)
     count = 0
     for i in range(m):
@@ -240,7 +326,11 @@ def radio_ring(x, y, phases, r, multihop, succ, pred, gap_ahead, gap_behind):
         sort_ring(everyone, w, succ, pred, gap_ahead, gap_behind)
         return
     by_x = np.argsort(x, kind="mergesort")
-    label, count = disc_components(x, y, r, by_x)
+    count = -1
+    if m > CELL_LISTS:
+        label, count = cell_components(x, y, r)
+    if count < 0:
+        label, count = disc_components(x, y, r, by_x)
     size = np.zeros(count + 1, dtype=np.int64)
     for i in range(m):
         size[label[i] + 1] += 1
