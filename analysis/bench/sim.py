@@ -9,8 +9,12 @@ included) in the same process. Records are wall times in seconds, ``ratio`` =
   target, radio range 20 m), no events, 20 s;
 * ``tune_update_n10_200s``: one slider update of the tuning notebook, 10 robots (Version 1,
   built here), 200 s, with the Fig. 5 metrics the notebook shows;
-* ``kernel_compile_fresh_cache`` (full mode only): a child process compiling the kernels
-  into an empty numba cache and running 1 s of ``paper-fig4``; no baseline.
+* full mode only, no baseline: ``sim_n10000_range100m_ideal_5s`` and
+  ``sim_n10000_range3m_ideal_5s`` (10,000 robots, all hearing each other or over 3 m
+  multihop, 5 s; the ``note`` gives the real-time factor, to compare with ARGoS's about
+  10,000 simple robots at 1.4x real time) and ``kernel_compile_fresh_cache`` (a child
+  process compiling the kernels into an empty numba cache, minus the same with the cache
+  warm).
 
 In quick mode the numpy baselines run a fraction of the duration and are scaled to the
 whole; the record says so in ``note``. Compiled runs are timed after a first call that
@@ -29,7 +33,15 @@ from typing import Any
 import numpy as np
 
 from analysis.bench import best_time
-from encircle_core.sim.scenario import Scenario, load_scenario, scenario_from_dict
+from encircle_core.kernel import run_ideal_compiled
+from encircle_core.sim.scenario import (
+    PlannerConfig,
+    RadioConfig,
+    RobotSpec,
+    Scenario,
+    load_scenario,
+    scenario_from_dict,
+)
 from encircle_core.sim.simulate import simulate
 
 NAME = "sim"
@@ -45,20 +57,42 @@ def seconds_record(name: str, value: float, baseline: float | None,
     return rec
 
 
-def grid_team(n: int, R: float, radio_range: float, name: str) -> Scenario:
-    """``n`` robots on a 0.2 m grid from 1 m outwards round the target, headings along
-    the grid's diagonal, Version 1 (K_rho = K_phi = 0.1, Omega = 0.06), no events."""
+def grid_team(n: int, R: float, radio_range: float, name: str, validate: bool = True,
+              record_every: int = 1) -> Scenario:
+    """``n`` robots on a 0.2 m grid from 1 m outwards round the target, headings 0.7 rad,
+    Version 1 (K_rho = K_phi = 0.1, Omega = 0.06), multihop radio, no events, 20 s.
+
+    ``validate=False`` skips the scenario's O(n^2) placement check (the grid keeps the
+    robots 0.2 m apart and 1 m from the target, more than the body diameter), for teams of
+    many thousands.
+    """
     side = int(np.ceil(np.sqrt(4 * n))) + 20
     g = (np.arange(side) - side // 2) * 0.2
-    xy = np.array([(x, y) for x in g for y in g])
+    xy = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
     d = np.hypot(xy[:, 0], xy[:, 1])
     xy = xy[np.argsort(np.where(d >= 1.0, d, np.inf), kind="stable")][:n]
     robots = [{"id": k + 1, "pose": [float(x), float(y), 0.7], "active": True}
               for k, (x, y) in enumerate(xy)]
-    return scenario_from_dict({
-        "name": name, "duration": 20.0, "dt": 0.05,
-        "planner": {"version": 1, "R": R, "K_rho": 0.1, "K_phi": 0.1, "Omega": 0.06},
-        "radio": {"range": radio_range, "multihop": True}, "robots": robots}, name)
+    data = {"name": name, "duration": 20.0, "dt": 0.05, "record_every": record_every,
+            "planner": {"version": 1, "R": R, "K_rho": 0.1, "K_phi": 0.1, "Omega": 0.06},
+            "radio": {"range": radio_range, "multihop": True}, "robots": robots}
+    if validate:
+        return scenario_from_dict(data, name)
+    return Scenario.model_construct(**{
+        **data, "planner": PlannerConfig(**data["planner"]), "radio": RadioConfig(**data["radio"]),
+        "robots": [RobotSpec(**r) for r in robots]})
+
+
+def swarm_record(n: int, radio_range: float, T: float) -> dict[str, Any]:
+    """Compiled wall time of ``T`` simulated seconds of :func:`grid_team` (n robots,
+    recorded once a second) and its real-time factor, for the comparison with ARGoS
+    (about 10,000 simple robots at 1.4x real time, Pinciroli et al. 2012); no baseline."""
+    sc = grid_team(n, 3.0, radio_range, f"n{n}", validate=False, record_every=20)
+    run_ideal_compiled(sc, 0.1)
+    wall = best_time(lambda: run_ideal_compiled(sc, T), repeat=2, min_time=0.0)
+    return seconds_record(f"sim_n{n}_range{radio_range:g}m_ideal_{T:g}s", wall, None,
+                          note=f"{T / wall:.1f}x real time (kernel only, recording at "
+                          "1 Hz, no metrics)")
 
 
 def _wall(fn: Any) -> float:
@@ -110,6 +144,7 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
                   3 if quick else 7),
     ]
     if not quick:
-        out.append(seconds_record("kernel_compile_fresh_cache", compile_seconds(), None,
-                                  note="empty NUMBA_CACHE_DIR, minus a warm-cache run"))
+        out += [swarm_record(10_000, 100.0, 5.0), swarm_record(10_000, 3.0, 5.0),
+                seconds_record("kernel_compile_fresh_cache", compile_seconds(), None,
+                               note="empty NUMBA_CACHE_DIR, minus a warm-cache run")]
     return out
