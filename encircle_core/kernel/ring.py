@@ -36,6 +36,40 @@ CELL_LISTS = 64  # components from cell lists above this many robots, else an x 
 
 
 @njit(cache=True)
+def merge_order(keys):
+    """Stable argsort of ``keys`` (bottom-up merge sort; numba's own ``argsort(kind=
+    "mergesort")`` costs seconds of compilation per key type, this a fraction of one)."""
+    n = keys.shape[0]
+    a = np.arange(n)
+    b = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                if keys[a[j]] < keys[a[i]]:
+                    b[k] = a[j]
+                    j += 1
+                else:
+                    b[k] = a[i]
+                    i += 1
+                k += 1
+            while i < mid:
+                b[k] = a[i]
+                i += 1
+                k += 1
+            while j < hi:
+                b[k] = a[j]
+                j += 1
+                k += 1
+        a, b = b, a
+        width *= 2
+    return a
+
+
+@njit(cache=True)
 def _insertion(out, w, lo, hi):
     """Stable insertion sort of ``out[lo:hi]`` by ``w``, in place."""
     for k in range(lo + 1, hi):
@@ -79,7 +113,7 @@ def _bucket_order(members, w):
             keys = np.empty(hi - lo)
             for k in range(hi - lo):
                 keys[k] = w[part[k]]
-            out[lo:hi] = part[np.argsort(keys, kind="mergesort")]
+            out[lo:hi] = part[merge_order(keys)]
         elif hi - lo > 1:
             _insertion(out, w, lo, hi)
     return out
@@ -204,7 +238,7 @@ def cell_components(x, y, r):
     key = np.empty(m, dtype=np.int64)
     for i in range(m):
         key[i] = int(np.floor((x[i] - x0) / side)) * ny + int(np.floor((y[i] - y0) / side))
-    cell_of = np.argsort(key, kind="mergesort")
+    cell_of = merge_order(key)
     # runs of equal keys: the occupied cells
     run_key = np.empty(m, dtype=np.int64)
     starts = np.empty(m + 1, dtype=np.int64)
@@ -234,7 +268,14 @@ def cell_components(x, y, r):
                 if bx >= nx or by < 0 or by >= ny:
                     continue
                 want = bx * ny + by
-                b = np.searchsorted(keys, want)
+                lo, hi = 0, n_runs  # binary search of the sorted cell keys
+                while lo < hi:
+                    mid = (lo + hi) // 2
+                    if keys[mid] < want:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                b = lo
                 if b >= n_runs or keys[b] != want:
                     continue
                 ra = _find(parent, cell_of[starts[a]])
@@ -325,7 +366,7 @@ def radio_ring(x, y, phases, r, multihop, succ, pred, gap_ahead, gap_behind):
     if _within_box(x, y, everyone, r):
         sort_ring(everyone, w, succ, pred, gap_ahead, gap_behind)
         return
-    by_x = np.argsort(x, kind="mergesort")
+    by_x = merge_order(x)
     count = -1
     if m > CELL_LISTS:
         label, count = cell_components(x, y, r)
