@@ -12,9 +12,11 @@ included) in the same process. Records are wall times in seconds, ``ratio`` =
 * full mode only, no baseline: ``sim_n10000_range100m_ideal_5s`` and
   ``sim_n10000_range3m_ideal_5s`` (10,000 robots, all hearing each other or over 3 m
   multihop, 5 s; the ``note`` gives the real-time factor, to compare with ARGoS's about
-  10,000 simple robots at 1.4x real time) and ``kernel_compile_fresh_cache`` (a child
-  process compiling the kernels into an empty numba cache, minus the same with the cache
-  warm).
+  10,000 simple robots at 1.4x real time).
+
+Not timed here: the one-off compilation on an empty numba cache (about 20 s of CPU; run
+with ``NUMBA_CACHE_DIR`` set to an empty directory to see it), which would not fit the
+report's time budget per group.
 
 In quick mode the numpy baselines run a fraction of the duration and are scaled to the
 whole; the record says so in ``note``. Compiled runs are timed after a first call that
@@ -23,10 +25,6 @@ compiles the kernels (or loads them from numba's cache).
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-import tempfile
 import time
 from typing import Any
 
@@ -115,23 +113,6 @@ def _compared(name: str, sc: Scenario, T: float, quick_fraction: float | None,
                           f"of the {T:g} s, scaled by {1 / quick_fraction:g}")
 
 
-def compile_seconds() -> float:
-    """Wall time of a fresh process that imports the kernels, compiles them into an empty
-    numba cache and runs 1 s of ``paper-fig4``, minus the same process with the cache
-    warm (so imports and the run itself cancel)."""
-    code = ("from encircle_core.sim.scenario import load_scenario;"
-            "from encircle_core.kernel import run_ideal_compiled;"
-            "run_ideal_compiled(load_scenario('paper-fig4'), 1.0)")
-    with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        times = []
-        for _ in range(2):  # cold, then warm
-            t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-c", code], env=env, check=True)
-            times.append(time.perf_counter() - t0)
-    return times[0] - times[1]
-
-
 def run(quick: bool = False) -> list[dict[str, Any]]:
     fig4 = load_scenario("paper-fig4")
     tune = grid_team(10, 0.5, 20.0, "tune-n10")
@@ -144,7 +125,5 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
                   3 if quick else 7),
     ]
     if not quick:
-        out += [swarm_record(10_000, 100.0, 5.0), swarm_record(10_000, 3.0, 5.0),
-                seconds_record("kernel_compile_fresh_cache", compile_seconds(), None,
-                               note="empty NUMBA_CACHE_DIR, minus a warm-cache run")]
+        out += [swarm_record(10_000, 100.0, 5.0), swarm_record(10_000, 3.0, 5.0)]
     return out
