@@ -103,6 +103,20 @@ def test_robot_on_the_target_stops_both_loops():
             simulate(sc, engine=engine)
 
 
+def test_cli_reports_a_stopped_run_in_one_line(tmp_path, capsys):
+    import yaml
+
+    from analysis.cli import main
+
+    sc = variant("paper-fig3", planner={"R": 1e-10, "K_rho": 10.0}, duration=5.0)
+    path = tmp_path / "onto-target.yaml"
+    path.write_text(yaml.safe_dump(sc.model_dump()))
+    assert main(["simulate", str(path), "--localization", "ideal",
+                 "--out", str(tmp_path / "run")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "reached the target" in err[0]
+
+
 def test_unknown_engine_is_a_config_error():
     with pytest.raises(ConfigError, match="unknown engine 'fortran'"):
         simulate(load_scenario("paper-fig4"), engine="fortran")

@@ -1,4 +1,4 @@
-"""The ``sim`` benchmark group: `encircle bench --only sim --quick` writes DESIGN.md
+"""The ``sim`` benchmark group: `encircle bench --only sim --quick` writes the
 records (wall times, ratio = baseline / value) and says when a baseline was scaled."""
 
 import json

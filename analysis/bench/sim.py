@@ -47,7 +47,8 @@ NAME = "sim"
 
 def seconds_record(name: str, value: float, baseline: float | None,
                    note: str | None = None) -> dict[str, Any]:
-    """A DESIGN.md record for a wall time: ``ratio = baseline / value`` (the speed-up)."""
+    """A benchmark record (the format of ``docs/architecture.md``) for a wall time:
+    ``ratio = baseline / value`` (the speed-up)."""
     rec: dict[str, Any] = {"name": name, "value": value, "unit": "s", "baseline": baseline,
                            "ratio": None if not baseline else baseline / value}
     if note:

@@ -16,7 +16,7 @@ test ``time <= k dt + 1e-9`` as the reference), the ``happened`` list and the ar
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -38,6 +38,9 @@ from encircle_core.kernel.control import (
     wrap_angle,
 )
 from encircle_core.kernel.ring import radio_ring
+
+if TYPE_CHECKING:
+    from encircle_core.sim.scenario import Scenario
 
 JOIN, KIDNAP = 0, 1
 
@@ -217,7 +220,7 @@ def ideal_loop(init_pose, starters, forcing, prm, radio_range, multihop, referen
     return -1
 
 
-def event_steps(scenario: Any, steps: int) -> list[tuple[int, Any]]:
+def event_steps(scenario: Scenario, steps: int) -> list[tuple[int, Any]]:
     """``(step, event)`` for the events that fall within ``steps`` periods, in the
     reference's order: sorted by time, each at the first step ``k`` with
     ``time <= k dt + 1e-9``."""
@@ -233,7 +236,7 @@ def event_steps(scenario: Any, steps: int) -> list[tuple[int, Any]]:
     return out
 
 
-def run_ideal_compiled(scenario: Any,
+def run_ideal_compiled(scenario: Scenario,
                        T: float) -> tuple[dict[str, NDArray[Any]], list[dict[str, Any]]]:
     """The ideal-localization run of ``scenario`` over ``T`` seconds, compiled.
 
@@ -288,8 +291,9 @@ def run_ideal_compiled(scenario: Any,
 
 
 def empty_arrays(steps: int, every: int, dt: float, N: int) -> dict[str, NDArray[Any]]:
-    """The arrays of ``run.npz`` before the run (DESIGN.md section 5): NaN where a robot is
-    absent, ``active`` False, one row every ``every`` steps."""
+    """The arrays of ``run.npz`` before the run (the run-file contract of
+    ``docs/architecture.md``): NaN where a robot is absent, ``active`` False, one row every
+    ``every`` steps."""
     rec = np.arange(0, steps + 1, every)
     Tn = len(rec)
     return {
