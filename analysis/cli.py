@@ -3,7 +3,7 @@
 Each subcommand lives in :mod:`analysis.commands` as a module exposing
 ``register(subparsers)`` (adds its parser, sets ``func``) and is listed in
 :data:`COMMANDS`. Bad input raises :class:`encircle_core.errors.ConfigError`, which
-:func:`main` turns into one line on stderr and exit status 2.
+:func:`main` turns into one line per problem on stderr and exit status 2.
 """
 
 from __future__ import annotations
@@ -46,8 +46,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except ConfigError as exc:
-        print(f"encircle {args.command}: error: {exc}", file=sys.stderr)
+    except ConfigError as exc:  # one line per problem
+        for line in str(exc).splitlines() or ["no message"]:
+            print(f"encircle {args.command}: error: {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("encircle: interrupted", file=sys.stderr)

@@ -78,4 +78,4 @@ def test_corruptions_are_config_errors(path, value):
         scenario_from_dict(data)
     except ConfigError as exc:
         msg = str(exc)
-        assert "\n" not in msg and msg
+        assert msg and all(line.strip() for line in msg.splitlines())  # one line a problem

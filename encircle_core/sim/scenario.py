@@ -1,14 +1,19 @@
 """Scenarios: YAML files validated into typed, frozen configuration.
 
-Every problem is reported as a :class:`~encircle_core.errors.ConfigError` whose one-line
-message names the offending key and value. Built-in scenarios are the YAML files in
-``encircle_core/sim/scenarios/``.
+Problems are reported as a :class:`~encircle_core.errors.ConfigError` whose message has one
+line per problem (all of them, up to :data:`MAX_PROBLEMS`), each naming the offending key
+and, when short, its value; an unknown key comes with the nearest known one. Planner keys
+of another version (``Omega`` under Version 2, ...) are problems too, not silently kept.
+Texts are size- and alias-capped before they are built. Built-in scenarios are the YAML
+files in ``encircle_core/sim/scenarios/``.
 """
 
 from __future__ import annotations
 
+import difflib
 import itertools
 import math
+import typing
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -26,9 +31,35 @@ NonNeg = Annotated[float, Field(ge=0)]
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
+MAX_SCENARIO_BYTES = 256 * 1024
+"""Longest scenario text accepted (a few thousand robots fit)."""
+MAX_YAML_NODES = 50_000
+"""Most YAML nodes a scenario may expand to, aliases followed (refuses "billion laughs")."""
+MAX_PROBLEMS = 20
+"""Most problems listed for one scenario (the last line says how many more there are)."""
+# libyaml's loader when PyYAML has it (about 5 times faster); the same documents either way.
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+# The key each planner version needs (Eqs. (3), (4), (5)-(6)), and the version each
+# version-specific key belongs to (xi: the forcing terms of Eq. (6)).
+_PLANNER_NEEDS = {1: "Omega", 2: "s", 3: "K_Omega"}
+_PLANNER_KEY_VERSION = {"Omega": 1, "s": 2, "K_Omega": 3, "xi": 3}
+
+
+
+def _foreign_planner_keys(version: Any, planner: dict[str, Any]) -> list[str]:
+    """One line per key of ``planner`` that belongs to another version than ``version``
+    (a key set to None, or xi to {}, counts as absent)."""
+    if version not in _PLANNER_NEEDS or isinstance(version, bool):
+        return []
+    return [f"planner.{key} does not apply to Version {version} (only to Version {owner}); "
+            f"remove it" for key, owner in _PLANNER_KEY_VERSION.items()
+            if owner != version and planner.get(key) not in (None, {})]
 
 
 class PlannerConfig(_Model):
@@ -45,15 +76,20 @@ class PlannerConfig(_Model):
 
     @model_validator(mode="after")
     def _version_fields(self) -> PlannerConfig:
-        need = {1: "Omega", 2: "s", 3: "K_Omega"}[self.version]
+        v = self.version
+        problems = []
+        need = _PLANNER_NEEDS[v]
         if getattr(self, need) is None:
-            raise ValueError(f"Version {self.version} needs planner.{need}")
-        if self.version == 1 and self.Omega == 0:
-            raise ValueError("planner.Omega must be nonzero (a standing reference makes "
-                             "the DFL tracker singular)")
-        if self.version == 3 and not any(self.xi.values()):
-            raise ValueError("Version 3 needs a nonzero forcing term in planner.xi (with "
-                             "all xi_i = 0 the reference stops and the DFL is singular)")
+            problems.append(f"Version {v} needs planner.{need}")
+        problems += _foreign_planner_keys(v, self.model_dump())
+        if v == 1 and self.Omega == 0:
+            problems.append("planner.Omega must be nonzero (a standing reference makes "
+                            "the DFL tracker singular)")
+        if v == 3 and not any(self.xi.values()):
+            problems.append("Version 3 needs a nonzero forcing term in planner.xi (with "
+                            "all xi_i = 0 the reference stops and the DFL is singular)")
+        if problems:
+            raise ValueError("\n".join(problems))  # one line per problem (see _problems)
         return self
 
     def gains(self) -> PlannerGains:
@@ -222,39 +258,171 @@ def builtin_text(name: str) -> str:
 
 
 def parse_scenario(text: str, origin: str = "<string>") -> Scenario:
-    """Validate YAML text into a :class:`Scenario`."""
+    """Validate YAML text into a :class:`Scenario`.
+
+    Texts over :data:`MAX_SCENARIO_BYTES` and documents whose aliases expand to more than
+    :data:`MAX_YAML_NODES` nodes ("billion laughs") are refused before they are built.
+    """
+    if len(text) > MAX_SCENARIO_BYTES:
+        raise ConfigError(f"{origin}: the scenario is {len(text)} characters long, more "
+                          f"than the {MAX_SCENARIO_BYTES} accepted")
+    loader = _Loader(text)
     try:
-        data = yaml.safe_load(text)
+        node = loader.get_single_node()
+        if node is not None:
+            _check_node_count(node, origin)
+        data = None if node is None else loader.construct_document(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise ConfigError(f"{origin}: malformed YAML{where}: {problem}") from None
+    finally:
+        loader.dispose()
     if not isinstance(data, dict):
         raise ConfigError(f"{origin}: a scenario is a YAML mapping, not "
                           f"{type(data).__name__}")
     return scenario_from_dict(data, origin)
 
 
+def _check_node_count(root: yaml.Node, origin: str) -> None:
+    """Refuse a node graph that expands (aliases followed) to more than
+    :data:`MAX_YAML_NODES` nodes, or that contains itself; linear in the distinct nodes."""
+    size: dict[int, int] = {}
+    busy: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        key = id(node)
+        if children_done:
+            busy.discard(key)
+            kids = _children(node)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            if size[key] > MAX_YAML_NODES:
+                raise ConfigError(f"{origin}: the YAML expands to more than "
+                                  f"{MAX_YAML_NODES} nodes (aliases followed); refused")
+            continue
+        if key in size:
+            continue
+        if key in busy:
+            raise ConfigError(f"{origin}: the YAML contains itself (a recursive alias)")
+        busy.add(key)
+        stack.append((node, True))
+        stack.extend((k, False) for k in _children(node) if id(k) not in size)
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [x for pair in node.value for x in pair]
+    return []
+
+
 def scenario_from_dict(data: dict[str, Any], origin: str = "<dict>") -> Scenario:
-    """Validate a mapping into a :class:`Scenario`."""
+    """Validate a mapping into a :class:`Scenario`.
+
+    Raises
+    ------
+    ConfigError
+        One line per problem, each ``"<origin>: <problem>"`` (all of them, up to
+        :data:`MAX_PROBLEMS`).
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(f"{origin}: a scenario is a mapping, not {type(data).__name__}")
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(f"{origin}: {_first_error(exc)}") from None
+        lines = _problems(exc, data)
+        raise ConfigError("\n".join(f"{origin}: {p}" for p in lines)) from None
 
 
-def _first_error(exc: ValidationError) -> str:
-    err = exc.errors(include_url=False)[0]
-    loc = ".".join(str(p) for p in err["loc"])
-    msg = err["msg"].removeprefix("Value error, ")
-    if err["type"] == "extra_forbidden":
-        return f"unknown key {loc!r}"
-    if err["type"] == "missing":
-        return f"missing key {loc!r}"
-    if "input" in err and err["type"] not in ("value_error", "assertion_error") and loc:
-        return f"{loc}: {msg} (got {err['input']!r})"
-    return f"{loc}: {msg}" if loc else msg
+def _problems(exc: ValidationError, data: dict[str, Any]) -> list[str]:
+    """Every problem of a failed validation, one line each: unknown keys with the nearest
+    known key ("did you mean ..."), whose missing-key line they then replace; planner keys
+    of another version (also when other errors kept the planner's own check from running);
+    values shown only when short."""
+    errors = exc.errors(include_url=False)
+    missing = {tuple(e["loc"]) for e in errors if e["type"] == "missing"}
+    explained: set[tuple[Any, ...]] = set()
+    lines: list[str] = []
+    for err in errors:
+        loc = tuple(err["loc"])
+        dotted = _dotted(loc)
+        if err["type"] == "extra_forbidden":
+            prefix, key = loc[:-1], str(loc[-1])
+            absent = [str(m[-1]) for m in missing if m[:-1] == prefix]
+            known = absent + sorted(_known_keys(prefix) - set(absent))
+            close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+            hint = ""
+            if close:
+                hint = f" (did you mean {close[0]}?)"
+                explained.add((*prefix, close[0]))
+            lines.append(f"unknown key {dotted!r}{hint}")
+            continue
+        if err["type"] == "missing":
+            continue  # after the unknown keys, which may explain them
+        msg = err["msg"].removeprefix("Value error, ").removeprefix("Assertion failed, ")
+        for line in msg.splitlines():
+            if not dotted or line.startswith(dotted) or f"{dotted}." in line:
+                lines.append(line)
+            elif err["type"] in ("value_error", "assertion_error") or "input" not in err:
+                lines.append(f"{dotted}: {line}")
+            else:
+                lines.append(f"{dotted}: {line} (got {_short(err['input'])})")
+    present = {tuple(e["loc"][:len(m)]) for e in errors for m in missing
+               if e["type"] != "missing" and len(e["loc"]) >= len(m)}
+    for m in sorted(missing - explained, key=_dotted):
+        near = [str(p[-1]) for p in present if p[:-1] == m[:-1] and p != m]
+        close = difflib.get_close_matches(str(m[-1]), near, n=1, cutoff=0.6)
+        hint = f" (is {close[0]!r} meant to be {str(m[-1])!r}?)" if close else ""
+        lines.append(f"missing key {_dotted(m)!r}{hint}")
+    planner = data.get("planner")
+    if isinstance(planner, dict):
+        lines += _foreign_planner_keys(planner.get("version", 1), planner)
+    unique = list(dict.fromkeys(lines))
+    if len(unique) > MAX_PROBLEMS:
+        rest = len(unique) - MAX_PROBLEMS + 1
+        unique = unique[:MAX_PROBLEMS - 1] + [f"... and {rest} more problems"]
+    return unique
+
+
+def _dotted(loc: tuple[Any, ...]) -> str:
+    return ".".join(str(p) for p in loc if p != "[key]")
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, or a description of it when that is longer than 60 characters."""
+    text = repr(value)
+    if len(text) <= 60:
+        return text
+    if isinstance(value, list | tuple | dict):
+        return f"a {type(value).__name__} of {len(value)} items"
+    return f"{text[:50]}... ({len(text)} characters)"
+
+
+def _known_keys(loc: tuple[Any, ...]) -> set[str]:
+    """The keys the model at ``loc`` accepts (empty when ``loc`` is not a model)."""
+    model: Any = Scenario
+    for part in loc:
+        if isinstance(part, int) or (isinstance(part, str) and part.isdigit()):
+            continue  # a list index: same element model
+        fields = getattr(model, "model_fields", None)
+        if not fields or part not in fields:
+            return set()
+        model = _element_model(fields[part].annotation)
+    return set(getattr(model, "model_fields", {}))
+
+
+def _element_model(annotation: Any) -> Any:
+    """The pydantic model inside an annotation such as ``list[RobotSpec]`` (or ``None``)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _element_model(arg)
+        if found is not None:
+            return found
+    return None
 
 
 def load_scenario(spec: str) -> Scenario:
@@ -263,5 +431,14 @@ def load_scenario(spec: str) -> Scenario:
     if spec.endswith((".yaml", ".yml")) or path.exists():
         if not path.is_file():
             raise ConfigError(f"scenario file {spec!r} does not exist")
-        return parse_scenario(path.read_text(), origin=str(path))
+        size = path.stat().st_size
+        if size > MAX_SCENARIO_BYTES:
+            raise ConfigError(f"{path}: the scenario file is {size} bytes, more than the "
+                              f"{MAX_SCENARIO_BYTES} accepted")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"{path}: not UTF-8 text ({exc.reason} at byte "
+                              f"{exc.start})") from None
+        return parse_scenario(text, origin=str(path))
     return parse_scenario(builtin_text(spec), origin=spec)
