@@ -35,6 +35,8 @@ MAX_SCENARIO_BYTES = 256 * 1024
 """Longest scenario text accepted (a few thousand robots fit)."""
 MAX_YAML_NODES = 50_000
 """Most YAML nodes a scenario may expand to, aliases followed (refuses "billion laughs")."""
+MAX_YAML_DEPTH = 32
+"""Deepest nesting of YAML collections accepted (a scenario needs 4)."""
 MAX_PROBLEMS = 20
 """Most problems listed for one scenario (the last line says how many more there are)."""
 # libyaml's loader when PyYAML has it (about 5 times faster); the same documents either way.
@@ -260,8 +262,9 @@ def builtin_text(name: str) -> str:
 def parse_scenario(text: str, origin: str = "<string>") -> Scenario:
     """Validate YAML text into a :class:`Scenario`.
 
-    Texts over :data:`MAX_SCENARIO_BYTES` and documents whose aliases expand to more than
-    :data:`MAX_YAML_NODES` nodes ("billion laughs") are refused before they are built.
+    Texts over :data:`MAX_SCENARIO_BYTES`, documents whose aliases expand to more than
+    :data:`MAX_YAML_NODES` nodes ("billion laughs") and documents nested deeper than
+    :data:`MAX_YAML_DEPTH` are refused before they are built.
     """
     if len(text) > MAX_SCENARIO_BYTES:
         raise ConfigError(f"{origin}: the scenario is {len(text)} characters long, more "
@@ -287,17 +290,17 @@ def parse_scenario(text: str, origin: str = "<string>") -> Scenario:
 
 def _check_node_count(root: yaml.Node, origin: str) -> None:
     """Refuse a node graph that expands (aliases followed) to more than
-    :data:`MAX_YAML_NODES` nodes, or that contains itself; linear in the distinct nodes."""
+    :data:`MAX_YAML_NODES` nodes, nests deeper than :data:`MAX_YAML_DEPTH`, or contains
+    itself; iterative, linear in the distinct nodes."""
     size: dict[int, int] = {}
     busy: set[int] = set()
-    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    stack: list[tuple[yaml.Node, int, bool]] = [(root, 0, False)]
     while stack:
-        node, children_done = stack.pop()
+        node, depth, children_done = stack.pop()
         key = id(node)
         if children_done:
             busy.discard(key)
-            kids = _children(node)
-            size[key] = 1 + sum(size[id(k)] for k in kids)
+            size[key] = 1 + sum(size[id(k)] for k in _children(node))
             if size[key] > MAX_YAML_NODES:
                 raise ConfigError(f"{origin}: the YAML expands to more than "
                                   f"{MAX_YAML_NODES} nodes (aliases followed); refused")
@@ -306,9 +309,12 @@ def _check_node_count(root: yaml.Node, origin: str) -> None:
             continue
         if key in busy:
             raise ConfigError(f"{origin}: the YAML contains itself (a recursive alias)")
+        if depth > MAX_YAML_DEPTH:
+            raise ConfigError(f"{origin}: the YAML nests deeper than {MAX_YAML_DEPTH} "
+                              "levels; refused")
         busy.add(key)
-        stack.append((node, True))
-        stack.extend((k, False) for k in _children(node) if id(k) not in size)
+        stack.append((node, depth, True))
+        stack.extend((k, depth + 1, False) for k in _children(node) if id(k) not in size)
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
@@ -388,7 +394,9 @@ def _problems(exc: ValidationError, data: dict[str, Any]) -> list[str]:
 
 
 def _dotted(loc: tuple[Any, ...]) -> str:
-    return ".".join(str(p) for p in loc if p != "[key]")
+    """``loc`` as ``a.b.0.c``, parts over 40 characters cut short."""
+    parts = (str(p) for p in loc if p != "[key]")
+    return ".".join(p if len(p) <= 40 else f"{p[:30]}...({len(p)} characters)" for p in parts)
 
 
 def _short(value: Any) -> str:
