@@ -1,0 +1,323 @@
+"""The fault registry: what each campaign fault does to a scenario, its magnitude (meaning,
+unit, default), and the scenario keys it needs.
+
+Every fault is applied to the campaign's base scenario (events stripped, start poses
+jittered per seed by :func:`jitter_start`) by ``apply(data, rng, level) -> Injection``,
+drawing what it randomizes from the run's generator. Faults with a time strike early
+(``EARLY`` = 30-45% of the run, so 60-90 s into the default 200 s campaign run) to leave
+the formation time to recover. Faults that change the world or the sensors act from the
+start (fault time 0; the recovery time is then the settling time).
+
+Faults that need a scenario key the installed simulator does not know (``needs``) are
+refused in one line by :func:`check_supported`, which asks the scenario validator itself,
+so they work as soon as the key exists.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from encircle_core.errors import ConfigError
+from encircle_core.sim.scenario import scenario_from_dict
+
+EARLY = (0.30, 0.45)
+"""Fault times, as fractions of the run's duration."""
+JITTER_XY, JITTER_THETA = 0.05, 0.3
+"""Per-seed start-pose jitter: uniform in a disc of this radius (m), heading +- (rad)."""
+
+
+@dataclass(frozen=True)
+class Injection:
+    """A fault applied: the scenario mapping, the fault's time (s) and the robot it hit."""
+
+    data: dict[str, Any]
+    time: float
+    robot: int | None = None
+
+
+@dataclass(frozen=True)
+class Fault:
+    """One fault of the registry.
+
+    Parameters
+    ----------
+    name
+        ``--fault`` name.
+    description
+        What happens, in one sentence.
+    magnitude, unit, default
+        What ``--levels`` sweeps, its unit, and the level used without ``--levels``.
+    apply
+        ``apply(data, rng, level) -> Injection``.
+    needs
+        Dotted scenario keys the fault sets (checked by :func:`check_supported`).
+    laser_only
+        It acts on the on-board sensing, so ``--localization ideal`` is refused.
+    tol
+        Default tolerance band of the success criterion (relative).
+    """
+
+    name: str
+    description: str
+    magnitude: str
+    unit: str
+    default: float
+    apply: Callable[[dict[str, Any], np.random.Generator, float], Injection]
+    needs: tuple[str, ...] = ()
+    laser_only: bool = False
+    tol: float = 0.02
+
+
+def active_at_start(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """The robot entries active at t = 0."""
+    return [r for r in data["robots"] if r.get("active", True)]
+
+
+def strip_events(data: dict[str, Any]) -> dict[str, Any]:
+    """The scenario without its own events (and the robots that only joined by them), so
+    that the campaign's fault is the only perturbation."""
+    data["robots"] = active_at_start(data)
+    data["events"] = []
+    return data
+
+
+def jitter_start(data: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """Move every start pose by up to :data:`JITTER_XY` m and :data:`JITTER_THETA` rad
+    (uniform), so that seeds differ in the ideal loop too."""
+    for r in data["robots"]:
+        rad, ang = JITTER_XY * np.sqrt(rng.uniform()), rng.uniform(-np.pi, np.pi)
+        x, y, th = r["pose"]
+        r["pose"] = [float(x + rad * np.cos(ang)), float(y + rad * np.sin(ang)),
+                     float(th + rng.uniform(-JITTER_THETA, JITTER_THETA))]
+    return data
+
+
+def _early(data: dict[str, Any], rng: np.random.Generator) -> float:
+    return round(float(rng.uniform(*EARLY) * data["duration"]), 2)
+
+
+def _free_spot(data: dict[str, Any], rng: np.random.Generator, r_lo: float, r_hi: float,
+               target: tuple[float, float] = (0.0, 0.0)) -> list[float]:
+    """A pose between ``r_lo`` and ``r_hi`` from ``target``, 3 body diameters from every
+    robot's start pose."""
+    body = data.get("robot", {}).get("body_diameter", 0.13)
+    for _ in range(200):
+        r, a = rng.uniform(r_lo, r_hi), rng.uniform(-np.pi, np.pi)
+        p = [target[0] + r * np.cos(a), target[1] + r * np.sin(a)]
+        if all(np.hypot(p[0] - q["pose"][0], p[1] - q["pose"][1]) > 3 * body
+               for q in data["robots"]):
+            return [float(p[0]), float(p[1]), float(rng.uniform(-np.pi, np.pi))]
+    raise ConfigError(f"no free spot {r_lo:.3g}-{r_hi:.3g} m from the target")
+
+
+def _target_xy(data: dict[str, Any]) -> tuple[float, float]:
+    x, y = data.get("target", {}).get("position", [0.0, 0.0])
+    return float(x), float(y)
+
+
+def _kidnap(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    robots = active_at_start(data)
+    k = int(round(level))
+    if k != level or not 1 <= k < len(robots):
+        raise ConfigError(f"fault 'kidnap' removes 1 to {len(robots) - 1} robots, not {level}")
+    victims = sorted(int(robots[i]["id"]) for i in rng.choice(len(robots), k, replace=False))
+    t = _early(data, rng)
+    data["events"] = [{"time": t, "kind": "kidnap", "robot": v} for v in victims]
+    return Injection(data, t, victims[0])
+
+
+def _join(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    R = data["planner"]["R"]
+    if not level > R:
+        raise ConfigError(f"fault 'join' needs a start distance beyond R = {R} m, not {level}")
+    new_id = max(r["id"] for r in data["robots"]) + 1
+    pose = _free_spot(data, rng, 0.9 * level, 1.1 * level, _target_xy(data))
+    t = _early(data, rng)
+    data["robots"].append({"id": new_id, "pose": pose, "active": False})
+    data["events"] = [{"time": t, "kind": "join", "robot": new_id}]
+    return Injection(data, t, new_id)
+
+
+def _kidnap_relocate(data: dict[str, Any], rng: np.random.Generator,
+                     level: float) -> Injection:
+    """Removed, then put back at its start pose ``level`` s later: elsewhere than where it
+    was taken, so the teammates' filters on it are stale."""
+    if not level > 0:
+        raise ConfigError(f"fault 'kidnap-relocate' needs a positive time away, not {level}")
+    robots = active_at_start(data)
+    if len(robots) < 2:
+        raise ConfigError("fault 'kidnap-relocate' needs at least 2 robots")
+    victim = int(robots[int(rng.integers(len(robots)))]["id"])
+    t = _early(data, rng)
+    data["events"] = [{"time": t, "kind": "kidnap", "robot": victim},
+                      {"time": round(t + level, 2), "kind": "join", "robot": victim}]
+    return Injection(data, t, victim)
+
+
+def _splay_chord(data: dict[str, Any]) -> float:
+    return 2 * data["planner"]["R"] * np.sin(np.pi / max(len(active_at_start(data)), 2))
+
+
+def _short_radio(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    if not level > 0:
+        raise ConfigError(f"fault 'short-radio' needs a positive range ratio, not {level}")
+    data["radio"] = {**data.get("radio", {}), "range": float(level * _splay_chord(data))}
+    return Injection(data, 0.0)
+
+
+def robot_speed(data: dict[str, Any]) -> float:
+    """The robots' speed on the circle at the splay state (m/s): R times the expected
+    angular speed (Omega; 2 pi / (n s); the mean forcing term)."""
+    p, n = data["planner"], len(active_at_start(data))
+    w = {1: lambda: p["Omega"], 2: lambda: 2 * np.pi / (n * p["s"]),
+         3: lambda: np.mean(list((p.get("xi") or {0: 0.0}).values()))}[p.get("version", 1)]()
+    return abs(float(w)) * p["R"]
+
+
+def _target_speed(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    """From the fault time on, the target walks a straight line in a random direction at
+    ``level`` times the robots' speed on the circle."""
+    if not level >= 0:
+        raise ConfigError(f"fault 'target-speed' needs a non-negative speed ratio, not {level}")
+    x0, y0 = _target_xy(data)
+    t, T = _early(data, rng), data["duration"]
+    a = rng.uniform(-np.pi, np.pi)
+    d = level * robot_speed(data) * (T - t)
+    data["target"] = {**{k: v for k, v in data.get("target", {}).items() if k != "position"},
+                      "waypoints": [[0.0, x0, y0], [t, x0, y0],
+                                    [T, float(x0 + d * np.cos(a)), float(y0 + d * np.sin(a))]]}
+    return Injection(data, t)
+
+
+def _set(data: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
+    """Set ``data[a][b]... = value`` for ``dotted = "a.b..."``, creating mappings."""
+    *head, last = dotted.split(".")
+    node = data
+    for k in head:
+        node = node.setdefault(k, {})
+    node[last] = value
+    return data
+
+
+def _probability(name: str, level: float) -> None:
+    if not 0 <= level < 1:
+        raise ConfigError(f"fault {name!r} needs a probability in [0, 1), not {level}")
+
+
+def _radio_loss(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    _probability("radio-loss", level)
+    return Injection(_set(data, "radio.loss", float(level)), 0.0)
+
+
+def _radio_delay(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    if not level >= 0:
+        raise ConfigError(f"fault 'radio-delay' needs a non-negative delay, not {level}")
+    return Injection(_set(data, "radio.delay", float(level)), 0.0)
+
+
+def _dropout(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    _probability("dropout", level)
+    return Injection(_set(data, "localization.laser.dropout", float(level)), 0.0)
+
+
+def _odometry_bias(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    if not -1 < level < 1:
+        raise ConfigError(f"fault 'odometry-bias' needs a scale error in (-1, 1), not {level}")
+    return Injection(_set(data, "localization.odometry.bias", float(level)), 0.0)
+
+
+def _clutter(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    """``level`` robot-sized objects 2-4 R from the target, alternately without a marker
+    and with a marker-like false feature."""
+    k = int(round(level))
+    if k != level or k < 0:
+        raise ConfigError(f"fault 'clutter' needs a whole number of objects, not {level}")
+    R = data["planner"]["R"]
+    objects = []
+    for i in range(k):
+        pose = _free_spot(data, rng, 2 * R, 4 * R, _target_xy(data))
+        data["robots"].append({"id": -1, "pose": pose})  # keeps the next spots apart
+        objects.append({"position": pose[:2], "marker": i % 2 == 1})
+    data["robots"] = [r for r in data["robots"] if r["id"] != -1]
+    return Injection(_set(data, "world.clutter", objects), 0.0)
+
+
+def _gain_mismatch(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
+    """Each robot's K_rho, K_phi and Omega scaled by its own factor uniform in
+    [1 - level, 1 + level] (per-robot planner gains, ``robots[i].planner``)."""
+    if not 0 <= level < 1:
+        raise ConfigError(f"fault 'gain-mismatch' needs a spread in [0, 1), not {level}")
+    p = data["planner"]
+    for r in data["robots"]:
+        r["planner"] = {k: float(p[k] * rng.uniform(1 - level, 1 + level))
+                        for k in ("K_rho", "K_phi", "Omega") if p.get(k) is not None}
+    return Injection(data, 0.0)
+
+
+FAULTS: dict[str, Fault] = {f.name: f for f in (
+    Fault("kidnap", "robots are removed at 30-45% of the run", "robots removed", "count",
+          1, _kidnap),
+    Fault("join", "a new robot joins at 30-45% of the run from a free spot",
+          "its start distance from the target", "m", 1.5, _join),
+    Fault("kidnap-relocate", "a robot is removed at 30-45% of the run and put back at its "
+          "start pose (elsewhere: its teammates' filters on it are stale)",
+          "time away", "s", 1.0, _kidnap_relocate),
+    Fault("short-radio", "radio range cut to a multiple of the splay chord 2R sin(pi/n) "
+          "from the start (below 1 the ring cannot close)", "range / splay chord", "ratio",
+          1.2, _short_radio),
+    Fault("target-speed", "the target walks a straight line from 30-45% of the run on",
+          "target speed / the robots' speed on the circle", "ratio", 0.1, _target_speed,
+          tol=0.10),
+    Fault("radio-loss", "every radio message is lost with a probability, from the start",
+          "loss probability", "probability", 0.3, _radio_loss, needs=("radio.loss",)),
+    Fault("radio-delay", "every radio message arrives late, from the start", "latency", "s",
+          0.2, _radio_delay, needs=("radio.delay",)),
+    Fault("dropout", "laser beams drop out, from the start", "probability a beam drops",
+          "probability", 0.1, _dropout, needs=("localization.laser.dropout",),
+          laser_only=True),
+    Fault("odometry-bias", "every odometry is scaled wrongly, from the start",
+          "fractional scale error", "fraction", 0.02, _odometry_bias,
+          needs=("localization.odometry.bias",), laser_only=True),
+    Fault("clutter", "robot-sized objects without markers and marker-like false features "
+          "stand 2-4 R from the target", "objects", "count", 2, _clutter,
+          needs=("world.clutter",), laser_only=True),
+    Fault("gain-mismatch", "each robot runs its own planner gains (K_rho, K_phi, Omega "
+          "scaled by 1 +- level)", "relative gain spread", "fraction", 0.2, _gain_mismatch,
+          needs=("robots.0.planner",)),
+)}
+
+
+def get_fault(name: str) -> Fault:
+    """The fault ``name`` (ConfigError naming the known ones otherwise)."""
+    if name not in FAULTS:
+        raise ConfigError(f"unknown fault {name!r} (choose from {', '.join(FAULTS)})")
+    return FAULTS[name]
+
+
+def check_supported(fault: Fault, base: dict[str, Any]) -> None:
+    """Raise a one-line ConfigError when the scenario model rejects a key ``fault`` sets.
+
+    The fault is applied at its default level to a copy of ``base`` and validated; an
+    "unknown key" problem on one of ``fault.needs`` (or a parent of it) means the
+    simulator does not support it.
+    """
+    if not fault.needs:
+        return
+    data = fault.apply(copy.deepcopy(base), np.random.default_rng(0), fault.default).data
+    try:
+        scenario_from_dict(data, origin="probe")
+    except ConfigError as exc:
+        text = str(exc)
+        for key in fault.needs:
+            parts = key.split(".")
+            if any(f"unknown key '{'.'.join(parts[:i])}'" in text
+                   for i in range(1, len(parts) + 1)):
+                raise ConfigError(f"fault {fault.name} needs scenario key "
+                                  f"{key.replace('.0.', '[].')}, which this simulator "
+                                  "does not support") from None
+        raise
