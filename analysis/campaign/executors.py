@@ -41,42 +41,41 @@ def map_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, executor: str =
     workers = default_workers() if workers is None else workers
     from tqdm import tqdm
 
-    bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress)
-    try:
-        if executor == "dask":
-            return _dask(fn, tasks, workers, scheduler, bar)
-        return _processes(fn, tasks, workers, bar), {"executor": "processes",
-                                                     "workers": workers}
-    finally:
-        bar.close()
+    def bar() -> Any:  # started once the workers are there (no bar before an error)
+        return tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress)
+
+    if executor == "dask":
+        return _dask(fn, tasks, workers, scheduler, bar)
+    return _processes(fn, tasks, workers, bar), {"executor": "processes", "workers": workers}
 
 
 def _processes(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int,
-               bar: Any) -> list[Any]:
+               bar: Callable[[], Any]) -> list[Any]:
     if workers == 1 or len(tasks) == 1:
         out = []
-        for t in tasks:
-            out.append(fn(t))
-            bar.update()
+        with bar() as b:
+            for t in tasks:
+                out.append(fn(t))
+                b.update()
         return out
     results: list[Any] = [None] * len(tasks)
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool, bar() as b:
         futures = {pool.submit(fn, t): k for k, t in enumerate(tasks)}
         for fut in cf_completed(futures):
             results[futures[fut]] = fut.result()
-            bar.update()
+            b.update()
     return results
 
 
 def _dask(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int, scheduler: str | None,
-          bar: Any) -> tuple[list[Any], dict[str, Any]]:
+          bar: Callable[[], Any]) -> tuple[list[Any], dict[str, Any]]:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
     try:
         if scheduler is None:
             cluster = LocalCluster(n_workers=min(workers, max(len(tasks), 1)), processes=True,
-                                   threads_per_worker=1, dashboard_address=None,
+                                   threads_per_worker=1, dashboard_address=":0",
                                    silence_logs=logging.ERROR)
             client = Client(cluster)
         else:
@@ -86,14 +85,14 @@ def _dask(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int, schedule
                 msg = " ".join(str(exc).split())
                 raise ConfigError(f"cannot reach the Dask scheduler at {scheduler!r}: "
                                   f"{msg}") from None
-        with client:
+        with client, bar() as b:
             n_workers = len(client.scheduler_info().get("workers", {}))
             futures = client.map(fn, list(tasks), pure=False)
             index = {f.key: k for k, f in enumerate(futures)}
             results: list[Any] = [None] * len(tasks)
             for fut in as_completed(futures):
                 results[index[fut.key]] = fut.result()
-                bar.update()
+                b.update()
             info = {"executor": "dask", "workers": n_workers,
                     "scheduler": scheduler or "LocalCluster"}
     finally:
