@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from analysis.report import bench, claims, lyapunov, paper_figures, sensing
+from analysis.report import bench, campaigns, claims, lyapunov, paper_figures, sensing
 from analysis.report.background import Background, ChildError
 from analysis.report.base import Context, Section, SectionResult, table
 from analysis.report.html import anchor, page
@@ -30,6 +30,7 @@ SECTIONS: tuple[Section, ...] = (
     Section("paper figures", paper_figures.build),
     Section("sensing", sensing.build),
     Section("lyapunov", lyapunov.build),
+    Section("campaigns", campaigns.build),
     Section("benchmarks", bench.build, exclusive=True),
 )
 TITLE = "encircle: a machine-checked report on Franchi et al., IFAC 2010"

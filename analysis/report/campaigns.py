@@ -1,0 +1,183 @@
+"""Report section: fault campaigns (:mod:`analysis.campaign`). Per fault, the success rate
+and the distribution of recovery times at its default magnitude; the target-speed
+breakdown curve (success rate against the ratio of target to robot speed); and the faults
+this simulator cannot run yet, each with its one-line reason.
+
+Sizes (:data:`SIZES`): ``--quick`` (the tests) 1 seed of 2 faults, ideal localization,
+60 s runs; the default (``make report``) 2 seeds per fault in the laser loop and a 5-level
+breakdown curve of 2 seeds in the ideal loop, 150 s runs, on local processes; full mode
+(a ``full`` flag on the report context) 100 seeds per fault in the laser loop and a
+9-level curve of 20 seeds, on a Dask LocalCluster.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from analysis.report.base import Context, SectionResult, fmt, image, table  # noqa: E402
+
+TITLE = "Robustness: fault campaigns"
+
+
+@dataclass(frozen=True)
+class Size:
+    """How big the campaigns of one report mode are."""
+
+    faults: tuple[str, ...] | None  # None: every fault the simulator supports
+    seeds: int
+    localization: str
+    duration: float
+    curve_levels: tuple[float, ...]
+    curve_seeds: int
+    curve_localization: str
+    executor: str
+
+
+SIZES = {
+    "quick": Size(("kidnap", "short-radio"), 1, "ideal", 60.0, (0.1, 1.5), 1, "ideal",
+                  "processes"),
+    "default": Size(None, 2, "laser", 150.0, (0.05, 0.1, 0.2, 0.5, 1.0), 2, "ideal",
+                    "processes"),
+    "full": Size(None, 100, "laser", 200.0, (0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5),
+                 20, "laser", "dask"),
+}
+
+
+def mode(ctx: Context) -> str:
+    """``quick``, ``full`` (when the context has a true ``full`` flag) or ``default``."""
+    if ctx.quick:
+        return "quick"
+    return "full" if getattr(ctx, "full", False) else "default"
+
+
+def _campaign(base: dict[str, Any], fault: str, size: Size, seeds: int, localization: str,
+              levels: list[float] | None, ctx: Context) -> tuple[list[dict], dict]:
+    from analysis.campaign import FAULTS, plan, run_campaign, summarize
+
+    seed0 = int(ctx.rng(f"campaign {fault}").integers(0, 10**6))
+    tasks = plan(base, fault, range(seed0, seed0 + seeds), levels=levels,
+                 localization=localization)
+    rows, _ = run_campaign(tasks, executor=size.executor)
+    meta = {"seeds": seeds, "localization": localization, "duration_s": base["duration"],
+            "tol": tasks[0].tol, "hold_s": tasks[0].hold, "sweep_key": None}
+    return rows, summarize(rows, FAULTS[fault], meta)
+
+
+def build(ctx: Context) -> SectionResult:
+    """Run the campaigns of this report mode and tabulate them.
+
+    Parameters
+    ----------
+    ctx
+        The report being built (its mode picks the :data:`SIZES` entry).
+
+    Returns
+    -------
+    Markdown with the table per fault, the recovery-time figure, the breakdown curve, and
+    the faults not run (with their reasons, listed as missing inputs).
+    """
+    from analysis.campaign import FAULTS, campaign_base, check_supported
+    from encircle_core.errors import ConfigError
+    from encircle_core.sim.scenario import load_scenario
+
+    which = mode(ctx)
+    size = SIZES[which]
+    base = campaign_base(load_scenario("paper-fig4"), size.duration)
+    names = list(FAULTS) if size.faults is None else list(size.faults)
+    rows_by_fault, stats, missing, unsupported = {}, [], [], []
+    for name in names:
+        f = FAULTS[name]
+        try:
+            check_supported(f, base)
+        except ConfigError as exc:
+            unsupported.append((name, str(exc)))
+            missing.append(f"campaign {name}")
+            continue
+        rows, summary = _campaign(base, name, size, size.seeds, size.localization, None, ctx)
+        rows_by_fault[name] = rows
+        g = summary["levels"][0]
+        q = g["recovery_time_quantiles_s"] or {}
+        stats.append((name, f"{f.default:g} {f.unit}", f.magnitude, g["runs"],
+                      g["success_rate"], q.get("q0"), q.get("q50"), q.get("q90"),
+                      q.get("q100"), max(g["worst_final_err_rel"].values())))
+    _, curve = _campaign(base, "target-speed", size, size.curve_seeds,
+                                  size.curve_localization, list(size.curve_levels), ctx)
+    rec_png = _recovery_figure(ctx, rows_by_fault)
+    curve_png = _curve_figure(ctx, curve)
+    md = [f"## {TITLE}",
+          f"Campaign size in this report ({which} mode): "
+          f"{size.seeds} seed(s) per fault at its default magnitude, "
+          f"{size.localization} localization, {size.duration:g} s runs of `paper-fig4` "
+          f"(its events dropped, start poses jittered per seed), on {size.executor}; the "
+          f"breakdown curve: {len(size.curve_levels)} target speeds x {size.curve_seeds} "
+          f"seed(s), {size.curve_localization} localization. "
+          "`encircle campaign --fault NAME --seeds K` reruns any row.",
+          "A run succeeds when radius, spacing **and phase gaps** are all within the "
+          "fault's tolerance (2%; 10% for target-speed) of R, 2R sin(pi/n) and 2 pi/n over "
+          "the last 10 s; its recovery time runs from the fault (or from t = 0 for faults "
+          "present from the start) to the start of that final in-band stretch.",
+          table(("fault", "default", "magnitude", "runs", "success rate", "recovery min [s]",
+                 "median [s]", "q90 [s]", "max [s]", "worst final error [rel]"), stats),
+          image(ctx, rec_png, "recovery times per fault"),
+          "### Target-speed breakdown",
+          table(("target speed / robot speed", "runs", "success rate", "median recovery [s]",
+                 "worst final radius error [rel]"),
+                [(g["level"], g["runs"], g["success_rate"],
+                  (g["recovery_time_quantiles_s"] or {}).get("q50"),
+                  g["worst_final_err_rel"]["radius_err"]) for g in curve["levels"]]),
+          image(ctx, curve_png, "success rate against target speed"),
+          _breakdown_sentence(curve)]
+    if unsupported:
+        md += ["### Faults not run", "\n".join(f"- `{n}`: {why}." for n, why in unsupported)]
+    figs = [ctx.rel(rec_png), ctx.rel(curve_png)]
+    return SectionResult("\n\n".join(md), figs, missing)
+
+
+def _breakdown_sentence(curve: dict[str, Any]) -> str:
+    bad = [g["level"] for g in curve["levels"] if g["success_rate"] < 0.5]
+    good = [g["level"] for g in curve["levels"] if g["success_rate"] >= 0.5]
+    if not bad:
+        return f"Encirclement held at every speed tried (up to {fmt(max(good))} x)."
+    first = min(bad)
+    below = [lv for lv in good if lv < first]
+    return (f"Encirclement breaks down (success below 50%) from {fmt(first)} x the robots' "
+            f"speed on; it held up to {fmt(max(below))} x." if below else
+            f"Encirclement failed already at the slowest speed tried ({fmt(first)} x).")
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _recovery_figure(ctx: Context, rows_by_fault: dict[str, list[dict]]) -> Path:
+    path = ctx.figure("campaign_recovery.png")
+    names = list(rows_by_fault)
+    data = [[r["recovery_time"] for r in rows_by_fault[n] if r["success"]] or [float("nan")]
+            for n in names]
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.boxplot(data, positions=range(len(names)))
+    ax.set_xticks(range(len(names)), names, rotation=20)
+    ax.set_ylabel("recovery time [s]")
+    ax.set_title("recovery time of the successful runs, per fault")
+    return _save(fig, path)
+
+
+def _curve_figure(ctx: Context, curve: dict[str, Any]) -> Path:
+    path = ctx.figure("campaign_target_speed.png")
+    lv = [g["level"] for g in curve["levels"]]
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    ax.semilogx(lv, [g["success_rate"] for g in curve["levels"]], "o-")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_xlabel("target speed / robots' speed on the circle")
+    ax.set_ylabel("success rate")
+    return _save(fig, path)
