@@ -69,3 +69,36 @@ def test_simulate_bad_flags(flags, name):
         assert code == 2 and len(lines) == 1, lines
         assert "Traceback" not in lines[0] and "error" in lines[0]
         assert not out.exists()
+
+
+# each is wrong whatever else is given, so no example ever starts a run
+ALWAYS_BAD = {
+    "--seeds": ["0", "-2", "x", "1.5"], "--levels": ["a", "1,1", "nan", "1,,2", "inf"],
+    "--sweep": ["K_phi", "=1", "K_phi=-1", "planner.K_fi=1", "K_phi=", "duration=0"],
+    "--tol": ["0", "1.5", "nan", "-0.1"], "--duration": ["0", "inf", "-3", "x"],
+    "--hold": ["-1", "0", "5000"], "--workers": ["0", "-1"],
+    "--executor": ["threads", "ray", ""], "--fault": ["meteor", "KIDNAP", ""],
+    "--localization": ["sonar"], "--scenario": ["nope", "missing.yaml"],
+}
+
+
+@st.composite
+def bad_campaign_flags(draw):
+    names = draw(st.lists(st.sampled_from(sorted(ALWAYS_BAD)), min_size=1, max_size=3,
+                          unique=True))
+    flags = []
+    for name in names:
+        flags += [name, draw(st.sampled_from(ALWAYS_BAD[name]))]
+    return flags
+
+
+@settings(max_examples=60, deadline=None)
+@given(bad_campaign_flags(), st.sampled_from(["kidnap", "join", "short-radio", "target-speed"]))
+def test_campaign_bad_flags(flags, fault):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out"
+        code, lines = run(["campaign", "--fault", fault, "--seeds", "2", "--duration", "50",
+                           *flags, "--out", str(out)])
+        assert code == 2 and len(lines) == 1, (flags, lines)
+        assert lines[0].startswith(("encircle campaign: error: ", "encircle: error"))
+        assert not out.exists()
