@@ -95,23 +95,32 @@ def test_two_robots_off_by_23_degrees_fail_the_phase_test():
     assert judge(arrays, R, 0.0, 0.02, 0.5).success
 
 
-@pytest.mark.parametrize("fault,key", sorted(NEEDS_SIMULATOR.items()))
-def test_faults_needing_simulator_keys_say_so(base, fault, key):
+def unsupported_line(fault):
+    return (f"fault {fault} needs scenario key {NEEDS_SIMULATOR[fault]}, which this "
+            "simulator does not support")
+
+
+@pytest.mark.parametrize("fault", sorted(NEEDS_SIMULATOR))
+def test_faults_needing_simulator_keys_say_so_or_succeed(base, fault):
+    """While the scenario model rejects the key: exactly the one-line refusal. Once it
+    accepts it: the fault's default magnitude succeeds in the laser loop."""
     f = FAULTS[fault]
     try:
         check_supported(f, base)
     except ConfigError as exc:
-        assert str(exc) == (f"fault {fault} needs scenario key {key}, which this simulator "
-                            "does not support")
-        pytest.xfail(str(exc))  # the strict xfail twin below flips once the key exists
+        assert str(exc) == unsupported_line(fault)
+        return
     row, _ = one_run(Task(base, fault, f.default, 0, "laser", f.tol))
     assert row["success"], row
 
 
-@pytest.mark.parametrize("fault", sorted(NEEDS_SIMULATOR))
-@pytest.mark.xfail(strict=True, raises=ConfigError,
-                   reason="needs a scenario key the simulator does not support yet")
+@pytest.mark.parametrize("fault", [
+    pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=ConfigError,
+                                               reason=unsupported_line(name)))
+    for name in sorted(NEEDS_SIMULATOR)])
 def test_fault_needing_simulator_keys_is_supported(base, fault):
+    """Flips to a failure (strict xfail) once the simulator supports the key: then drop
+    the mark and check the numbers the issue asks for (radio-loss 30%: >= 90% of 20)."""
     check_supported(FAULTS[fault], base)
 
 
