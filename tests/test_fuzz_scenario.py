@@ -167,7 +167,7 @@ def billion_laughs(levels: int = 9, width: int = 9) -> str:
 
 
 def test_alias_bomb_is_refused():
-    with pytest.raises(ConfigError, match="expands to more than 50000 nodes"):
+    with pytest.raises(ConfigError, match="expands to more than 20000 nodes"):
         parse_scenario(billion_laughs(), origin="bomb.yaml")
 
 
@@ -191,7 +191,7 @@ def test_deep_nesting_is_refused():
 
 def test_oversized_text_is_refused():
     text = builtin_text("paper-fig4") + "#" * scn.MAX_SCENARIO_BYTES
-    with pytest.raises(ConfigError, match="more than the 262144 accepted"):
+    with pytest.raises(ConfigError, match="more than the 131072 accepted"):
         parse_scenario(text, origin="big")
 
 

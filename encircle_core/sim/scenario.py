@@ -31,10 +31,12 @@ NonNeg = Annotated[float, Field(ge=0)]
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
-MAX_SCENARIO_BYTES = 256 * 1024
-"""Longest scenario text accepted (a few thousand robots fit)."""
-MAX_YAML_NODES = 50_000
-"""Most YAML nodes a scenario may expand to, aliases followed (refuses "billion laughs")."""
+MAX_SCENARIO_BYTES = 128 * 1024
+"""Longest scenario text accepted (a scenario of 2000 robots fits; the worst text under
+it is refused in under 2 s on a 2-core machine at load 11, most of it libyaml's parse)."""
+MAX_YAML_NODES = 20_000
+"""Most YAML nodes a scenario may expand to, aliases followed (refuses "billion laughs";
+a robot takes 8 nodes)."""
 MAX_YAML_DEPTH = 32
 """Deepest nesting of YAML collections accepted (a scenario needs 4)."""
 MAX_PROBLEMS = 20
