@@ -102,15 +102,16 @@ def _early(data: dict[str, Any], rng: np.random.Generator) -> float:
 
 
 def _free_spot(data: dict[str, Any], rng: np.random.Generator, r_lo: float, r_hi: float,
-               target: tuple[float, float] = (0.0, 0.0)) -> list[float]:
+               target: tuple[float, float] = (0.0, 0.0),
+               avoid: tuple[list[float], ...] = ()) -> list[float]:
     """A pose between ``r_lo`` and ``r_hi`` from ``target``, 3 body diameters from every
-    robot's start pose."""
+    robot's start pose and from the points ``avoid``."""
     body = data.get("robot", {}).get("body_diameter", 0.13)
+    taken = [q["pose"][:2] for q in data["robots"]] + [list(q[:2]) for q in avoid]
     for _ in range(200):
         r, a = rng.uniform(r_lo, r_hi), rng.uniform(-np.pi, np.pi)
         p = [target[0] + r * np.cos(a), target[1] + r * np.sin(a)]
-        if all(np.hypot(p[0] - q["pose"][0], p[1] - q["pose"][1]) > 3 * body
-               for q in data["robots"]):
+        if all(np.hypot(p[0] - q[0], p[1] - q[1]) > 3 * body for q in taken):
             return [float(p[0]), float(p[1]), float(rng.uniform(-np.pi, np.pi))]
     raise ConfigError(f"no free spot {r_lo:.3g}-{r_hi:.3g} m from the target")
 
@@ -238,12 +239,11 @@ def _clutter(data: dict[str, Any], rng: np.random.Generator, level: float) -> In
     if k != level or k < 0:
         raise ConfigError(f"fault 'clutter' needs a whole number of objects, not {level}")
     R = data["planner"]["R"]
-    objects = []
+    objects: list[dict[str, Any]] = []
     for i in range(k):
-        pose = _free_spot(data, rng, 2 * R, 4 * R, _target_xy(data))
-        data["robots"].append({"id": -1, "pose": pose})  # keeps the next spots apart
+        pose = _free_spot(data, rng, 2 * R, 4 * R, _target_xy(data),
+                          tuple(o["position"] for o in objects))
         objects.append({"position": pose[:2], "marker": i % 2 == 1})
-    data["robots"] = [r for r in data["robots"] if r["id"] != -1]
     return Injection(_set(data, "world.clutter", objects), 0.0)
 
 

@@ -105,7 +105,7 @@ def plan(base: dict[str, Any], fault: str, seeds: Iterable[int], *,
              for lv in levels for v in values for s in seeds]
     for lv in levels:  # each level applies (bad magnitudes fail here, not in a worker)
         for v in values:
-            probe = tasks[0].base if key is None else set_key(copy.deepcopy(base), key, v)
+            probe = base if key is None else set_key(copy.deepcopy(base), key, v)
             inj = f.apply(jitter_start(copy.deepcopy(probe), np.random.default_rng(0)),
                           np.random.default_rng(0), lv)
             scenario_from_dict(inj.data, origin=f"{fault} at level {lv:g}")
