@@ -12,7 +12,7 @@ def test_quick_section(tmp_path):
     md = res.markdown
     assert md.startswith(f"## {campaigns.TITLE}")
     assert "quick mode" in md and "1 seed(s) per fault" in md
-    assert "| kidnap | 1 count |" in md and "| short-radio | 1.2 ratio |" in md
+    assert "| kidnap | 1 count |" in md and "| short-radio | 1.6 ratio |" in md
     # 0.1 x holds, 1.5 x breaks down (ideal loop, 60 s)
     assert "breaks down (success below 50%) from 1.5 x" in md and "held up to 0.1 x" in md
     for fig in res.figures:

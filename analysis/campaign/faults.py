@@ -268,8 +268,10 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
           "start pose (elsewhere: its teammates' filters on it are stale)",
           "time away", "s", 1.0, _kidnap_relocate),
     Fault("short-radio", "radio range cut to a multiple of the splay chord 2R sin(pi/n) "
-          "from the start (below 1 the ring cannot close)", "range / splay chord", "ratio",
-          1.2, _short_radio),
+          "from the start (below 1 the ring cannot close; in the laser loop a robot that "
+          "starts out of range of the target never localizes: the default 1.6 reaches the "
+          "paper-fig4 starts, 1.2 does not)", "range / splay chord", "ratio", 1.6,
+          _short_radio),
     Fault("target-speed", "the target walks a straight line from 30-45% of the run on",
           "target speed / the robots' speed on the circle", "ratio", 0.1, _target_speed,
           tol=0.10),
