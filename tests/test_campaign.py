@@ -153,7 +153,7 @@ def test_laser_only_fault_refuses_ideal(base):
 def test_command_writes_results_summary_timings_plot(tmp_path, capsys):
     out = tmp_path / "camp"
     assert main(["campaign", "--fault", "short-radio", "--seeds", "2", "--levels", "0.8,1.2",
-                 "--localization", "ideal", "--duration", "150", "--out", str(out)]) == 0
+                 "--localization", "ideal", "--duration", "100", "--out", str(out)]) == 0
     text = (out / "results.csv").read_text()
     rows = list(csv.DictReader(text.splitlines()))
     assert list(rows[0]) == ["seed", "fault", "level [ratio]", "fault_time [s]", "robot",

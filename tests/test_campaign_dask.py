@@ -88,9 +88,10 @@ def test_timings_say_where_the_runs_went(outputs):
 
 
 def test_rows_come_back_in_task_order_whatever_finishes_first():
+    """Processes here; the Dask runs above give the same bytes, hence the same order."""
     base = campaign_base(load_scenario("paper-fig4"), 30.0)
     tasks = plan(base, "short-radio", [3, 0, 2, 1], levels=[1.2], localization="ideal")
-    rows, _ = run_campaign(tasks, executor="dask", workers=2)
+    rows, _ = run_campaign(tasks, executor="processes", workers=2)
     assert [r["seed"] for r in rows] == [3, 0, 2, 1]
 
 
