@@ -147,7 +147,14 @@ def _join(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injec
 def _kidnap_relocate(data: dict[str, Any], rng: np.random.Generator,
                      level: float) -> Injection:
     """Removed, then put back at its start pose ``level`` s later: elsewhere than where it
-    was taken, so the teammates' filters on it are stale."""
+    was taken, so the teammates' filters on it are stale.
+
+    Measured in the laser loop (paper-fig4, 200 s, seeds 0-3): 3 of 4 recover. In seed 0
+    robot 2 is put back at (-0.60, 1.11), heading -3 deg, at bearing 118.6 deg of the
+    target's heading; alone with the target it never localizes there (its marker is not
+    detected by the target), at t = 0 it registers through the teammates both see, but
+    once they circle the target their markers face it edge-on, so it never re-localizes.
+    """
     if not level > 0:
         raise ConfigError(f"fault 'kidnap-relocate' needs a positive time away, not {level}")
     robots = active_at_start(data)
