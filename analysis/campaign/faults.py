@@ -151,9 +151,11 @@ def _kidnap_relocate(data: dict[str, Any], rng: np.random.Generator,
 
     Measured in the laser loop (paper-fig4, 200 s, seeds 0-3): 3 of 4 recover. In seed 0
     robot 2 is put back at (-0.60, 1.11), heading -3 deg, at bearing 118.6 deg of the
-    target's heading; alone with the target it never localizes there (its marker is not
-    detected by the target), at t = 0 it registers through the teammates both see, but
-    once they circle the target their markers face it edge-on, so it never re-localizes.
+    target's heading. Measured there in 20 s laser runs: alone with the target it never
+    localizes; with its teammates at their paper-fig4 starts it does at 0.4 s; with them
+    on the circle heading tangentially nobody does. Presumably the target does not detect
+    its marker, and registration then needs features both see, which teammates circling
+    with their markers edge-on to the target do not provide.
     """
     if not level > 0:
         raise ConfigError(f"fault 'kidnap-relocate' needs a positive time away, not {level}")
