@@ -27,6 +27,9 @@ Weights
     multiplies the weight by ``p_detect N(nu; 0, S) / clutter_density``; a predicted
     marker inside the observer's perception set and seen within ``max_incidence`` of its
     face normal, with no associated detection, by ``1 - p_detect``; any other by 1.
+    With ``occlusion`` on, a marker that another body hides (:mod:`.visibility`: the
+    observer's detections and the dominant estimates of the other carriers, ``others``
+    in :meth:`MultiEKF.update`) is not visible either.
     Weights are normalized after each update, hypotheses below ``prune_weight`` are
     dropped (never the best), near duplicates (``merge_distance``, ``merge_angle``) are
     merged into the heavier one, weights summed (no moment matching: the heavier state and
@@ -53,6 +56,7 @@ from encircle_core.localization.se2 import (
     inverse_jacobian,
     rot,
 )
+from encircle_core.localization.visibility import occluded
 from encircle_core.sensing.detector import Detections
 from encircle_core.sensing.perception import PerceptionSet
 
@@ -91,6 +95,12 @@ class MultiEKFParams:
     marker_yaw
         Angle of the marker's face normal from its carrier's x axis [rad]
         (:class:`~encircle_core.sensing.MarkerParams`).
+    occlusion
+        Whether hidden markers count as not visible (:mod:`.visibility`).
+    marker_half_width, occluder_radius, occlusion_depth, occlusion_pad
+        The occlusion model's marker half-width [m] (half of ``MarkerParams.width``),
+        occluder disc radius [m] (half the robot's ``body_diameter``), depth tolerance [m]
+        and angular pad [rad] (two beam spacings of the default laser).
     """
 
     offset: float = 0.0
@@ -108,6 +118,11 @@ class MultiEKFParams:
     perception: PerceptionSet = field(default_factory=PerceptionSet)
     max_incidence: float = float(np.deg2rad(80.0))
     marker_yaw: float = 0.0
+    occlusion: bool = True
+    marker_half_width: float = 0.06
+    occluder_radius: float = 0.065
+    occlusion_depth: float = 0.15
+    occlusion_pad: float = float(np.deg2rad(240.0) / 682 * 2)
 
     def __post_init__(self) -> None:
         def number(key: str) -> float:
@@ -121,11 +136,15 @@ class MultiEKFParams:
         if not 0 < number("max_incidence") <= np.pi / 2:
             raise ConfigError(f"multi-EKF max_incidence must be in (0, pi/2], got "
                               f"{self.max_incidence}")
-        for key in ("gate", "clutter_density", "merge_distance", "merge_angle"):
+        if not isinstance(self.occlusion, bool):
+            raise ConfigError(f"multi-EKF occlusion must be true or false, got "
+                              f"{self.occlusion!r}")
+        for key in ("gate", "clutter_density", "merge_distance", "merge_angle",
+                    "marker_half_width", "occluder_radius"):
             if number(key) <= 0:
                 raise ConfigError(f"multi-EKF {key} must be positive, got {getattr(self, key)}")
         for key in ("odo_floor_xy", "odo_rel_xy", "odo_floor_theta", "odo_rel_theta",
-                    "odo_theta_per_m"):
+                    "odo_theta_per_m", "occlusion_depth", "occlusion_pad"):
             if number(key) < 0:
                 raise ConfigError(f"multi-EKF {key} must be >= 0, got {getattr(self, key)}")
         if not 0 < number("p_detect") < 1:
@@ -252,20 +271,38 @@ class MultiEKF:
         h[:, :, 2] = -np.einsum("hij,jk,hk->hi", rt, _J, e - self.x[:, :2])
         return z_ji, h
 
-    def _visible(self, which: int, z: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Whether each hypothesis' predicted marker ``z (H, 2)`` should be detected."""
+    def _occluders(self, which: int, points: NDArray[np.float64],
+                   others: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(H, M, 2)`` occluders in the observer's frame: its detections ``points``, then
+        ``others`` (in i's frame), mapped into j's frame by each hypothesis for ``which`` 1."""
+        n = len(self.x)
+        if which == 1:
+            r = rot(self.x[:, 2])
+            others = np.einsum("hji,hmj->hmi", r, others[None] - self.x[:, None, :2])
+        else:
+            others = np.broadcast_to(others, (n, *others.shape))
+        return np.concatenate([np.broadcast_to(points, (n, *points.shape)), others], axis=1)
+
+    def _visible(self, which: int, z: NDArray[np.float64], occ: NDArray[np.float64] | None
+                 = None) -> NDArray[np.bool_]:
+        """Whether each hypothesis' predicted marker ``z (H, 2)`` should be detected, given
+        the occluders ``occ (H, M, 2)`` (ignored unless ``occlusion``)."""
         prm = self.params
         normal = (self.x[:, 2] if which == 0 else -self.x[:, 2]) + prm.marker_yaw
         dist = np.maximum(np.linalg.norm(z, axis=1), 1e-12)
         cos_inc = np.abs(z[:, 0] * np.cos(normal) + z[:, 1] * np.sin(normal)) / dist
-        return prm.perception.contains(z) & (cos_inc >= np.cos(prm.max_incidence))
+        vis = prm.perception.contains(z) & (cos_inc >= np.cos(prm.max_incidence))
+        if prm.occlusion and occ is not None:
+            vis &= ~occluded(z, occ, prm.marker_half_width, prm.occluder_radius,
+                             prm.occlusion_depth, prm.occlusion_pad)
+        return vis
 
-    def _update_one(self, which: int, points: NDArray[np.float64], covs: NDArray[np.float64]
-                    ) -> NDArray[np.float64]:
+    def _update_one(self, which: int, points: NDArray[np.float64], covs: NDArray[np.float64],
+                    others: NDArray[np.float64]) -> NDArray[np.float64]:
         """Gated nearest-neighbour update with one robot's detections; log-likelihoods."""
         prm = self.params
         z, h = self._measure(which)
-        visible = self._visible(which, z)
+        visible = self._visible(which, z, self._occluders(which, points, others))
         loglik = np.where(visible, np.log1p(-prm.p_detect), 0.0)
         if len(points) == 0:
             return loglik
@@ -293,7 +330,7 @@ class MultiEKF:
         return loglik
 
     def update(self, points_i: ArrayLike, covs_i: ArrayLike, points_j: ArrayLike,
-               covs_j: ArrayLike) -> NDArray[np.float64]:
+               covs_j: ArrayLike, others: ArrayLike | None = None) -> NDArray[np.float64]:
         """Update with both robots' anonymous detections, then reweight, prune and merge.
 
         Parameters
@@ -302,6 +339,9 @@ class MultiEKF:
             ``(Ki, 2)``, ``(Ki, 2, 2)`` i's detections in i's frame.
         points_j, covs_j
             ``(Kj, 2)``, ``(Kj, 2, 2)`` j's detections in j's frame.
+        others
+            ``(M, 2)`` estimated marker centres of the other carriers (neither i nor j) in
+            i's frame, occluders for the visibility prediction; default none.
 
         Returns
         -------
@@ -313,15 +353,17 @@ class MultiEKF:
         cj = np.asarray(covs_j, dtype=float).reshape(-1, 2, 2)
         if len(pi_) != len(ci) or len(pj) != len(cj):
             raise ConfigError("multi-EKF update: one covariance per detection is required")
-        ll = self._update_one(0, pi_, ci) + self._update_one(1, pj, cj)
+        oth = np.zeros((0, 2)) if others is None else np.asarray(others, float).reshape(-1, 2)
+        ll = self._update_one(0, pi_, ci, oth) + self._update_one(1, pj, cj, oth)
         self.logw = self.logw + ll
         self.logw -= logsumexp(self.logw)
         self._prune_and_merge()
         return ll
 
-    def update_detections(self, det_i: Detections, det_j: Detections) -> NDArray[np.float64]:
+    def update_detections(self, det_i: Detections, det_j: Detections,
+                          others: ArrayLike | None = None) -> NDArray[np.float64]:
         """:meth:`update` with two :class:`~encircle_core.sensing.Detections` (i's, j's)."""
-        return self.update(det_i.points, det_i.covs, det_j.points, det_j.covs)
+        return self.update(det_i.points, det_i.covs, det_j.points, det_j.covs, others)
 
     def spawn(self, hyps: Sequence[Hypothesis], weight: float = 0.01) -> None:
         """Add hypotheses (e.g. from a new registration), each with normalized ``weight``.

@@ -53,6 +53,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from encircle_core.localization.bank import LocalizerBank
 from encircle_core.localization.multi_ekf import MultiEKF, MultiEKFParams
 from encircle_core.localization.registration import RegistrationParams, register_detections
 from encircle_core.localization.se2 import compose, inverse
@@ -102,6 +103,9 @@ class AgentParams:
         can be overturned once the true one shows; 0 registers only once.
     respawn_every
         Spawn every this many scans (10: once a second); 0 never.
+    backend
+        Localizer implementation (:class:`~encircle_core.localization.LocalizerBank`):
+        ``"compiled"`` or the plain numpy ``"reference"``.
     """
 
     laser: LaserParams = field(default_factory=LaserParams)
@@ -115,6 +119,7 @@ class AgentParams:
     track_robots: bool = True
     spawn_weight: float = 0.01
     respawn_every: int = 10
+    backend: str = "compiled"
 
 
 def noisy_increments(u: ArrayLike, params: AgentParams, rng: np.random.Generator
@@ -189,18 +194,24 @@ class Agents:
     def __init__(self, params: AgentParams, rng: np.random.Generator) -> None:
         self.params = params
         self.rng = rng
-        self.localizers: dict[int, Localizer] = {}
+        # --- batched localizer (laserspeed): one bank for all robots' filters
+        self.robots: set[int] = set()
+        self.bank = LocalizerBank(params.registration, params.ekf, params.spawn_weight,
+                                  params.backend)  # type: ignore[arg-type]
+        # ---
         self.odo: dict[int, NDArray[np.float64]] = {}
         self._scans = -1
 
     def join(self, rid: int) -> None:
         """Robot ``rid`` starts (again) with no filters."""
-        self.localizers[rid] = Localizer(self.params)
+        self.robots.add(rid)
+        self.bank.drop_observer(rid)
         self.odo.pop(rid, None)
 
     def leave(self, rid: int) -> None:
         """Robot ``rid`` is removed from the world."""
-        self.localizers.pop(rid, None)
+        self.robots.discard(rid)
+        self.bank.drop_observer(rid)
         self.odo.pop(rid, None)
 
     def _heard(self, carriers: list[int], hears: NDArray[np.bool_], i: int
@@ -248,10 +259,11 @@ class Agents:
         ranges = scan(p, scene_segments(p, prm.marker), prm.laser, self.rng)
         dets = dict(zip(carriers, detect(ranges, prm.laser, prm.detector), strict=True))
         respawn = prm.respawn_every > 0 and self._scans % prm.respawn_every == 0
-        for i, loc in self.localizers.items():
-            heard = self._heard(carriers, hears, i)
-            loc.predict(odo[i], {j: odo[j] for j in heard})
-            loc.observe(dets[i], {j: dets[j] for j in heard}, respawn)
+        # --- batched localizer (laserspeed)
+        heard = {i: self._heard(carriers, hears, i) for i in sorted(self.robots)}
+        self.bank.step(carriers, np.array([odo[c] for c in carriers]),
+                       [dets[c] for c in carriers], heard, respawn)
+        # ---
 
     def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
         """Robot ``rid``'s estimate of its own pose ``(x, y, theta)`` in the target's frame.
@@ -259,8 +271,7 @@ class Agents:
         The inverse of the dominant hypothesis of its filter on the target; None while it
         has none.
         """
-        loc = self.localizers.get(rid)
-        est = None if loc is None else loc.estimate(TARGET)
+        est = self.bank.estimate(rid, TARGET) if rid in self.robots else None
         if est is None:
             return None
         zero = np.zeros(3)
