@@ -236,3 +236,27 @@ def test_malformed_detections_raise_config_error():
         register([[1.0, 0.0]], np.zeros((2, 2, 2)), [[1.0, 0.0]], np.eye(2)[None])
     with pytest.raises(ConfigError):
         register([[np.nan, 0.0]], np.eye(2)[None], [[1.0, 0.0]], np.eye(2)[None])
+
+
+def test_compiled_registration_equals_the_reference(rng):
+    """The numba kernel returns the reference's hypotheses (pose, covariance, score, pair,
+    merge count, order) on random formations with clutter, to round-off."""
+    from encircle_core.localization import register_compiled
+
+    prm = RegistrationParams(offset=OFFSET)
+    n_hyps = 0
+    for _ in range(60):
+        n = int(rng.integers(2, 6))
+        world = np.column_stack([rng.uniform(-1, 1, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        extra = rng.uniform(-1.5, 1.5, (int(rng.integers(0, 3)), 2))
+        pi_, ci = synthetic_detections(world, 0, rng, extra=extra)
+        pj, cj = synthetic_detections(world, 1, rng, extra=extra)
+        want = register(pi_, ci, pj, cj, prm)
+        got = register_compiled(pi_, ci, pj, cj, prm)
+        assert len(got) == len(want)
+        for g, w in zip(got, want, strict=True):
+            assert (g.score, g.pair, g.merged) == (w.score, w.pair, w.merged)
+            assert np.allclose(g.pose, w.pose, rtol=0, atol=1e-9)
+            assert np.allclose(g.cov, w.cov, rtol=1e-7, atol=1e-12)
+        n_hyps += len(want)
+    assert n_hyps > 20

@@ -415,3 +415,164 @@ def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
             out += 1
         fo[f + 1] = out
     return Xo[:out].copy(), Po[:out].copy(), LWo[:out].copy(), fo, LL
+
+
+# ------------------------------------------------------------------ registration
+@njit(cache=True)
+def _two_point(ax, ay, bx, by, off):
+    """:func:`~encircle_core.localization.registration.two_point_pose` of one pair."""
+    ux, uy = ax - off, ay
+    wx, wy = off - bx, -by
+    th = wrap(math.atan2(uy, ux) - math.atan2(wy, wx))
+    c, s = math.cos(th), math.sin(th)
+    rex, rey = c * off, s * off
+    rbx, rby = c * bx - s * by, s * bx + c * by
+    return 0.5 * ((ax - rex) + (off - rbx)), 0.5 * ((ay - rey) + (0.0 - rby)), th
+
+
+@njit(cache=True)
+def _greedy_matches(d2, gate):
+    """Size of the greedy one-to-one matching of ``d2 (m, n)`` under ``gate``."""
+    m, n = d2.shape
+    vals = np.empty(m * n)
+    rr = np.empty(m * n, dtype=np.int64)
+    cc = np.empty(m * n, dtype=np.int64)
+    q = 0
+    for r in range(m):
+        for c in range(n):
+            if d2[r, c] <= gate:
+                vals[q], rr[q], cc[q] = d2[r, c], r, c
+                q += 1
+    if q == 0:
+        return 0
+    order = np.argsort(vals[:q], kind="mergesort")
+    used_r = np.zeros(m, dtype=np.bool_)
+    used_c = np.zeros(n, dtype=np.bool_)
+    count = 0
+    for k in order:
+        if not used_r[rr[k]] and not used_c[cc[k]]:
+            used_r[rr[k]] = True
+            used_c[cc[k]] = True
+            count += 1
+    return count
+
+
+@njit(cache=True)
+def register_kernel(pi, ci, pj, cj, off, pair_gate, gate, min_score, score_slack,
+                    merge_d, merge_a, floor, step):
+    """:func:`~encircle_core.localization.registration.register` on arrays.
+
+    Returns ``(poses (n, 3), covs (n, 3, 3), score (n,), ia (n,), jb (n,), merged (n,))``
+    of the surviving hypotheses in the reference's order.
+    """
+    ki, kj = pi.shape[0], pj.shape[0]
+    npair = ki * kj
+    ia = np.empty(npair, dtype=np.int64)
+    jb = np.empty(npair, dtype=np.int64)
+    chi = np.empty(npair)
+    nc = 0
+    for a in range(ki):
+        for b in range(kj):
+            ux, uy = pi[a, 0] - off, pi[a, 1]
+            wx, wy = off - pj[b, 0], -pj[b, 1]
+            nu, nw = math.hypot(ux, uy), math.hypot(wx, wy)
+            gux, guy = ux / max(nu, 1e-12), uy / max(nu, 1e-12)
+            gwx, gwy = wx / max(nw, 1e-12), wy / max(nw, 1e-12)
+            var = (gux * (ci[a, 0, 0] * gux + ci[a, 0, 1] * guy)
+                   + guy * (ci[a, 1, 0] * gux + ci[a, 1, 1] * guy)
+                   + gwx * (cj[b, 0, 0] * gwx + cj[b, 0, 1] * gwy)
+                   + gwy * (cj[b, 1, 0] * gwx + cj[b, 1, 1] * gwy))
+            c2 = (nu - nw) ** 2 / var
+            if c2 <= pair_gate:
+                ia[nc], jb[nc], chi[nc] = a, b, c2
+                nc += 1
+    q = np.empty((nc, 3))
+    p = np.zeros((nc, 3, 3))
+    score = np.zeros(nc, dtype=np.int64)
+    jac = np.empty((3, 4))
+    cbig = np.zeros((4, 4))
+    d2 = np.empty((ki, kj))
+    for h in range(nc):
+        a, b = ia[h], jb[h]
+        q[h, 0], q[h, 1], q[h, 2] = _two_point(pi[a, 0], pi[a, 1], pj[b, 0], pj[b, 1], off)
+        x = np.array([pi[a, 0], pi[a, 1], pj[b, 0], pj[b, 1]])
+        for k in range(4):
+            xp = x.copy()
+            xm = x.copy()
+            xp[k] += step
+            xm[k] -= step
+            p0, p1, p2 = _two_point(xp[0], xp[1], xp[2], xp[3], off)
+            m0, m1, m2 = _two_point(xm[0], xm[1], xm[2], xm[3], off)
+            jac[0, k] = (p0 - m0) / (2 * step)
+            jac[1, k] = (p1 - m1) / (2 * step)
+            jac[2, k] = wrap(p2 - m2) / (2 * step)
+        cbig[:2, :2] = ci[a]
+        cbig[2:, 2:] = cj[b]
+        for r in range(3):
+            for c in range(3):
+                acc = 0.0
+                for u in range(4):
+                    for v in range(4):
+                        acc += jac[r, u] * cbig[u, v] * jac[c, v]
+                p[h, r, c] = acc
+        for r in range(3):
+            p[h, r, r] += floor[r] * floor[r]
+        # score: j's other detections mapped into i's frame against i's other ones
+        c, s = math.cos(q[h, 2]), math.sin(q[h, 2])
+        for n in range(kj):
+            mx = q[h, 0] + c * pj[n, 0] - s * pj[n, 1]
+            my = q[h, 1] + s * pj[n, 0] + c * pj[n, 1]
+            j0, j1 = -s * pj[n, 0] - c * pj[n, 1], c * pj[n, 0] - s * pj[n, 1]
+            # cov of the mapped point: R cj R' + J P J', J = [I, (j0, j1)]
+            rc00 = c * cj[n, 0, 0] - s * cj[n, 1, 0]
+            rc01 = c * cj[n, 0, 1] - s * cj[n, 1, 1]
+            rc10 = s * cj[n, 0, 0] + c * cj[n, 1, 0]
+            rc11 = s * cj[n, 0, 1] + c * cj[n, 1, 1]
+            m00 = rc00 * c - rc01 * s
+            m01 = rc00 * s + rc01 * c
+            m10 = rc10 * c - rc11 * s
+            m11 = rc10 * s + rc11 * c
+            jr0 = (p[h, 0, 0] + j0 * p[h, 2, 0], p[h, 0, 1] + j0 * p[h, 2, 1],
+                   p[h, 0, 2] + j0 * p[h, 2, 2])
+            jr1 = (p[h, 1, 0] + j1 * p[h, 2, 0], p[h, 1, 1] + j1 * p[h, 2, 1],
+                   p[h, 1, 2] + j1 * p[h, 2, 2])
+            m00 += jr0[0] + jr0[2] * j0
+            m01 += jr0[1] + jr0[2] * j1
+            m10 += jr1[0] + jr1[2] * j0
+            m11 += jr1[1] + jr1[2] * j1
+            for m in range(ki):
+                if m == a or n == b:
+                    d2[m, n] = np.inf
+                    continue
+                s00, s01 = ci[m, 0, 0] + m00, ci[m, 0, 1] + m01
+                s10, s11 = ci[m, 1, 0] + m10, ci[m, 1, 1] + m11
+                det = s00 * s11 - s01 * s10
+                dx, dy = pi[m, 0] - mx, pi[m, 1] - my
+                d2[m, n] = (dx * (s11 * dx - s01 * dy) + dy * (-s10 * dx + s00 * dy)) / det
+        score[h] = _greedy_matches(d2, gate)
+    if nc == 0:
+        e = np.empty(0, dtype=np.int64)
+        return q, p, e, e, e, e
+    best = score.max()
+    o1 = np.argsort(chi[:nc], kind="mergesort")
+    order = o1[np.argsort(-score[o1], kind="mergesort")]
+    kept = np.empty(nc, dtype=np.int64)
+    merged = np.zeros(nc, dtype=np.int64)
+    nk = 0
+    for h in order:
+        if not (score[h] >= min_score and score[h] >= best - score_slack):
+            continue
+        dup = False
+        for g in range(nk):
+            r = kept[g]
+            if (math.hypot(q[h, 0] - q[r, 0], q[h, 1] - q[r, 1]) < merge_d
+                    and abs(wrap(q[h, 2] - q[r, 2])) < merge_a):
+                merged[g] += 1
+                dup = True
+                break
+        if not dup:
+            kept[nk] = h
+            merged[nk] = 1
+            nk += 1
+    sel = kept[:nk]
+    return q[sel], p[sel], score[sel], ia[sel], jb[sel], merged[:nk].copy()

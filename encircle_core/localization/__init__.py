@@ -12,6 +12,7 @@ from encircle_core.localization.registration import (
     marker_predictions,
     merge_duplicates,
     register,
+    register_compiled,
     register_detections,
     two_point_cov,
     two_point_pose,
@@ -21,7 +22,7 @@ from encircle_core.localization.se2 import compose, inverse, relative_pose, tran
 __all__ = [
     "MultiEKF", "MultiEKFParams", "odometry_cov",
     "Hypothesis", "RegistrationParams", "marker_predictions", "merge_duplicates", "register",
-    "register_detections",
+    "register_compiled", "register_detections",
     "two_point_cov", "two_point_pose",
     "compose", "inverse", "relative_pose", "transform",
 ]

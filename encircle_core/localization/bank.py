@@ -33,7 +33,8 @@ from encircle_core.localization.registration import (
     Hypothesis,
     RegistrationParams,
     marker_predictions,
-    register_detections,
+    register,
+    register_compiled,
 )
 from encircle_core.sensing.detector import Detections
 
@@ -154,8 +155,9 @@ class LocalizerBank:
                 f = self.filters.get((i, j))
                 if f is not None and not (respawn and self.spawn_weight > 0):
                     continue
-                hyps = register_detections(detections[row[i]], detections[row[j]],
-                                           self.registration)
+                di, dj = detections[row[i]], detections[row[j]]
+                reg = register_compiled if self.backend == "compiled" else register
+                hyps = reg(di.points, di.covs, dj.points, dj.covs, self.registration)
                 if not hyps:
                     continue
                 if f is None:

@@ -46,11 +46,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.control.geometry import wrap_angle
 from encircle_core.errors import ConfigError
+from encircle_core.kernel.localization import register_kernel
 from encircle_core.localization.se2 import rot
 from encircle_core.sensing.detector import Detections
 
 __all__ = ["RegistrationParams", "Hypothesis", "two_point_pose", "two_point_cov",
-           "marker_predictions", "register", "register_detections", "merge_duplicates"]
+           "marker_predictions", "register", "register_detections", "merge_duplicates",
+           "register_compiled"]
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -329,3 +331,20 @@ def register_detections(det_i: Detections, det_j: Detections,
                         params: RegistrationParams | None = None) -> list[Hypothesis]:
     """:func:`register` on two :class:`~encircle_core.sensing.Detections` (i's, then j's)."""
     return register(det_i.points, det_i.covs, det_j.points, det_j.covs, params)
+
+
+def register_compiled(points_i: ArrayLike, covs_i: ArrayLike, points_j: ArrayLike,
+                      covs_j: ArrayLike, params: RegistrationParams | None = None
+                      ) -> list[Hypothesis]:
+    """:func:`register` by the compiled kernel (same hypotheses, to round-off)."""
+    params = RegistrationParams() if params is None else params
+    pi_, ci = _as_detections(points_i, covs_i, "detections of i")
+    pj, cj = _as_detections(points_j, covs_j, "detections of j")
+    if len(pi_) == 0 or len(pj) == 0:
+        return []
+    q, p, score, ia, jb, merged = register_kernel(
+        pi_, ci, pj, cj, float(params.offset), float(params.pair_gate), float(params.gate),
+        int(params.min_score), int(params.score_slack), float(params.merge_distance),
+        float(params.merge_angle), np.asarray(params.cov_floor, dtype=float), 1e-6)
+    return [Hypothesis(q[h], p[h], int(score[h]), (int(ia[h]), int(jb[h])), int(merged[h]))
+            for h in range(len(q))]
