@@ -134,3 +134,31 @@ def test_nees_test_detects_a_wrong_covariance(rng):
 def test_bad_parameters(kw):
     with pytest.raises(ConfigError, match="detector"):
         DetectorParams(**kw)
+
+
+def test_compiled_scan_and_detector_equal_the_references():
+    """sensing.compiled: ranges, hit indices and detections of random formations equal the
+    numpy references' to round-off (no beam hits in one and misses in the other)."""
+    from encircle_core.sensing.compiled import cast_rays_compiled, detect_compiled
+    from encircle_core.sensing.raycast import cast_rays
+
+    g = np.random.default_rng(1)
+    laser = LaserParams()
+    n_det = 0
+    for _ in range(80):
+        n = int(g.integers(2, 6))
+        world = np.column_stack([g.uniform(-1, 1, (n, 2)), g.uniform(-np.pi, np.pi, n)])
+        sc = scene_segments(world, MarkerParams(), walls=box_walls(-2, -2, 2, 2))
+        args = (world[:, :2], world[:, 2], laser.beam_angles, sc.segments, laser.max_range)
+        kw = {"owner": sc.owner, "exclude": np.arange(n), "return_index": True}
+        ra, ia = cast_rays(*args, **kw)
+        rb, ib = cast_rays_compiled(*args, **kw)
+        assert np.array_equal(np.isfinite(ra), np.isfinite(rb)) and np.array_equal(ia, ib)
+        assert np.allclose(ra, rb, rtol=0, atol=1e-12)
+        r = add_noise(ra, laser, g)
+        for x, y in zip(detect(r, laser), detect_compiled(r, laser), strict=True):
+            assert len(x.points) == len(y.points)
+            assert np.allclose(x.points, y.points, rtol=0, atol=1e-12)
+            assert np.allclose(x.covs, y.covs, rtol=1e-9, atol=1e-15)
+            n_det += len(x.points)
+    assert n_det > 100

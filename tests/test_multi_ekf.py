@@ -356,3 +356,16 @@ def test_bad_inputs_raise_config_error():
         ekf.update(np.zeros((2, 2)), np.zeros((1, 2, 2)), np.zeros((0, 2)), np.zeros((0, 2, 2)))
     with pytest.raises(ConfigError):
         ekf.spawn([], weight=1.5)
+
+
+def test_single_pose_path_of_compose_and_inverse_equals_the_array_path(rng):
+    """compose/inverse of (3,) poses take a scalar path: same numbers as the array path."""
+    a = rng.uniform(-4, 4, (500, 3))
+    b = rng.uniform(-4, 4, (500, 3))
+    a[:5, 2], b[:5, 2] = np.pi, -np.pi  # the wrap's edge
+    many_c, many_i = compose(a, b), inverse(a)
+    one_c = np.array([compose(x, y) for x, y in zip(a, b, strict=True)])
+    one_i = np.array([inverse(x) for x in a])
+    assert np.allclose(one_c, many_c, rtol=0, atol=1e-15)
+    assert np.allclose(one_i, many_i, rtol=0, atol=1e-15)
+    assert np.all(one_c[:, 2] > -np.pi) and np.all(one_i[:, 2] > -np.pi)

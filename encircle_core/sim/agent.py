@@ -57,6 +57,7 @@ from encircle_core.localization.bank import LocalizerBank
 from encircle_core.localization.multi_ekf import MultiEKF, MultiEKFParams
 from encircle_core.localization.registration import RegistrationParams, register_detections
 from encircle_core.localization.se2 import compose, inverse
+from encircle_core.sensing.compiled import detect_compiled, scan_compiled
 from encircle_core.sensing.detector import Detections, DetectorParams, detect
 from encircle_core.sensing.laser import LaserParams, scan
 from encircle_core.sensing.scene import MarkerParams, scene_segments
@@ -256,8 +257,13 @@ class Agents:
         self.odo = {}
         self._scans += 1
         p = np.asarray(poses, dtype=float).reshape(-1, 3)
-        ranges = scan(p, scene_segments(p, prm.marker), prm.laser, self.rng)
-        dets = dict(zip(carriers, detect(ranges, prm.laser, prm.detector), strict=True))
+        # --- compiled sensing (laserspeed)
+        compiled = prm.backend == "compiled"
+        ranges = (scan_compiled if compiled else scan)(p, scene_segments(p, prm.marker),
+                                                       prm.laser, self.rng)
+        dets = dict(zip(carriers, (detect_compiled if compiled else detect)(
+            ranges, prm.laser, prm.detector), strict=True))
+        # ---
         respawn = prm.respawn_every > 0 and self._scans % prm.respawn_every == 0
         # --- batched localizer (laserspeed)
         heard = {i: self._heard(carriers, hears, i) for i in sorted(self.robots)}
