@@ -55,7 +55,7 @@ def test_compiled_bank_equals_the_reference_to_round_off(occlusion):
             worst = np.maximum(worst, [np.abs(a.x - b.x).max(),
                                        (np.abs(a.P - b.P) / np.abs(b.P).max()).max(),
                                        np.abs(a.logw - b.logw).max()])
-    assert len(fast.filters) == 9 and n_hyp > 9 * 150
+    assert len(fast.filters) == 9 and n_hyp > 1000
     # states to 1e-9 m / rad, covariances to 1e-7 of their largest entry, log-weights to
     # 1e-7: the registration's covariances are central differences (step 1e-6), so their
     # round-off is about 1e-10 relative, and log-weights add up hundreds of log-likelihoods

@@ -26,8 +26,8 @@ from numba import njit
 
 (K_OFFSET, K_GATE, K_PD, K_CLUTTER, K_PRUNE, K_MERGE_D, K_MERGE_A, K_OFXY, K_ORXY, K_OFTH,
  K_ORTH, K_OTPM, K_RADIUS, K_HALF, K_MINR, K_COSINC, K_YAW, K_OCC, K_OCC_R, K_OCC_W,
- K_OCC_DEPTH, K_OCC_PAD) = range(22)
-N_PARAMS = 22
+ K_OCC_DEPTH, K_OCC_PAD, K_OTHER_SIGMA) = range(23)
+N_PARAMS = 23
 
 TWO_PI = 2.0 * math.pi
 
@@ -167,8 +167,8 @@ def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
     """Gated nearest-neighbour update of row ``h`` with one robot's detections ``k0:k1``.
 
     ``which`` 0: i sees j's marker (``h1``), 1: j sees i's (``h2``); ``occ[:n_occ]`` are the
-    occluders in the observer's frame. Returns the log-likelihood ratio
-    (:meth:`MultiEKF._update_one`).
+    occluders in the observer's frame: the ``k1 - k0`` detections, then the other carriers'
+    estimated markers. Returns the log-likelihood ratio (:meth:`MultiEKF._update_one`).
     """
     off = prm[K_OFFSET]
     x0, x1, th = X[h, 0], X[h, 1], X[h, 2]
@@ -192,6 +192,24 @@ def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
         ll = 0.0
     if k1 <= k0:
         return ll
+    # log(lambda_h(d) / clutter) of every detection (MultiEKF module notes)
+    alt = np.zeros(k1 - k0)
+    if prm[K_OTHER_SIGMA] > 0:
+        sig2 = prm[K_OTHER_SIGMA] ** 2
+        for k in range(k0, k1):
+            c00, c01 = covs[k, 0, 0] + sig2, covs[k, 0, 1]
+            c10, c11 = covs[k, 1, 0], covs[k, 1, 1] + sig2
+            cdet = c00 * c11 - c01 * c10
+            dens = 0.0
+            for m in range(k1 - k0, n_occ):
+                ex, ey = pts[k, 0] - occ[m, 0], pts[k, 1] - occ[m, 1]
+                q = (ex * (c11 * ex - c01 * ey) + ey * (-c10 * ex + c00 * ey)) / cdet
+                dens += math.exp(-0.5 * q) / (TWO_PI * math.sqrt(cdet))
+            alt[k - k0] = math.log1p(prm[K_PD] * dens / prm[K_CLUTTER])
+    total_alt = 0.0
+    for v in alt:
+        total_alt += v
+    ll += total_alt
     ph = np.empty((3, 2))  # P H'
     for a in range(3):
         for b in range(2):
@@ -220,7 +238,7 @@ def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
     s11 = hph[1, 1] + covs[k, 1, 1]
     det = s00 * s11 - s01 * s10
     ll = (math.log(prm[K_PD]) - math.log(prm[K_CLUTTER]) - math.log(TWO_PI)
-          - 0.5 * math.log(det) - 0.5 * best)
+          - 0.5 * math.log(det) - 0.5 * best + total_alt - alt[k - k0])
     i00, i01, i10, i11 = s11 / det, -s01 / det, -s10 / det, s00 / det
     gain = np.empty((3, 2))
     for a in range(3):

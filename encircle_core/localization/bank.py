@@ -53,6 +53,7 @@ _SCALARS = (
     (kernel.K_OTPM, "odo_theta_per_m"), (kernel.K_YAW, "marker_yaw"),
     (kernel.K_OCC_R, "occluder_radius"), (kernel.K_OCC_W, "marker_half_width"),
     (kernel.K_OCC_DEPTH, "occlusion_depth"), (kernel.K_OCC_PAD, "occlusion_pad"),
+    (kernel.K_OTHER_SIGMA, "other_sigma"),
 )
 
 

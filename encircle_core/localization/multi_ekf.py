@@ -23,8 +23,16 @@ Update (:meth:`MultiEKF.update`)
     updated sequentially (h1, then h2 re-linearized), Joseph form.
 
 Weights
-    Likelihood ratio against "all detections are clutter": an associated detection
-    multiplies the weight by ``p_detect N(nu; 0, S) / clutter_density``; a predicted
+    Likelihood ratio of each robot's scan against "all detections are clutter", the
+    detections being j's marker (for the associated one) or something else. Something
+    else has the density ``lambda_h(d) = clutter_density + p_detect sum_m N(d - o_m; C_d
+    + other_sigma^2 I)``, where ``o_m`` are the estimated markers of the other carriers
+    (``others``, in i's frame; in j's frame through the hypothesis). So every
+    unassociated detection multiplies the weight by ``lambda_h(d) / clutter_density``
+    and the associated one by ``p_detect N(nu; 0, S) / clutter_density``. A detection
+    that another carrier explains is thus weak evidence: without this, a wrong
+    hypothesis that associates other robots' markers in both scans outscores the true
+    one whose marker is out of one robot's view (measured on paper-fig4). A predicted
     marker inside the observer's perception set and seen within ``max_incidence`` of its
     face normal, with no associated detection, by ``1 - p_detect``; any other by 1.
     With ``occlusion`` on, a marker that another body hides (:mod:`.visibility`: the
@@ -101,6 +109,9 @@ class MultiEKFParams:
         The occlusion model's marker half-width [m] (half of ``MarkerParams.width``),
         occluder disc radius [m] (half the robot's ``body_diameter``), depth tolerance [m]
         and angular pad [rad] (two beam spacings of the default laser).
+    other_sigma
+        Position uncertainty [m] of the other carriers' estimated markers in the
+        likelihood's alternative (module notes); 0: the alternative is clutter only.
     """
 
     offset: float = 0.0
@@ -119,6 +130,7 @@ class MultiEKFParams:
     max_incidence: float = float(np.deg2rad(80.0))
     marker_yaw: float = 0.0
     occlusion: bool = True
+    other_sigma: float = 0.02
     marker_half_width: float = 0.06
     occluder_radius: float = 0.065
     occlusion_depth: float = 0.15
@@ -144,7 +156,7 @@ class MultiEKFParams:
             if number(key) <= 0:
                 raise ConfigError(f"multi-EKF {key} must be positive, got {getattr(self, key)}")
         for key in ("odo_floor_xy", "odo_rel_xy", "odo_floor_theta", "odo_rel_theta",
-                    "odo_theta_per_m", "occlusion_depth", "occlusion_pad"):
+                    "odo_theta_per_m", "occlusion_depth", "occlusion_pad", "other_sigma"):
             if number(key) < 0:
                 raise ConfigError(f"multi-EKF {key} must be >= 0, got {getattr(self, key)}")
         if not 0 < number("p_detect") < 1:
@@ -302,10 +314,21 @@ class MultiEKF:
         """Gated nearest-neighbour update with one robot's detections; log-likelihoods."""
         prm = self.params
         z, h = self._measure(which)
-        visible = self._visible(which, z, self._occluders(which, points, others))
+        occ = self._occluders(which, points, others)
+        visible = self._visible(which, z, occ)
         loglik = np.where(visible, np.log1p(-prm.p_detect), 0.0)
         if len(points) == 0:
             return loglik
+        # log(lambda_h(d) / clutter) of every detection (module notes)
+        alt = np.zeros((len(self.x), len(points)))
+        if prm.other_sigma > 0 and len(others):
+            c = covs + prm.other_sigma**2 * np.eye(2)  # (K, 2, 2)
+            e = points[None, :, None] - occ[:, None, len(points):]  # (H, K, M, 2)
+            q = np.einsum("hkmi,hkmi->hkm", e,
+                          np.linalg.solve(c[None, :, None], e[..., None])[..., 0])
+            dens = np.exp(-0.5 * q) / (2 * np.pi * np.sqrt(np.linalg.det(c)))[None, :, None]
+            alt = np.log1p(prm.p_detect * dens.sum(axis=2) / prm.clutter_density)
+        loglik = loglik + alt.sum(axis=1)
         hp = h @ self.P @ np.swapaxes(h, -1, -2)  # (H, 2, 2)
         s = hp[:, None] + covs[None]  # (H, K, 2, 2)
         nu = points[None] - z[:, None]  # (H, K, 2)
@@ -319,7 +342,8 @@ class MultiEKF:
         s_ok, nu_ok = s[hh, kk], nu[hh, kk]
         sign, logdet = np.linalg.slogdet(s_ok)
         loglik[hh] = (np.log(prm.p_detect) - np.log(prm.clutter_density)
-                      - np.log(2 * np.pi) - 0.5 * logdet - 0.5 * d2[hh, kk])
+                      - np.log(2 * np.pi) - 0.5 * logdet - 0.5 * d2[hh, kk]
+                      + alt[hh].sum(axis=1) - alt[hh, kk])
         p, hm = self.P[hh], h[hh]
         gain = p @ np.swapaxes(hm, -1, -2) @ np.linalg.inv(s_ok)  # (n, 3, 2)
         self.x[hh] = self.x[hh] + np.einsum("nij,nj->ni", gain, nu_ok)
