@@ -369,3 +369,40 @@ def test_single_pose_path_of_compose_and_inverse_equals_the_array_path(rng):
     assert np.allclose(one_c, many_c, rtol=0, atol=1e-15)
     assert np.allclose(one_i, many_i, rtol=0, atol=1e-15)
     assert np.all(one_c[:, 2] > -np.pi) and np.all(one_i[:, 2] > -np.pi)
+
+
+@pytest.mark.parametrize("incidence_deg", [0.0, 40.0, 70.0, 78.0])
+def test_nees_within_chi_square_bounds_with_the_laser_detector(incidence_deg):
+    """Real scans and the detector, j's marker seen at ``incidence_deg`` from its normal (up
+    to the detector's 80 deg): over 30 independent runs the mean NEES after 2 s is within
+    the 99 % bounds of chi2(3 N) / N, and the same check rejects a covariance off by a
+    factor 2 either way (so it could fail)."""
+    from scipy.stats import chi2
+
+    from encircle_core.sensing.compiled import detect_compiled, scan_compiled
+
+    laser = LaserParams()
+    n_runs, steps = 30, 20
+    nees = np.empty(n_runs)
+    for n in range(n_runs):
+        g = np.random.default_rng(1000 + n)
+        world = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, np.pi + np.deg2rad(incidence_deg)]])
+        p0 = np.diag([1e-4, 1e-4, 1e-4])
+        x0 = relative_pose(world[0], world[1]) + g.multivariate_normal(np.zeros(3), p0)
+        ekf = MultiEKF(x0[None], p0[None], params=PARAMS)
+        v, w = np.array([0.03, 0.02]), np.array([0.02, -0.02])
+        for _ in range(steps):
+            new = unicycle_step(world, v, w)
+            u = [relative_pose(world[r], new[r]) for r in (0, 1)]
+            u = [ur + g.multivariate_normal(np.zeros(3), odometry_cov(ur, PARAMS)) for ur in u]
+            world = new
+            ekf.predict(u[0], u[1])
+            ekf.update_detections(*detect_compiled(
+                scan_compiled(world, scene_segments(world, MarkerParams()), laser, g), laser))
+        e = ekf.x[0] - relative_pose(world[0], world[1])
+        e[2] = wrap_angle(e[2])
+        nees[n] = e @ np.linalg.solve(ekf.P[0], e)
+    assert len(ekf) == 1
+    lo, hi = chi2.ppf([0.005, 0.995], 3 * n_runs) / n_runs
+    assert lo <= nees.mean() <= hi, nees.mean()
+    assert not lo <= 2 * nees.mean() <= hi and not lo <= 0.5 * nees.mean() <= hi

@@ -1,0 +1,27 @@
+"""The laser-loop benchmark returns a well-formed record (no timing asserted)."""
+
+from __future__ import annotations
+
+import math
+
+from analysis.bench import available
+from encircle_core.sim import simulate as simulate_module
+
+
+def test_laser_loop_record_is_well_formed_and_says_how_it_was_scaled():
+    module = available()["laser_loop"]
+    rec = module.measure(2.0, 1.0, quick=True)
+    assert set(rec) == {"name", "value", "unit", "baseline", "ratio", "note"}
+    assert rec["name"] == "sim_fig4_laser_700s" and rec["unit"] == "s"
+    assert rec["value"] > 0 and rec["baseline"] > 0
+    assert math.isclose(rec["ratio"], rec["baseline"] / rec["value"])
+    assert "over 2 s scaled to 700 s" in rec["note"] and "over 1 s scaled" in rec["note"]
+    assert "quick mode" in rec["note"]
+
+
+def test_the_backend_substitution_is_undone():
+    module = available()["laser_loop"]
+    before = simulate_module.AgentParams
+    with module._backend("reference"):
+        assert simulate_module.AgentParams().backend == "reference"
+    assert simulate_module.AgentParams is before and before().backend == "compiled"
