@@ -57,3 +57,24 @@ def test_bad_marker_raises_config_error(kw):
 def test_bad_arena_raises():
     with pytest.raises(ConfigError, match="arena"):
         box_walls(1, 0, 0, 1)
+
+
+def test_few_carriers_path_builds_the_same_scene_as_the_array_path():
+    """scene_segments takes a scalar path for a few carriers: identical segments, owners,
+    kinds and centres (bit for bit) to the array path used for many."""
+    from encircle_core.sensing import scene as scene_module
+
+    g = np.random.default_rng(5)
+    for n in (1, 3, 5, 16):
+        poses = np.column_stack([g.uniform(-3, 3, (n, 2)), g.uniform(-7, 7, n)])
+        for marker in (MarkerParams(), MarkerParams(yaw=0.4, offset=0.03, width=0.1)):
+            fast = scene_segments(poses, marker, walls=box_walls(-4, -4, 4, 4))
+            few = scene_module._FEW
+            try:
+                scene_module._FEW = 0
+                slow = scene_segments(poses, marker, walls=box_walls(-4, -4, 4, 4))
+            finally:
+                scene_module._FEW = few
+            assert np.array_equal(fast.segments, slow.segments)
+            assert np.array_equal(fast.marker_centres, slow.marker_centres)
+            assert np.array_equal(fast.owner, slow.owner) and np.array_equal(fast.kind, slow.kind)

@@ -20,10 +20,15 @@ Only what intersects the horizontal scan plane. The model (every number a parame
 
 A :class:`Scene` is a flat array of segments with labels, built from poses vectorized.
 Units: m, rad. World frame: x right, y up.
+
+For a few carriers (the laser loop's case, every scan), :func:`scene_segments` builds the
+markers with scalar ``math`` instead of array operations: the same operations in the same
+order, so the same numbers (tested), about ten times faster.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -180,9 +185,13 @@ def scene_segments(poses: ArrayLike, marker: MarkerParams = MarkerParams(),
     if not np.all(np.isfinite(p)):
         raise ConfigError("scene poses must be finite")
     n = p.shape[0]
-    centres = marker.centres(p) if n else np.zeros((0, 2))
-    parts = [rectangles(centres, marker.thickness / 2, marker.width / 2,
-                        p[:, 2] + marker.yaw)] if n else []
+    if 0 < n <= _FEW:
+        centres, segs = _few_markers(p, marker)
+        parts = [segs]
+    else:
+        centres = marker.centres(p) if n else np.zeros((0, 2))
+        parts = [rectangles(centres, marker.thickness / 2, marker.width / 2,
+                            p[:, 2] + marker.yaw)] if n else []
     owner = [np.repeat(np.arange(n), 4)]
     kind = [np.full(4 * n, KIND_MARKER)]
     if walls is not None:
@@ -201,3 +210,24 @@ def scene_segments(poses: ArrayLike, marker: MarkerParams = MarkerParams(),
     return Scene(segments=segs, owner=np.concatenate(owner).astype(np.int64),
                  kind=np.concatenate(kind).astype(np.int64), marker_centres=centres,
                  post_centres=post_c)
+
+
+_FEW = 16  # up to this many carriers, markers are built by _few_markers
+_CORNERS = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))  # as in rectangles()
+
+
+def _few_markers(p: NDArray[np.float64], marker: MarkerParams
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:meth:`MarkerParams.centres` and their :func:`rectangles`, with scalar ``math``."""
+    hx, hy = marker.thickness / 2, marker.width / 2
+    centres, segs = [], []
+    for x, y, th in p.tolist():
+        cx = x + marker.offset * math.cos(th)
+        cy = y + marker.offset * math.sin(th)
+        yaw = th + marker.yaw
+        cw, sw = math.cos(yaw), math.sin(yaw)
+        corners = [(cx + cw * (sx * hx) - sw * (sy * hy), cy + sw * (sx * hx) + cw * (sy * hy))
+                   for sx, sy in _CORNERS]
+        centres.append((cx, cy))
+        segs.extend((corners[k], corners[(k + 1) % 4]) for k in range(4))
+    return np.array(centres), np.array(segs)
