@@ -6,7 +6,9 @@ What one scan step does (:meth:`LocalizerBank.step`), the same for both backends
 2. Every remaining filter is predicted with the observer's and the carrier's odometry
    accumulated since the last scan (:meth:`MultiEKF.predict`).
 3. The marker centres of the dominant hypotheses of each observer's filters, after the
-   prediction, are the occluders of its other filters (:mod:`.visibility`).
+   prediction, are the "other carriers" of its other filters: occluders
+   (:mod:`.visibility`) and the alternative explanation of a detection in the likelihood
+   (:mod:`.multi_ekf`, Weights).
 4. Every filter is updated with both robots' detections (:meth:`MultiEKF.update`).
 5. Pairs without a filter run the multiple registration; their hypotheses start one.
    When ``respawn``, the pairs with a filter run it as well and spawn the hypotheses into
