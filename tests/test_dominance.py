@@ -52,3 +52,6 @@ def test_log_takes_the_truth_from_the_world_poses():
     by = {(r["observer"], r["carrier"]): r for r in out["pairs"]}
     assert by[(1, -1)]["fraction"] == 1.0 and by[(1, 2)]["fraction"] == 0.0
     assert out["overall"] == 2 / 3
+    only = log.summary(carrier=-1)
+    assert [(r["observer"], r["carrier"]) for r in only["pairs"]] == [(1, -1)]
+    assert only["overall"] == 1.0

@@ -119,8 +119,11 @@ class DominanceLog:
                 est[n, col[p]], truth[n, col[p]] = q, t
         return est, truth, pairs
 
-    def summary(self, tol_xy: float = 0.05, tol_theta: float = float(np.deg2rad(5.0))
-                ) -> dict[str, object]:
-        """:func:`true_hypothesis_fraction` of everything recorded."""
+    def summary(self, tol_xy: float = 0.05, tol_theta: float = float(np.deg2rad(5.0)),
+                carrier: int | None = None) -> dict[str, object]:
+        """:func:`true_hypothesis_fraction` of everything recorded, or only of the pairs
+        whose carrier is ``carrier`` (e.g. the target's id)."""
         est, truth, pairs = self.arrays()
-        return true_hypothesis_fraction(est, truth, pairs, tol_xy, tol_theta)
+        cols = [k for k, p in enumerate(pairs) if carrier is None or p[1] == carrier]
+        return true_hypothesis_fraction(est[:, cols], truth[:, cols],
+                                        [pairs[k] for k in cols], tol_xy, tol_theta)
