@@ -2,9 +2,10 @@
 
 The plain references are :class:`encircle_core.localization.multi_ekf.MultiEKF` (one bank of
 hypotheses per robot pair, numpy) and :func:`encircle_core.localization.registration.register`;
-tests compare these kernels with them to 1e-9 (the operations are the same, in the same
-order, but 2 x 2 solves use the closed-form inverse instead of LAPACK, so results agree to
-round-off, not bit for bit).
+tests compare these kernels with them (the operations are the same, in the same order, but
+2 x 2 solves use the closed-form inverse instead of LAPACK and sums run sequentially, so
+results agree to round-off, not bit for bit: states to 1e-9; covariances and log-weights
+to 1e-7 relative, the registration's covariances being central differences).
 
 Storage of a scan step's filters (every (observer, carrier) pair of every robot):
 ``X (H, 3)``, ``P (H, 3, 3)``, ``LW (H,)`` are all hypotheses of all filters, filter ``f``
