@@ -1,11 +1,14 @@
 """What every report section shares: the build context, the section result, and small
-Markdown helpers (tables, code blocks, the "input missing" note, number formatting)."""
+Markdown helpers (tables, code blocks and spans, escaped text, folded ``<details>`` blocks,
+the "input missing" note, number formatting)."""
 
 from __future__ import annotations
 
 import hashlib
+import html
 import json
 import math
+import re
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,12 +71,15 @@ class SectionResult:
         Inputs it could not get (it says so in ``markdown`` too).
     errors
         Checks that crashed (shown in the report; the command then exits non-zero).
+    math
+        The MathML of its ``$...$`` spans (:attr:`analysis.report.mathml.MathSet.spans`).
     """
 
     markdown: str
     figures: list[str] = field(default_factory=list)
     missing: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    math: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -129,9 +135,46 @@ def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
+_MARKUP = re.compile(r"([\\`*$\[\]|]|<(?=[A-Za-z/!]))")
+
+
+def escape_md(text: Any) -> str:
+    """Plain text that no Markdown reader (nor :mod:`.html`) turns into markup: backslash,
+    backtick, ``*``, ``$``, brackets, pipes and tag-like ``<`` are backslash-escaped."""
+    return _MARKUP.sub(r"\\\1", " ".join(str(text).split()))
+
+
+def code_span(text: Any) -> str:
+    """An inline code span of ``text`` (one line), fenced with more backticks than it
+    holds, as CommonMark allows."""
+    text = " ".join(str(text).split())
+    run = max((len(m) for m in re.findall(r"`+", text)), default=0)
+    fence = "`" * (run + 1)
+    pad = " " if text.startswith("`") or text.endswith("`") else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
+
+
+def details(summary: str, body: str, anchor_id: str | None = None) -> str:
+    """A folded block: ``summary`` is plain text (escaped here), ``body`` is Markdown.
+    ``anchor_id`` gives the block an ``id`` to link to."""
+    ident = f' id="{anchor_id}"' if anchor_id else ""
+    return (f"<details{ident}>\n<summary>{html.escape(' '.join(summary.split()))}</summary>"
+            f"\n\n{body}\n\n</details>")
+
+
+def compact_json(obj: Any) -> str:
+    """JSON with one top-level entry per line and each value on one line (valid JSON,
+    not one number per line)."""
+    if not isinstance(obj, dict) or not obj:
+        return json.dumps(obj, default=str)
+    body = ",\n".join(f"  {json.dumps(str(k))}: {json.dumps(v, default=str)}"
+                       for k, v in obj.items())
+    return "{\n" + body + "\n}"
+
+
 def code_block(obj: Any, lang: str = "json") -> str:
-    """A fenced code block; non-strings are shown as indented JSON."""
-    text = obj if isinstance(obj, str) else json.dumps(obj, indent=2, default=str)
+    """A fenced code block; non-strings are shown as :func:`compact_json`."""
+    text = obj if isinstance(obj, str) else compact_json(obj)
     return f"```{lang}\n{text.rstrip()}\n```"
 
 

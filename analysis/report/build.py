@@ -149,7 +149,8 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
         head = _header(ctx, results, seconds, time.perf_counter() - t0, sections)
         md = "\n\n".join([head, *(r.markdown for r in results.values())]) + "\n"
         write_atomic(tmp / "index.md", lambda fh: fh.write(md.encode()))
-        text = page(TITLE, md)
+        math = {k: v for r in results.values() for k, v in r.math.items()}
+        text = page(TITLE, md, math)
         write_atomic(tmp / "index.html", lambda fh: fh.write(text.encode()))
         _readable(tmp)
         _swap(tmp, out)

@@ -8,12 +8,24 @@ exact condition and the re-runnable counterexample.
 from __future__ import annotations
 
 import json
+import re
 from typing import Any
 
-from analysis.report.base import Context, SectionResult, cell, code_block, table
+from analysis.report.base import (
+    Context,
+    SectionResult,
+    code_block,
+    code_span,
+    details,
+    escape_md,
+    fmt,
+    table,
+)
+from analysis.report.mathml import MathSet
 
 TITLE = "1. The paper's claims, machine-checked"
 _ORDER = ("refuted", "conditional", "open", "confirmed", "proved")
+_MATHLIKE = re.compile(r"[*^_=()/<>`$\\]")
 _MEANING = {
     "proved": "for every n, by a machine-checked general argument",
     "confirmed": "held in every case tried, no general proof",
@@ -44,19 +56,57 @@ def evidence_line(rec: dict[str, Any], width: int = 140) -> str:
     return text if len(text) <= width else text[: width - 3] + "..."
 
 
-def paper_vs_ours(rec: dict[str, Any]) -> str:
+def value_md(value: Any, math: MathSet) -> str:
+    """One evidence value as Markdown: a sympy string as math, a number formatted, a
+    math-like string or a structure as a code span (never raw text that Markdown could
+    turn into markup), plain prose escaped."""
+    if isinstance(value, bool) or value is None or isinstance(value, int | float):
+        return fmt(value, 6)
+    if isinstance(value, str):
+        if (md := math.value(value)) is not None:
+            return md
+        return code_span(value) if _MATHLIKE.search(value) else escape_md(value)
+    return code_span(json.dumps(value, separators=(", ", ": "), default=str))
+
+
+def evidence_rows(ev: Any, prefix: str = "", depth: int = 0) -> list[tuple[str, Any]]:
+    """``(key path, value)`` pairs of the evidence, nested dictionaries flattened two levels
+    deep (``a / b``)."""
+    if not isinstance(ev, dict):
+        return [(prefix or "value", ev)]
+    rows: list[tuple[str, Any]] = []
+    for key, val in ev.items():
+        path = f"{prefix} / {key}" if prefix else str(key)
+        if isinstance(val, dict) and val and depth < 2:
+            rows += evidence_rows(val, path, depth + 1)
+        else:
+            rows.append((path, val))
+    return rows
+
+
+def evidence_table(ev: Any, math: MathSet) -> str:
+    """The evidence as a two-column table, expressions rendered as math."""
+    rows = evidence_rows(ev)
+    if not rows:
+        return "(no evidence recorded)"
+    return table(("entry", "value"), [(code_span(k), value_md(v, math)) for k, v in rows])
+
+
+def paper_vs_ours(rec: dict[str, Any], math: MathSet | None = None) -> str:
     """What the claim's evidence says is right instead: a table of the paper's expressions
     beside ours when the evidence holds both (``paper`` and ``derived``), else its
-    ``corrected`` entry, else nothing."""
+    ``corrected`` entry, else nothing. Expressions are math where they parse."""
+    math = MathSet() if math is None else math
     ev = rec.get("evidence") or {}
     paper, ours = ev.get("paper"), ev.get("derived")
     if isinstance(paper, dict) and isinstance(ours, dict):
         keys = list(dict.fromkeys([*paper, *ours]))
         return table(("quantity", "paper", "ours (derived)"),
-                     [(k, f"`{paper.get(k, '-')}`", f"`{ours.get(k, '-')}`") for k in keys])
+                     [(code_span(k), value_md(paper.get(k, "-"), math),
+                       value_md(ours.get(k, "-"), math)) for k in keys])
     for key in ("corrected", "matrix_correct_for_order"):
         if isinstance(ev.get(key), str):
-            return f"**Correct ({key.replace('_', ' ')}):** {ev[key]}"
+            return f"**Correct ({key.replace('_', ' ')}):** {value_md(ev[key], math)}"
     return ""
 
 
@@ -67,13 +117,13 @@ def _counts(records: list[dict[str, Any]]) -> dict[str, int]:
     return counts
 
 
-def _detail(rec: dict[str, Any]) -> str:
-    parts = [f"### `{rec['id']}` — {verdict_of(rec)}",
-             f"**Where in the paper:** {rec['source']}.",
-             f"**The paper says:** {rec['statement']}"]
+def _detail(rec: dict[str, Any], math: MathSet, figure: str | None) -> str:
+    parts = [f"### {code_span(rec['id'])} — {verdict_of(rec)}",
+             f"**Where in the paper:** {escape_md(rec['source'])}.",
+             f"**The paper says:** {escape_md(rec['statement'])}"]
     if rec.get("condition"):
-        parts.append(f"**It holds exactly when:** {rec['condition']}")
-    if fix := paper_vs_ours(rec):
+        parts.append(f"**It holds exactly when:** {escape_md(rec['condition'])}")
+    if fix := paper_vs_ours(rec, math):
         parts.append(fix)
     if verdict_of(rec) == "refuted":
         parts.append("**Verdict: the paper is wrong here** — the statement is false as "
@@ -81,11 +131,26 @@ def _detail(rec: dict[str, Any]) -> str:
     elif verdict_of(rec) == "conditional":
         parts.append("**Verdict: true only under the condition above** — the paper states "
                      "it without that condition; the counterexample lies outside it.")
+    if figure:
+        parts.append(figure)
     if rec.get("counterexample") is not None:
-        parts += ["Counterexample:", code_block(rec["counterexample"])]
-    parts += ["Evidence (ours; where it quotes the paper, the paper's expression is shown "
-              "beside the derived one):", code_block(rec.get("evidence", {}))]
+        parts.append(details(f"Counterexample of {rec['id']} (JSON, re-runnable)",
+                             code_block(rec["counterexample"])))
+    parts.append(_evidence_details(rec, math))
     return "\n\n".join(parts)
+
+
+def _evidence_details(rec: dict[str, Any], math: MathSet) -> str:
+    return details(f"Evidence of {rec['id']} ({verdict_of(rec)}): {evidence_line(rec, 90)}",
+                   "Ours; where it quotes the paper, the paper's expression is shown beside "
+                   "the derived one.\n\n" + evidence_table(rec.get("evidence", {}), math),
+                   anchor_id=_evidence_id(rec))
+
+
+def _evidence_id(rec: dict[str, Any]) -> str:
+    from analysis.report.html import anchor
+
+    return "evidence-" + anchor(rec["id"])
 
 
 def build(ctx: Context) -> SectionResult:
@@ -106,10 +171,13 @@ def build(ctx: Context) -> SectionResult:
 
     records = jsonable(run_claims())
     write_claims(ctx.root / "claims.json", records)
+    math = MathSet()
     counts = _counts(records)
     wrong = [r for r in records if verdict_of(r) == "refuted"]
     cond = [r for r in records if verdict_of(r) == "conditional"]
     crashed = [r for r in records if verdict_of(r) == "CRASHED"]
+    detailed = wrong + cond + crashed
+    figures, files, errors = _ordering_figures(ctx, records)
     md = [f"## {TITLE}",
           f"{len(records)} claims checked by `encircle verify` (the same code; its file is "
           f"[claims.json](claims.json)): "
@@ -118,31 +186,81 @@ def build(ctx: Context) -> SectionResult:
           "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items())]
     if crashed:
         md.append(f"> **{len(crashed)} check(s) crashed** and have no verdict: "
-                  + ", ".join(f"`{r['id']}`" for r in crashed) + ".")
+                  + ", ".join(code_span(r["id"]) for r in crashed) + ".")
     md += ["### Where the paper is wrong",
            "The paper is **wrong as printed** in these statements (verdict `refuted`):",
-           "\n".join(f"- {_link(r)} ({r['source']}): {cell(r['statement'])}"
+           "\n".join(f"- {_link(r)} ({escape_md(r['source'])}): {escape_md(r['statement'])}"
                      for r in wrong) or "- none",
            "And these hold **only under a condition the paper does not state** "
            "(verdict `conditional`):",
-           "\n".join(f"- {_link(r)} ({r['source']}): holds iff {cell(r['condition'])}"
-                     for r in cond) or "- none",
+           "\n".join(f"- {_link(r)} ({escape_md(r['source'])}): holds iff "
+                     f"{escape_md(r['condition'])}" for r in cond) or "- none",
            "### All claims",
-           table(("id", "source", "verdict", "methods", "evidence (one line)", "s"),
-                 [(f"`{r['id']}`", r["source"], verdict_of(r),
-                   ", ".join(r.get("methods", [])) or "-", evidence_line(r),
+           "Each id links to the claim's detail (refuted and conditional claims) or to its "
+           "folded evidence; the evidence of every claim is in [claims.json](claims.json).",
+           table(("id", "verdict", "statement", "condition", "source", "methods", "s"),
+                 [(_link(r, code=True), verdict_of(r), escape_md(r["statement"]),
+                   escape_md(r.get("condition") or "-"), escape_md(r["source"]),
+                   escape_md(", ".join(r.get("methods", [])) or "-"),
                    float(r.get("seconds", 0.0)))
                   for r in sorted(records, key=lambda r: _rank(r))]),
            "### Refuted and conditional claims in detail"]
-    md += [_detail(r) for r in wrong + cond + crashed]
-    return SectionResult("\n\n".join(md), errors=[f"claim {r['id']} crashed" for r in crashed])
+    md += [_detail(r, math, "\n\n".join(figures.get(r["id"], [])) or None) for r in detailed]
+    md += ["### Evidence of the proved and confirmed claims",
+           "\n\n".join(_evidence_details(r, math) for r in records if r not in detailed)
+           or "(none)"]
+    return SectionResult("\n\n".join(md), figures=files,
+                         errors=[f"claim {r['id']} crashed" for r in crashed] + errors,
+                         math=math.spans)
 
 
-def _link(rec: dict[str, Any]) -> str:
-    """A link to the claim's detail below (the heading's anchor, see :mod:`.html`)."""
+def _ordering_figures(ctx: Context, records: list[dict[str, Any]]
+                      ) -> tuple[dict[str, list[str]], list[str], list[str]]:
+    """Phase-trajectory figures of every phase-ordering counterexample: their Markdown
+    images by claim id, their files, and the crossings that the re-simulation does not
+    reproduce."""
+    from analysis.report.base import image
+    from analysis.report.ordering_figures import (
+        crossing_agrees,
+        ordering_cases,
+        plot_ordering_case,
+    )
+
+    out: dict[str, list[str]] = {}
+    files: list[str] = []
+    errors: list[str] = []
+    for rec in records:
+        for where, case in ordering_cases(rec):
+            name = f"ordering-{rec['id']}" + ("" if where == "counterexample" else f"-{where}")
+            label = f"{rec['id']} ({where.replace('_', ' ')})"
+            path, t_new = plot_ordering_case(case, label, ctx.figure(_safe(name) + ".png"))
+            t_rec = case.get("t_cross")
+            agree = crossing_agrees(t_rec, t_new)
+            if not agree:
+                errors.append(f"claim {rec['id']}: {where} crossing not reproduced "
+                              f"(recorded {t_rec}, re-simulated {t_new})")
+            caption = (f"{label}: phases and gaps of the Appendix reference dynamics with "
+                       f"fixed indexing, re-simulated exactly (matrix exponential) from the "
+                       f"counterexample; a gap reaching 0 is two reference phases meeting. "
+                       f"Recorded crossing t = {fmt(t_rec, 6)} s, re-simulated "
+                       f"{fmt(t_new, 6)} s" + ("" if agree else " (**disagree**)"))
+            out.setdefault(rec["id"], []).append(image(ctx, path, caption))
+            files.append(ctx.rel(path))
+    return out, files, errors
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
+
+
+def _link(rec: dict[str, Any], code: bool = False) -> str:
+    """A link to the claim's detail below (the heading's anchor, see :mod:`.html`) for a
+    refuted, conditional or crashed claim, else to its folded evidence."""
     from analysis.report.html import anchor
 
-    return f"[{rec['id']}](#{anchor(rec['id'] + ' ' + verdict_of(rec))})"
+    target = (anchor(rec["id"] + " " + verdict_of(rec))
+              if verdict_of(rec) in ("refuted", "conditional", "CRASHED") else _evidence_id(rec))
+    return f"[{code_span(rec['id']) if code else escape_md(rec['id'])}](#{target})"
 
 
 def _rank(rec: dict[str, Any]) -> int:
