@@ -9,7 +9,7 @@ from typing import Any
 from analysis.report.background import Background, ChildError
 from analysis.report.base import Context, SectionResult, cell, missing_note, table
 
-TITLE = "5. Benchmarks"
+TITLE = "7. Benchmarks"
 BUDGET = 60.0  # seconds per group in full mode; beyond it the group's quick mode is shown
 
 

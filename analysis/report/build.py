@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from analysis.report import bench, claims, lyapunov, paper_figures, sensing
+from analysis.report import bench, claims, lyapunov, paper_figures, sensing, spectra
 from analysis.report.background import Background, ChildError
 from analysis.report.base import Context, Section, SectionResult, table
 from analysis.report.html import anchor, page
@@ -29,6 +29,7 @@ SECTIONS: tuple[Section, ...] = (
     Section("claims", claims.build, background=True),
     Section("paper figures", paper_figures.build),
     Section("sensing", sensing.build),
+    Section("spectra", spectra.build),
     Section("lyapunov", lyapunov.build),
     Section("benchmarks", bench.build, exclusive=True),
 )

@@ -1,6 +1,8 @@
-"""Section 4: Lyapunov certificates of the Appendix error dynamics (Versions 1-3): the
+"""Section 5: Lyapunov certificates of the Appendix error dynamics (Versions 1-3): the
 certified decay rate ``alpha`` of each method beside the exact spectral rate, for small n,
-each certificate re-checked independently (:mod:`proofs.lyapunov.check`)."""
+each certificate re-checked independently (:mod:`proofs.lyapunov.check`), and the time each
+method takes against n (:func:`analysis.bench.certify.figure`, its quick sizes in both
+report modes: the full sizes reach n = 100,000 and take minutes)."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from analysis.report.base import Context, SectionResult, image, missing_note, table  # noqa: E402
 
-TITLE = "4. Lyapunov certificates"
+TITLE = "5. Lyapunov certificates"
 SIZES = {False: (2, 3, 4, 5, 6, 8, 10), True: (2, 3)}
 FULL_MAX_N = 10  # the naive SDP is cheap up to here (see the certify benchmark)
 
@@ -96,8 +98,12 @@ def build(ctx: Context) -> SectionResult:
                                f"the certificate API of `proofs.lyapunov` is not there yet "
                                f"({exc})."))
         return SectionResult("\n\n".join(md), missing=["lyapunov"])
+    from analysis.bench.certify import figure as scaling_figure
+
     g = Gains().as_dict()
     path = _figure(ctx, rows)
+    scaling = ctx.figure("lyapunov-scaling.png")
+    times = scaling_figure(scaling, quick=True)
     md += ["For the Appendix error dynamics (`e_phi` for Versions 1-2, `(e_Omega, e_phi)` for "
            "Version 3) each method finds `P > 0` and the largest `alpha` with "
            "`A'P + PA + 2 alpha P <= 0` on `1'e = 0` (an SDP; bisection to a relative "
@@ -118,8 +124,15 @@ def build(ctx: Context) -> SectionResult:
                  [(r["version"], r["n"], r["exact"],
                    *[v for m in ("full", "reduced", "all-n")
                      for v in ((r[m]["alpha"], r[m]["ratio"]) if m in r else ("-", "-"))],
-                   "yes" if r["ok"] else "**FAILED**") for r in rows])]
+                   "yes" if r["ok"] else "**FAILED**") for r in rows]),
+           image(ctx, scaling, "Time to certify against n (log-log, one run each on this "
+                 "machine while the report was built, so noisy): the naive full SDP, the "
+                 "symmetry-reduced SDP and the all-n family instantiated at n"),
+           "Largest n certified per method in this run: " + "; ".join(
+               f"Version {v}: " + ", ".join(f"{m} n = {max(t[m])} in {t[m][max(t[m])]:.2f} s"
+                                            for m in ("full", "reduced", "all-n") if t[m])
+               for v, t in times.items()) + "."]
     failed = [f"V{r['version']} n={r['n']}" for r in rows if not r["ok"]]
     if failed:
         md.append(f"> **Independent check failed** for {', '.join(failed)}.")
-    return SectionResult("\n\n".join(md), figures=[ctx.rel(path)])
+    return SectionResult("\n\n".join(md), figures=[ctx.rel(path), ctx.rel(scaling)])
