@@ -5,7 +5,7 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 
-.PHONY: test report lint clean-venv
+.PHONY: test report report-check readme-figure lint clean-venv
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,6 +19,14 @@ test: $(STAMP)
 
 report: $(STAMP)
 	$(BIN)/encircle report --out reports
+
+# reports/ in headless Chromium: no broken image or link, no console error (needs chromium)
+report-check: $(STAMP)
+	$(BIN)/python -m analysis.report.browser_check reports
+
+# the README's picture, regenerated from a simulation
+readme-figure: $(STAMP)
+	$(BIN)/python -m analysis.report.readme_figure docs/paper-fig4-trajectories.png
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

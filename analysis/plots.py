@@ -33,9 +33,10 @@ def snapshot_times(t: np.ndarray, events: list[dict[str, Any]], count: int = 6) 
     return sorted(set(times + [float(t[-1])]))
 
 
-def plot_trajectories(arrays: dict[str, np.ndarray], info: dict[str, Any], path: Path) -> Path:
+def plot_trajectories(arrays: dict[str, np.ndarray], info: dict[str, Any], path: Path,
+                      dpi: int = 120) -> Path:
     """Trajectories of every robot, the target, the circle of radius R, and numbered
-    snapshots of the robots' poses."""
+    snapshots of the robots' poses (a PNG of 6.4 x 6 inches at ``dpi``)."""
     t, pose, active, target = arrays["t"], arrays["pose"], arrays["active"], arrays["target"]
     R = info["scenario"]["planner"]["R"]
     ids = info["robot_ids"]
@@ -62,7 +63,7 @@ def plot_trajectories(arrays: dict[str, np.ndarray], info: dict[str, Any], path:
     ax.set_title(f"{info['scenario']['name']}: trajectories, snapshots 1..N")
     ax.legend(fontsize=7, loc="upper right")
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _save(fig, path, dpi)
 
 
 def plot_fig5(arrays: dict[str, np.ndarray], info: dict[str, Any], path: Path) -> Path:
@@ -107,9 +108,9 @@ def plot_fig5(arrays: dict[str, np.ndarray], info: dict[str, Any], path: Path) -
     return _save(fig, path)
 
 
-def _save(fig: Any, path: Path) -> Path:
+def _save(fig: Any, path: Path, dpi: int = 120) -> Path:
     fig.tight_layout()
-    write_atomic(path, lambda fh: fig.savefig(fh, format="png", dpi=120))
+    write_atomic(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
     plt.close(fig)
     return path
 

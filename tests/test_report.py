@@ -53,7 +53,8 @@ def test_every_claim_id_is_in_markdown_and_html(built: Path) -> None:
 
 def test_every_section_is_present(built: Path) -> None:
     md = (built / "index.md").read_text()
-    for mod in ("claims", "paper_figures", "sensing", "lyapunov", "bench"):
+    for mod in ("claims", "paper_figures", "sensing", "spectra", "lyapunov", "notebooks",
+                "bench"):
         title = getattr(report_build, mod).TITLE
         assert f"## {title}" in md
     assert "quick mode" in md
@@ -68,7 +69,7 @@ def _referenced(built: Path) -> tuple[set[str], set[str]]:
 def test_figures_referenced_exist_as_valid_pngs(built: Path) -> None:
     md, page = _referenced(built)
     assert md == page
-    assert len(md) >= 6  # 2 trajectories, Fig. 5, scan, statistics, Lyapunov rates
+    assert len(md) >= 15  # issue 8: at least 15 figures
     on_disk = {p.relative_to(built).as_posix() for p in (built / "figures").glob("*.png")}
     assert on_disk == md, "figures written but not shown, or shown but not written"
     for rel in md:
@@ -199,3 +200,215 @@ def test_bench_section_reports_a_failing_group(tmp_path: Path,
     assert res.missing == ["broken"]
     assert "Not available: benchmark `broken`" in res.markdown and "no baseline" in res.markdown
     assert "| `x-rate` | 2 | ops/s | 1 | 2x |" in res.markdown
+
+
+# ----------------------------------------------------------------- issue 8: a readable report
+def _outside(page: str, *tags: str) -> str:
+    """``page`` with the elements ``tags`` (and their content) removed."""
+    for tag in tags:
+        page = re.sub(rf"<{tag}[\s>].*?</{tag}>", " ", page, flags=re.S)
+    return page
+
+
+def _claims(built: Path) -> list[dict]:
+    return json.loads((built / "claims.json").read_text())["claims"]
+
+
+def test_sympy_expressions_are_mathml(built: Path) -> None:
+    from analysis.report.mathml import parse_sympy, to_mathml
+
+    page, md = (built / "index.html").read_text(), (built / "index.md").read_text()
+    assert page.count('<math xmlns="http://www.w3.org/1998/Math/MathML"') >= 30
+    assert 'display="block"' in page  # the spectra section's equations
+    flat = next(r for r in _claims(built) if r["id"] == "flatness")
+    for key in ("omega_denominator",):
+        expr = parse_sympy(flat["evidence"][key])
+        assert to_mathml(expr) in page
+        assert "$p_{1}^{2} r_{0}^{2} + r_{1}^{2}$" in md
+    assert "$" not in _outside(page, "math", "pre", "code", "style")  # no raw LaTeX left
+
+
+def test_sympy_strings_are_not_mangled_by_markdown(built: Path) -> None:
+    page, md = (built / "index.html").read_text(), (built / "index.md").read_text()
+    text = _outside(page, "math", "pre", "code", "style", "summary")  # summary: plain text
+    assert "*" not in re.sub(r"<[^>]+>", "", text)  # no asterisk left as text
+    assert not re.search(r"\w<(strong|em)>", page), "intraword emphasis"
+    plain = re.sub(r"(`+).+?\1|\$[^$]+\$|\\.", " ", md)  # code spans, math, escapes
+    assert not re.search(r"\w\*+\w", plain), "intraword asterisks in the Markdown"
+    assert "p1**2*r0**2" not in text
+
+
+def test_no_literal_backticks_in_html(built: Path) -> None:
+    text = re.sub(r"<[^>]+>", "", _outside((built / "index.html").read_text(), "pre"))
+    assert "`" not in text
+
+
+def test_evidence_is_folded_and_claims_table_leads(built: Path) -> None:
+    page = (built / "index.html").read_text()
+    assert "<th>id</th><th>verdict</th><th>statement</th><th>condition</th>" in page
+    # every <pre> is inside a <details>; none before the first figure outside one
+    assert "<pre>" not in _outside(page, "details")
+    for rec in _claims(built):
+        assert f'<details id="evidence-{rec["id"]}">' in page, rec["id"]
+    # before the first figure: the claims section, its evidence folded (issue 8: it was
+    # 20,000 px of one-number-per-line JSON)
+    head = page.split("<figure>")[0]
+    visible = re.sub(r"<[^>]+>", "", _outside(head, "details", "style"))
+    assert len(visible) < 20_000, len(visible)
+
+
+def test_ordering_counterexamples_have_phase_figures(built: Path) -> None:
+    from analysis.report.ordering_figures import ordering_cases
+
+    md = (built / "index.md").read_text()
+    shown = 0
+    for rec in _claims(built):
+        for where, _ in ordering_cases(rec):
+            name = f"ordering-{rec['id']}" + ("" if where == "counterexample" else f"-{where}")
+            assert f"(figures/{name}.png)" in md, name
+            shown += 1
+    assert shown >= 3  # order-v2, order-v3, reference-collision-free
+    assert "crossing not reproduced" not in md
+
+
+def test_notebook_pages_are_linked_and_offline(built: Path) -> None:
+    from analysis.report.notebooks import notebook_dir
+
+    page = (built / "index.html").read_text()
+    stems = [p.stem for p in sorted(notebook_dir().glob("*.py"))]
+    assert stems
+    for stem in stems:
+        nb = built / "notebooks" / f"{stem}.html"
+        assert f'href="notebooks/{stem}.html"' in page, stem
+        html = nb.read_text()
+        assert "data:image/png;base64," in html, f"{stem}: no figure"
+        assert not re.search(r"<(script|link)[^>]+(src|href)=\"https?:", html), stem
+
+
+def test_failing_notebook_fails_the_build_naming_it(tmp_path: Path,
+                                                   monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    from analysis.report import notebooks
+
+    folder = tmp_path / "nbs"
+    folder.mkdir()
+    (folder / "ok.py").write_text("# %%\nprint('fine')\n")
+    (folder / "broken.py").write_text("# %%\nraise ValueError('on purpose')\n")
+    monkeypatch.setattr(notebooks, "notebook_dir", lambda: folder)
+    monkeypatch.setattr(report_build, "SECTIONS", (Section("notebooks", notebooks.build),))
+    out = tmp_path / "reports"
+    assert main(["report", "--out", str(out), "--quick", "--no-progress"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert "broken.py" in err and "on purpose" in err
+    assert not out.exists()
+
+
+def test_parse_sympy_takes_expressions_not_prose() -> None:
+    import sympy as sp
+
+    from analysis.report.mathml import parse_sympy
+
+    g, rho = sp.symbols("gamma rho")
+    assert parse_sympy("-omega + v*sin(gamma)/rho") == -sp.Symbol("omega") + \
+        sp.Symbol("v") * sp.sin(g) / rho  # gamma is a symbol, not the Gamma function
+    assert parse_sympy("[[1, x], [y, 2]]").shape == (2, 2)
+    assert parse_sympy("c*sigma^2") == sp.Symbol("c") * sp.Symbol("sigma") ** 2
+    for text in ("xi = 0 (Cartesian det = xi)", "none", "K_phi (1 - cos(2 pi/n))",
+                 "__import__('os')", "x.real", "phi(t)"):
+        assert parse_sympy(text) is None, text
+
+
+def test_math_span_without_mathml_is_an_error() -> None:
+    from analysis.report.html import MathError
+    from analysis.report.mathml import MathSet
+
+    m = MathSet()
+    md = f"Rate {m.md('K_phi*(1 - cos(2*pi/n))')}."
+    assert "<math" in markdown_to_html(md, m.spans)
+    with pytest.raises(MathError, match="no MathML"):
+        markdown_to_html(md, {})
+
+
+def test_markdown_escapes_code_spans_and_details() -> None:
+    from analysis.report.base import code_span, details, escape_md
+
+    out = markdown_to_html(escape_md("p1**2*r0**2 and $x$ and `y` and [a](b)"))
+    assert out == "<p>p1**2*r0**2 and $x$ and `y` and [a](b)</p>"
+    assert markdown_to_html("``x`y`` and ``q``") == "<p><code>x`y</code> and <code>q</code></p>"
+    assert markdown_to_html(code_span("a`b")) == "<p><code>a`b</code></p>"
+    assert markdown_to_html("*it* a*b*c **b**") == \
+        "<p><em>it</em> a*b*c <strong>b</strong></p>"
+    folded = markdown_to_html(details("Evidence <x>", "| k | v |\n|---|---|\n| a | 1 |", "ev"))
+    assert folded.startswith('<details id="ev">\n<summary>Evidence &lt;x&gt;</summary>\n<table>')
+    assert folded.endswith("</details>")
+
+
+def test_spectrum_check_flags_a_wrong_closed_form(tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    from analysis.report import spectra
+    from proofs.lyapunov.ring import Gains
+
+    ctx = Context(root=tmp_path, quick=True)
+    _, worst = spectra.eigen_figure(ctx, 2, Gains())
+    assert worst <= spectra.EIG_TOL
+    real = spectra.closed_form_eigs
+    monkeypatch.setattr(spectra, "closed_form_eigs", lambda v, n, g: real(v, n, g) + 1e-3j)
+    _, worst = spectra.eigen_figure(ctx, 2, Gains())
+    assert worst > spectra.EIG_TOL
+
+
+def test_crossing_agreement() -> None:
+    from analysis.report.ordering_figures import crossing_agrees
+
+    assert crossing_agrees(0.5, 0.5 * (1 + 1e-9)) and crossing_agrees(None, None)
+    assert not crossing_agrees(0.5, 0.51) and not crossing_agrees(0.5, None)
+
+
+# ------------------------------------------------------------------ a real browser (Chromium)
+def _chromium() -> str | None:
+    from analysis.report.browser_check import find_chromium
+
+    return find_chromium()
+
+
+needs_chromium = pytest.mark.skipif(_chromium() is None, reason="Chromium is not installed "
+                                    "(apt-get install chromium; .ci/run installs it)")
+
+
+@needs_chromium
+def test_built_report_passes_the_browser_check(built: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    from analysis.report.browser_check import main as check
+
+    assert check([str(built)]) == 0, capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "index.html:" in out and "notebooks/" in out and "0 with problems" in out
+
+
+@needs_chromium
+def test_browser_check_catches_broken_pages(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    from analysis.report.browser_check import main as check
+
+    (tmp_path / "index.html").write_text(
+        '<!DOCTYPE html><html><head><meta charset="utf-8"></head><body>'
+        '<img src="figures/missing.png" alt="x"><a href="nowhere.html">a</a>'
+        '<a href="#no-such-anchor">b</a><a href="page.html">c</a>'
+        '<script>console.error("boom")</script>'
+        '<div style="width: 3000px">wide</div>'
+        "<p><mfrac><mi>a</mi><mi>b</mi></mfrac></p>"  # MathML outside <math>: not laid out
+        "</body></html>")
+    (tmp_path / "page.html").write_text(
+        '<!DOCTYPE html><html><head><script src="https://example.invalid/x.js"></script>'
+        "</head><body>p</body></html>")
+    assert check([str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    for what in ("broken image: figures/missing.png", "broken link:", "nowhere.html",
+                 "missing anchor", "console error", "boom", "wider than the window",
+                 "MathML not laid out", "page.html: requests a remote resource"):
+        assert what in out, what
+    (tmp_path / "index.html").write_text("<!DOCTYPE html><html><body><p id='a'>fine</p>"
+                                         "<a href='#a'>a</a></body></html>")
+    assert check([str(tmp_path)]) == 0
+    assert check([str(tmp_path / "none")]) == 2

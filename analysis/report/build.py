@@ -18,7 +18,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from analysis.report import bench, claims, lyapunov, paper_figures, sensing, spectra
+from analysis.report import (
+    bench,
+    claims,
+    lyapunov,
+    notebooks,
+    paper_figures,
+    sensing,
+    spectra,
+)
 from analysis.report.background import Background, ChildError
 from analysis.report.base import Context, Section, SectionResult, table
 from analysis.report.html import anchor, page
@@ -31,6 +39,7 @@ SECTIONS: tuple[Section, ...] = (
     Section("sensing", sensing.build),
     Section("spectra", spectra.build),
     Section("lyapunov", lyapunov.build),
+    Section("notebooks", notebooks.build),
     Section("benchmarks", bench.build, exclusive=True),
 )
 TITLE = "encircle: a machine-checked report on Franchi et al., IFAC 2010"
@@ -87,7 +96,7 @@ def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, 
         toc.append(f"- [{title}](#{anchor(title)})")
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     bg = {s.name for s in (SECTIONS if sections is None else sections) if s.background}
-    rows = [(name + (" *" if name in bg else ""), f"{seconds[name]:.1f}",
+    rows = [(name + (" (background)" if name in bg else ""), f"{seconds[name]:.1f}",
              ", ".join(results[name].missing + results[name].errors) or "-")
             for name in results]
     return "\n\n".join([
@@ -99,8 +108,8 @@ def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, 
         "checkout's code.",
         f"Generated {stamp} from commit {_commit()}, "
         f"{'**quick mode** (reduced sizes)' if ctx.quick else 'full mode'}, "
-        f"in {wall:.0f} s (sections marked * ran in a background process, beside the "
-        f"others).",
+        f"in {wall:.0f} s (sections marked \"background\" ran in a child process, beside "
+        f"the others).",
         "\n".join(toc),
         table(("section", "seconds", "missing inputs / crashed checks"), rows)])
 

@@ -37,7 +37,7 @@ _NAMES = {name: getattr(sp, name) for name in (
     "exp", "log", "Abs", "sign", "floor", "ceiling", "Min", "Max", "pi", "I", "E", "oo",
     "Rational", "Integer", "Float")}
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
-_OPERATOR = re.compile(r"[-+*/^(]")
+_OPERATOR = re.compile(r"[-+*/^(\[]")
 _UNSAFE = re.compile(r"__|\.[A-Za-z_]|lambda")  # dunders, attribute access: never eval'd
 _TRANSFORMS = (*standard_transformations, convert_xor)
 MATHML_NS = "http://www.w3.org/1998/Math/MathML"
