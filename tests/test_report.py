@@ -339,6 +339,8 @@ def test_markdown_escapes_code_spans_and_details() -> None:
     assert markdown_to_html(code_span("a`b")) == "<p><code>a`b</code></p>"
     assert markdown_to_html("*it* a*b*c **b**") == \
         "<p><em>it</em> a*b*c <strong>b</strong></p>"
+    assert markdown_to_html("**0**, x **1 cm**") == \
+        "<p><strong>0</strong>, x <strong>1 cm</strong></p>"
     folded = markdown_to_html(details("Evidence <x>", "| k | v |\n|---|---|\n| a | 1 |", "ev"))
     assert folded.startswith('<details id="ev">\n<summary>Evidence &lt;x&gt;</summary>\n<table>')
     assert folded.endswith("</details>")

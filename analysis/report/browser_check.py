@@ -180,11 +180,18 @@ class PageReport:
 
 
 def _local(url: str) -> tuple[Path | None, str]:
-    """``(path, fragment)`` of a ``file://`` URL, ``(None, "")`` for anything else."""
+    """``(path, fragment)`` of a ``file://`` URL (the fragment as written), ``(None, "")``
+    for anything else."""
     parts = urlsplit(url)
     if parts.scheme != "file":
         return None, ""
-    return Path(unquote(parts.path)), unquote(parts.fragment)
+    return Path(unquote(parts.path)), parts.fragment
+
+
+def _has_anchor(ids: set[str], frag: str) -> bool:
+    """The fragment names an element, as a browser looks it up: as written, then
+    percent-decoded (nbconvert writes percent-encoded ids)."""
+    return frag in ids or unquote(frag) in ids
 
 
 def _console_problems(events: list[dict[str, Any]], session: str) -> list[str]:
@@ -291,8 +298,8 @@ def check_report(root: Path, binary: str, screenshots: Path | None = None
                 continue
             if not path.exists():
                 rep.problems.append(f"broken link: {url}")
-            elif frag and path.suffix == ".html" and frag not in \
-                    reports.get(path.resolve(), PageReport(path, ids={frag})).ids:
+            elif frag and path.suffix == ".html" and not _has_anchor(
+                    reports.get(path.resolve(), PageReport(path, ids={frag})).ids, frag):
                 rep.problems.append(f"link to a missing anchor: {url}")
     return list(reports.values())
 

@@ -14,6 +14,11 @@ Choices:
 * The pages must read offline: the lab template is used without its remote scripts
   (require.js, MathJax, mermaid and the widget renderer from a CDN) and without the saved
   widget state; figures are embedded in the page as PNG.
+* Mathematics needs no network either: LaTeX outputs (``IPython.display.Math``, sympy's
+  ``text/latex``) and ``$...$``/``$$...$$`` spans of Markdown cells are converted to MathML
+  with latex2mathml (the LaTeX is the notebooks' own, not sympy expressions, so sympy's
+  MathML printer cannot be used). A formula the converter refuses stays LaTeX and the
+  section's table counts it.
 * A notebook that fails to execute fails the whole build, with one line naming it: a
   report that silently lacks a page is worse than no new report.
 """
@@ -22,6 +27,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import tempfile
 import time
@@ -40,6 +46,11 @@ OFFLINE_TEMPLATE = """{%- extends 'lab/index.html.j2' -%}
 {%- block html_head_js_mermaidjs -%}{%- endblock html_head_js_mermaidjs -%}
 {% block jupyter_widgets %}{% endblock jupyter_widgets %}
 """
+
+
+_MD_MATH = re.compile(r"(?<![\\$])\$\$(?P<block>.+?)\$\$|(?<![\\$])\$(?P<inline>[^$\n]+?)\$",
+                      re.S)
+_CODE = re.compile(r"(```.*?```|`[^`\n]*`)", re.S)
 
 
 class NotebookError(RuntimeError):
@@ -99,6 +110,55 @@ def execute(path: Path, quick: bool) -> Any:
                                 f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
     nb.metadata.pop("widgets", None)
     return nb
+
+
+def latex_to_mathml(latex: str, display: bool) -> str | None:
+    """MathML for ``latex`` (without its ``$`` delimiters), ``None`` if the converter
+    refuses it."""
+    from latex2mathml.converter import convert
+
+    try:
+        return convert(latex.strip(), display="block" if display else "inline")
+    except Exception:  # noqa: BLE001 - any refusal leaves the LaTeX, counted by the caller
+        return None
+
+
+def mathml_notebook(nb: Any) -> tuple[int, int]:
+    """Add MathML to the notebook in place: a ``text/html`` beside each ``text/latex``
+    output, and ``<math>`` for the math spans of Markdown cells (outside code). Returns
+    ``(converted, refused)``."""
+    done = refused = 0
+
+    def span(m: re.Match[str]) -> str:
+        nonlocal done, refused
+        block = m.group("block")
+        got = latex_to_mathml(block if block is not None else m.group("inline"),
+                              block is not None)
+        if got is None:
+            refused += 1
+            return m.group(0)
+        done += 1
+        return got
+
+    for cell in nb.cells:
+        if cell.cell_type == "markdown":
+            parts = _CODE.split(cell.source)
+            cell.source = "".join(p if i % 2 else _MD_MATH.sub(span, p)
+                                  for i, p in enumerate(parts))
+            continue
+        for out in cell.get("outputs", []):
+            data = out.get("data", {})
+            if "text/latex" in data and "text/html" not in data:
+                tex = data["text/latex"]
+                tex = tex if isinstance(tex, str) else "".join(tex)
+                body = tex.strip().strip("$").replace(r"\displaystyle", "", 1)
+                got = latex_to_mathml(body, True)
+                if got is None:
+                    refused += 1
+                else:
+                    data["text/html"] = got
+                    done += 1
+    return done, refused
 
 
 def to_html(nb: Any, title: str) -> str:
@@ -170,10 +230,12 @@ def build(ctx: Context) -> SectionResult:
         nb = execute(path, ctx.quick)
         title = _first_heading(nb, path.stem)
         page = out / f"{path.stem}.html"
+        formulas, refused = mathml_notebook(nb)
         text = to_html(nb, title)
         page.write_text(text, encoding="utf-8")
         cells, figs = _outputs(nb)
         rows.append((f"[{escape_md(path.stem)}]({ctx.rel(page)})", escape_md(title), cells,
-                     figs, f"{time.perf_counter() - t0:.1f}"))
-    md.append(table(("notebook", "title", "code cells", "figures", "seconds"), rows))
+                     figs, formulas, refused, f"{time.perf_counter() - t0:.1f}"))
+    md.append(table(("notebook", "title", "code cells", "figures", "formulas (MathML)",
+                     "formulas left as LaTeX", "seconds"), rows))
     return SectionResult("\n\n".join(md))
