@@ -233,7 +233,10 @@ def test_sympy_strings_are_not_mangled_by_markdown(built: Path) -> None:
     text = _outside(page, "math", "pre", "code", "style", "summary")  # summary: plain text
     assert "*" not in re.sub(r"<[^>]+>", "", text)  # no asterisk left as text
     assert not re.search(r"\w<(strong|em)>", page), "intraword emphasis"
-    plain = re.sub(r"(`+).+?\1|\$[^$]+\$|\\.", " ", md)  # code spans, math, escapes
+    # code blocks and spans, math, escapes and <summary> lines (raw HTML: Markdown leaves
+    # them alone)
+    plain = re.sub(r"^```.*?^```", " ", md, flags=re.S | re.M)
+    plain = re.sub(r"(`+).+?\1|\$[^$]+\$|\\.|<summary>.*</summary>", " ", plain)
     assert not re.search(r"\w\*+\w", plain), "intraword asterisks in the Markdown"
     assert "p1**2*r0**2" not in text
 
@@ -414,3 +417,20 @@ def test_browser_check_catches_broken_pages(tmp_path: Path,
                                          "<a href='#a'>a</a></body></html>")
     assert check([str(tmp_path)]) == 0
     assert check([str(tmp_path / "none")]) == 2
+
+
+def test_readme_shows_the_report_and_a_generated_picture() -> None:
+    from analysis.report.readme_figure import main as figure_main
+
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    assert "](docs/paper-fig4-trajectories.png)" in readme
+    png = root / "docs" / "paper-fig4-trajectories.png"
+    assert png.read_bytes()[:8] == PNG_MAGIC and png.stat().st_size < 200_000
+    assert "encircle report --quick" in readme and "make report-check" in readme
+    proofs = readme.split("## The proof checks")[1].split("\n## ")[0]
+    named = set(re.findall(r"(test_\w+\.py)", proofs))
+    assert len(named) >= 10
+    for name in named:
+        assert (root / "tests" / name).is_file(), name
+    assert figure_main([]) == 2 and figure_main(["picture.jpg"]) == 2

@@ -102,7 +102,8 @@ def execute(path: Path, quick: bool) -> Any:
         try:
             client.execute(env=env, cwd=str(work))
         except CellExecutionError as exc:
-            last = [ln for ln in str(exc).strip().splitlines() if ln.strip()]
+            plain = re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", str(exc))  # ANSI colours
+            last = [ln for ln in plain.strip().splitlines() if ln.strip()]
             raise NotebookError(f"notebook {path.name} failed to execute: "
                                 f"{last[-1] if last else 'a cell raised'}") from None
         except (CellTimeoutError, DeadKernelError, RuntimeError) as exc:
