@@ -141,7 +141,8 @@ def _detail(rec: dict[str, Any], math: MathSet, figure: str | None) -> str:
 
 
 def _evidence_details(rec: dict[str, Any], math: MathSet) -> str:
-    return details(f"Evidence of {rec['id']} ({verdict_of(rec)}): {evidence_line(rec, 90)}",
+    entries = len(evidence_rows(rec.get("evidence", {})))
+    return details(f"Evidence of {rec['id']} ({verdict_of(rec)}, {entries} entries)",
                    "Ours; where it quotes the paper, the paper's expression is shown beside "
                    "the derived one.\n\n" + evidence_table(rec.get("evidence", {}), math),
                    anchor_id=_evidence_id(rec))

@@ -82,7 +82,7 @@ def execute(path: Path, quick: bool) -> Any:
     from jupyter_client.kernelspec import KernelSpecManager
     from jupyter_client.manager import KernelManager
     from nbclient import NotebookClient
-    from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
+    from nbclient.exceptions import CellExecutionError
 
     nb = jupytext.read(path)
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -97,7 +97,9 @@ def execute(path: Path, quick: bool) -> Any:
         km = KernelManager(kernel_name=KERNEL,
                            kernel_spec_manager=KernelSpecManager(
                                kernel_dirs=[str(Path(tmp) / "spec" / "kernels")]))
-        client = NotebookClient(nb, km=km, timeout=TIMEOUT, store_widget_state=False,
+        # store_widget_state stays on: without it nbclient 0.11 fails on output widgets
+        # (KeyError in output_widget.py); the state is dropped below instead.
+        client = NotebookClient(nb, km=km, timeout=TIMEOUT,
                                 resources={"metadata": {"path": str(work)}})
         try:
             client.execute(env=env, cwd=str(work))
@@ -106,7 +108,8 @@ def execute(path: Path, quick: bool) -> Any:
             last = [ln for ln in plain.strip().splitlines() if ln.strip()]
             raise NotebookError(f"notebook {path.name} failed to execute: "
                                 f"{last[-1] if last else 'a cell raised'}") from None
-        except (CellTimeoutError, DeadKernelError, RuntimeError) as exc:
+        except Exception as exc:  # noqa: BLE001 - timeouts, a dead kernel, nbclient errors
+            # whatever stopped it, the build fails with one line naming the notebook
             raise NotebookError(f"notebook {path.name} failed to execute: "
                                 f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
     nb.metadata.pop("widgets", None)
