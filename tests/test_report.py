@@ -434,3 +434,27 @@ def test_readme_shows_the_report_and_a_generated_picture() -> None:
     for name in named:
         assert (root / "tests" / name).is_file(), name
     assert figure_main([]) == 2 and figure_main(["picture.jpg"]) == 2
+
+
+def test_widgets_are_drawn_statically() -> None:
+    import nbformat
+
+    from analysis.report.notebooks import flatten_widgets
+
+    nb = nbformat.v4.new_notebook()
+    cell = nbformat.v4.new_code_cell("ui")
+    view = "application/vnd.jupyter.widget-view+json"
+    cell.outputs = [nbformat.v4.new_output("display_data", data={
+        view: {"model_id": "box", "version_major": 2, "version_minor": 0},
+        "text/plain": "VBox(...)"}), nbformat.v4.new_output("stream", text="kept\n")]
+    nb.cells = [cell]
+    nb.metadata["widgets"] = {"application/vnd.jupyter.widget-state+json": {"state": {
+        "box": {"model_name": "VBoxModel", "state": {"children": ["IPY_MODEL_k", "IPY_MODEL_o"]}},
+        "k": {"model_name": "FloatSliderModel", "state": {"description": "K_phi", "value": 0.1}},
+        "o": {"model_name": "OutputModel", "state": {"outputs": [
+            {"output_type": "stream", "name": "stdout", "text": "table\n"}]}}}}}
+    assert flatten_widgets(nb) == 1
+    outs = nb.cells[0].outputs
+    assert [o.get("data", {}).get("text/plain") or o.get("text") for o in outs] == \
+        ["K_phi 0.1", "table\n", "kept\n"]
+    assert "widgets" not in nb.metadata

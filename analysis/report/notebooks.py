@@ -19,6 +19,9 @@ Choices:
   with latex2mathml (the LaTeX is the notebooks' own, not sympy expressions, so sympy's
   MathML printer cannot be used). A formula the converter refuses stays LaTeX and the
   section's table counts it.
+* Widgets are drawn statically, as they stand after the run: an output widget becomes
+  its outputs (figures, tables), a container its children, a control one line with its
+  description and value (the page cannot run the widget manager offline).
 * A notebook that fails to execute fails the whole build, with one line naming it: a
   report that silently lacks a page is worse than no new report.
 """
@@ -112,8 +115,51 @@ def execute(path: Path, quick: bool) -> Any:
             # whatever stopped it, the build fails with one line naming the notebook
             raise NotebookError(f"notebook {path.name} failed to execute: "
                                 f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
-    nb.metadata.pop("widgets", None)
+    flatten_widgets(nb)
     return nb
+
+
+_WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+_WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
+
+
+def flatten_widgets(nb: Any) -> int:
+    """Replace every widget output by what the widget shows (module docstring) and drop
+    the saved widget state; returns how many widget outputs were replaced."""
+    import nbformat
+
+    state = nb.metadata.get("widgets", {}).get(_WIDGET_STATE, {}).get("state", {})
+
+    def shown(model_id: str, depth: int = 0) -> list[Any]:
+        model = state.get(model_id)
+        if model is None or depth > 20:
+            return []
+        st = model.get("state", {})
+        if model.get("model_name") == "OutputModel":
+            return [nbformat.from_dict(o) for o in st.get("outputs", [])]
+        if "children" in st:
+            return [o for c in st["children"] for o in shown(str(c).removeprefix("IPY_MODEL_"),
+                                                             depth + 1)]
+        if "value" in st and st.get("description"):
+            text = f"{st['description']} {st['value']}"
+            return [nbformat.v4.new_output("display_data", data={"text/plain": text})]
+        return []
+
+    replaced = 0
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        outs = []
+        for out in cell.get("outputs", []):
+            view = out.get("data", {}).get(_WIDGET_VIEW)
+            if view is None:
+                outs.append(out)
+            else:
+                outs += shown(view.get("model_id", ""))
+                replaced += 1
+        cell.outputs = outs
+    nb.metadata.pop("widgets", None)
+    return replaced
 
 
 def latex_to_mathml(latex: str, display: bool) -> str | None:
