@@ -197,7 +197,7 @@ def _equations(math: MathSet) -> list[str]:
             "Version 2 (Prop. 2, with the corrected sign of D):",
             math.md(sp.Eq(lam, pc.eig_prop2()), display=True),
             "Version 3 (Prop. 3, the roots of the Lemma's quadratic):",
-            math.md(sp.Eq(sp.Symbol("lambda_m^pm"), p3[0]), display=True),
+            math.md(sp.Eq(sp.Symbol("lambda_m^±"), p3[0]), display=True),
             "(and the other root with the minus sign: "
             + math.md(p3[1]) + ").",
             "Mode 0 is the invariant direction 1 (eigenvalue 0, the common motion); the "
