@@ -18,7 +18,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from analysis.report import bench, campaigns, claims, lyapunov, paper_figures, sensing
+from analysis.report import (
+    bench,
+    campaigns,
+    claims,
+    lyapunov,
+    notebooks,
+    paper_figures,
+    sensing,
+    spectra,
+)
 from analysis.report.background import Background, ChildError
 from analysis.report.base import Context, Section, SectionResult, table
 from analysis.report.html import anchor, page
@@ -29,8 +38,10 @@ SECTIONS: tuple[Section, ...] = (
     Section("claims", claims.build, background=True),
     Section("paper figures", paper_figures.build),
     Section("sensing", sensing.build),
+    Section("spectra", spectra.build),
     Section("lyapunov", lyapunov.build),
     Section("campaigns", campaigns.build),
+    Section("notebooks", notebooks.build),
     Section("benchmarks", bench.build, exclusive=True),
 )
 TITLE = "encircle: a machine-checked report on Franchi et al., IFAC 2010"
@@ -87,7 +98,7 @@ def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, 
         toc.append(f"- [{title}](#{anchor(title)})")
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     bg = {s.name for s in (SECTIONS if sections is None else sections) if s.background}
-    rows = [(name + (" *" if name in bg else ""), f"{seconds[name]:.1f}",
+    rows = [(name + (" (background)" if name in bg else ""), f"{seconds[name]:.1f}",
              ", ".join(results[name].missing + results[name].errors) or "-")
             for name in results]
     return "\n\n".join([
@@ -99,8 +110,8 @@ def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, 
         "checkout's code.",
         f"Generated {stamp} from commit {_commit()}, "
         f"{'**quick mode** (reduced sizes)' if ctx.quick else 'full mode'}, "
-        f"in {wall:.0f} s (sections marked * ran in a background process, beside the "
-        f"others).",
+        f"in {wall:.0f} s (sections marked \"background\" ran in a child process, beside "
+        f"the others).",
         "\n".join(toc),
         table(("section", "seconds", "missing inputs / crashed checks"), rows)])
 
@@ -150,7 +161,8 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
         head = _header(ctx, results, seconds, time.perf_counter() - t0, sections)
         md = "\n\n".join([head, *(r.markdown for r in results.values())]) + "\n"
         write_atomic(tmp / "index.md", lambda fh: fh.write(md.encode()))
-        text = page(TITLE, md)
+        math = {k: v for r in results.values() for k, v in r.math.items()}
+        text = page(TITLE, md, math)
         write_atomic(tmp / "index.html", lambda fh: fh.write(text.encode()))
         _readable(tmp)
         _swap(tmp, out)
