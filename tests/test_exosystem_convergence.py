@@ -53,10 +53,35 @@ def near_defective(g: PlannerGains, n: int) -> bool:
     return bool(np.any(np.abs(disc) < 0.3 * (g.K_phi * mu) ** 2))
 
 
+def oscillating_rate(t, norm, period):
+    """Rate sigma of |e| when one conjugate pair of modes lambda = -sigma +- i omega is
+    left: then e(t) = Re(v exp(lambda t)) and |e|^2 = exp(-2 sigma t) (a + b cos 2 omega t
+    + c sin 2 omega t) exactly. Fitted by relative least squares, linear in (a, b, c) and
+    a bounded scalar search in sigma; used when round-off cuts the run to under two
+    periods, where an envelope over whole periods cannot be taken."""
+    from scipy.optimize import minimize_scalar
+
+    w2 = 4 * np.pi / period
+    y = norm**2
+    tt = t - t[0]
+    basis = np.stack([np.ones_like(tt), np.cos(w2 * tt), np.sin(w2 * tt)], axis=1)
+
+    def misfit(sig: float) -> float:
+        B = np.exp(-2 * sig * tt)[:, None] * basis / y[:, None]
+        coef = np.linalg.lstsq(B, np.ones_like(y), rcond=None)[0]
+        return float(np.sum((B @ coef - 1.0) ** 2))
+
+    guess = -np.polyfit(tt, np.log(norm), 1)[0]
+    res = minimize_scalar(misfit, bounds=(0.25 * guess, 4.0 * guess), method="bounded",
+                          options={"xatol": 1e-10 * guess})
+    return float(res.x)
+
+
 def fitted_rate(t, e, period=None):
     """Log-slope of |e| up to round-off. Without ``period``: a least-squares fit over the
-    second half. With the ``period`` of a dominant oscillating mode: a fit of the log of
-    the maximum of |e| over consecutive whole periods (the envelope), from a quarter on."""
+    second half. With the ``period`` of a dominant oscillating mode, from a quarter on: a
+    fit of the log of the maximum of |e| over consecutive whole periods (the envelope), or
+    with fewer than two whole periods :func:`oscillating_rate`."""
     norm = np.linalg.norm(e, axis=1)
     live = np.flatnonzero(norm > 1e-10 * norm[0])
     end = live[-1] if len(live) else len(t) - 1
@@ -67,6 +92,7 @@ def fitted_rate(t, e, period=None):
         if m >= 2:
             peaks = norm[a:a + m * p].reshape(m, p).max(axis=1)
             return float(-np.polyfit(np.arange(m) * p * (t[1] - t[0]), np.log(peaks), 1)[0])
+        return oscillating_rate(t[a:end + 1], norm[a:end + 1], period)
     a = end // 2
     return -np.polyfit(t[a:end + 1], np.log(norm[a:end + 1]), 1)[0]
 
@@ -210,3 +236,16 @@ def test_single_robot_and_dipole():
     two = run_exosystem(np.array([0.0, 0.5]), g, 0.05, 2000)
     gap = np.mod(two.phi_r[-1, 1] - two.phi_r[-1, 0], 2 * np.pi)
     assert abs(gap - np.pi) < 1e-6 and np.allclose(two.dphi[-1], 2 * np.pi / 20.0)
+
+
+def test_oscillating_rate_recovers_known_rates():
+    # a real vector e(t) = Re(v exp(lambda t)) over under two periods, as round-off leaves it
+    t = np.linspace(0.0, 20.0, 150)
+    v = np.array([1.0 + 0.3j, -0.4 + 1.1j, 0.2 - 0.7j])
+    for sigma, omega in ((0.78, 0.48), (0.2, 0.3), (1.5, 0.2)):
+        e = np.real(v[None, :] * np.exp((-sigma + 1j * omega) * t)[:, None])
+        norm = np.linalg.norm(e, axis=1)
+        assert abs(oscillating_rate(t, norm, 2 * np.pi / omega) / sigma - 1) < 1e-6
+        # a plain log-slope, which the Version 3 check used before, is off by several %
+        slope = -np.polyfit(t[75:], np.log(norm[75:]), 1)[0]
+        assert abs(slope / sigma - 1) > 1e-3
