@@ -5,6 +5,7 @@ refusal to replace a folder that is not a report; the Markdown-to-HTML subset.""
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -53,8 +54,8 @@ def test_every_claim_id_is_in_markdown_and_html(built: Path) -> None:
 
 def test_every_section_is_present(built: Path) -> None:
     md = (built / "index.md").read_text()
-    for mod in ("claims", "paper_figures", "sensing", "spectra", "lyapunov", "notebooks",
-                "bench"):
+    for mod in ("claims", "paper_figures", "sensing", "spectra", "lyapunov", "design",
+                "campaigns", "notebooks", "bench"):
         title = getattr(report_build, mod).TITLE
         assert f"## {title}" in md
     assert "quick mode" in md
@@ -377,8 +378,11 @@ def _chromium() -> str | None:
     return find_chromium()
 
 
-needs_chromium = pytest.mark.skipif(_chromium() is None, reason="Chromium is not installed "
-                                    "(apt-get install chromium; .ci/run installs it)")
+# On a developer's machine without Chromium these two skip (and say so); in CI (.ci/run
+# installs Chromium first) a missing browser is a failure, not a skip.
+needs_chromium = pytest.mark.skipif(_chromium() is None and not os.environ.get("CI"),
+                                    reason="Chromium is not installed (apt-get install "
+                                    "chromium; .ci/run installs it)")
 
 
 @needs_chromium
@@ -458,3 +462,14 @@ def test_widgets_are_drawn_statically() -> None:
     assert [o.get("data", {}).get("text/plain") or o.get("text") for o in outs] == \
         ["K_phi 0.1", "table\n", "kept\n"]
     assert "widgets" not in nb.metadata
+
+
+def test_design_section_shows_both_gain_sets(built: Path) -> None:
+    md = (built / "index.md").read_text()
+    section = md.split("## Gain design", 1)[1].split("\n## ", 1)[0]
+    assert "Solve_Succeeded" in section
+    for label in ("| hand-picked | ideal |", "| designed | ideal |", "| designed | laser |"):
+        assert label in section
+    for name in ("design-errors-ideal", "design-errors-laser", "design-wheels-ideal",
+                 "design-poles"):
+        assert f"figures/{name}.png" in section

@@ -20,8 +20,7 @@ Names load on first use, so that ``import analysis.design`` does not import casa
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from encircle_core.lazy import lazy_exports
 
 _EXPORTS: dict[str, str] = {
     "DesignError": "analysis.design.optimize",
@@ -43,11 +42,4 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'analysis.design' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
