@@ -1,6 +1,6 @@
 """The planner benchmark: the compiled fused step, the vectorized step and both per-robot
 loops compute the same numbers, and `encircle bench --only planner` writes records in
-DESIGN.md's format."""
+the format of docs/architecture.md, "Contracts"."""
 
 import json
 

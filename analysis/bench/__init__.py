@@ -2,7 +2,7 @@
 
 Every record is ``{"name", "value", "unit", "baseline", "ratio"}`` where ``baseline`` is
 a simpler implementation of the same work timed in the same process and
-``ratio = value / baseline`` for throughputs (the speed-up). See DESIGN.md section 5.
+``ratio = value / baseline`` for throughputs (the speed-up). See docs/architecture.md, "Contracts".
 """
 
 from __future__ import annotations

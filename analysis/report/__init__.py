@@ -1,4 +1,4 @@
-"""The report builder behind ``encircle report`` (DESIGN.md sections 5 and 6).
+"""The report builder behind ``encircle report`` (docs/architecture.md, "Reports" and "Contracts").
 
 Each section is a small module with ``build(ctx) -> SectionResult`` (Markdown plus the
 figures it wrote): :mod:`.claims`, :mod:`.paper_figures`, :mod:`.sensing`,

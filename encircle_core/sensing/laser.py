@@ -30,7 +30,7 @@ __all__ = ["LaserParams", "true_ranges", "add_noise", "scan"]
 
 @dataclass(frozen=True)
 class LaserParams:
-    """Hokuyo URG-04LX-class laser (defaults as in Sec. 6 / DESIGN.md section 4).
+    """Hokuyo URG-04LX-class laser (defaults as in Sec. 6 / docs/architecture.md, "Hardware").
 
     Parameters
     ----------
