@@ -2,8 +2,8 @@
 ``order-v3``, ``reference-collision-free``, ...): each counterexample of the form of
 docs/architecture.md, "Contracts", found in a claim (its ``counterexample`` or a
 dictionary of that form inside its ``evidence``) is re-simulated with the exact
-reference flow of :mod:`proofs.reference` and plotted: the phases against time and the gaps between consecutive phases, with the
-crossing where a gap reaches zero.
+reference flow of :mod:`proofs.reference` and plotted: the phases against time and the
+gaps between consecutive phases, with the crossing where a gap reaches zero.
 
 Choices: the horizon is four times the recorded crossing time (10 s without one), so that the
 approach and the crossing are both visible; the crossing is recomputed from the case and
