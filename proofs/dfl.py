@@ -61,15 +61,21 @@ def cartesian_law_numeric(u: np.ndarray, theta: np.ndarray, xi_: np.ndarray) -> 
 def _linear_error(kp: float, kd: float, e0: np.ndarray, de0: np.ndarray,
                   ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``e(t), e'(t)`` of ``e'' + K_d e' + K_p e = 0`` (per axis) on the grid ``ts``."""
-    from scipy.linalg import expm
-
     M = np.array([[0.0, 1.0], [-kp, -kd]])
-    step = expm(M * (ts[1] - ts[0]))
-    st = np.stack([e0, de0])  # (2, axes)
-    e, de = np.empty((ts.size, e0.size)), np.empty((ts.size, e0.size))
-    for k in range(ts.size):
-        e[k], de[k] = st
-        st = step @ st
+    # exp(M t) = e^{s t} (c(t) I + d(t) (M - s I)) with s = tr M / 2 (Cayley-Hamilton, 2 x 2)
+    s = -kd / 2.0
+    delta = s * s - kp
+    r = np.sqrt(abs(delta))
+    if delta > 0:
+        c, d = np.cosh(r * ts), np.sinh(r * ts) / r
+    elif delta < 0:
+        c, d = np.cos(r * ts), np.sin(r * ts) / r
+    else:
+        c, d = np.ones_like(ts), ts.copy()
+    F = np.exp(s * ts)[:, None, None] * (c[:, None, None] * np.eye(2)
+                                         + d[:, None, None] * (M - s * np.eye(2)))
+    st = F @ np.stack([e0, de0])  # (T, 2, axes)
+    e, de = st[:, 0, :], st[:, 1, :]
     return e, de
 
 

@@ -1,10 +1,27 @@
-"""Claim registry: every statement of the paper checked by code.
+"""Claim registry: every statement of the paper checked by code, and mutation-tested.
 
 Each module of the package :mod:`proofs.claims` exports ``CLAIMS``, a tuple of
-:class:`Claim`. A claim's ``check`` callable does the computation and returns a
-:class:`Result`; the verdict is whatever that computation concludes, never a literal
-attached to the claim. :func:`run_claims` runs them and produces the objects of
-``claims.json`` (DESIGN.md section 5).
+:class:`Claim`. A claim carries its *asserted statement* as data (``asserted``: the formula,
+rate, sign, factor, condition or n-domain the paper states) and a ``check`` callable that
+consumes that statement and returns a :class:`Result`; the verdict is whatever that
+computation concludes, never a literal attached to the claim.
+
+Mutation testing. Each claim also lists :class:`Mutant` s: changed statements (a flipped
+sign, a wrong factor or rate, a dropped or weakened condition, a wrong n-domain). Running
+the check on a mutant must give a different verdict - otherwise the mutant *survived*
+and the check could not have said otherwise. :func:`run_claim` records every mutant as
+``{"change", "verdict", "killed"}``.
+
+Dependencies. ``depends_on`` lists the claims a check rests on; :func:`cap_verdicts`
+makes a claim at most as strong as what it rests on (strength: proved 3 > confirmed 2 >
+conditional = refuted 1 > open 0). A claim above the weakest of its dependencies is
+lowered to ``confirmed`` (when that dependency is confirmed) or ``open``, and the record
+says why (``capped_by``). A ``refuted`` verdict is never lowered: its counterexample
+re-runs on its own. Dependencies must be registered claims and the graph acyclic
+(:func:`dependency_edges`, :func:`check_graph`).
+
+Scope. ``scope = {"n": ..., "gains": ...}`` says for which team sizes and gains the verdict
+is meant; a ``proved`` claim's ``scope["n"]`` must start with ``"all n"``.
 """
 
 from __future__ import annotations
@@ -13,11 +30,13 @@ import importlib
 import pkgutil
 import time
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 VERDICTS = ("proved", "confirmed", "conditional", "refuted", "open")
+STRENGTH = {"proved": 3, "confirmed": 2, "conditional": 1, "refuted": 1, "open": 0}
 
 
 @dataclass(frozen=True)
@@ -54,13 +73,69 @@ class Result:
 
 
 @dataclass(frozen=True)
+class Mutant:
+    """A changed statement: ``overrides`` replace entries of the claim's ``asserted``."""
+
+    change: str
+    overrides: Mapping[str, Any]
+
+
+def mutant(change: str, **overrides: Any) -> Mutant:
+    """Shorthand: ``mutant("flip the sign", sign=-1)``."""
+    return Mutant(change, MappingProxyType(dict(overrides)))
+
+
+@dataclass(frozen=True)
 class Claim:
-    """A statement of the paper and the computation that checks it."""
+    """A statement of the paper, as data, and the computation that checks it.
+
+    Parameters
+    ----------
+    id, source, statement
+        Identifier, where in the paper, and the statement in words.
+    check
+        ``check(asserted) -> Result``: decides the verdict of the statement it is given.
+    asserted
+        The statement as data (formulas as sympy strings, rates, signs, conditions,
+        domains); the original claim is ``check(asserted)``.
+    mutants
+        At least one changed statement whose verdict must differ.
+    scope
+        ``{"n": ..., "gains": ...}``: the team sizes and gains the verdict covers.
+    depends_on
+        Ids of the claims the check rests on.
+    """
 
     id: str
     source: str
     statement: str
-    check: Callable[[], Result]
+    check: Callable[[Mapping[str, Any]], Result]
+    asserted: Mapping[str, Any]
+    mutants: tuple[Mutant, ...]
+    scope: Mapping[str, str]
+    depends_on: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.mutants:
+            raise ValueError(f"claim {self.id}: at least one mutant is required")
+        for m in self.mutants:
+            unknown = set(m.overrides) - set(self.asserted)
+            if unknown:
+                raise ValueError(f"claim {self.id}: mutant {m.change!r} changes unknown "
+                                 f"entries {sorted(unknown)}")
+            if all(self.asserted[k] == v for k, v in m.overrides.items()):
+                raise ValueError(f"claim {self.id}: mutant {m.change!r} changes nothing")
+        if set(self.scope) != {"n", "gains"}:
+            raise ValueError(f"claim {self.id}: scope needs exactly the keys n and gains")
+        if self.id in self.depends_on:
+            raise ValueError(f"claim {self.id} depends on itself")
+
+    def statement_of(self, m: Mutant | None = None) -> dict[str, Any]:
+        """The asserted statement, or the mutant's version of it."""
+        out = dict(self.asserted)
+        if m is not None:
+            out.update(m.overrides)
+        return out
 
 
 def all_claims() -> list[Claim]:
@@ -78,42 +153,147 @@ def all_claims() -> list[Claim]:
     return claims
 
 
-def run_claim(claim: Claim) -> dict[str, Any]:
-    """Run one claim; a crash is recorded (``status: crashed``), not raised."""
-    start = time.perf_counter()
-    record: dict[str, Any] = {
-        "id": claim.id,
-        "source": claim.source,
-        "statement": claim.statement,
-    }
+def dependency_edges(claims: Iterable[Claim]) -> list[tuple[str, str]]:
+    """Edges ``(claim, what it rests on)`` of the dependency graph."""
+    return [(c.id, d) for c in claims for d in c.depends_on]
+
+
+def check_graph(claims: Iterable[Claim]) -> None:
+    """Raise ``ValueError`` for an unknown dependency or a cycle."""
+    claims = list(claims)
+    known = {c.id for c in claims}
+    deps = {c.id: tuple(c.depends_on) for c in claims}
+    for cid, ds in deps.items():
+        missing = set(ds) - known
+        if missing:
+            raise ValueError(f"claim {cid} depends on unknown claim(s) {sorted(missing)}")
+    state: dict[str, int] = {}
+
+    def visit(cid: str, path: tuple[str, ...]) -> None:
+        if state.get(cid) == 2:
+            return
+        if state.get(cid) == 1:
+            raise ValueError("dependency cycle: " + " -> ".join((*path, cid)))
+        state[cid] = 1
+        for d in deps[cid]:
+            visit(d, (*path, cid))
+        state[cid] = 2
+
+    for cid in deps:
+        visit(cid, ())
+
+
+def _run_check(claim: Claim, statement: Mapping[str, Any]) -> dict[str, Any]:
+    """One run of the check; a crash is recorded (``status: crashed``), not raised."""
     try:
-        res = claim.check()
+        res = claim.check(MappingProxyType(dict(statement)))
     except Exception as exc:  # noqa: BLE001 - a crashing check is reported, not fatal
-        record.update(
-            verdict="open",
-            methods=[],
-            evidence={"error": f"{type(exc).__name__}: {exc}",
-                      "traceback": traceback.format_exc(limit=5)},
-            status="crashed",
-        )
-    else:
-        record.update(verdict=res.verdict, methods=list(res.methods), evidence=res.evidence,
-                      status="ok")
-        if res.condition is not None:
-            record["condition"] = res.condition
-        if res.counterexample is not None:
-            record["counterexample"] = res.counterexample
+        return {"verdict": "open", "methods": [], "status": "crashed",
+                "evidence": {"error": f"{type(exc).__name__}: {exc}",
+                             "traceback": traceback.format_exc(limit=5)}}
+    out: dict[str, Any] = {"verdict": res.verdict, "methods": list(res.methods),
+                           "evidence": res.evidence, "status": "ok"}
+    if res.condition is not None:
+        out["condition"] = res.condition
+    if res.counterexample is not None:
+        out["counterexample"] = res.counterexample
+    return out
+
+
+def run_claim(claim: Claim, mutants: bool = False) -> dict[str, Any]:
+    """Run one claim (and, with ``mutants``, each of its mutants) and return its record."""
+    start = time.perf_counter()
+    record: dict[str, Any] = {"id": claim.id, "source": claim.source,
+                              "statement": claim.statement,
+                              "asserted": dict(claim.asserted),
+                              "scope": dict(claim.scope),
+                              "depends_on": list(claim.depends_on)}
+    record.update(_run_check(claim, claim.asserted))
+    if mutants:
+        rows = []
+        for m in claim.mutants:
+            r = _run_check(claim, claim.statement_of(m))
+            verdict = r["verdict"] if r["status"] == "ok" else "crashed"
+            rows.append({"change": m.change, "verdict": verdict,
+                         "killed": r["status"] == "ok" and verdict != record["verdict"]})
+        record["mutants"] = rows
     record["seconds"] = round(time.perf_counter() - start, 3)
     return record
 
 
-def run_claims(ids: Iterable[str] | None = None) -> list[dict[str, Any]]:
-    """Run the selected claims (all by default) and return their records."""
+def cap_verdicts(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Make each claim at most as strong as what it rests on (in dependency order).
+
+    Dependencies that were not run are ignored here (a partial run cannot judge them).
+    """
+    by_id = {r["id"]: r for r in records}
+    done: set[str] = set()
+
+    def settle(rec: dict[str, Any]) -> None:
+        if rec["id"] in done:
+            return
+        done.add(rec["id"])
+        deps = [by_id[d] for d in rec.get("depends_on", []) if d in by_id]
+        for d in deps:
+            settle(d)
+        if rec["verdict"] == "refuted" or not deps:
+            return
+        weakest = min(deps, key=lambda d: STRENGTH[_effective(d)])
+        cap = STRENGTH[_effective(weakest)]
+        if STRENGTH[rec["verdict"]] > cap:
+            rec["uncapped_verdict"] = rec["verdict"]
+            rec["verdict"] = "confirmed" if cap >= 2 else "open"
+            rec["capped_by"] = [d["id"] for d in deps if STRENGTH[_effective(d)] == cap]
+
+    for rec in records:
+        settle(rec)
+    return records
+
+
+def _effective(rec: dict[str, Any]) -> str:
+    return "open" if rec.get("status") == "crashed" else rec["verdict"]
+
+
+def _run_by_id(args: tuple[str, bool]) -> dict[str, Any]:
+    cid, mutants = args
+    claim = next(c for c in all_claims() if c.id == cid)
+    return run_claim(claim, mutants)
+
+
+def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
+               workers: int | None = 1) -> list[dict[str, Any]]:
+    """Run the selected claims (all by default) and return their records, capped by their
+    dependencies (:func:`cap_verdicts`), in registry order.
+
+    Parameters
+    ----------
+    ids
+        Claim ids to run (all when ``None``); an unknown id raises ``KeyError``.
+    mutants
+        Also run every claim's mutants (``record["mutants"]``).
+    workers
+        Worker processes (``1``: in this process). The order of the records does not
+        depend on it.
+    """
     claims = all_claims()
+    check_graph(claims)
     if ids is not None:
         wanted = set(ids)
         unknown = wanted - {c.id for c in claims}
         if unknown:
             raise KeyError(f"unknown claim id(s): {', '.join(sorted(unknown))}")
         claims = [c for c in claims if c.id in wanted]
-    return [run_claim(c) for c in claims]
+    if workers is None or workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            records = list(pool.map(_run_by_id, [(c.id, mutants) for c in claims]))
+    else:
+        records = [run_claim(c, mutants) for c in claims]
+    return cap_verdicts(records)
+
+
+def mutation_score(records: Iterable[dict[str, Any]]) -> dict[str, int]:
+    """``{"mutants": N, "killed": K}`` over the records that ran their mutants."""
+    rows = [m for r in records for m in r.get("mutants", [])]
+    return {"mutants": len(rows), "killed": sum(bool(m["killed"]) for m in rows)}

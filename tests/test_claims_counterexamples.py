@@ -7,9 +7,12 @@ import numpy as np
 from encircle_core.control.exosystems import PlannerGains, phase_rates
 from encircle_core.control.flatness import flat_map
 from encircle_core.control.ordering import ring_neighbours
-from proofs.claims import kinematics as kc
-from proofs.claims import ordering as oc
-from proofs.claims import section5 as s5
+from proofs.registry import all_claims, run_claim
+
+
+def _record(cid: str) -> dict:
+    """The claim's record for its asserted statement (what ``encircle verify`` reports)."""
+    return run_claim(next(c for c in all_claims() if c.id == cid))
 
 
 def _run_sorted(phi0, gains, xi, t_end, h):
@@ -23,7 +26,7 @@ def _run_sorted(phi0, gains, xi, t_end, h):
 
 
 def test_single_forcing_reaches_xi_over_n_in_encircle_core() -> None:
-    cx = s5._single_forcing().counterexample
+    cx = _record("prop3-single-forcing")["counterexample"]
     n = cx["n"]
     gains = PlannerGains(version=3, R=0.5, K_rho=1.0, K_phi=1.0, K_Omega=0.5)
     phi0 = 2 * np.pi * np.arange(n) / n + 0.2 * np.sin(np.arange(n))
@@ -34,7 +37,7 @@ def test_single_forcing_reaches_xi_over_n_in_encircle_core() -> None:
 
 
 def test_sorted_v2_planner_still_converges_after_the_crossing() -> None:
-    cx = oc._order_v2().counterexample
+    cx = _record("order-v2")["counterexample"]
     g = cx["gains"]
     gains = PlannerGains(version=2, R=1.0, K_rho=1.0, K_phi=g["K_phi"], s=g["s"])
     nb, dphi, _ = _run_sorted(cx["phi0"], gains, [0.0] * cx["n"], 40.0, 0.005)
@@ -43,7 +46,7 @@ def test_sorted_v2_planner_still_converges_after_the_crossing() -> None:
 
 
 def test_sec5_initial_counterexample_target_behind_in_encircle_core() -> None:
-    cx = s5._initial().counterexample
+    cx = _record("sec5-initial")["counterexample"]
     drho = cx["K_rho"] * (cx["R"] - cx["rho0"])
     ref = flat_map(np.array([cx["rho0"]]), np.array([drho]), np.array([-cx["K_rho"] * drho]),
                    np.array([cx["phi0"]]), np.array([cx["Omega"]]), np.array([0.0]))
@@ -52,7 +55,7 @@ def test_sec5_initial_counterexample_target_behind_in_encircle_core() -> None:
 
 
 def test_sec5_sensing_n2_collinear_in_encircle_core() -> None:
-    cx = s5._sensing().counterexample
+    cx = _record("sec5-sensing")["counterexample"]
     ref = flat_map(np.array([cx["R"]] * 2), np.zeros(2), np.zeros(2), np.array([0.0, np.pi]),
                    np.array([cx["Omega"]] * 2), np.zeros(2))
     R = cx["R"]
@@ -70,4 +73,7 @@ def test_flatness_singular_case_rejected_or_degenerate() -> None:
     ref = flat_map(np.array([0.5]), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
                    np.zeros(1))
     assert ref.v[0] == 0.0
-    assert kc._flatness().verdict == "conditional"
+    rec = _record("flatness")
+    assert rec["verdict"] == "conditional"
+    assert rec["counterexample"]["point"]["p1"] == 0.0  # the computed singular point: Omega = 0
+    assert rec["counterexample"]["omega"] == "0/0"

@@ -1,4 +1,5 @@
-"""Every claim of the paper runs, and its computed verdict is pinned (a regression fails)."""
+"""Every claim of the paper runs, its computed verdict is pinned (a regression fails), and
+its record carries the statement it checked, its scope and its dependencies."""
 
 from __future__ import annotations
 
@@ -6,8 +7,8 @@ import json
 
 import pytest
 
-from analysis.commands.verify import jsonable
-from proofs.registry import VERDICTS, all_claims, run_claims
+from analysis.commands.verify import claims_document, jsonable
+from proofs.registry import VERDICTS, Claim, Result, all_claims, mutant, run_claim, run_claims
 
 REQUIRED = ("kinematics-polar", "flatness", "dfl", "eq2-radius", "prop1", "prop2", "prop3",
             "lemma", "appendix-circulant-definitions", "appendix-identities",
@@ -22,8 +23,8 @@ EXPECTED = {
     "prop3-block-order": "refuted", "prop3-eigen-relation": "conditional",
     "prop3-smallest-eigenvalue": "conditional", "prop2-nhat": "proved",
     "appendix-circulant-definitions": "refuted", "appendix-identities": "conditional",
-    "circulant-spectra": "proved", "footnote3-laplacian": "conditional",
-    "footnote4-laplacian": "conditional",
+    "circulant-spectra": "proved", "dft-block-reduction": "proved",
+    "footnote3-laplacian": "conditional", "footnote4-laplacian": "conditional",
     "order-v1": "proved", "order-v2": "conditional", "order-v3": "refuted",
     "reference-collision-free": "conditional",
     "sec5-sensing": "conditional", "sec5-initial": "conditional",
@@ -33,7 +34,7 @@ EXPECTED = {
 
 @pytest.fixture(scope="module")
 def records() -> dict[str, dict]:
-    return {r["id"]: r for r in run_claims(sorted(EXPECTED))}
+    return {r["id"]: r for r in run_claims(sorted(EXPECTED), workers=2)}
 
 
 def test_required_ids_present() -> None:
@@ -48,17 +49,21 @@ def test_verdict_pinned(records: dict[str, dict], cid: str) -> None:
     assert rec["status"] == "ok", rec["evidence"]
     assert rec["verdict"] in VERDICTS
     assert rec["verdict"] == EXPECTED[cid]
+    assert "capped_by" not in rec, rec.get("capped_by")
     if rec["verdict"] in ("refuted", "conditional"):
         assert rec["counterexample"]
     if rec["verdict"] == "conditional":
         assert rec["condition"]
 
 
-def test_records_are_valid_json(records: dict[str, dict]) -> None:
-    text = json.dumps({"claims": jsonable(list(records.values()))}, allow_nan=False)
-    back = json.loads(text)
+def test_records_are_valid_json_with_scope_and_dependencies(records: dict[str, dict]) -> None:
+    doc = claims_document(list(records.values()))
+    back = json.loads(json.dumps(doc, allow_nan=False))
     for rec in back["claims"]:
-        assert {"id", "source", "statement", "methods", "verdict", "evidence"} <= set(rec)
+        assert {"id", "source", "statement", "methods", "verdict", "evidence", "scope",
+                "depends_on", "asserted"} <= set(rec)
+        assert set(rec["scope"]) == {"n", "gains"}
+    assert all(len(e) == 2 for e in back["edges"])
 
 
 def test_phase_counterexamples_have_documented_form(records: dict[str, dict]) -> None:
@@ -79,3 +84,25 @@ def test_no_verdict_is_a_literal_in_the_registry() -> None:
     for c in all_claims():
         assert callable(c.check)
         assert not hasattr(c, "verdict")
+
+
+def test_a_check_that_ignores_its_statement_is_caught() -> None:
+    """A check returning a fixed verdict passes the pin above but its mutants survive."""
+    def lazy(a) -> Result:  # ignores ``a``: could not have said otherwise
+        return Result("proved", ("nothing",))
+
+    def honest(a) -> Result:
+        return Result("proved" if a["rate"] == "K" else "open", ("compare",))
+
+    kw = dict(source="test", statement="rate K", asserted={"rate": "K"},
+              mutants=(mutant("rate 2K", rate="2*K"),), scope={"n": "all n", "gains": "K > 0"})
+    lazy_rec = run_claim(Claim("lazy", check=lazy, **kw), mutants=True)
+    honest_rec = run_claim(Claim("honest", check=honest, **kw), mutants=True)
+    assert lazy_rec["verdict"] == honest_rec["verdict"] == "proved"
+    assert [m["killed"] for m in lazy_rec["mutants"]] == [False]
+    assert [m["killed"] for m in honest_rec["mutants"]] == [True]
+
+
+def test_records_are_valid_json(records: dict[str, dict]) -> None:
+    text = json.dumps({"claims": jsonable(list(records.values()))}, allow_nan=False)
+    assert json.loads(text)["claims"]

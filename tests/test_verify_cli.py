@@ -8,7 +8,7 @@ import pytest
 
 from analysis.cli import main
 from proofs import registry
-from proofs.registry import Claim
+from proofs.registry import Claim, mutant
 
 
 def test_verify_writes_claims_and_fits_100_columns(tmp_path, capsys) -> None:
@@ -30,10 +30,11 @@ def test_verify_unknown_id_is_a_config_error(tmp_path, capsys) -> None:
 
 
 def test_verify_crash_exits_1(tmp_path, monkeypatch, capsys) -> None:
-    def boom() -> registry.Result:
+    def boom(asserted) -> registry.Result:
         raise RuntimeError("deliberate")
 
-    fake = [Claim("crashy", "test", "always crashes", boom)]
+    fake = [Claim("crashy", "test", "always crashes", boom, {"x": 1}, (mutant("x", x=2),),
+                  {"n": "none", "gains": "none"})]
     monkeypatch.setattr(registry, "all_claims", lambda: fake)
     out = tmp_path / "c.json"
     rc = main(["verify", "--json", str(out)])

@@ -1,7 +1,13 @@
-"""``encircle verify [--json PATH] [--only ID ...]``: run every claim check of ``proofs``.
+"""``encircle verify [--json PATH] [--only ID ...] [--mutants] [--workers N]``: run every
+claim check of ``proofs``.
 
 Prints one row per claim (id, verdict, method, one line of evidence) in at most 100 columns and
-writes the claims file (DESIGN.md section 5). Exit 0 when every check ran, 1 when one crashed.
+writes the claims file (DESIGN.md section 5): every record carries ``scope`` and
+``depends_on``; with ``--mutants`` also ``mutants`` (``{"change", "verdict", "killed"}``) and
+the file a top-level ``mutation`` record (``{"mutants", "killed"}``) plus the dependency
+``edges``. Claims run in worker processes (``--workers``, default: the CPU count), the
+records in registry order whatever the scheduling. Exit 0 when every check ran, 1 when one
+crashed.
 """
 
 from __future__ import annotations
@@ -24,6 +30,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="PATH", default="reports/claims.json",
                    help="where to write the claims file (default: reports/claims.json)")
     p.add_argument("--only", metavar="ID", nargs="+", help="run only these claim ids")
+    p.add_argument("--mutants", action="store_true",
+                   help="also run every claim's mutants (changed statements whose verdict "
+                        "must differ) and report the mutation score")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes (default: the number of CPUs; 1 = in-process)")
     p.set_defaults(func=run)
 
 
@@ -89,8 +100,21 @@ def jsonable(obj: Any) -> Any:
     return str(obj)
 
 
+def claims_document(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """``{"claims": [...], "edges": [[id, dependency], ...]}`` and, when the records ran
+    their mutants, ``"mutation": {"mutants": N, "killed": K}``."""
+    from proofs.registry import mutation_score
+
+    doc: dict[str, Any] = {"claims": jsonable(records),
+                           "edges": [[r["id"], d] for r in records
+                                     for d in r.get("depends_on", [])]}
+    if any("mutants" in r for r in records):
+        doc["mutation"] = mutation_score(records)
+    return doc
+
+
 def write_claims(path: str | Path, records: list[dict[str, Any]]) -> Path:
-    """Write the claims file ``{"claims": [...]}`` (DESIGN.md section 5) atomically.
+    """Write the claims file (DESIGN.md section 5, :func:`claims_document`) atomically.
 
     Parameters
     ----------
@@ -104,19 +128,34 @@ def write_claims(path: str | Path, records: list[dict[str, Any]]) -> Path:
     -------
     The path written.
     """
-    return write_json_atomic(path, {"claims": jsonable(records)})
+    return write_json_atomic(path, claims_document(records))
 
 
 def run(args: argparse.Namespace) -> int:
-    from proofs.registry import run_claims
+    import os
+    import time
 
+    from proofs.registry import mutation_score, run_claims
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, not {args.workers}")
+    workers = args.workers or os.cpu_count() or 1
+    start = time.perf_counter()
     try:
-        records = run_claims(args.only)
+        records = run_claims(args.only, mutants=args.mutants, workers=workers)
     except KeyError as exc:
         raise ConfigError(str(exc.args[0])) from None
     print(format_table(records))
+    if args.mutants:
+        score = mutation_score(records)
+        survivors = [f"{r['id']}: {m['change']}" for r in records for m in r["mutants"]
+                     if not m["killed"]]
+        print(_clip(f"mutation: {score['killed']}/{score['mutants']} mutants killed "
+                    f"({score['mutants'] / max(len(records), 1):.2f} per claim)", WIDTH))
+        for s in survivors:
+            print(_clip(f"  survived: {s}", WIDTH))
     write_claims(args.json, records)
-    print(f"wrote {args.json}")
+    print(f"wrote {args.json} ({time.perf_counter() - start:.1f} s, {workers} worker(s))")
     crashed = [r["id"] for r in records if r.get("status") == "crashed"]
     if crashed:
         print(f"crashed: {', '.join(crashed)}", file=sys.stderr)

@@ -1,129 +1,214 @@
-"""Phase ordering along whole trajectories (closing remark of the Appendix) and Sec. 7."""
+"""Phase ordering along whole trajectories (closing remark of the Appendix) and Sec. 7.
+
+Versions 1-2: the gaps obey ``d' = G d`` with the circulant ``G = K_phi (C - I) + f D``
+(:mod:`proofs.ordering`, constants cancel for every n). ``G`` Metzler (both off-diagonal
+taps ``(K_phi +- f)/2 >= 0``) with zero row sums gives ``exp(G t) >= 0`` row-stochastic, so
+``min_i d_i`` never decreases: the order is kept for every n. Whether the taps are
+nonnegative is decided symbolically under the asserted gain domain and condition (a
+condition ``lhs >= rhs`` is used as ``lhs = rhs + u`` with a slack ``u >= 0``). When it
+fails the check builds the crossing from the boundary point of the simplex and finds its
+time on the exact flow.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import sympy as sp
 
 from proofs import ordering as od
-from proofs.reference import Case, first_crossing, ring, trajectory
-from proofs.registry import Claim, Result
+from proofs.reference import Case
+from proofs.registry import Claim, Result, mutant
+
+Ks, ss = sp.symbols("K_phi s", real=True)
 
 
-def _taps() -> dict[str, str]:
-    return {k: str(v) for k, v in od.gap_matrix_taps().items()}
-
-
-def _order_v1() -> Result:
+def _taps(version: int) -> dict[str, sp.Expr]:
     taps = od.gap_matrix_taps()
-    metzler = sp.simplify(taps["succ"].subs(od.f, 0)) == od.K / 2 and \
-        sp.simplify(taps["pred"].subs(od.f, 0)) == od.K / 2 and taps["row_sum"] == 0
-    kern = {n: od.kernel_min(od.gap_matrix_numeric(n, 1.0, 0.0), 30.0, 301)[0]
-            for n in range(2, 17)}
-    rng = np.random.default_rng(11)
-    flow_err = od.gap_flow_matches(Case(1, (0.1, 1.0, 2.5, 4.0, 6.0), K_phi=0.8, Omega=0.3), 2.0)
-    search = od.search_crossing(lambda x: Case(1, od.phases_from_free(x), K_phi=1.0, Omega=0.5),
-                                5, rng, t_end=10.0, starts=2, maxfev=200)
-    ok = metzler and min(kern.values()) >= -1e-12 and flow_err < 1e-9 and search["ratio"] > 1 - 1e-6
-    ev = {"gap_flow": "d' = K_phi (C - I) d (constants cancel, all n)",
-          "taps_V2(f=0 for V1)": _taps(),
-          "argument": "K_phi(C - I) is Metzler with zero row sums => exp(G t) row-stochastic, >= 0 "
-                      "=> min_i d_i(t) >= min_i d_i(0) > 0 for every t, n, K_phi, Omega",
-          "kernel_min_n_2_16": min(kern.values()), "gap_flow_vs_phase_flow_error": flow_err,
-          "nelder_mead_min_gap_ratio": search["ratio"]}
-    return Result("proved" if ok else "open", ("sympy", "expm", "nelder-mead"), ev)
+    f_val = 0 if version == 1 else 1 / ss
+    return {k: sp.simplify(v.subs({od.K: Ks, od.f: f_val})) for k, v in taps.items()}
 
 
-def _order_v2() -> Result:
-    taps = od.gap_matrix_taps()
-    pred_sign = sp.factor(taps["pred"])
-    thresholds = {n: od.v2_ratio_threshold(n) for n in (2, 3, 4, 7)}
-    cx_case = od.v2_counterexample(n=3, kphi=0.5, s=0.5)
-    rec = od.crossing_record(cx_case, 10.0)
-    keep = first_crossing(Case(2, cx_case.phi0, K_phi=2.0, s=0.5), 40.0)
-    ev = {"taps": _taps(), "pred_weight": str(pred_sign),
-          "argument": "Metzler iff (K_phi - f)/2 >= 0 (n >= 3; for n = 2 the taps add to K_phi): "
-                      "then the min principle of order-v1; if f > K_phi the field at the boundary "
-                      "point d = 2 pi e_{i-1} is d_i' = (K_phi - f) pi < 0",
-          "numeric_threshold_f_over_K": {str(k): (v if np.isfinite(v) else "none")
-                                       for k, v in thresholds.items()},
-          "same_phases_K_phi=2_no_crossing": keep is None}
-    if rec["t_cross"] is not None and keep is None and thresholds[2] == float("inf"):
-        return Result("conditional", ("sympy", "expm", "bisection"), ev,
-                      condition="K_phi >= 1/s (i.e. K_phi s >= 1), or n <= 2", counterexample=rec)
-    return Result("proved" if rec["t_cross"] is None else "open", ("sympy", "expm"), ev)
+def _nonnegative(expr: sp.Expr, domain: str, condition: str | None) -> bool:
+    """``expr >= 0`` for every gain in the domain (``K_phi`` positive/nonnegative/real,
+    ``s > 0``) and the optional condition ``lhs >= rhs``."""
+    K = {"positive": sp.Symbol("K_phi", positive=True),
+         "nonnegative": sp.Symbol("K_phi", nonnegative=True),
+         "real": sp.Symbol("K_phi", real=True)}[domain]
+    s = sp.Symbol("s", positive=True)
+    e = expr.subs({Ks: K, ss: s})
+    if condition:
+        rel = sp.sympify(condition, locals={"K_phi": K, "s": s})
+        u = sp.Symbol("u", nonnegative=True)
+        var = K if rel.lhs.has(K) else s
+        sol = sp.solve(sp.Eq(rel.lhs - rel.rhs, u), var)
+        if not sol:
+            return False
+        e = e.subs(var, sol[0])
+        s2 = sp.Symbol("s2", positive=True)
+        e = e.subs(s, s2)
+    return bool(sp.simplify(e).is_nonnegative)
 
 
-def _order_v3() -> Result:
-    ratios = {n: od.v3_ratio_threshold(n) for n in (2, 3, 4, 6)}
-    eq = od.crossing_record(od.v3_counterexample_equal_xi(), 20.0)
-    forced = od.crossing_record(od.v3_forcing_counterexample(), 20.0)
-    ev = {"gap_flow": "w' = K_Omega (C - I) d, d' = w + (P - I) xi + K_phi (C - I) d (2nd order)",
-          "xi_equal_threshold_K_Omega_over_K_phi^2": {str(k): (v if np.isfinite(v) else "none")
-                                                    for k, v in ratios.items()},
-          "xi_equal_note": "with xi = const, Omega^r(0) = 0 the order is kept for every initial "
-                           "order iff K_Omega/K_phi^2 <= r*(n) (numeric, bisection on the kernel)",
-          "nonconstant_xi": "n >= 4, xi_i > xi_{i+1} for some i (always, unless xi is constant): "
-                            "d_i = d_{i+-1} = eps: d_i'(0) <= xi_{i+1} - xi_i + 2 K_phi eps < 0",
-          "single_forcing_counterexample": forced}
-    if eq["t_cross"] is not None:
-        return Result("refuted", ("expm", "bisection"), ev, counterexample=eq)
+@lru_cache(maxsize=16)
+def _crossing(case: Case, t_end: float) -> dict[str, Any]:
+    """:func:`proofs.ordering.crossing_record`, cached (cases are frozen and hashable)."""
+    return od.crossing_record(case, t_end)
+
+
+@lru_cache(maxsize=1)
+def _v3_thresholds() -> dict[str, Any]:
+    ratios = {n: od.v3_ratio_threshold(n, iters=18) for n in (4,)}
+    return {str(k): (v if np.isfinite(v) else "none") for k, v in ratios.items()}
+
+
+def _order(a: Mapping[str, Any]) -> Result:
+    version = int(a["version"])
+    taps = _taps(version)
+    ok_succ = _nonnegative(taps["succ"], a["K_phi"], a["condition"])
+    ok_pred = _nonnegative(taps["pred"], a["K_phi"], a["condition"])
+    row_sum = sp.simplify(taps["row_sum"]) == 0
+    ev = {"gap_flow": "d' = G d, G = K_phi (C - I) + f D (f = 0 for Version 1; constants "
+                      "cancel for all n)",
+          "taps": {k: str(v) for k, v in taps.items()}, "row_sum_zero": bool(row_sum),
+          "taps_nonnegative_under_domain": {"succ": ok_succ, "pred": ok_pred},
+          "argument": "Metzler + zero row sums => exp(G t) >= 0 row-stochastic => "
+                      "min_i d_i(t) >= min_i d_i(0) > 0 for every t and n; if a tap is "
+                      "negative at the boundary point d = 2 pi e_{i-1}, d_i' < 0",
+          "n<=2": "for n = 2 the taps add up to K_phi: the order is kept whenever K_phi >= 0"}
+    methods = ("sympy", "metzler", "expm")
+    if not row_sum:
+        return Result("open", methods, ev)
+    if ok_succ and ok_pred:
+        return Result("proved", methods, ev)
+    # a crossing: gains in the domain with a negative tap, exact flow from the boundary
+    if not ok_pred and ok_succ and version == 2:
+        case = od.v2_counterexample(n=3, kphi=0.5, s=0.5)
+    else:
+        kphi = -0.5 if a["K_phi"] == "real" else 0.0
+        case = Case(version, (0.0, 0.25, 0.5), K_phi=kphi, Omega=0.3, s=0.5)
+    rec = _crossing(case, 10.0)
+    if rec["t_cross"] is None:
+        return Result("open", methods, ev)
+    cond = ("K_phi >= 1/s (i.e. K_phi s >= 1), or n <= 2" if version == 2
+            else "K_phi >= 0")
+    return Result("conditional", methods, ev, condition=cond, counterexample=rec)
+
+
+def _order_v3(a: Mapping[str, Any] | None = None, thresholds: bool = True) -> Result:
+    a = _V3 if a is None else a
+    ev: dict[str, Any] = {
+        "gap_flow": "w' = K_Omega (C - I) d, d' = w + (P - I) xi + K_phi (C - I) d (2nd order)",
+        "nonconstant_xi": "n >= 4, xi_i > xi_{i+1} for some i: d_i = d_{i+-1} = eps: "
+                          "d_i'(0) <= xi_{i+1} - xi_i + 2 K_phi eps < 0"}
+    if a["K_Omega"] == "zero" and a["xi"] == "equal":
+        # Omega^r stays 0 and (P - I) xi = 0: the Version 1 gap flow, Metzler for K_phi >= 0
+        taps = _taps(1)
+        ev["reduces_to"] = {k: str(v) for k, v in taps.items()}
+        ok = _nonnegative(taps["succ"], "positive", None) and \
+            _nonnegative(taps["pred"], "positive", None)
+        return Result("proved" if ok else "open", ("sympy", "metzler"), ev)
+    if thresholds:
+        ev["xi_equal_threshold_K_Omega_over_K_phi^2"] = _v3_thresholds()
+    case = od.v3_counterexample_equal_xi() if a["xi"] == "equal" else \
+        od.v3_forcing_counterexample()
+    rec = _crossing(case, 20.0)
+    ev["single_forcing_counterexample"] = _crossing(od.v3_forcing_counterexample(), 20.0)
+    if rec["t_cross"] is not None:
+        return Result("refuted", ("expm", "bisection"), ev, counterexample=rec)
     return Result("open", ("expm",), ev)
 
 
-def _collision_free() -> Result:
+def _collision_free(a: Mapping[str, Any]) -> Result:
     rho0, R, kr = sp.symbols("rho_i0 R K_rho", positive=True)
     rj = sp.Symbol("rho_j0", positive=True)
     t = sp.Symbol("t", real=True)
     diff = sp.simplify((R + (rho0 - R) * sp.exp(-kr * t)) - (R + (rj - R) * sp.exp(-kr * t)))
-    cx = od.crossing_record(od.v2_counterexample(n=3, kphi=0.5, s=0.5), 10.0)
-    cx["rho0"] = [0.8, 0.8, 0.8]
-    cx["R"] = 0.5
+    per = {}
+    for v in a["versions"]:
+        if v in (1, 2):
+            per[v] = _order({"version": v, "K_phi": "positive",
+                             "condition": a["v2_condition"] if v == 2 else None})
+        else:
+            per[v] = _order_v3({"K_Omega": "positive", "xi": "equal"}, thresholds=False)
     ev = {"radius_difference": str(diff),
           "argument": "two references meet iff rho_i = rho_j and phi_i = phi_j (mod 2 pi); the "
                       "radii differ for all t iff rho_i0 != rho_j0; with equal radii they meet "
-                      "iff their phases cross (order-v1/v2/v3)",
-          "version1": "never (min gap non-decreasing): chord >= 2 min(rho^r) sin(min_gap0/2)",
-          "version2": "never iff K_phi >= 1/s or n <= 2", "version3": "not in general (order-v3)"}
-    if cx["t_cross"] is not None:
-        return Result("conditional", ("sympy", "expm"), ev, counterexample=cx,
-                      condition="distinct initial positions and: Version 1 (any gains); Version 2 "
-                                "with K_phi >= 1/s or n <= 2; Version 3 only when its phases do "
-                                "not cross (order-v3), or all initial radii distinct")
-    return Result("open", ("sympy",), ev)
+                      "iff their phases cross",
+          "ordering_verdicts": {str(v): r.verdict for v, r in per.items()}}
+    if all(r.verdict == "proved" for r in per.values()):
+        return Result("proved", ("sympy", "metzler"), ev)
+    bad = next(r for r in per.values() if r.verdict != "proved")
+    if bad.counterexample is None:
+        return Result("open", ("sympy",), ev)
+    cx = {**bad.counterexample, "rho0": [0.8] * bad.counterexample["n"], "R": 0.5}
+    return Result("conditional", ("sympy", "expm"), ev, counterexample=cx,
+                  condition="distinct initial positions and: Version 1 (any gains); Version 2 "
+                            "with K_phi >= 1/s or n <= 2; Version 3 only when its phases do "
+                            "not cross (order-v3), or all initial radii distinct")
 
 
-def _nhat() -> Result:
-    rng = np.random.default_rng(5)
-    errs = []
-    for n in (1, 2, 3, 5, 8):
-        c = Case(2, tuple(np.sort(rng.uniform(0, 2 * np.pi, n))), K_phi=float(rng.uniform(0.5, 2)),
-                 s=float(rng.uniform(0.5, 3)))
-        _, z = trajectory(c, 300.0, 3)
-        _, D, _, g = ring(n)
-        delta = D @ z[-1, :n] + g
-        errs.append(float(np.max(np.abs(2 * np.pi / delta - n))))
-    cx = od.v2_counterexample(n=3, kphi=0.5, s=0.5)
-    _, z = trajectory(cx, 1.0, 1001)
-    _, D, _, g = ring(3)
-    dmin = float((z[:, :3] @ D.T + g).min())
-    ok = max(errs) < 1e-6
-    ev = {"limit": "Delta -> 2 pi/n (from e_phi -> 0, see prop2), so n_hat_i -> n",
-          "max_|n_hat-n|_at_T": max(errs),
-          "transient_min_Delta_fixed_index_after_crossing": dmin,
+def _nhat(a: Mapping[str, Any]) -> Result:
+    from proofs.claims.propositions import _splay_gap
+
+    n = sp.Symbol("n", integer=True, positive=True)
+    d, steps = _splay_gap()
+    nhat = sp.simplify(2 * sp.pi / d)
+    asserted = sp.sympify(a["limit"], locals={"n": n})
+    ok = sp.simplify(nhat - asserted.subs(n, sp.Symbol("n", integer=True, positive=True))) == 0
+    ev = {"limit": "Delta -> d 1 with d = 2 pi/n at e = 0 (prop2), so n_hat = 2 pi/Delta -> "
+                   "2 pi/d", "splay_gap": steps, "n_hat_limit": str(nhat),
           "note": "while the order holds, Delta_i = (d_i + d_{i-1})/2 > 0 and n_hat is finite"}
-    return Result("proved" if ok else "open", ("closed-form", "expm"), ev)
+    if ok:
+        return Result("proved", ("sympy", "group-ring"), ev)
+    from proofs.reference import ring, trajectory
+
+    c = Case(2, (0.0, 0.7, 2.9), K_phi=1.0, s=2.0)
+    _, z = trajectory(c, 200.0, 2)
+    _, D, _, g = ring(3)
+    delta = D @ z[-1, :3] + g
+    return Result("refuted", ("sympy", "expm"), ev,
+                  counterexample={"case": c.as_dict(), "T": 200.0,
+                                  "n_hat": (2 * np.pi / delta).tolist(),
+                                  "asserted": float(asserted.subs(n, 3))})
 
 
+def _order_v2() -> Result:
+    """The order-v2 check on its asserted statement (used by the encircle_core tests)."""
+    return _order(_V2)
+
+
+_V2 = {"version": 2, "K_phi": "positive", "condition": None}
+_V3 = {"K_Omega": "positive", "xi": "equal"}
+_G2 = "K_phi > 0, s > 0"
 CLAIMS = (
     Claim("order-v1", "Appendix, closing remark", "along the whole trajectories of (3) the "
-          "reference phases keep their initial order", _order_v1),
+          "reference phases keep their initial order", _order,
+          {"version": 1, "K_phi": "positive", "condition": None},
+          (mutant("the same statement for Eq. (4)", version=2),
+           mutant("gain domain: any real K_phi", K_phi="real")),
+          {"n": "all n >= 2 (circulant taps, symbolic)", "gains": "K_phi > 0, any Omega"}),
     Claim("order-v2", "Appendix, closing remark", "along the whole trajectories of (4) the "
-          "reference phases keep their initial order", _order_v2),
+          "reference phases keep their initial order", _order, _V2,
+          (mutant("condition K_phi s >= 1 added", condition="K_phi*s >= 1"),
+           mutant("the same statement for Eq. (3)", version=1)),
+          {"n": "all n >= 2 (circulant taps, symbolic)", "gains": _G2}),
     Claim("order-v3", "Appendix, closing remark (conjecture)", "along the whole trajectories of "
-          "(5-6) the reference phases keep their initial order", _order_v3),
+          "(5-6) the reference phases keep their initial order", _order_v3, _V3,
+          (mutant("K_Omega = 0 (no frequency agreement)", K_Omega="zero"),),
+          {"n": "n = 4 (threshold and counterexample)", "gains": "K_phi, K_Omega > 0"}),
     Claim("reference-collision-free", "Sec. 7, future work", "the reference trajectories never "
-          "meet", _collision_free),
-    Claim("prop2-nhat", "Sec. 4, Version 2", "the estimate n_hat_i = 2 pi / Delta_i^r converges to "
-          "n", _nhat),
+          "meet", _collision_free, {"versions": (1, 2, 3), "v2_condition": None},
+          (mutant("Version 1 only", versions=(1,)),
+           mutant("Versions 1-2 with K_phi s >= 1", versions=(1, 2),
+                  v2_condition="K_phi*s >= 1")),
+          {"n": "all n >= 2 (via the ordering claims)", "gains": "per version"},
+          ("order-v1", "order-v2", "order-v3", "eq2-radius")),
+    Claim("prop2-nhat", "Sec. 4, Version 2", "the estimate n_hat_i = 2 pi / Delta_i^r converges "
+          "to n", _nhat, {"limit": "n"},
+          (mutant("limit n - 1", limit="n - 1"), mutant("limit 2 pi/n", limit="2*pi/n")),
+          {"n": "all n >= 1 (symbolic)", "gains": _G2}, ("prop2",)),
 )

@@ -1,156 +1,327 @@
-"""Claims on the Appendix's circulant matrices, vectors b, g and their spectra."""
+"""Claims on the Appendix's circulant matrices, vectors b, g and their spectra, for every n.
+
+Computations in ``R_n = Q[P]/(P^n - 1)`` with n symbolic (:mod:`proofs.groupring`). An
+identity that fails as a Laurent identity may still hold for some n: its residual
+``rho(P) e_1`` vanishes in ``R_n`` iff ``rho(w^m) = 0`` for every n-th root of unity
+``w^m`` (DFT), i.e. iff every n-th root of unity is a root of ``rho`` - which this module
+decides from the roots of ``rho`` (the exceptional n are the orders of roots of unity among
+them, and n qualifies iff all its n-th roots are there).
+"""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import sympy as sp
 
 from proofs import circulant as circ
-from proofs import identities as idn
-from proofs.registry import Claim, Result
+from proofs import groupring as gr
+from proofs.registry import Claim, Result, mutant
 
-NS = range(1, 17)
+ALL_N = "all n >= 1 (symbolic, group ring)"
 
 
-def _definitions() -> Result:
-    fails: dict[str, list[int]] = {}
-    for n in NS:
-        for k, ok in idn.exact_small_n(n).items():
-            if not ok:
-                fails.setdefault(k, []).append(n)
-    corrected_ok = "C phi + b = bar phi" not in fails and "D phi + g = Delta" not in fails
-    ev = {"n_checked": [NS.start, NS.stop - 1], "failing_n": fails,
-          "corrected": "C = (P + P^T)/2, D = (P - P^T)/2 (first row (0, 1/2, 0..0, -1/2)), "
+def _exceptional_n(rho: sp.Expr) -> list[int]:
+    """The n for which ``rho(P) e_1 = 0`` in ``R_n`` (``rho`` a nonzero Laurent polynomial).
+
+    The n-th roots of unity must all be roots of ``rho``: n <= number of distinct roots
+    of unity among the roots of ``rho``, so only finitely many n are candidates."""
+    num = sp.numer(sp.together(sp.expand(rho)))
+    poly = sp.Poly(num, gr.P)
+    roots = set(sp.roots(poly, gr.P).keys())
+    unity = [r for r in roots if sp.simplify(sp.Abs(r) - 1) == 0]
+    out = []
+    for n in range(1, len(unity) + 1):
+        need = {sp.simplify(sp.exp(2 * sp.pi * sp.I * k / n).rewrite(sp.cos)) for k in range(n)}
+        have = {sp.simplify(sp.sympify(r).rewrite(sp.cos)) for r in unity}
+        if all(any(sp.simplify(x - y) == 0 for y in have) for x in need):
+            out.append(n)
+    return out
+
+
+def _circulant(taps: Mapping[Any, str]) -> sp.Expr:
+    return gr.taps({int(k): sp.sympify(v) for k, v in taps.items()})
+
+
+def _vec(entries: Mapping[str, str]) -> sp.Expr:
+    return gr.vector({k: sp.sympify(v) for k, v in entries.items()})
+
+
+def _definitions(a: Mapping[str, Any]) -> Result:
+    Cm, Dm = _circulant(a["C_taps"]), _circulant(a["D_taps"])
+    bv, gv = _vec(a["b"]), _vec(a["g"])
+    bar, delta = gr.neighbour_vectors(gr.Phi)
+    res = {"C phi + b - bar phi": sp.simplify(gr.reduce(Cm * gr.Phi + bv - bar)),
+           "D phi + g - Delta": sp.simplify(gr.reduce(Dm * gr.Phi + gv - delta))}
+    bad = {k: v for k, v in res.items() if v != 0}
+    ev = {"residuals_all_n": {k: str(v) for k, v in res.items()},
+          "wrap_rule": "succ = P phi + 2 pi e_n, pred = P^-1 phi - 2 pi e_1",
+          "corrected": "C = (P + P^T)/2, D = (P - P^T)/2 (first row (0, 1/2, 0..0, -1/2)); "
                        "coinciding entries added: n=2 C=[[0,1],[1,0]], D=0; n=1 C=[1], D=0, "
                        "b=0, g=2pi",
-          "corrected_reproduce_wrap_formulas": corrected_ok}
-    bad_d = fails.get("D_printed phi + g = Delta", [])
-    if corrected_ok and bad_d:
-        n = bad_d[0]
-        phi = sp.Matrix(sp.symbols(f"phi1:{n + 1}", real=True))
-        _, delta = circ.neighbour_formulas(list(phi))
-        cx = {"n": n, "D_printed_phi_plus_g": [str(e) for e in circ.D_printed(n) * phi + circ.g(n)],
-              "Delta_from_wrap_rule": [str(sp.simplify(e)) for e in delta],
-              "C_literal_fails_for_n": fails.get("C_literal phi + b = bar phi", [])}
-        return Result("refuted", ("sympy-exact",), ev, counterexample=cx)
-    return Result("proved" if corrected_ok else "open", ("sympy-exact",), ev)
+          "C_literal_fails_for_n": [n for n in (1, 2) if not
+                                    circ.C_literal(n) == circ.C(n)]}
+    if not bad:
+        return Result("proved", ("sympy", "group-ring"), ev)
+    n = 3
+    phi = np.array([0.0, 1.0, 2.5])
+    pred = np.roll(phi, 1) - 2 * np.pi * (np.arange(n) == 0)
+    succ = np.roll(phi, -1) + 2 * np.pi * (np.arange(n) == n - 1)
+    num = {"C phi + b - bar phi": (gr.to_matrix(Cm, n) @ phi
+                                   + gr.to_matrix(bv, n)[:, 0] - (succ + pred) / 2),
+           "D phi + g - Delta": (gr.to_matrix(Dm, n) @ phi
+                                 + gr.to_matrix(gv, n)[:, 0] - (succ - pred) / 2)}
+    cx = {"n": n, "phi": phi.tolist(), "failing": sorted(bad),
+          **{k: v.tolist() for k, v in num.items()}}
+    return Result("refuted", ("sympy", "group-ring"), ev, counterexample=cx)
 
 
-def _identities() -> Result:
-    gen = idn.general_n()
-    small = {n: idn.exact_small_n(n) for n in range(1, idn.N_GENERIC)}
-    keys = ["(C-I)1 = 0", "1'(C-I) = 0", "D1 = 0", "1'D = 0", "1'b = 0", "(C-I)D = D(C-I)",
-            "(C-I)g - Db = 0", "C symmetric", "D skew", "rank(C-I) = n-1"]
-    small_ok = all(small[n][k] for n in small for k in keys)
-    gen_ok = (gen["1'b"] == "0" and gen["(C-I)g - Db"] == "{}"
-              and gen["(P-I)b - 2pi(C-I)e_n"] == "{}" and gen["(P-I)g - 2pi D e_n"] == "{}")
-    printed_fails = [n for n in small if not small[n]["(C-I)g - D_printed b = 0"]]
-    ev = {f"general_n_ge_{idn.N_GENERIC}": gen,
-          f"exact_n_lt_{idn.N_GENERIC}": {k: all(small[n][k] for n in small) for k in keys},
-          "commute": "C and D are polynomials in the shift P, hence commute (all n)",
-          "kernel": "ker(C - I) = span{1}: rank n - 1 (exact n < 8; closed-form spectrum, all n)",
-          "printed_D_identity_fails_for_n": printed_fails + [f">= {idn.N_GENERIC} (general)"]}
-    if small_ok and gen_ok and printed_fails and gen["(C-I)g - D_printed b"] != "{}":
-        return Result("conditional", ("sympy-exact", "index-calculus"), ev,
-                      condition="D has first row (0, 1/2, 0, ..., 0, -1/2) (the sign that gives "
-                                "Delta = D phi + g), or n <= 2; with the printed D, "
-                                "(C - I) g - D b = 2 (C - I) g != 0 for every n >= 3",
-                      counterexample={"n": printed_fails[0], "identity": "(C - I) g - D b = 0",
-                                      "value_with_printed_D":
-                                      str(list((circ.C(3) - sp.eye(3)) * circ.g(3)
-                                               - circ.D_printed(3) * circ.b(3)))})
-    return Result("proved" if small_ok and gen_ok else "open",
-                  ("sympy-exact", "index-calculus"), ev)
+_IDENTITIES = {
+    "(C-I)1 = 0": lambda C, D, b, g: (C - 1) * gr.ONE,
+    "1'(C-I) = 0": lambda C, D, b, g: gr.ones_dot((C - 1) * gr.Xi),
+    "D1 = 0": lambda C, D, b, g: D * gr.ONE,
+    "1'b = 0": lambda C, D, b, g: gr.ones_dot(b),
+    "1'g = 0": lambda C, D, b, g: gr.ones_dot(g),
+    "(C-I)D = D(C-I)": lambda C, D, b, g: (C - 1) * D * gr.Xi - D * ((C - 1) * gr.Xi),
+    "(C-I)g - Db = 0": lambda C, D, b, g: (C - 1) * g - D * b,
+}
 
 
-def _spectra() -> Result:
-    gen = circ.prove_dft_general_n()
-    exact = {n: circ.cyclotomic_check(n) for n in range(2, 17)}
-    rng = np.random.default_rng(20100)
-    fft = [circ.fft_check(n, rng) for n in (2, 3, 16, 1000, 10**5, 10**6)]
-    ok = (all(v == "0" for v in gen.values()) and all(all(r.values()) for r in exact.values())
-          and all(r["max_abs_eig_error"] < 1e-9 and r["max_abs_apply_error"] < 1e-9 for r in fft))
-    lam1, lam2 = circ.eig_prop3()
+def _identities(a: Mapping[str, Any]) -> Result:
+    Dm = _circulant(a["D_taps"])
+    res = {k: sp.simplify(gr.reduce(_IDENTITIES[k](gr.C, Dm, gr.B_VEC, gr.G_VEC)))
+           for k in a["identities"]}
+    ev = {"residuals_all_n": {k: str(v) for k, v in res.items()},
+          "commute": "C and D are Laurent polynomials in P: the ring is commutative",
+          "kernel": "ker(C - I) = span{1}: the eigenvalue cos(2 pi m/n) - 1 is 0 only for "
+                    "m = 0 mod n (circulant-spectra)"}
+    bad = {k: v for k, v in res.items() if v != 0}
+    if not bad:
+        return Result("proved", ("sympy", "group-ring"), ev)
+    exc = {}
+    for k, v in bad.items():
+        exc[k] = _exceptional_n(v) if v.has(gr.P) or not v.is_number else []
+        if v.has(gr.ONE) or v.has(gr.n_pos):
+            exc[k] = []
+    ev["holds_only_for_n"] = exc
+    name = next(iter(bad))
+    n = next(m for m in range(3, 10) if m not in exc[name])
+    val = bad[name]
+    if val.has(gr.P):
+        cx_val = (gr.to_matrix(val, n)[:, 0]).tolist()
+    else:
+        cx_val = str(val.subs(gr.n_pos, n))
+    cx = {"n": n, "identity": name, "D_taps": dict(a["D_taps"]), "value": cx_val}
+    if all(exc[k] for k in bad):
+        ns = sorted(set.intersection(*(set(exc[k]) for k in bad)))
+        return Result("conditional", ("sympy", "group-ring", "roots-of-unity"), ev,
+                      condition=f"D has first row (0, 1/2, 0, ..., 0, -1/2) (the sign that "
+                                f"gives Delta = D phi + g), or n in {ns}; with the printed D, "
+                                f"(C - I) g - D b = 2 (C - I) g != 0 otherwise",
+                      counterexample=cx)
+    return Result("refuted", ("sympy", "group-ring"), ev, counterexample=cx)
+
+
+def _spectra(a: Mapping[str, Any]) -> Result:
+    m, n = gr.m_sym, gr.n_sym
+    K, KO = sp.Symbol("K_phi", positive=True), sp.Symbol("K_Omega", positive=True)
+    lam = sp.Symbol("lam")
+    derived = {"C-I": gr.mode_eigenvalue(gr.C - 1), "D": gr.mode_eigenvalue(gr.D)}
+    loc = {"m": m, "n": n, "K_phi": K, "K_Omega": KO, "lam": lam}
+    ok = {}
+    for key in ("C-I", "D"):
+        diff = sp.simplify(sp.expand_complex(sp.sympify(a[f"eig_{key}"], locals=loc)
+                                             - derived[key]))
+        ok[key] = diff == 0
+    # Version 3 block: eigenvalues are the roots of the Lemma's quadratic with mu = eig(C-I)
+    mu = derived["C-I"]
+    quad = sp.sympify(a["v3_quadratic"], locals={**loc, "mu": mu})
+    block = sp.Matrix([[0, KO], [mu, K * mu]])
+    ok["v3"] = sp.simplify(sp.expand(quad - block.charpoly(lam).as_expr())) == 0
+    proof = gr.dft_proof()
     ev = {"eigvec": "v_m = (w^{m k})_k, w = exp(2 pi i/n), m = 0..n-1",
-          "C-I": str(circ.eig_C_minus_I()), "D": str(circ.eig_D()),
-          "D_printed": str(-circ.eig_D()), "K_phi(C-I)+fD": str(circ.eig_prop2()),
-          "version3_block": [str(lam1), str(lam2)],
-          "version3_eigvec": "(K_Omega v_m, lambda v_m) in the order (e_Omega, e_phi)",
-          "general_n_residuals": gen, "exact_cyclotomic_n": [2, 16],
-          "exact_checks_passed": all(all(r.values()) for r in exact.values()),
-          "fft": fft}
-    return Result("proved" if ok else "open", ("sympy", "cyclotomic-exact", "fft"), ev)
+          "dft_steps": proof, "C-I": str(derived["C-I"]), "D": str(derived["D"]),
+          "D_printed": str(-derived["D"]), "version3_block": str(block.tolist()),
+          "version3_charpoly": str(block.charpoly(lam).as_expr()),
+          "asserted_matches": ok}
+    steps_ok = proof["row"] == "0" and proof["wrap"] == "0" and proof["orthogonality"] == "0"
+    if not steps_ok:
+        return Result("open", ("sympy", "dft"), ev)
+    if all(ok.values()):
+        return Result("proved", ("sympy", "dft", "group-ring"), ev)
+    n0 = 5
+    vals = {m: 1, n: n0, K: 1.0, KO: 0.3}
+    num = {"C-I": np.sort(np.linalg.eigvals(gr.to_matrix(gr.C - 1, n0)).real),
+           "D": np.sort(np.linalg.eigvals(gr.to_matrix(gr.D, n0)).imag)}
+    asserted = {k: complex(sp.sympify(a[f"eig_{k}"], locals=loc).subs(vals))
+                for k in ("C-I", "D")}
+    cx = {"n": n0, "m": 1, "wrong": [k for k, v in ok.items() if not v],
+          "asserted_at_m=1": {k: str(v) for k, v in asserted.items()},
+          "numeric_spectra": {k: v.tolist() for k, v in num.items()}}
+    return Result("refuted", ("sympy", "dft"), ev, counterexample=cx)
 
 
-def _laplacian_simple_ring(n: int, w: sp.Expr) -> sp.Matrix:
-    edges = {frozenset((i, (i + 1) % n)) for i in range(n)}
-    L = sp.zeros(n)
-    for e in edges:
-        if len(e) == 2:
-            i, j = tuple(e)
-            L[i, j] -= w
-            L[j, i] -= w
-            L[i, i] += w
-            L[j, j] += w
-    return L
+def _block_reduction(a: Mapping[str, Any]) -> Result:
+    """The real Fourier basis block-diagonalises every circulant (the reduced and all-n
+    Lyapunov certificates rest on it), proved with j, k, n symbols."""
+    j, k = sp.symbols("j k", integer=True)
+    n = gr.n_sym
+    th = 2 * sp.pi * k / n
+    c_j, s_j = sp.cos(th * j), sp.sin(th * j)
+    # (P x)_j = x_{j+1}: P c = cos(th) c - sin(th) s, P s = sin(th) c + cos(th) s
+    Pc = sp.cos(th * (j + 1)) - (sp.cos(th) * c_j - sp.sin(th) * s_j)
+    Ps = sp.sin(th * (j + 1)) - (sp.sin(th) * c_j + sp.cos(th) * s_j)
+    wrap = sp.cos(th * n) - 1, sp.sin(th * n)  # row n wraps to row 0
+    rot = sp.Matrix([[sp.cos(th), sp.sin(th)], [-sp.sin(th), sp.cos(th)]])  # P on (c, s)
+    Pinv = rot.T
+    blk = {"C-I": sp.simplify((rot + Pinv) / 2 - sp.eye(2)), "D": sp.simplify((rot - Pinv) / 2)}
+    loc = {"theta": th}
+    asserted = {key: sp.Matrix(sp.sympify(a[f"block_{key}"], locals=loc)) for key in blk}
+    match = {key: sp.simplify(asserted[key] - blk[key]) == sp.zeros(2) for key in blk}
+    steps = {"P c - (cos c - sin s)": str(sp.simplify(sp.expand_trig(Pc))),
+             "P s - (sin c + cos s)": str(sp.simplify(sp.expand_trig(Ps))),
+             "wrap": [str(sp.simplify(w)) for w in wrap]}
+    ortho = gr.dft_proof()["orthogonality"]
+    ev = {"steps": steps, "orthogonality(geometric sums)": ortho,
+          "P_on_(c_k,s_k)_as_columns": str(rot.tolist()),
+          "blocks": {key: str(v.tolist()) for key, v in blk.items()}, "asserted_matches": match,
+          "consequence": "Q'AQ = blockdiag(A_k) for every circulant A and the orthonormal "
+                         "real Fourier basis Q, so A'P + PA + 2 alpha P <= 0 with P = Q "
+                         "blockdiag(P_k) Q' holds iff it holds per block (ring.mode_blocks)"}
+    ok_steps = steps["P c - (cos c - sin s)"] == "0" and steps["P s - (sin c + cos s)"] == "0" \
+        and steps["wrap"] == ["0", "0"] and ortho == "0"
+    if not ok_steps:
+        return Result("open", ("sympy",), ev)
+    if all(match.values()):
+        return Result("proved", ("sympy", "trig-identities"), ev)
+    from proofs.lyapunov import ring
+
+    nn, kk = 7, 2
+    U, kcol, _ = ring.real_fourier_basis(nn)
+    Q = U[:, [2 * (kk - 1), 2 * (kk - 1) + 1]]
+    thv = float(2 * np.pi * kk / nn)
+    num = {key: (Q.T @ gr.to_matrix(gr.C - 1 if key == "C-I" else gr.D, nn) @ Q).tolist()
+           for key in blk}
+    cx = {"n": nn, "k": kk, "restriction": num,
+          "asserted": {key: np.array(asserted[key].subs(sp.Symbol("theta"), thv)
+                                     .subs(th, thv), dtype=float).tolist() for key in blk}}
+    return Result("refuted", ("sympy",), ev, counterexample=cx)
 
 
-def _footnote3() -> Result:
-    half = sp.Rational(1, 2)
-    neg = {n: circ.C(n) - sp.eye(n) == -_laplacian_simple_ring(n, half) for n in NS}
-    pos = {n: circ.C(n) - sp.eye(n) == _laplacian_simple_ring(n, half) for n in NS}
-    fail = [n for n, ok in neg.items() if not ok]
-    ev = {"C-I == -L(ring, 1/2) for n": [n for n, ok in neg.items() if ok],
-          "C-I == +L(ring, 1/2) for n": [n for n, ok in pos.items() if ok],
-          "nsd": "eigenvalues cos(2 pi m/n) - 1 <= 0 (see circulant-spectra)",
-          "n=2": "the two ring edges coincide: C - I = -L of one edge with weight 1 "
-                 "(a 2-cycle multigraph with two parallel weight-1/2 edges)"}
-    if fail == [2]:
-        return Result("conditional", ("sympy-exact",), ev,
+def _ring_laplacian(n_case: str, w: sp.Expr) -> sp.Expr:
+    """Laplacian of the simple undirected ring with edge weight w, as a circulant:
+    ``w (2 - P - 1/P)`` for n >= 3 (n = 2: one edge, ``w (1 - P)``; n = 1: no edge, 0)."""
+    return {"n>=3": w * (2 - gr.P - 1 / gr.P), "n=2": w * (1 - gr.P), "n=1": sp.Integer(0)}[
+        n_case]
+
+
+def _in_ring(expr: sp.Expr, n_case: str) -> bool:
+    """``expr == 0`` in R_n for the case: n >= 3 (Laurent identity), n = 2 (P^2 = 1),
+    n = 1 (P = 1)."""
+    e = sp.expand(expr)
+    if n_case == "n=1":
+        return sp.simplify(e.subs(gr.P, 1)) == 0
+    if n_case == "n=2":
+        return sp.simplify(sp.rem(sp.numer(sp.together(e)), gr.P**2 - 1, gr.P)) == 0
+    return sp.simplify(e) == 0
+
+
+def _footnote3(a: Mapping[str, Any]) -> Result:
+    sign, w = sp.sympify(a["sign"]), sp.sympify(a["weight"])
+    cases = {"n>=3": 3, "n=2": 2, "n=1": 1}
+    holds = {c: _in_ring((gr.C - 1) - sign * _ring_laplacian(c, w), c) for c in cases}
+    # a ring needs n >= 2; n = 1 (no edge, C - I = 0 = L) is reported but proves nothing
+    need = {"all": ["n>=3", "n=2"], "n >= 3": ["n>=3"]}[a["n_domain"]]
+    ev = {"holds": holds, "C-I": str(gr.C - 1),
+          "laplacian(n>=3)": str(_ring_laplacian("n>=3", w)),
+          "n=2": "the two ring edges coincide: C - I = -L of one edge with weight 1",
+          "nsd": "eigenvalues cos(2 pi m/n) - 1 <= 0 (circulant-spectra)"}
+    if all(holds[c] for c in need):
+        return Result("proved", ("sympy", "group-ring"), ev)
+    bad = next(c for c in need if not holds[c])
+    n = cases[bad]
+    cx = {"n": n, "C-I": gr.to_matrix(gr.C - 1, n).tolist(),
+          "sign_times_L": (float(sign) * gr.to_matrix(_ring_laplacian(bad, w), n)).tolist()}
+    ok = [c for c in need if holds[c]]
+    if ok:
+        return Result("conditional", ("sympy", "group-ring"), ev,
                       condition="n != 2, and read with the sign: C - I = -L, L the (positive "
-                                "semidefinite) Laplacian of the undirected ring with weights 1/2",
-                      counterexample={"n": 2, "C-I": str((circ.C(2) - sp.eye(2)).tolist()),
-                                      "-L_ring_half": str((-_laplacian_simple_ring(2, half))
-                                                          .tolist())})
-    return Result("proved" if not fail else "open", ("sympy-exact",), ev)
+                                "semidefinite) Laplacian of the undirected ring with weights 1/2"
+                      if ok == ["n>=3"] else f"{' or '.join(ok)}", counterexample=cx)
+    return Result("refuted", ("sympy", "group-ring"), ev, counterexample=cx)
 
 
-def _footnote4() -> Result:
-    K, f = circ.Kphi, circ.f_sym
-    sym = {n: sp.simplify(K * (circ.C(n) - sp.eye(n)) + f * circ.D(n)
-                          - (K * (circ.C(n) - sp.eye(n)) + f * circ.D(n)).T) == sp.zeros(n)
-           for n in NS}
-    M3 = K * (circ.C(3) - sp.eye(3)) + f * circ.D(3)
-    same_props = sp.simplify(sp.re(sp.expand_complex(circ.eig_prop2())) - K * circ.eig_C_minus_I())
-    ev = {"symmetric_for_n": [n for n, s in sym.items() if s],
+def _footnote4(a: Mapping[str, Any]) -> Result:
+    K = sp.Symbol("K_phi", positive=True)
+    f = gr.gain_symbol("f", a["f"])
+    M = K * (gr.C - 1) + f * gr.D
+    asym = sp.simplify(M - M.subs(gr.P, 1 / gr.P))  # M - M^T (transpose: P -> 1/P)
+    cases = {"n>=3": 3, "n=2": 2, "n=1": 1}
+    holds = {c: _in_ring(asym, c) for c in cases}
+    need = {"all": list(cases), "n <= 2": ["n=2", "n=1"]}[a["n_domain"]]
+    ev = {"M - M^T": str(asym), "symmetric": holds,
           "what_it_is": "-(Laplacian of the DIRECTED ring) with weight (K_phi + f)/2 towards the "
                         "successor and (K_phi - f)/2 towards the predecessor; nonnegative weights "
-                        "iff K_phi >= f = 1/s",
-          "same_properties_as_K(C-I)": "balanced, kernel span{1} (multiplicity 1), "
-                                       "Re(eig) = K_phi (cos(2 pi m/n) - 1) < 0 for m != 0, "
-                                       "symmetric part K_phi (C - I) <= 0",
-          "Re(eig) - K_phi*eig(C-I)": str(same_props)}
-    if [n for n, s in sym.items() if s] == [1, 2]:
-        return Result("conditional", ("sympy-exact",), ev,
-                      condition="n <= 2 (then D = 0); for n >= 3 and f = 1/s > 0 the matrix is not "
-                                "symmetric, so it is no undirected Laplacian",
-                      counterexample={"n": 3, "matrix": str(M3.tolist()),
-                                      "M - M^T": str((M3 - M3.T).tolist())})
-    return Result("proved" if all(sym.values()) else "open", ("sympy-exact",), ev)
+                        "iff K_phi >= f = 1/s"}
+    if all(holds[c] for c in need):
+        return Result("proved", ("sympy", "group-ring"), ev)
+    M3 = gr.to_matrix(M.subs({K: 1.0, f: 0.5}), 3)
+    cx = {"n": 3, "K_phi": 1.0, "f": 0.5, "matrix": M3.tolist(), "M - M^T": (M3 - M3.T).tolist()}
+    ok = [c for c in need if holds[c]]
+    if ok:
+        return Result("conditional", ("sympy", "group-ring"), ev,
+                      condition="n <= 2 (then D = 0); for n >= 3 and f = 1/s > 0 the matrix is "
+                                "not symmetric, so it is no undirected Laplacian",
+                      counterexample=cx)
+    return Result("refuted", ("sympy", "group-ring"), ev, counterexample=cx)
 
 
+_PRINTED_D = {1: "-1/2", -1: "1/2"}
+_RIGHT_D = {1: "1/2", -1: "-1/2"}
+_IDS = ("(C-I)1 = 0", "1'(C-I) = 0", "D1 = 0", "1'b = 0", "(C-I)D = D(C-I)", "(C-I)g - Db = 0")
 CLAIMS = (
     Claim("appendix-circulant-definitions", "Appendix, definitions of C, D, b, g",
           "C, D circulant with first rows (0 1/2 0..0 1/2), (0 -1/2 0..0 1/2); with b, g they "
-          "give bar phi = C phi + b and Delta = D phi + g", _definitions),
+          "give bar phi = C phi + b and Delta = D phi + g", _definitions,
+          {"C_taps": {1: "1/2", -1: "1/2"}, "D_taps": _PRINTED_D,
+           "b": {"e1": "-pi", "en": "pi"}, "g": {"e1": "pi", "en": "pi"}},
+          (mutant("D with the sign that gives Delta", D_taps=_RIGHT_D),),
+          {"n": ALL_N, "gains": "none"}),
     Claim("appendix-identities", "Appendix, proofs of Props. 1-2",
           "1'(C-I) = (C-I)1 = 0, 1'b = 0, C-I and D commute, (C-I)g - Db = 0, "
-          "ker(C-I) = span{1}", _identities),
+          "ker(C-I) = span{1}", _identities, {"D_taps": _PRINTED_D, "identities": _IDS},
+          (mutant("D with the sign that gives Delta", D_taps=_RIGHT_D),
+           mutant("D corrected and 1'g = 0 instead of 1'b = 0", D_taps=_RIGHT_D,
+                  identities=tuple(x if x != "1'b = 0" else "1'g = 0" for x in _IDS))),
+          {"n": ALL_N, "gains": "none"}, ("circulant-spectra",)),
     Claim("circulant-spectra", "Appendix (implicit)", "closed-form DFT spectra of C - I, D, "
-          "K_phi(C-I) + fD and the Version 3 block matrix, for every n", _spectra),
+          "K_phi(C-I) + fD and the Version 3 block matrix, for every n", _spectra,
+          {"eig_C-I": "cos(2*pi*m/n) - 1", "eig_D": "I*sin(2*pi*m/n)",
+           "v3_quadratic": "lam**2 - K_phi*mu*lam - K_Omega*mu"},
+          (mutant("eigenvalue of D with the printed sign", eig_D="-I*sin(2*pi*m/n)"),
+           mutant("frequency halved in C - I", **{"eig_C-I": "cos(pi*m/n) - 1"}),
+           mutant("sign of the K_Omega term", v3_quadratic="lam**2 - K_phi*mu*lam + K_Omega*mu")),
+          {"n": ALL_N, "gains": "K_phi, K_Omega > 0"}),
+    Claim("dft-block-reduction", "Appendix (implicit; the reduced certificates)",
+          "in the real Fourier basis (c_k, s_k) every circulant is block diagonal: C - I acts as "
+          "(cos theta_k - 1) I_2 and D as sin theta_k [[0, 1], [-1, 0]]", _block_reduction,
+          {"block_C-I": "[[cos(theta) - 1, 0], [0, cos(theta) - 1]]",
+           "block_D": "[[0, sin(theta)], [-sin(theta), 0]]"},
+          (mutant("D block transposed", block_D="[[0, -sin(theta)], [sin(theta), 0]]"),
+           mutant("C - I block with cos(2 theta)",
+                  **{"block_C-I": "[[cos(2*theta) - 1, 0], [0, cos(2*theta) - 1]]"})),
+          {"n": ALL_N, "gains": "none"}, ("circulant-spectra",)),
     Claim("footnote3-laplacian", "Appendix, footnote 3",
-          "C - I is the Laplacian of the undirected ring with weights 1/2", _footnote3),
+          "C - I is the Laplacian of the undirected ring with weights 1/2 (read: C - I = -L)",
+          _footnote3, {"sign": "-1", "weight": "1/2", "n_domain": "all"},
+          (mutant("n-domain n >= 3", n_domain="n >= 3"), mutant("sign +1", sign="1"),
+           mutant("weight 1/4", weight="1/4")),
+          {"n": "all n >= 2 (cases n >= 3 and n = 2 of the simple ring)", "gains": "none"}),
     Claim("footnote4-laplacian", "Appendix, footnote 4",
           "K_phi(C - I) + f D is the Laplacian of the undirected ring with different weights",
-          _footnote4),
+          _footnote4, {"f": "positive", "n_domain": "all"},
+          (mutant("n-domain n <= 2", n_domain="n <= 2"), mutant("f = 0 (no D term)", f="zero")),
+          {"n": "all n >= 1 (cases n >= 3, 2, 1)", "gains": "K_phi > 0, f = 1/s > 0"}),
 )

@@ -35,3 +35,10 @@ def dlyap_pd(M: np.ndarray) -> tuple[bool, float]:
     X = control.dlyap(M.T, np.eye(M.shape[0]))
     lmin = float(np.linalg.eigvalsh(0.5 * (X + X.T))[0])
     return lmin > 0, lmin
+
+
+def c2d(A: np.ndarray, h: float, method: str) -> np.ndarray:
+    """``A_d`` of ``control.sample_system(ss(A, I, I, 0), h, method=method)`` (``euler``,
+    ``zoh``, ...)."""
+    sys = control.ss(A, np.eye(A.shape[0]), np.eye(A.shape[0]), 0)
+    return np.asarray(control.sample_system(sys, h, method=method).A)
