@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from analysis.cli import main
+from analysis.commands.certify import VERSION_GAINS
 
 GAINS = {"K_phi": 1.0, "Omega": 0.06, "s": 10.0, "K_Omega": 0.25}
 
@@ -56,7 +57,7 @@ def true_rate(version: int, n: int, g: dict[str, float], A: np.ndarray | None = 
 
 def run_certify(tmp_path, version: int, n: int, method: str) -> dict[str, np.ndarray]:
     out = tmp_path / f"v{version}_{n}_{method}.npz"
-    gains = ",".join(f"{k}={v}" for k, v in GAINS.items())
+    gains = ",".join(f"{k}={v}" for k, v in GAINS.items() if k in VERSION_GAINS[version])
     rc = main(["certify", "--version", str(version), "--n", str(n), "--gains", gains,
                "--method", method, "--out", str(out)])
     assert rc == 0
@@ -126,3 +127,46 @@ def test_bad_input_exits_2(tmp_path, capsys, argv):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "error" in err
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_output_explains_alpha_and_echoes_the_gains(tmp_path, capsys):
+    out = tmp_path / "c.npz"
+    assert main(["certify", "--version", "3", "--n", "8", "--gains", "K_phi=0.5",
+                 "--method", "reduced", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "1/s" in text and "time constant 1/alpha" in text
+    assert "K_phi = 0.5 1/s" in text and "K_Omega = 0.25 1/s^2 (default)" in text
+    with np.load(out) as z:
+        alpha = float(z["alpha"])
+        recorded = __import__("json").loads(str(z["gains"]))
+    assert f"{1 / alpha:.4g} s" in text
+    assert recorded == {"K_phi": 0.5, "K_Omega": 0.25}  # no Omega, no s for Version 3
+
+
+@pytest.mark.parametrize("version,gain", [(3, "s=10"), (3, "Omega=0.1"), (1, "K_Omega=1"),
+                                          (2, "Omega=0.1")])
+def test_gains_that_do_not_apply_are_refused(tmp_path, capsys, version, gain):
+    out = tmp_path / "x.npz"
+    assert main(["certify", "--version", str(version), "--n", "5", "--gains", gain,
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "does not apply" in err
+    assert not out.exists()
+
+
+def test_missing_gains_refused_unless_defaults_printed(tmp_path, capsys):
+    out = tmp_path / "x.npz"
+    assert main(["certify", "--version", "2", "--n", "5", "--out", str(out)]) == 2
+    assert "--gains is required" in capsys.readouterr().err
+    assert main(["certify", "--version", "2", "--n", "5", "--default-gains",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "K_phi = 1 1/s (default)" in text and "s = 10 s (default)" in text
+
+
+def test_help_explains_the_methods(capsys):
+    with pytest.raises(SystemExit):
+        main(["certify", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for word in ("full:", "reduced:", "all-n:", "Fourier mode", "every n", "1/s"):
+        assert word in text
