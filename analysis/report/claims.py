@@ -102,11 +102,14 @@ def build(ctx: Context) -> SectionResult:
     The section's Markdown; ``claims.json`` is written next to ``index.md``.
     """
     from analysis.commands.verify import jsonable, write_claims
-    from proofs.registry import run_claims
+    from proofs.registry import mutation_score, run_claims
 
-    records = jsonable(run_claims())
+    records = jsonable(run_claims(mutants=True, workers=None))
     write_claims(ctx.root / "claims.json", records)
     counts = _counts(records)
+    score = mutation_score(records)
+    survivors = [f"`{r['id']}`: {m['change']}" for r in records for m in r.get("mutants", [])
+                 if not m["killed"]]
     wrong = [r for r in records if verdict_of(r) == "refuted"]
     cond = [r for r in records if verdict_of(r) == "conditional"]
     crashed = [r for r in records if verdict_of(r) == "CRASHED"]
@@ -115,7 +118,12 @@ def build(ctx: Context) -> SectionResult:
           f"[claims.json](claims.json)): "
           + ", ".join(f"**{counts[v]} {v}**" for v in (*_ORDER, "CRASHED") if v in counts)
           + ".",
-          "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items())]
+          "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items()),
+          f"**Mutation score: {score['killed']}/{score['mutants']} mutants killed** "
+          f"({score['mutants'] / max(len(records), 1):.1f} per claim): each check was also run "
+          "on changed statements (a flipped sign, a wrong factor or rate, a dropped condition, "
+          "a wrong n-domain) and had to change its verdict."
+          + ("" if not survivors else " Survivors: " + "; ".join(survivors) + ".")]
     if crashed:
         md.append(f"> **{len(crashed)} check(s) crashed** and have no verdict: "
                   + ", ".join(f"`{r['id']}`" for r in crashed) + ".")
@@ -128,8 +136,12 @@ def build(ctx: Context) -> SectionResult:
            "\n".join(f"- {_link(r)} ({r['source']}): holds iff {cell(r['condition'])}"
                      for r in cond) or "- none",
            "### All claims",
-           table(("id", "source", "verdict", "methods", "evidence (one line)", "s"),
-                 [(f"`{r['id']}`", r["source"], verdict_of(r),
+           table(("id", "source", "verdict", "scope (n)", "rests on", "mutants killed",
+                  "methods", "evidence (one line)", "s"),
+                 [(f"`{r['id']}`", r["source"], verdict_of(r), r.get("scope", {}).get("n", "-"),
+                   ", ".join(f"`{d}`" for d in r.get("depends_on", [])) or "-",
+                   f"{sum(m['killed'] for m in r.get('mutants', []))}/"
+                   f"{len(r.get('mutants', []))}",
                    ", ".join(r.get("methods", [])) or "-", evidence_line(r),
                    float(r.get("seconds", 0.0)))
                   for r in sorted(records, key=lambda r: _rank(r))]),
