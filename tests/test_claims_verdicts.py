@@ -29,6 +29,9 @@ EXPECTED = {
     "reference-collision-free": "conditional",
     "sec5-sensing": "conditional", "sec5-initial": "conditional",
     "prop3-single-forcing": "conditional", "fig5-steady-state": "proved",
+    "sec2-graphs": "conditional", "sec4-locality": "proved", "sec4-ties": "proved",
+    "sec5-subnets-merge": "conditional", "sec6-laser-geometry": "conditional",
+    "v3-sampled-limit-cycle": "conditional", "sec4-transient": "conditional",
 }
 
 
