@@ -138,14 +138,18 @@ class Claim:
         return out
 
 
-def all_claims() -> list[Claim]:
-    """Collect ``CLAIMS`` from every module of :mod:`proofs.claims`, in module order."""
+def all_claims(extra: tuple[str, ...] = ()) -> list[Claim]:
+    """Collect ``CLAIMS`` from every module of :mod:`proofs.claims`, in module order, then
+    from the modules named in ``extra`` (dotted names, imported by name: this is how a
+    caller adds claims that need code ``proofs`` must not import, e.g. the simulator)."""
     import proofs.claims as pkg
 
     claims: list[Claim] = []
     for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"{pkg.__name__}.{info.name}")
         claims.extend(getattr(module, "CLAIMS", ()))
+    for name in extra:
+        claims.extend(importlib.import_module(name).CLAIMS)
     ids = [c.id for c in claims]
     dup = {i for i in ids if ids.count(i) > 1}
     if dup:
@@ -254,14 +258,14 @@ def _effective(rec: dict[str, Any]) -> str:
     return "open" if rec.get("status") == "crashed" else rec["verdict"]
 
 
-def _run_by_id(args: tuple[str, bool]) -> dict[str, Any]:
-    cid, mutants = args
-    claim = next(c for c in all_claims() if c.id == cid)
+def _run_by_id(args: tuple[str, bool, tuple[str, ...]]) -> dict[str, Any]:
+    cid, mutants, extra = args
+    claim = next(c for c in (all_claims(extra) if extra else all_claims()) if c.id == cid)
     return run_claim(claim, mutants)
 
 
 def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
-               workers: int | None = 1) -> list[dict[str, Any]]:
+               workers: int | None = 1, extra: tuple[str, ...] = ()) -> list[dict[str, Any]]:
     """Run the selected claims (all by default) and return their records, capped by their
     dependencies (:func:`cap_verdicts`), in registry order.
 
@@ -274,8 +278,10 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
     workers
         Worker processes (``1``: in this process). The order of the records does not
         depend on it.
+    extra
+        Further claim modules (see :func:`all_claims`).
     """
-    claims = all_claims()
+    claims = all_claims(extra) if extra else all_claims()
     check_graph(claims)
     if ids is not None:
         wanted = set(ids)
@@ -287,7 +293,7 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            records = list(pool.map(_run_by_id, [(c.id, mutants) for c in claims]))
+            records = list(pool.map(_run_by_id, [(c.id, mutants, extra) for c in claims]))
     else:
         records = [run_claim(c, mutants) for c in claims]
     return cap_verdicts(records)

@@ -35,7 +35,7 @@ def test_verify_crash_exits_1(tmp_path, monkeypatch, capsys) -> None:
 
     fake = [Claim("crashy", "test", "always crashes", boom, {"x": 1}, (mutant("x", x=2),),
                   {"n": "none", "gains": "none"})]
-    monkeypatch.setattr(registry, "all_claims", lambda: fake)
+    monkeypatch.setattr(registry, "all_claims", lambda extra=(): fake)
     out = tmp_path / "c.json"
     rc = main(["verify", "--json", str(out)])
     assert rc == 1

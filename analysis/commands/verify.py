@@ -5,7 +5,9 @@ Prints one row per claim (id, verdict, method, one line of evidence) in at most 
 writes the claims file (DESIGN.md section 5): every record carries ``scope`` and
 ``depends_on``; with ``--mutants`` also ``mutants`` (``{"change", "verdict", "killed"}``) and
 the file a top-level ``mutation`` record (``{"mutants", "killed"}``) plus the dependency
-``edges``. Claims run in worker processes (``--workers``, default: the CPU count), the
+``edges``. The claims that need the simulator (:mod:`analysis.claims_sim`) are added to the
+registry's by name, so that ``proofs`` stays independent of ``encircle_core``. Claims run
+in worker processes (``--workers``, default: the CPU count), the
 records in registry order whatever the scheduling. Exit 0 when every check ran, 1 when one
 crashed.
 """
@@ -22,6 +24,7 @@ from analysis.io import write_json_atomic
 from encircle_core.errors import ConfigError
 
 WIDTH = 100
+SIM_CLAIMS = ("analysis.claims_sim",)  # claims that need the simulator (see that module)
 _COLS = (28, 11, 16)  # id, verdict, method; the rest is evidence
 
 
@@ -142,7 +145,8 @@ def run(args: argparse.Namespace) -> int:
     workers = args.workers or os.cpu_count() or 1
     start = time.perf_counter()
     try:
-        records = run_claims(args.only, mutants=args.mutants, workers=workers)
+        records = run_claims(args.only, mutants=args.mutants, workers=workers,
+                             extra=SIM_CLAIMS)
     except KeyError as exc:
         raise ConfigError(str(exc.args[0])) from None
     print(format_table(records))

@@ -101,10 +101,10 @@ def build(ctx: Context) -> SectionResult:
     -------
     The section's Markdown; ``claims.json`` is written next to ``index.md``.
     """
-    from analysis.commands.verify import jsonable, write_claims
+    from analysis.commands.verify import SIM_CLAIMS, jsonable, write_claims
     from proofs.registry import mutation_score, run_claims
 
-    records = jsonable(run_claims(mutants=True, workers=None))
+    records = jsonable(run_claims(mutants=True, workers=None, extra=SIM_CLAIMS))
     write_claims(ctx.root / "claims.json", records)
     counts = _counts(records)
     score = mutation_score(records)

@@ -1,0 +1,147 @@
+"""Claims that need the full simulator (planner + flatness + DFL + unicycle, wheel
+saturation, sampling at dt): checked on ``encircle_core`` runs.
+
+``proofs`` may not import ``encircle_core``, so these claims live here and are added by
+name to the registry (``run_claims(extra=("analysis.claims_sim",))``, which
+``encircle verify`` and the report do); their checks consume an asserted statement and
+carry mutants like every other claim.
+
+Choices: the formation error is ``E(t) = max_i |d_i - 2 pi/n| / (2 pi/n)``, ``d_i`` the
+gaps between the true robot phases about the target (robots sorted by phase); the "2%
+band" is ``E <= 0.02`` for the rest of the event window; the measured decay rate is the
+least-squares slope of ``log E`` where ``1e-4 < E < 1e-1``. Runs: ``paper-fig4`` with
+ideal localization for 420 s (the join at 200 s, n = 3 -> 4, and the kidnap at 310 s,
+n = 4 -> 3), seed 0; mutants that break the assumption change ``K_phi``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from proofs.registry import Claim, Result, mutant
+
+DURATION = 420.0
+WINDOWS = ((0.0, 200.0), (200.0, 310.0), (310.0, DURATION))
+
+
+@lru_cache(maxsize=4)
+def formation_error(K_phi: float | None = None) -> dict[str, np.ndarray | float]:
+    """``t``, ``E(t)``, ``n(t)`` of the ``paper-fig4`` run (ideal localization), optionally
+    with another ``K_phi``; cached per process (the claims and their mutants share it)."""
+    from encircle_core.sim.scenario import load_scenario, scenario_from_dict
+    from encircle_core.sim.simulate import simulate
+
+    sc = load_scenario("paper-fig4")
+    if K_phi is not None:
+        data = sc.model_dump()
+        data["planner"]["K_phi"] = K_phi
+        sc = scenario_from_dict(data)
+    run = simulate(sc, localization="ideal", duration=DURATION, seed=0)
+    a = run.arrays
+    t, pose, act, tg = a["t"], a["pose"], a["active"], a["target"]
+    ph = np.arctan2(pose[..., 1] - tg[:, None, 1], pose[..., 0] - tg[:, None, 0])
+    E = np.full(len(t), np.nan)
+    N = act.sum(axis=1)
+    with np.errstate(invalid="ignore"):
+        for k in range(len(t)):
+            idx = np.flatnonzero(act[k])
+            if len(idx) < 2:
+                continue
+            p = np.sort(np.mod(ph[k, idx], 2 * np.pi))
+            d = np.diff(np.concatenate([p, [p[0] + 2 * np.pi]]))
+            E[k] = np.max(np.abs(d - 2 * np.pi / len(idx))) / (2 * np.pi / len(idx))
+    return {"t": t, "E": E, "n": N, "dt": float(sc.dt), "K_phi": float(sc.planner.K_phi),
+            "Kd": float(sc.tracker.Kd), "Kp": float(sc.tracker.Kp)}
+
+
+def _rate(expr: str, n: int, K_phi: float, dt: float, Kp: float, Kd: float) -> float:
+    loc = {"n": sp.Integer(n), "K_phi": sp.Float(K_phi), "dt": sp.Float(dt),
+           "K_p": sp.Float(Kp), "K_d": sp.Float(Kd)}
+    return float(sp.sympify(expr, locals=loc))
+
+
+def _window(run: dict, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, int]:
+    sel = (run["t"] > lo) & (run["t"] < hi)
+    return run["t"][sel], run["E"][sel], int(np.median(run["n"][sel]))
+
+
+def _prompt(a: Mapping[str, Any]) -> Result:
+    run = formation_error()
+    band, lo_f, hi_f = float(a["band"]), float(a["ratio_min"]), float(a["ratio_max"])
+    rows = []
+    for t0, t1 in WINDOWS[1:]:
+        t, E, n = _window(run, t0, t1)
+        rate = _rate(a["rate"], n, run["K_phi"], run["dt"], run["Kp"], run["Kd"])
+        E0 = float(E[0])
+        outside = np.flatnonzero(~(E <= band))
+        t_in = float(t[outside[-1] + 1] - t0) if outside.size and outside[-1] + 1 < t.size \
+            else (0.0 if not outside.size else float("inf"))
+        pred = float(np.log(E0 / band) / rate) if E0 > band else 0.0
+        rows.append({"event_time": t0, "n": n, "E_after_event": E0, "rate_1/s": rate,
+                     "predicted_s": pred, "measured_s": t_in,
+                     "ratio": t_in / pred if pred > 0 else float("nan")})
+    ev = {"band": band, "windows": rows, "prediction": "log(E(t_event+)/band)/rate, the slowest "
+          "mode carrying the whole error", "scenario": "paper-fig4, ideal localization, seed 0"}
+    ok = all(lo_f <= r["ratio"] <= hi_f for r in rows)
+    if ok:
+        return Result("confirmed", ("simulation", "closed-form"), ev)
+    bad = next(r for r in rows if not lo_f <= r["ratio"] <= hi_f)
+    return Result("refuted", ("simulation", "closed-form"), ev,
+                  counterexample={"scenario": "paper-fig4", "localization": "ideal", "seed": 0,
+                                  **bad})
+
+
+def _local(a: Mapping[str, Any]) -> Result:
+    run = formation_error(a["K_phi"])
+    tol = float(a["tolerance"])
+    rows = []
+    for t0, t1 in WINDOWS:
+        t, E, n = _window(run, t0, t1)
+        pred = _rate(a["rate"], n, run["K_phi"], run["dt"], run["Kp"], run["Kd"])
+        fit = (E > 1e-4) & (E < 1e-1) & np.isfinite(E)
+        if fit.sum() < 20:
+            rows.append({"event_time": t0, "n": n, "predicted": pred, "measured": None,
+                         "final_E": float(E[-1]) if np.isfinite(E[-1]) else str(E[-1])})
+            continue
+        slope = -float(np.polyfit(t[fit], np.log(E[fit]), 1)[0])
+        rows.append({"event_time": t0, "n": n, "predicted": pred, "measured": slope,
+                     "ratio": slope / pred, "final_E": float(E[-1])})
+    ev = {"windows": rows, "K_phi": run["K_phi"], "dt": run["dt"],
+          "prediction": "min(planner mode -log|1 - dt K_phi m_1|/dt, tracker K_d/2): the DFL "
+                        "error decays at the tracker rate, the formation at the slowest "
+                        "sampled planner mode", "scenario": "paper-fig4, ideal localization"}
+    ok = all(r["measured"] is not None and abs(r["ratio"] - 1) <= tol for r in rows)
+    if ok:
+        return Result("confirmed", ("simulation", "closed-form"), ev)
+    bad = next(r for r in rows if r["measured"] is None or abs(r["ratio"] - 1) > tol)
+    return Result("refuted", ("simulation", "closed-form"), ev,
+                  counterexample={"scenario": "paper-fig4", "localization": "ideal", "seed": 0,
+                                  "K_phi": run["K_phi"], **bad})
+
+
+_PLANNER = "K_phi*(1 - cos(2*pi/n))"
+_SAMPLED = "Min(-log(Abs(1 - dt*K_phi*(1 - cos(2*pi/n))))/dt, K_d/2)"
+CLAIMS = (
+    Claim("sec6-prompt-recovery", "Sec. 6, Figs. 4-5", "after a join or a kidnap the formation "
+          "is promptly reached: the time to the 2% band is the slowest-mode prediction "
+          "log(E0/0.02)/(K_phi (1 - cos(2 pi/n)))", _prompt,
+          {"rate": _PLANNER, "band": 0.02, "ratio_min": 0.6, "ratio_max": 1.2},
+          (mutant("rate doubled", rate="2*" + _PLANNER),
+           mutant("rate with pi/n", rate="K_phi*(1 - cos(pi/n))")),
+          {"n": "n = 4 (join), 3 (kidnap)", "gains": "paper-fig4: K_phi = 0.1, K_p = 1, K_d = 2"},
+          ("prop1",)),
+    Claim("closed-loop-local", "Secs. 4 and 6 (the robots' full loop)", "the formation of the "
+          "full loop (planner + flatness + DFL + unicycle, saturation, sampling at dt) is "
+          "locally exponentially stable at min(sampled slowest planner mode, K_d/2)", _local,
+          {"rate": _SAMPLED, "tolerance": 0.1, "K_phi": None},
+          (mutant("rate of the unsampled mode doubled", rate="2*" + _PLANNER),
+           mutant("gain outside the sampled domain (K_phi dt = 2.25 > 2/m_max)", K_phi=45.0)),
+          {"n": "n = 3, 4, 3 (paper-fig4 windows)", "gains": "paper-fig4, dt = 0.05 s; "
+           "assumption K_phi dt < 2/m_max (lyapunov-sampled-data)"},
+          ("prop1", "lyapunov-tracker")),
+)

@@ -1,0 +1,44 @@
+"""The closed-loop claims checked on the simulator (analysis.claims_sim): the measured
+recovery times and decay rates match the predictions, and each claim fails when its
+statement is changed or its assumption broken (a gain outside the sampled domain)."""
+
+from __future__ import annotations
+
+import pytest
+
+from analysis.claims_sim import CLAIMS
+from proofs.registry import all_claims, check_graph, run_claim
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def records() -> dict[str, dict]:
+    return {c.id: run_claim(c, mutants=True) for c in CLAIMS}
+
+
+def test_sim_claims_confirmed_and_mutants_killed(records: dict[str, dict]) -> None:
+    for cid in ("sec6-prompt-recovery", "closed-loop-local"):
+        rec = records[cid]
+        assert rec["status"] == "ok", rec["evidence"]
+        assert rec["verdict"] == "confirmed"
+        assert rec["mutants"] and all(m["killed"] for m in rec["mutants"]), rec["mutants"]
+
+
+def test_local_rate_matches_and_breaks_outside_the_sampled_domain(records: dict[str, dict]
+                                                                  ) -> None:
+    rows = records["closed-loop-local"]["evidence"]["windows"]
+    assert all(abs(r["ratio"] - 1) < 0.02 for r in rows)  # measured vs predicted decay rate
+    broken = [m for m in records["closed-loop-local"]["mutants"] if "outside" in m["change"]]
+    assert broken and broken[0]["verdict"] == "refuted"
+
+
+def test_recovery_time_near_the_slowest_mode_prediction(records: dict[str, dict]) -> None:
+    for r in records["sec6-prompt-recovery"]["evidence"]["windows"]:
+        assert 0.8 < r["ratio"] < 1.1, r
+
+
+def test_sim_claims_join_the_registry_graph() -> None:
+    claims = all_claims(("analysis.claims_sim",))
+    check_graph(claims)
+    assert {"sec6-prompt-recovery", "closed-loop-local"} <= {c.id for c in claims}
