@@ -134,7 +134,7 @@ CLAIMS = (
           (mutant("rate doubled", rate="2*" + _PLANNER),
            mutant("rate with pi/n", rate="K_phi*(1 - cos(pi/n))")),
           {"n": "n = 4 (join), 3 (kidnap)", "gains": "paper-fig4: K_phi = 0.1, K_p = 1, K_d = 2"},
-          ("prop1",)),
+          ("prop1",), cost=8.0),
     Claim("closed-loop-local", "Secs. 4 and 6 (the robots' full loop)", "the formation of the "
           "full loop (planner + flatness + DFL + unicycle, saturation, sampling at dt) is "
           "locally exponentially stable at min(sampled slowest planner mode, K_d/2)", _local,
@@ -143,5 +143,5 @@ CLAIMS = (
            mutant("gain outside the sampled domain (K_phi dt = 2.25 > 2/m_max)", K_phi=45.0)),
           {"n": "n = 3, 4, 3 (paper-fig4 windows)", "gains": "paper-fig4, dt = 0.05 s; "
            "assumption K_phi dt < 2/m_max (lyapunov-sampled-data)"},
-          ("prop1", "lyapunov-tracker")),
+          ("prop1", "lyapunov-tracker"), cost=8.0),
 )

@@ -104,6 +104,9 @@ class Claim:
         ``{"n": ..., "gains": ...}``: the team sizes and gains the verdict covers.
     depends_on
         Ids of the claims the check rests on.
+    cost
+        Rough relative cost of one check (1 = typical): worker processes start the
+        costliest first, which shortens the parallel run; it never changes a result.
     """
 
     id: str
@@ -114,6 +117,7 @@ class Claim:
     mutants: tuple[Mutant, ...]
     scope: Mapping[str, str]
     depends_on: tuple[str, ...] = ()
+    cost: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.mutants:
@@ -292,8 +296,12 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
     if workers is None or workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
+        order = sorted(range(len(claims)), key=lambda i: -claims[i].cost)  # costliest first
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            records = list(pool.map(_run_by_id, [(c.id, mutants, extra) for c in claims]))
+            done = list(pool.map(_run_by_id, [(claims[i].id, mutants, extra) for i in order]))
+        records = [None] * len(claims)
+        for i, rec in zip(order, done, strict=True):
+            records[i] = rec
     else:
         records = [run_claim(c, mutants) for c in claims]
     return cap_verdicts(records)

@@ -222,7 +222,7 @@ CLAIMS = (
            mutant("omega law with the sign flipped",
                   law_omega="(u1*sin(theta) - u2*cos(theta))/xi"),
            mutant("a law with cos and sin swapped", law_a="u1*sin(theta) + u2*cos(theta)")),
-          {"n": "any (one robot)", "gains": "K_p > 0, K_d > 0"}),
+          {"n": "any (one robot)", "gains": "K_p > 0, K_d > 0"}, cost=3.0),
     Claim("eq2-radius", "Sec. 4, Eq. (2)", "rho^r converges exponentially to R for any initial "
           "condition and does not depend on other robots", _eq2,
           {"rhs": "K_rho*(R - rho)", "limit": "R", "rate": "K_rho"},

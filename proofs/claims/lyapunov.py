@@ -338,15 +338,15 @@ CLAIMS = (
     Claim("lyapunov-v1", _SRC % "1", "Version 1 error dynamics e' = K_phi (C-I) e admit "
           "Lyapunov certificates with decay rate within 1% of the spectral rate (full and "
           "symmetry-reduced) and within 5% (all-n family)", lambda a: _version_check(1, a), _WITHIN,
-          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",)),
+          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",), cost=4.0),
     Claim("lyapunov-v2", _SRC % "2", "Version 2 error dynamics e' = (K_phi (C-I) + f D) e "
           "admit Lyapunov certificates within 1% of the spectral rate (full, reduced) and 5% "
           "(all-n family)", lambda a: _version_check(2, a), _WITHIN, _CERT_MUTANTS, _CERT_SCOPE,
-          ("dft-block-reduction",)),
+          ("dft-block-reduction",), cost=3.0),
     Claim("lyapunov-v3", _SRC % "3", "Version 3 error dynamics on (e_Omega, e_phi) admit "
           "Lyapunov certificates within 1% of the spectral rate (full, reduced) and 5% (all-n "
           "family; 3.8% below at n = 3)", lambda a: _version_check(3, a), _WITHIN,
-          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",)),
+          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",), cost=4.0),
     Claim("lyapunov-all-n-proof", "Appendix, proofs of Propositions 1-3 (every n)",
           "For every n >= 2 and all gains K_phi, K_Omega, s > 0 the error decays at least at "
           "alpha(m_1), m_1 = 1 - cos(2 pi/n), with the explicit per-mode certificates of "
