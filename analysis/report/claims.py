@@ -104,7 +104,8 @@ def build(ctx: Context) -> SectionResult:
     from analysis.commands.verify import SIM_CLAIMS, jsonable, write_claims
     from proofs.registry import mutation_score, run_claims
 
-    records = jsonable(run_claims(mutants=True, workers=None, extra=SIM_CLAIMS))
+    # quick mode skips the mutants (they double the cost); the full report runs them
+    records = jsonable(run_claims(mutants=not ctx.quick, workers=None, extra=SIM_CLAIMS))
     write_claims(ctx.root / "claims.json", records)
     counts = _counts(records)
     score = mutation_score(records)
@@ -119,11 +120,13 @@ def build(ctx: Context) -> SectionResult:
           + ", ".join(f"**{counts[v]} {v}**" for v in (*_ORDER, "CRASHED") if v in counts)
           + ".",
           "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items()),
-          f"**Mutation score: {score['killed']}/{score['mutants']} mutants killed** "
-          f"({score['mutants'] / max(len(records), 1):.1f} per claim): each check was also run "
-          "on changed statements (a flipped sign, a wrong factor or rate, a dropped condition, "
-          "a wrong n-domain) and had to change its verdict."
-          + ("" if not survivors else " Survivors: " + "; ".join(survivors) + ".")]
+          (f"**Mutation score: {score['killed']}/{score['mutants']} mutants killed** "
+           f"({score['mutants'] / max(len(records), 1):.1f} per claim): each check was also run "
+           "on changed statements (a flipped sign, a wrong factor or rate, a dropped condition, "
+           "a wrong n-domain) and had to change its verdict."
+           + ("" if not survivors else " Survivors: " + "; ".join(survivors) + ".")
+           if score["mutants"] else "Mutants not run in quick mode (`encircle verify "
+           "--mutants` runs them).")]
     if crashed:
         md.append(f"> **{len(crashed)} check(s) crashed** and have no verdict: "
                   + ", ".join(f"`{r['id']}`" for r in crashed) + ".")
