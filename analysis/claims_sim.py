@@ -11,7 +11,9 @@ gaps between the true robot phases about the target (robots sorted by phase); th
 band" is ``E <= 0.02`` for the rest of the event window; the measured decay rate is the
 least-squares slope of ``log E`` where ``1e-4 < E < 1e-1``. Runs: ``paper-fig4`` with
 ideal localization for 420 s (the join at 200 s, n = 3 -> 4, and the kidnap at 310 s,
-n = 4 -> 3), seed 0; mutants that break the assumption change ``K_phi``.
+n = 4 -> 3), seed 0; mutants that break the assumption change ``K_phi``. Target speed:
+``paper-fig6``'s gains with the target on a straight line at ``ratio R Omega``; "breaks down"
+means a radial error above ``tol R`` over the last 60 s of 200 s.
 """
 
 from __future__ import annotations
@@ -124,6 +126,79 @@ def _local(a: Mapping[str, Any]) -> Result:
                                   "K_phi": run["K_phi"], **bad})
 
 
+@lru_cache(maxsize=16)
+def target_speed_error(ratio: float, horizon: float = 200.0) -> float:
+    """``max |rho - R| / R`` over the last 60 s of ``paper-fig6`` with the target walking a
+    straight line at ``ratio`` times the robots' reference speed ``R Omega``."""
+    from encircle_core.sim.scenario import load_scenario, scenario_from_dict
+    from encircle_core.sim.simulate import simulate
+
+    data = load_scenario("paper-fig6").model_dump()
+    vt = ratio * data["planner"]["R"] * data["planner"]["Omega"]
+    data["target"]["waypoints"] = [[0.0, 0.0, 0.0], [horizon, vt * horizon, 0.0]]
+    data["duration"] = horizon
+    run = simulate(scenario_from_dict(data), localization="ideal", seed=0)
+    a = run.arrays
+    sel = a["t"] > horizon - 60.0
+    rel = a["pose"][sel, :, :2] - a["target"][sel, None, :]
+    R = data["planner"]["R"]
+    return float(np.nanmax(np.abs(np.hypot(rel[..., 0], rel[..., 1]) - R)) / R)
+
+
+def _breakdown_ratio(tol: float, lo: float = 0.1, hi: float = 2.0) -> dict[str, Any]:
+    """Root of ``error(ratio) = tol`` by regula falsi (Illinois) on the simulator, bracketed
+    by ``[lo, hi]``."""
+    flo, fhi = target_speed_error(lo) - tol, target_speed_error(hi) - tol
+    steps = [(lo, flo + tol), (hi, fhi + tol)]
+    if flo > 0 or fhi < 0:
+        return {"ratio": None, "steps": steps}
+    side = 0
+    x = lo
+    for _ in range(6):
+        x = round(hi - fhi * (hi - lo) / (fhi - flo), 6)
+        fx = target_speed_error(x) - tol
+        steps.append((x, fx + tol))
+        if abs(fx) < 0.02 * tol:
+            break
+        if fx < 0:
+            lo, flo = x, fx
+            fhi = fhi / 2 if side == -1 else fhi
+            side = -1
+        else:
+            hi, fhi = x, fx
+            flo = flo / 2 if side == 1 else flo
+            side = 1
+    return {"ratio": x, "steps": steps}
+
+
+def _target_speed(a: Mapping[str, Any]) -> Result:
+    from encircle_core.sim.scenario import load_scenario
+
+    sc = load_scenario("paper-fig6")
+    tol = float(a["tol"])
+    found = _breakdown_ratio(tol)
+    loc = {"tol": sp.Float(tol), "K_p": sp.Float(sc.tracker.Kp), "K_d": sp.Float(sc.tracker.Kd),
+           "Omega": sp.Float(sc.planner.Omega)}
+    predicted = float(sp.sympify(a["breakdown"], locals=loc))
+    err_ok = target_speed_error(float(a["ratio_ok"]))
+    ev = {"tol_of_R": tol, "search": [{"ratio": r, "max_rel_radial_error": e}
+                                      for r, e in found["steps"]],
+          "breakdown_ratio_simulated": found["ratio"], "breakdown_ratio_asserted": predicted,
+          "error_at_ratio_ok": err_ok, "ratio_ok": float(a["ratio_ok"]),
+          "mechanism": "the tracker has no target velocity: steady lag v_t K_d/K_p, i.e. a "
+                       "radial error (K_d/K_p) v_t/R = (K_d Omega/K_p) ratio",
+          "scenario": "paper-fig6 gains, straight target path, ideal localization, 200 s"}
+    ok = (found["ratio"] is not None and abs(found["ratio"] / predicted - 1) <= 0.1
+          and err_ok <= tol)
+    if ok:
+        return Result("confirmed", ("simulation", "regula-falsi"), ev)
+    return Result("refuted", ("simulation", "regula-falsi"), ev,
+                  counterexample={"scenario": "paper-fig6 (straight target path)", "seed": 0,
+                                  "ratio_ok": float(a["ratio_ok"]), "error_at_ratio_ok": err_ok,
+                                  "breakdown_simulated": found["ratio"],
+                                  "breakdown_asserted": predicted})
+
+
 _PLANNER = "K_phi*(1 - cos(2*pi/n))"
 _SAMPLED = "Min(-log(Abs(1 - dt*K_phi*(1 - cos(2*pi/n))))/dt, K_d/2)"
 CLAIMS = (
@@ -144,4 +219,12 @@ CLAIMS = (
           {"n": "n = 3, 4, 3 (paper-fig4 windows)", "gains": "paper-fig4, dt = 0.05 s; "
            "assumption K_phi dt < 2/m_max (lyapunov-sampled-data)"},
           ("prop1", "lyapunov-tracker"), cost=8.0),
+    Claim("sec6-target-speed", "Sec. 6, Fig. 6", "encirclement is satisfactory (radial error "
+          "within 10% of R) while the target is at most 1/10 as fast as the robots; it breaks "
+          "down at the ratio tol K_p/(K_d Omega) (found by root search in simulation)",
+          _target_speed, {"ratio_ok": 0.1, "tol": 0.1, "breakdown": "tol*K_p/(K_d*Omega)"},
+          (mutant("breakdown without K_d", breakdown="tol*K_p/Omega"),
+           mutant("satisfactory up to equal speeds", ratio_ok=1.0)),
+          {"n": "n = 4 (paper-fig6)", "gains": "K_phi = 0.1, Omega = 0.1, K_p = 1, K_d = 2"},
+          ("lyapunov-tracker",), cost=10.0),
 )

@@ -18,7 +18,7 @@ def records() -> dict[str, dict]:
 
 
 def test_sim_claims_confirmed_and_mutants_killed(records: dict[str, dict]) -> None:
-    for cid in ("sec6-prompt-recovery", "closed-loop-local"):
+    for cid in ("sec6-prompt-recovery", "closed-loop-local", "sec6-target-speed"):
         rec = records[cid]
         assert rec["status"] == "ok", rec["evidence"]
         assert rec["verdict"] == "confirmed"
@@ -42,3 +42,9 @@ def test_sim_claims_join_the_registry_graph() -> None:
     claims = all_claims(("analysis.claims_sim",))
     check_graph(claims)
     assert {"sec6-prompt-recovery", "closed-loop-local"} <= {c.id for c in claims}
+
+
+def test_target_speed_breakdown_found_by_root_search(records: dict[str, dict]) -> None:
+    ev = records["sec6-target-speed"]["evidence"]
+    assert abs(ev["breakdown_ratio_simulated"] / ev["breakdown_ratio_asserted"] - 1) < 0.05
+    assert ev["error_at_ratio_ok"] < 0.1 * 0.5  # the paper's 1/10: a 2% radial lag
