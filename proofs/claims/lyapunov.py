@@ -103,7 +103,10 @@ def _alln_proof(a: Mapping[str, Any]) -> Result:
     res = {v: symbolic.prove_rate(v, a[f"rate_v{3 if v == 3 else 12}"], dom)
            for v in (1, 2, 3)}
     for v, r in res.items():
-        ev[f"v{v}"] = r
+        # also, at the default gains: the sharper SOS family of proofs.lyapunov.alln, proved
+        # exactly (Bernstein) - evidence of how close a fixed-gain certificate gets
+        ev[f"v{v}"] = {**r, "proof": _fixed_gain_family_proof(v),
+                       "proof_scope": f"the SOS family at the default gains {GAINS}"}
     # the rate at team size n: alpha(m_1), checked against the exact spectral rate
     g = ring.Gains(K_phi=1.0, Omega=0.06, s=10.0, K_Omega=0.25)
     subs = {symbolic.K: g.K_phi, symbolic.KO: g.K_Omega}
@@ -126,6 +129,13 @@ def _alln_proof(a: Mapping[str, Any]) -> Result:
                           counterexample=cx)
         return Result("refuted", methods, ev, counterexample=cx)
     return Result("open", methods, ev)
+
+
+@lru_cache(maxsize=3)
+def _fixed_gain_family_proof(version: int) -> dict[str, Any]:
+    from proofs.lyapunov import alln, exact
+
+    return exact.prove_family(alln.family(version, _gains()))
 
 
 def _v1_threshold(expr: str, n: int) -> float:
@@ -171,6 +181,8 @@ def _sampled_data() -> tuple[dict[str, Any], bool]:
     ev["v3_K_Omega_h2_max_at_default_K_phi_h"] = {
         "K_phi_h": a0, "certified": sampled.certified_b_max(6, a0),
         "closed_form": sampled.b_range_closed_form(6, a0)}
+    ev["v3_lower_bound_check"] = {"K_Omega_h2_equal_K_phi_h_plus": sampled.spectral_radius(
+        3, 7, 0.01, 0.0101), "below": sampled.spectral_radius(3, 7, 0.01, 0.0099)}
     return ev, bool(ok)
 
 
@@ -297,7 +309,7 @@ def _planner_error_step(version: int, n: int, h: float, rng: np.random.Generator
 
 
 def _control_check(a: Mapping[str, Any]) -> Result:
-    from proofs.lyapunov import pyctrl, sdp
+    from proofs.lyapunov import pyctrl
 
     g = _gains()
     ev: dict[str, object] = {"asserted": dict(a)}
@@ -315,7 +327,6 @@ def _control_check(a: Mapping[str, Any]) -> Result:
         ok &= at_cert[0] and not above[0] and c2d_err < 1e-12 and dl[0]
         ev[f"v{version}_n5"] = {"lyap_at_alpha": at_cert[1], "lyap_at_asserted": above[1],
                                 "c2d_vs_planner_step": c2d_err, "dlyap_min_eig": dl[1]}
-    del sdp
     return Result("confirmed" if ok else "open", ("python-control", "planner-step"), ev)
 
 

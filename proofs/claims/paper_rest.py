@@ -39,7 +39,7 @@ from proofs.registry import Claim, Result, mutant
 
 # ---------------------------------------------------------------------------- sec2-graphs
 def _graphs(a: Mapping[str, Any]) -> Result:
-    d, ri, rj, rp = sp.symbols("d r_i r_j r_p", positive=True)
+    ri, rj = sp.symbols("r_i r_j", positive=True)
     same = a["radii"] == "equal"
     rj_ = ri if same else rj
     # undirected: {d <= r_i} == {d <= r_j} for every distance d >= 0 iff r_i = r_j
@@ -57,7 +57,6 @@ def _graphs(a: Mapping[str, Any]) -> Result:
         return Result("refuted", ("sympy",), ev, counterexample=cx)
     cx = {"r_i": 2.0, "r_j": 1.0, "distance": 1.5, "i_reaches_j": 1.5 <= 2.0,
           "j_reaches_i": 1.5 <= 1.0, "i_detects_j_with_r_p = r_i": True}
-    del d, rp
     return Result("conditional", ("sympy", "metric-symmetry"), ev,
                   condition="every robot's D_c is a disc of the same radius about it (a "
                             "symmetric relation), with D_p inside it", counterexample=cx)
@@ -65,11 +64,9 @@ def _graphs(a: Mapping[str, Any]) -> Result:
 
 # ------------------------------------------------------------------------- sec4-locality
 def _locality(a: Mapping[str, Any]) -> Result:
-    K, KO, f, Om = sp.symbols("K_phi K_Omega f Omega", positive=True)
-    e = (gr.C - 1) * gr.Phi + gr.B_VEC
+    K, KO, f = sp.symbols("K_phi K_Omega f", positive=True)
     ops = {1: {"phi'": K * (gr.C - 1)}, 2: {"phi'": K * (gr.C - 1) + f * gr.D},
            3: {"phi'": K * (gr.C - 1), "Omega'": KO * (gr.C - 1)}}
-    del e, Om
     support: dict[str, list[int]] = {}
     for v in a["versions"]:
         for name, op in ops[v].items():
