@@ -280,8 +280,10 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
     mutants
         Also run every claim's mutants (``record["mutants"]``).
     workers
-        Worker processes (``1``: in this process). The order of the records does not
-        depend on it.
+        Worker processes (``1``: in this process; ``None``: the CPU count). The order of
+        the records does not depend on it. Inside a daemonic process (a worker of another
+        pool, e.g. the report's sections), which may not have children, the claims run in
+        that process.
     extra
         Further claim modules (see :func:`all_claims`).
     """
@@ -293,6 +295,10 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
         if unknown:
             raise KeyError(f"unknown claim id(s): {', '.join(sorted(unknown))}")
         claims = [c for c in claims if c.id in wanted]
+    import multiprocessing
+
+    if multiprocessing.current_process().daemon:
+        workers = 1
     if workers is None or workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
