@@ -167,13 +167,17 @@ def build(ctx: Context) -> SectionResult:
     -------
     The section's Markdown; ``claims.json`` is written next to ``index.md``.
     """
-    from analysis.commands.verify import jsonable, write_claims
-    from proofs.registry import run_claims
+    from analysis.commands.verify import SIM_CLAIMS, jsonable, write_claims
+    from proofs.registry import mutation_score, run_claims
 
-    records = jsonable(run_claims())
+    # quick mode skips the mutants (they double the cost); the full report runs them
+    records = jsonable(run_claims(mutants=not ctx.quick, workers=None, extra=SIM_CLAIMS))
     write_claims(ctx.root / "claims.json", records)
     math = MathSet()
     counts = _counts(records)
+    score = mutation_score(records)
+    survivors = [f"{code_span(r['id'])}: {escape_md(m['change'])}" for r in records
+                 for m in r.get("mutants", []) if not m["killed"]]
     wrong = [r for r in records if verdict_of(r) == "refuted"]
     cond = [r for r in records if verdict_of(r) == "conditional"]
     crashed = [r for r in records if verdict_of(r) == "CRASHED"]
@@ -184,7 +188,14 @@ def build(ctx: Context) -> SectionResult:
           f"[claims.json](claims.json)): "
           + ", ".join(f"**{counts[v]} {v}**" for v in (*_ORDER, "CRASHED") if v in counts)
           + ".",
-          "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items())]
+          "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items()),
+          (f"**Mutation score: {score['killed']}/{score['mutants']} mutants killed** "
+           f"({score['mutants'] / max(len(records), 1):.1f} per claim): each check was also run "
+           "on changed statements (a flipped sign, a wrong factor or rate, a dropped condition, "
+           "a wrong n-domain) and had to change its verdict."
+           + ("" if not survivors else " Survivors: " + "; ".join(survivors) + ".")
+           if score["mutants"] else "Mutants not run in quick mode (`encircle verify "
+           "--mutants` runs them).")]
     if crashed:
         md.append(f"> **{len(crashed)} check(s) crashed** and have no verdict: "
                   + ", ".join(code_span(r["id"]) for r in crashed) + ".")
@@ -198,10 +209,18 @@ def build(ctx: Context) -> SectionResult:
                      f"{escape_md(r['condition'])}" for r in cond) or "- none",
            "### All claims",
            "Each id links to the claim's detail (refuted and conditional claims) or to its "
-           "folded evidence; the evidence of every claim is in [claims.json](claims.json).",
-           table(("id", "verdict", "statement", "condition", "source", "methods", "s"),
+           "folded evidence; the evidence of every claim is in [claims.json](claims.json). "
+           "Scope: the team sizes n the verdict covers; rests on: the claims it depends on "
+           "(a claim is at most as strong as those).",
+           table(("id", "verdict", "statement", "condition", "scope (n)", "rests on",
+                  "mutants killed", "source", "methods", "s"),
                  [(_link(r, code=True), verdict_of(r), escape_md(r["statement"]),
-                   escape_md(r.get("condition") or "-"), escape_md(r["source"]),
+                   escape_md(r.get("condition") or "-"),
+                   escape_md(r.get("scope", {}).get("n", "-")),
+                   ", ".join(code_span(d) for d in r.get("depends_on", [])) or "-",
+                   f"{sum(m['killed'] for m in r.get('mutants', []))}/"
+                   f"{len(r.get('mutants', []))}",
+                   escape_md(r["source"]),
                    escape_md(", ".join(r.get("methods", [])) or "-"),
                    float(r.get("seconds", 0.0)))
                   for r in sorted(records, key=lambda r: _rank(r))]),
