@@ -473,3 +473,16 @@ def test_design_section_shows_both_gain_sets(built: Path) -> None:
     for name in ("design-errors-ideal", "design-errors-laser", "design-wheels-ideal",
                  "design-poles"):
         assert f"figures/{name}.png" in section
+
+
+def test_full_mode_reaches_the_campaign_section(tmp_path: Path) -> None:
+    from analysis.report import campaigns
+
+    assert campaigns.mode(Context(root=tmp_path, full=True)) == "full"
+    assert campaigns.SIZES["full"].seeds >= 100
+    assert campaigns.mode(Context(root=tmp_path)) == "default"
+    with pytest.raises(ValueError):
+        Context(root=tmp_path, quick=True, full=True)
+    with pytest.raises(SystemExit) as info:
+        main(["report", "--quick", "--full", "--out", str(tmp_path / "r")])
+    assert info.value.code == 2 and not (tmp_path / "r").exists()

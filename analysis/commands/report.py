@@ -1,4 +1,4 @@
-"""``encircle report [--out DIR] [--quick]``: regenerate the whole report.
+"""``encircle report [--out DIR] [--quick | --full]``: regenerate the whole report.
 
 Writes ``DIR/index.md``, ``DIR/index.html``, ``DIR/figures/*.png``, ``DIR/claims.json`` and
 the runs behind the figures (``DIR/runs/``), atomically: a failed build leaves the previous
@@ -16,8 +16,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help="regenerate the whole report (Markdown, HTML, figures)")
     p.add_argument("--out", default="reports", metavar="DIR",
                    help="report folder (default: reports)")
-    p.add_argument("--quick", action="store_true",
-                   help="reduced sizes: short runs, few trials, quick benchmarks")
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true",
+                      help="reduced sizes: short runs, few trials, quick benchmarks")
+    size.add_argument("--full", action="store_true",
+                      help="enlarged studies: fault campaigns of 100 seeds per fault on a "
+                           "local Dask cluster (hours on two cores)")
     p.add_argument("--seed", type=int, default=0, help="base seed of the random draws")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -31,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seed must be a non-negative integer, not {args.seed}")
     try:
         res = build_report(args.out, quick=args.quick, seed=args.seed,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, full=args.full)
     except ReportError as exc:
         print(f"encircle report: error: {exc} (previous report left as it was)",
               file=sys.stderr)

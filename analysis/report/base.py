@@ -27,6 +27,8 @@ class Context:
         The (temporary) report folder being filled; figures go to ``root / "figures"``.
     quick
         Reduced sizes (short simulations, few trials, quick benchmarks).
+    full
+        Enlarged studies (at least 100 seeds per fault in the campaigns, on Dask).
     seed
         Base seed; every section draws from its own generator derived from it.
     """
@@ -34,6 +36,11 @@ class Context:
     root: Path
     quick: bool = False
     seed: int = 0
+    full: bool = False
+
+    def __post_init__(self) -> None:
+        if self.quick and self.full:
+            raise ValueError("a report is quick or full, not both")
 
     @property
     def figures(self) -> Path:

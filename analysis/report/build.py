@@ -119,8 +119,8 @@ def _header(ctx: Context, results: dict[str, SectionResult], seconds: dict[str, 
 
 
 def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
-                 sections: Sequence[Section] | None = None, progress: bool = True
-                 ) -> BuildResult:
+                 sections: Sequence[Section] | None = None, progress: bool = True,
+                 full: bool = False) -> BuildResult:
     """Regenerate the report in ``out`` (``index.md``, ``index.html``, ``figures/``,
     ``claims.json``, ``runs/``), atomically.
 
@@ -130,6 +130,8 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
         The report folder; replaced as a whole at the end of a successful build.
     quick
         Reduced sizes (for the tests).
+    full
+        Enlarged studies (campaigns of at least 100 seeds per fault, on Dask).
     seed
         Base seed of every random draw.
     sections
@@ -155,7 +157,7 @@ def build_report(out: str | os.PathLike, *, quick: bool = False, seed: int = 0,
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.build-"))
     try:
         tmp.chmod(0o755)  # mkdtemp makes it private; the report is for reading
-        ctx = Context(root=tmp, quick=quick, seed=seed)
+        ctx = Context(root=tmp, quick=quick, seed=seed, full=full)
         t0 = time.perf_counter()
         runs = _run_sections(ctx, sections, progress)
         seconds = {name: sec for name, (_, sec) in runs.items()}

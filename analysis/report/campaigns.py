@@ -6,7 +6,7 @@ this simulator cannot run yet, each with its one-line reason.
 Sizes (:data:`SIZES`): ``--quick`` (the tests) 1 seed of 2 faults, ideal localization,
 60 s runs; the default (``make report``) 2 seeds per fault in the laser loop and a 5-level
 breakdown curve of 2 seeds in the ideal loop, 150 s runs, on local processes; full mode
-(a ``full`` flag on the report context) 100 seeds per fault in the laser loop and a
+(``encircle report --full``) 100 seeds per fault in the laser loop and a
 9-level curve of 20 seeds, on a Dask LocalCluster.
 """
 
@@ -51,10 +51,10 @@ SIZES = {
 
 
 def mode(ctx: Context) -> str:
-    """``quick``, ``full`` (when the context has a true ``full`` flag) or ``default``."""
+    """``quick``, ``full`` (``encircle report --full``) or ``default``."""
     if ctx.quick:
         return "quick"
-    return "full" if getattr(ctx, "full", False) else "default"
+    return "full" if ctx.full else "default"
 
 
 def _campaign(base: dict[str, Any], fault: str, size: Size, seeds: int, localization: str,

@@ -40,22 +40,6 @@ def verdict_of(rec: dict[str, Any]) -> str:
     return "CRASHED" if rec.get("status") == "crashed" else str(rec["verdict"])
 
 
-def evidence_line(rec: dict[str, Any], width: int = 140) -> str:
-    """One line of evidence: the first scalar entry, else compact JSON, clipped."""
-    ev = rec.get("evidence") or {}
-    if rec.get("status") == "crashed":
-        text = "check crashed: " + str(ev.get("error", ""))
-    else:
-        scalars = [(k, v) for k, v in ev.items() if isinstance(v, str | int | float)
-                   and not isinstance(v, bool)]
-        if scalars:
-            text = f"{scalars[0][0]}: {scalars[0][1]}"
-        else:
-            text = json.dumps(ev, separators=(",", ":"), default=str)
-    text = " ".join(text.split())
-    return text if len(text) <= width else text[: width - 3] + "..."
-
-
 def value_md(value: Any, math: MathSet) -> str:
     """One evidence value as Markdown: a sympy string as math, a number formatted, a
     math-like string or a structure as a code span (never raw text that Markdown could
