@@ -52,3 +52,25 @@ def test_figures_render_to_png() -> None:
         png = figure_png(fig)
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
     assert not plt.get_fignums()
+
+
+def test_tour_runs_the_quick_claims_and_lists_the_others() -> None:
+    from analysis.notebook_support.tour import (
+        QUICK_CLAIMS,
+        claim_rows,
+        run_tour_claims,
+        verdict_counts,
+    )
+    from proofs.registry import all_claims
+
+    records = run_tour_claims(quick=True)
+    assert [r["id"] for r in records] == [c.id for c in all_claims()]
+    ran = [r for r in records if r["verdict"] is not None]
+    assert {r["id"] for r in ran} == set(QUICK_CLAIMS)
+    counts = verdict_counts(records)
+    assert sum(counts.values()) == len(QUICK_CLAIMS)
+    assert counts["refuted"] >= 1 and counts["proved"] >= 1 and counts["conditional"] >= 1
+    rows = {r[0]: r for r in claim_rows(records)}
+    assert rows["sec4-init-typo"][3] == "refuted"
+    assert rows["kinematics-polar"][3] == "not run (quick mode)"
+    assert rows["order-v2"][4].startswith("K_phi >= 1/s")

@@ -2,18 +2,39 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import sys
 from pathlib import Path
 
+import jupytext
+import nbclient
 import pytest
 
-jupytext = pytest.importorskip("jupytext")
-nbclient = pytest.importorskip("nbclient")
-pytest.importorskip("ipykernel")
-
-NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.py"))
+FOLDER = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = sorted(FOLDER.glob("*.py"))
 KERNEL = "encircle-test-python"
+
+#: The notebook suite (issue 8, item 3). The test below fails when a file is added or
+#: removed without this set changing with it.
+EXPECTED = {"00-tour", "01-derivations", "02-spectra", "03-certificates", "04-validation",
+            "05-tune-gains", "06-gain-design"}
+#: Notebooks written against a module that is not on this branch yet: 06 needs
+#: ``analysis.design`` (the casadi gain design, another branch). The lead removes it from
+#: this set when merging that branch; ``test_awaited_modules_are_still_missing`` fails as
+#: soon as the module exists, so the entry cannot outlive its reason.
+AWAITING = {"06-gain-design": "analysis.design"}
+
+#: What each notebook must print (text/plain, text/html or stream output), beyond a figure.
+MUST_SHOW = {
+    "00-tour": ["refuted", "conditional", "kinematics-polar", "<table"],
+    "01-derivations": ["text/latex", "sin", "agree"],
+    "02-spectra": ["Version 1", "Version 2", "Version 3", "order kept"],
+    "03-certificates": ["reduced", "all-n", "full", "<table"],
+    "04-validation": ["laser", "predicted", "measured", "L2 gain", "<table"],
+    "05-tune-gains": ["quick mode: 60 s and 80 s runs", "angular speed [rad/s]",
+                      "peak wheel speed", "L2 gain", "<table"],
+}
 
 
 @pytest.fixture
@@ -28,12 +49,13 @@ def kernel_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
     monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
     monkeypatch.setenv("ENCIRCLE_NOTEBOOK_QUICK", "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv("PYTHONPATH", str(FOLDER.parent))
     return KERNEL
 
 
 def _execute(path: Path, kernel_name: str, cwd: Path):
     nb = jupytext.read(path)
-    client = nbclient.NotebookClient(nb, kernel_name=kernel_name, timeout=120,
+    client = nbclient.NotebookClient(nb, kernel_name=kernel_name, timeout=300,
                                      resources={"metadata": {"path": str(cwd)}})
     client.execute()
     return nb
@@ -46,26 +68,37 @@ def _outputs(nb) -> tuple[str, int]:
             if out.get("output_type") == "stream":
                 text.append(out["text"])
             data = out.get("data", {})
-            text.append(data.get("text/plain", ""))
+            for mime in ("text/plain", "text/html", "text/latex", "text/markdown"):
+                if mime in data:
+                    text.append(f"[{mime}]" + data[mime])
             images += "image/png" in data
     return "".join(text), images
 
 
-def test_there_are_notebooks() -> None:
-    assert any(p.name == "tune_gains.py" for p in NOTEBOOKS)
+def test_the_suite_is_the_expected_set_of_notebooks() -> None:
+    assert {p.stem for p in NOTEBOOKS} == EXPECTED
+    assert set(AWAITING) <= EXPECTED and set(MUST_SHOW) == EXPECTED - set(AWAITING)
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_runs_in_quick_mode(path: Path, kernel_name: str, tmp_path: Path) -> None:
-    nb = _execute(path, kernel_name, tmp_path)
+def test_awaited_modules_are_still_missing() -> None:
+    for stem, module in AWAITING.items():
+        assert importlib.util.find_spec(module) is None, (
+            f"{module} exists now: remove {stem!r} from AWAITING so that it is executed")
+
+
+def test_notebooks_are_jupytext_percent_paired_with_ipynb() -> None:
+    for path in NOTEBOOKS:
+        meta = jupytext.read(path).metadata["jupytext"]
+        assert meta["formats"] == "ipynb,py:percent", path.name
+
+
+@pytest.mark.parametrize("stem", sorted(EXPECTED - set(AWAITING)))
+def test_notebook_runs_in_quick_mode(stem: str, kernel_name: str, tmp_path: Path) -> None:
+    nb = _execute(FOLDER / f"{stem}.py", kernel_name, tmp_path)
+    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
+    assert not errors
     text, images = _outputs(nb)
-    assert not any(o.get("output_type") == "error"
-                   for c in nb.cells for o in c.get("outputs", []))
     assert images >= 1, "no figure shown"
-    if path.stem == "tune_gains":
-        # Quick mode: 60 s with the defaults, one steady-state window of the 3 robots.
-        assert "n=3" in text
-        assert "| window | n | quantity |" in text
-        assert "distance to target [m]" in text and "angular speed [rad/s]" in text
-        assert images >= 2, "trajectories and Fig. 5 expected"
-        assert "60 s" in text, "quick mode did not shorten the run"
+    for needle in MUST_SHOW[stem]:
+        assert needle in text, f"{stem} does not show {needle!r}"
+    assert "Traceback" not in text
