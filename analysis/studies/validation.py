@@ -12,7 +12,8 @@ Choices (the paper leaves them open):
 * **Decay fit.** In each stretch between events with ``n >= 2`` robots, a least-squares
   line through ``log |e|`` over the samples where ``|e|`` has fallen below half its largest
   value in the stretch (the faster modes and the tracker transient are gone) until it
-  first reaches a floor: ``1e-8`` rad, or ten times the median of the stretch's last fifth
+  first reaches a floor: ``1e-8`` rad, or, when the stretch's last fifth is flat (its
+  first quarter's median under twice its last quarter's), ten times that fifth's median
   (the noise floor of a laser run), whichever is larger. At least 20 samples, else no fit.
 * **Prediction.** The slowest mode's rate: ``-max Re lambda`` of the Appendix error
   dynamics (continuous time) and ``-log max |1 + dt lambda| / dt`` (the Euler planner as
@@ -82,8 +83,10 @@ def fit_decay_rate(t: NDArray[np.float64], e: NDArray[np.float64],
     ok = np.isfinite(e) & (e > 0)
     if ok.sum() < min_samples:
         return None
-    tail = e[ok][-max(1, ok.sum() // 5):]
-    floor = max(floor, 10.0 * float(np.median(tail)))
+    tail = e[ok][-max(4, ok.sum() // 5):]
+    q = max(1, len(tail) // 4)
+    if np.median(tail[:q]) < 2.0 * np.median(tail[-q:]):  # a flat tail: the noise floor
+        floor = max(floor, 10.0 * float(np.median(tail)))
     k0 = int(np.argmax(np.where(ok, e, -np.inf)))
     idx = np.arange(len(e))
     half = np.flatnonzero((idx >= k0) & ok & (e <= 0.5 * e[k0]))
