@@ -5,7 +5,7 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 
-.PHONY: test report lint clean-venv
+.PHONY: test report lint notebooks clean-venv
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,6 +19,13 @@ test: $(STAMP)
 
 report: $(STAMP)
 	$(BIN)/encircle report --out reports
+
+# JupyterLab on notebooks/: the .py files are the source (jupytext percent format, paired
+# with .ipynb); --sync (re)writes the git-ignored .ipynb from them, or the .py from an
+# .ipynb saved later. The jupytext extension of JupyterLab keeps the pair in step on save.
+notebooks: $(STAMP)
+	$(BIN)/jupytext --sync notebooks/*.py
+	$(BIN)/jupyter lab notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
