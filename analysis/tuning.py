@@ -153,11 +153,16 @@ def steady_state_rows(run: Run) -> list[tuple[str, int, str, float, float, float
     ours (max rel. error))`` from the run's metrics (any version: the expected angular
     speed is the metrics' own)."""
     a = run.arrays
-    series = formation_series(a["t"], a["pose"], a["active"], a["target"])
+    t = a["t"]
     rows = []
     for w in run.metrics["windows"]:
-        ks = (a["t"] >= w["start"] - 1e-9) & (a["t"] <= w["end"] + 1e-9)
-        on = a["active"][np.flatnonzero(ks)[-1]]
+        ks = np.flatnonzero((t >= w["start"] - 1e-9) & (t <= w["end"] + 1e-9))
+        on = a["active"][ks[-1]]
+        # the window and one sample each side (the central differences of the rates)
+        sl = slice(max(ks[0] - 1, 0), ks[-1] + 2)
+        inner = slice(ks[0] - sl.start, ks[-1] + 1 - sl.start)
+        series = {k: v[inner] for k, v in formation_series(
+            t[sl], a["pose"][sl], a["active"][sl], a["target"][sl]).items()}
         span = f"{w['start']:.0f}-{w['end']:.0f} s"
         quantities = [("distance to target [m]", "rho", "target_distance")]
         if w["n"] >= 2:
@@ -165,7 +170,7 @@ def steady_state_rows(run: Run) -> list[tuple[str, int, str, float, float, float
                                   "consecutive_distance"))
         quantities.append(("angular speed [rad/s]", "phase_rate", "angular_speed"))
         for label, key, metric in quantities:
-            mean = float(np.nanmean(series[key][ks][:, on]))
+            mean = float(np.nanmean(series[key][:, on]))
             rows.append((span, int(w["n"]), label, float(w[f"{metric}_expected"]), mean,
                          float(w[f"{metric}_max_rel_err"])))
     return rows

@@ -76,3 +76,21 @@ def test_steady_state_rows_follow_the_metrics() -> None:
                                     "angular speed [rad/s]"]
     assert rows[1][5] == w["target_distance_max_rel_err"] and rows[0][3] == pytest.approx(
         2 * 0.5 * np.sin(np.pi / 3))
+
+
+def test_steady_state_means_are_those_of_the_whole_series() -> None:
+    from encircle_core.sim.metrics import formation_series
+
+    run = ec.simulate(ec.load_scenario("paper-fig4"), duration=240.0)
+    a = run.arrays
+    s = formation_series(a["t"], a["pose"], a["active"], a["target"])
+    keys = {"consecutive distance [m]": "gap_dist", "distance to target [m]": "rho",
+            "angular speed [rad/s]": "phase_rate"}
+    rows = steady_state_rows(run)
+    windows = run.metrics["windows"]
+    assert len(rows) == 6 and [w["n"] for w in windows] == [3, 4]  # the join at 200 s
+    for k, r in enumerate(rows):
+        w = windows[k // 3]
+        ks = np.flatnonzero((a["t"] >= w["start"] - 1e-9) & (a["t"] <= w["end"] + 1e-9))
+        want = np.nanmean(s[keys[r[2]]][ks][:, a["active"][ks[-1]]])
+        assert r[4] == pytest.approx(want, rel=1e-12, abs=1e-15)
