@@ -35,9 +35,9 @@
 # %%
 import ipywidgets as widgets
 import sympy as sp
-from IPython.display import HTML, Image, Math, display
+from IPython.display import HTML, Math, display
 
-from analysis.notebook_support import figure_png, html_table, quick_mode
+from analysis.notebook_support import figure_png, html_table, panel, quick_mode
 from analysis.notebook_support.figures import eigen_map_figure, region_figure
 from analysis.studies.spectra import spectrum_map
 from proofs import circulant
@@ -77,19 +77,17 @@ display(HTML(html_table(["claim", "statement", "verdict", "condition"],
 # ## The eigenvalue map
 
 # %%
-def show_map(version, n, K_phi, s, K_Omega, dt):
-    """Eigenvalues, per-mode rates and the gain-plane regions at one point."""
+def map_panel(version, n, K_phi, s, K_Omega, dt):
+    """Eigenvalues, per-mode rates and the gain-plane regions at one point (HTML)."""
     g = Gains(K_phi=K_phi, s=s, K_Omega=K_Omega)
     spec = spectrum_map(version, n, g, dt)
-    display(HTML(html_table(
+    table = html_table(
         ["version", "n", "slowest rate (continuous) [1/s]", "slowest rate at dt [1/s]",
          "sampled-data stable", "K_phi dt", "stable K_phi dt interval", "order kept"],
         [(f"Version {version}", n, spec.exact_rate, spec.sampled_rate, spec.sampled_stable,
-          spec.a, f"({spec.a_min:.4g}, {spec.a_max:.4g})", spec.order_kept)])))
-    display(Image(data=figure_png(eigen_map_figure(spec))))
-    display(Image(data=figure_png(region_figure(version, n, g, dt,
-                                                points=30 if QUICK else 80))))
-    return spec
+          spec.a, f"({spec.a_min:.4g}, {spec.a_max:.4g})", spec.order_kept)])
+    return panel(table, figure_png(eigen_map_figure(spec)),
+                 figure_png(region_figure(version, n, g, dt, points=30 if QUICK else 80)))
 
 
 controls = {
@@ -111,7 +109,14 @@ if QUICK:
     for point in ({"version": 1, "n": 6, "K_phi": 0.5, "s": 4.0, "K_Omega": 0.1, "dt": 0.05},
                   {"version": 2, "n": 5, "K_phi": 0.1, "s": 4.0, "K_Omega": 0.1, "dt": 0.05},
                   {"version": 3, "n": 4, "K_phi": 1.0, "s": 4.0, "K_Omega": 0.25, "dt": 1.2}):
-        show_map(**point)
+        display(HTML(map_panel(**point)))
 else:
-    display(widgets.VBox(list(controls.values())),
-            widgets.interactive_output(show_map, controls))
+    display(widgets.VBox(list(controls.values())))
+    handle = display(HTML(map_panel(**{k: w.value for k, w in controls.items()})),
+                     display_id=True)
+
+    def on_change(change):
+        handle.update(HTML(map_panel(**{k: w.value for k, w in controls.items()})))
+
+    for w in controls.values():
+        w.observe(on_change, "value")

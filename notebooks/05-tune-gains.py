@@ -38,15 +38,16 @@
 # the sliders (this is how the tests run it).
 
 # %%
+import html
 import tempfile
 from pathlib import Path
 
 import ipywidgets as widgets
-from IPython.display import HTML, Image, display
+from IPython.display import HTML, display
 
 import encircle_core as ec
 from analysis import plot_run
-from analysis.notebook_support import figure_png, html_table, quick_mode
+from analysis.notebook_support import figure_png, html_table, panel, quick_mode
 from analysis.notebook_support.figures import eigen_map_figure, wheel_figure
 from analysis.tuning import DEFAULTS, scenario_from_sliders, tune_update, wheel_speeds
 
@@ -56,46 +57,42 @@ SLIDERS = "team from the sliders"
 
 
 # %%
-def show_update(scenario, version, n, R, K_rho, K_phi, Omega, s, K_Omega, Kp, Kd, dt,
-                noise, duration):
-    """Build the scenario, run one update and display it."""
+def update_panel(scenario, version, n, R, K_rho, K_phi, Omega, s, K_Omega, Kp, Kd, dt,
+                 noise, duration):
+    """Build the scenario, run one update; returns it and its HTML panel."""
     try:
         base = None if scenario == SLIDERS else ec.load_scenario(scenario)
         sc = scenario_from_sliders(version, None if base else n, R, K_rho, K_phi, Omega, s,
                                    K_Omega, Kp, Kd, dt, duration=duration, base=base)
         res = tune_update(sc, noise=noise)
     except ec.ConfigError as exc:
-        display(HTML(f"<b>not run:</b> {exc}"))
-        return None
+        return None, panel(f"<p><b>not run:</b> {html.escape(str(exc))}</p>")
     run = res.run
-    display(HTML(f"<h3>{run.scenario.name}: Version {version}, "
-                 f"{run.scenario.duration:.0f} s, dt = {run.scenario.dt:g} s</h3>"))
+    parts = [f"<h3>{run.scenario.name}: Version {version}, "
+             f"{run.scenario.duration:.0f} s, dt = {run.scenario.dt:g} s</h3>"]
     if res.rows:
-        display(HTML(html_table(
+        parts.append(html_table(
             ["window", "n", "quantity", "expected", "ours (mean)", "ours: max rel. error"],
-            res.rows, caption="steady state (last 30 s before each event and at the end)")))
+            res.rows, caption="steady state (last 30 s before each event and at the end)"))
     else:
-        display(HTML("<p>no steady-state window: no stretch of 30 s between events</p>"))
+        parts.append("<p>no steady-state window: no stretch of 30 s between events</p>")
     wheel = "AT THE LIMIT" if res.saturated_fraction > 0 else "within the limit"
-    display(HTML(f"<p>peak wheel speed {res.peak_wheel_speed:.3f} m/s, limit "
+    parts.append(f"<p>peak wheel speed {res.peak_wheel_speed:.3f} m/s, limit "
                  f"{res.wheel_limit:.3f} m/s: {wheel} "
-                 f"({100 * res.saturated_fraction:.2f}% of the robot-samples saturated)</p>"))
-    out = OUT / run.scenario.name
-    for path in plot_run(run, out):
-        display(Image(filename=str(path)))
-    display(Image(data=figure_png(wheel_figure(run.arrays["t"], wheel_speeds(run),
-                                               res.wheel_limit))))
-    if res.spectrum is not None:
-        display(Image(data=figure_png(eigen_map_figure(res.spectrum))))
+                 f"({100 * res.saturated_fraction:.2f}% of the robot-samples saturated)</p>")
     if res.noise is not None:
         nz = res.noise
-        display(HTML(html_table(
+        parts.append(html_table(
             ["n", "noise [rad]", "L2 gain", "measured: worst-case sinusoid",
              "measured: white noise", "rms phase error (white)", "bound gain x rms(w)"],
             [[nz["n"], nz["noise"], nz["gain"], nz["worst"], nz["white"],
               nz["rms_error_white"], nz["rms_bound_white"]]],
-            caption="noise on the broadcast phases: implemented planner vs L2 gain")))
-    return res
+            caption="noise on the broadcast phases: implemented planner vs L2 gain"))
+    parts += plot_run(run, OUT / run.scenario.name)
+    parts.append(figure_png(wheel_figure(run.arrays["t"], wheel_speeds(run), res.wheel_limit)))
+    if res.spectrum is not None:
+        parts.append(figure_png(eigen_map_figure(res.spectrum)))
+    return res, panel(*parts)
 
 
 # %%
@@ -129,16 +126,28 @@ controls = {
 for key in ("K_Omega",):
     controls[key].readout_format = ".4f"
 
+# %% [markdown]
+# The panel below is replaced in place after every slider release (and is what a
+# headless run records).
+
 # %%
+values = {k: w.value for k, w in controls.items()}
 if QUICK:
     # Headless: the widgets exist but nothing moves them. Two fixed updates: a team of 3
     # from the sliders (Version 1, with a noise level), and paper-fig4 driven by Version 2.
-    values = {k: w.value for k, w in controls.items()}
-    first = show_update(**{**values, "n": 3, "duration": 60.0, "noise": 0.01})
-    second = show_update(**{**values, "scenario": "paper-fig4", "version": 2, "s": 12.0,
-                            "K_phi": 0.2, "duration": 80.0})
+    first, page = update_panel(**{**values, "n": 3, "duration": 60.0, "noise": 0.01})
+    display(HTML(page))
+    second, page = update_panel(**{**values, "scenario": "paper-fig4", "version": 2,
+                                   "s": 12.0, "K_phi": 0.2, "duration": 80.0})
+    display(HTML(page))
     print(f"quick mode: {first.run.scenario.duration:.0f} s and "
           f"{second.run.scenario.duration:.0f} s runs")
 else:
-    display(widgets.VBox(list(controls.values())),
-            widgets.interactive_output(show_update, controls))
+    display(widgets.VBox(list(controls.values())))
+    handle = display(HTML(update_panel(**values)[1]), display_id=True)
+
+    def on_change(change):
+        handle.update(HTML(update_panel(**{k: w.value for k, w in controls.items()})[1]))
+
+    for w in controls.values():
+        w.observe(on_change, "value")

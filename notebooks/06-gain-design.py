@@ -28,17 +28,18 @@
 # Quick mode designs `paper-fig4` once and does not wait for the widgets.
 
 # %%
+import html
 import tempfile
 from pathlib import Path
 
 import ipywidgets as widgets
 import numpy as np
-from IPython.display import HTML, Image, display
+from IPython.display import HTML, display
 
 import encircle_core as ec
 from analysis import plot_run
 from analysis.design import design_gains
-from analysis.notebook_support import html_table, quick_mode
+from analysis.notebook_support import html_table, panel, quick_mode
 from analysis.studies.validation import settle_time
 from analysis.tuning import wheel_speeds
 
@@ -53,18 +54,18 @@ def first_event(sc):
 
 
 def compare(name, max_wheel_speed):
-    """Design gains for ``name`` at the given wheel limit and compare them in simulation."""
+    """Design gains for ``name`` at the given wheel limit, compare them in simulation;
+    returns the comparison rows and the HTML panel."""
     try:
         base = ec.load_scenario(name)
         robot = {**base.robot.model_dump(), "max_wheel_speed": float(max_wheel_speed)}
         sc = base.replace(robot=robot)
         design = design_gains(sc)
     except ec.ConfigError as exc:
-        display(HTML(f"<b>not designed:</b> {exc}"))
-        return None
+        return None, panel(f"<p><b>not designed:</b> {html.escape(str(exc))}</p>")
     gains, solver = design["gains"], design["solver"]
-    display(HTML(html_table(["solver", "value"], sorted(solver.items()),
-                            caption="IPOPT")))
+    parts = [html_table(["solver", "value"], sorted(solver.items()), caption="IPOPT")]
+    figures = []
     designed = sc.with_gains(**gains)
     horizon = first_event(sc)
     rows = []
@@ -74,13 +75,12 @@ def compare(name, max_wheel_speed):
         p, tr = run.scenario.planner, run.scenario.tracker
         rows.append((label, p.K_rho, p.K_phi, tr.Kp, tr.Kd, settle_time(run),
                      float(np.nanmax(wheels)), run.scenario.robot.max_wheel_speed))
-        for path in plot_run(run, OUT / f"{name}-{label}"):
-            display(Image(filename=str(path)))
-    display(HTML(html_table(
+        figures += plot_run(run, OUT / f"{name}-{label}")
+    parts.append(html_table(
         ["gains", "K_rho", "K_phi", "Kp", "Kd", "settle time (2% band) [s]",
          "peak wheel speed [m/s]", "limit [m/s]"], rows,
-        caption=f"{name}, simulated up to the first event ({horizon:.0f} s)")))
-    return rows
+        caption=f"{name}, simulated up to the first event ({horizon:.0f} s)"))
+    return rows, panel(*parts, *figures)
 
 
 controls = {
@@ -92,7 +92,15 @@ controls = {
 
 # %%
 if QUICK:
-    rows = compare("paper-fig4", 0.3)
+    rows, page = compare("paper-fig4", 0.3)
+    display(HTML(page))
 else:
-    display(widgets.VBox(list(controls.values())),
-            widgets.interactive_output(compare, controls))
+    display(widgets.VBox(list(controls.values())))
+    handle = display(HTML(compare(**{k: w.value for k, w in controls.items()})[1]),
+                     display_id=True)
+
+    def on_change(change):
+        handle.update(HTML(compare(**{k: w.value for k, w in controls.items()})[1]))
+
+    for w in controls.values():
+        w.observe(on_change, "value")

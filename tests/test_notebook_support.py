@@ -74,3 +74,20 @@ def test_tour_runs_the_quick_claims_and_lists_the_others() -> None:
     assert rows["sec4-init-typo"][3] == "refuted"
     assert rows["kinematics-polar"][3] == "not run (quick mode)"
     assert rows["order-v2"][4].startswith("K_phi >= 1/s")
+
+
+def test_panel_inlines_png_and_keeps_html(tmp_path) -> None:
+    import base64
+
+    import matplotlib.pyplot as plt
+
+    from analysis.notebook_support import panel
+
+    png = figure_png(plt.figure())
+    (tmp_path / "f.png").write_bytes(png)
+    out = panel("<p>hi</p>", png, tmp_path / "f.png")
+    assert out.count("data:image/png;base64,") == 2 and "<p>hi</p>" in out
+    b64 = out.split("base64,")[1].split('"')[0]
+    assert base64.b64decode(b64) == png
+    with pytest.raises(ValueError, match="PNG"):
+        panel(b"GIF89a")

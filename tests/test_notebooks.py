@@ -71,7 +71,8 @@ def _outputs(nb) -> tuple[str, int]:
             for mime in ("text/plain", "text/html", "text/latex", "text/markdown"):
                 if mime in data:
                     text.append(f"[{mime}]" + data[mime])
-            images += "image/png" in data
+            images += ("image/png" in data) + data.get("text/html", "").count(
+                "data:image/png;base64,")
     return "".join(text), images
 
 

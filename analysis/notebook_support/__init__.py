@@ -2,6 +2,12 @@
 bytes (docs/architecture.md). Everything returns plain strings or bytes, so the notebooks
 wrap them in ``IPython.display`` objects and nothing here depends on a notebook kernel."""
 
-from analysis.notebook_support.display import QUICK_ENV, figure_png, html_table, quick_mode
+from analysis.notebook_support.display import (
+    QUICK_ENV,
+    figure_png,
+    html_table,
+    panel,
+    quick_mode,
+)
 
-__all__ = ["QUICK_ENV", "figure_png", "html_table", "quick_mode"]
+__all__ = ["QUICK_ENV", "figure_png", "html_table", "panel", "quick_mode"]

@@ -7,14 +7,16 @@ every cell is HTML-escaped (sympy strings such as ``p1**2*r0**2`` arrive intact)
 
 from __future__ import annotations
 
+import base64
 import html
 import io
 import math
 import os
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
-__all__ = ["QUICK_ENV", "cell_text", "figure_png", "html_table", "quick_mode"]
+__all__ = ["QUICK_ENV", "cell_text", "figure_png", "html_table", "panel", "quick_mode"]
 
 #: Environment variable that puts every notebook in quick mode (the tests set it).
 QUICK_ENV = "ENCIRCLE_NOTEBOOK_QUICK"
@@ -66,3 +68,22 @@ def figure_png(fig: Any, dpi: int = 100) -> bytes:
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return buf.getvalue()
+
+
+def panel(*parts: str | bytes | Path) -> str:
+    """One HTML block from parts: HTML strings as they are, PNG bytes and PNG files as
+    inline ``<img>`` (base64), so that a live notebook can replace its whole output in
+    place (``display(..., display_id=True)`` and ``handle.update``) and a headless run
+    keeps its figures without a widget state."""
+    out = []
+    for part in parts:
+        if isinstance(part, Path):
+            part = part.read_bytes()
+        if isinstance(part, bytes):
+            if part[:8] != b"\x89PNG\r\n\x1a\n":
+                raise ValueError("panel takes PNG images only")
+            data = base64.b64encode(part).decode("ascii")
+            out.append(f'<img src="data:image/png;base64,{data}" style="max-width:100%"/>')
+        else:
+            out.append(part)
+    return "<div>\n" + "\n".join(out) + "\n</div>"
