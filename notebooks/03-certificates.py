@@ -40,8 +40,8 @@ from proofs.lyapunov.ring import Gains
 
 QUICK = quick_mode()
 GAINS = Gains(K_phi=1.0, Omega=0.06, s=10.0, K_Omega=0.25)
-NS = [3, 5, 10, 30] if QUICK else [3, 5, 10, 20, 50, 100, 300, 1000, 3000]
-FULL_MAX = 10 if QUICK else 100
+NS = [3, 5, 10, 30] if QUICK else [3, 5, 8, 12, 30, 100, 300, 1000, 3000]
+FULL_MAX = 10 if QUICK else 12  # the full SDP of Version 3 at n = 20 takes ~40 s
 VERSIONS = [1, 3] if QUICK else [1, 2, 3]
 
 results = {v: certificate_rows(v, NS, GAINS, full_max_n=FULL_MAX) for v in VERSIONS}
