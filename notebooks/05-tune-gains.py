@@ -123,8 +123,7 @@ controls = {
     "noise": slider("noise [rad]", 0.0, 0.0, 0.1, 0.005),
     "duration": slider("duration", 200.0, 30.0, 1000.0, 10.0),
 }
-for key in ("K_Omega",):
-    controls[key].readout_format = ".4f"
+controls["K_Omega"].readout_format = ".4f"
 
 # %% [markdown]
 # The panel below is replaced in place after every slider release (and is what a

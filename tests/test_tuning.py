@@ -94,3 +94,13 @@ def test_steady_state_means_are_those_of_the_whole_series() -> None:
         ks = np.flatnonzero((a["t"] >= w["start"] - 1e-9) & (a["t"] <= w["end"] + 1e-9))
         want = np.nanmean(s[keys[r[2]]][ks][:, a["active"][ks[-1]]])
         assert r[4] == pytest.approx(want, rel=1e-12, abs=1e-15)
+
+
+def test_slider_defaults_are_the_builder_defaults() -> None:
+    import inspect
+
+    from analysis.tuning import DEFAULTS
+
+    sig = inspect.signature(scenario_from_sliders).parameters
+    assert DEFAULTS == {k: sig[k].default for k in DEFAULTS}
+    assert scenario_from_sliders() == scenario_from_sliders(**DEFAULTS)
