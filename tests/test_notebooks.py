@@ -34,6 +34,7 @@ MUST_SHOW = {
     "04-validation": ["laser", "predicted", "measured", "L2 gain", "<table"],
     "05-tune-gains": ["quick mode: 60 s and 80 s runs", "angular speed [rad/s]",
                       "peak wheel speed", "L2 gain", "<table"],
+    "06-gain-design": ["IPOPT", "settle time (2% band)", "hand-picked", "designed", "<table"],
 }
 
 
@@ -78,7 +79,7 @@ def _outputs(nb) -> tuple[str, int]:
 
 def test_the_suite_is_the_expected_set_of_notebooks() -> None:
     assert {p.stem for p in NOTEBOOKS} == EXPECTED
-    assert set(AWAITING) <= EXPECTED and set(MUST_SHOW) == EXPECTED - set(AWAITING)
+    assert set(AWAITING) <= EXPECTED and set(MUST_SHOW) == EXPECTED
 
 
 def test_awaited_modules_are_still_missing() -> None:
