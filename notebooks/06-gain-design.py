@@ -16,16 +16,17 @@
 # %% [markdown]
 # # 06 · Gain design with casadi
 #
-# `analysis.design.design_gains` transcribes the closed loop (exosystem, flatness map,
-# DFL and unicycle, from the scenario's initial poses) with the gains as decision
-# variables, minimizes a time-weighted formation error under the wheel-speed limit, the
-# sampled-data stability condition at `dt` and, for Version 2, `K_phi s >= 1`, and solves
-# it with IPOPT. Here: pick a scenario and a wheel-speed limit, design, and compare the
-# designed gains with the hand-picked ones in simulation (ideal localization) up to the
-# first event: the time to enter the 2% band of `R` and of `2 R sin(pi/n)`
-# (`analysis.studies.validation.settle_time`) and the peak wheel speed.
+# `analysis.design.design_gains` transcribes the closed loop of a scenario's first stretch
+# (exosystem, flatness map, DFL and unicycle, from its initial poses) with the gains
+# `K_rho, K_phi, Kp, Kd` as decision variables, minimizes a time-weighted formation error
+# under the wheel-speed and turn-rate limits, the sampled-data stability condition at
+# `dt` and, for Version 2, `K_phi s >= 1`, and solves it with IPOPT. Pick a scenario and a
+# wheel-speed limit: the designed gains are compared with the hand-picked ones in
+# simulation (ideal localization) up to the first event: the time to enter the 2% band of
+# `R` and of `2 R sin(pi/n)` and the peak wheel speed (`analysis.design.validate`).
 #
-# Quick mode designs `paper-fig4` once and does not wait for the widgets.
+# Quick mode designs `paper-fig4` once on the coarse grid (`DesignOptions.quick`) and does
+# not wait for the widgets; otherwise the design is on the exact grid at `dt`.
 
 # %%
 import html
@@ -33,54 +34,57 @@ import tempfile
 from pathlib import Path
 
 import ipywidgets as widgets
-import numpy as np
 from IPython.display import HTML, display
 
 import encircle_core as ec
-from analysis import plot_run
-from analysis.design import design_gains
+from analysis.design import (
+    DesignError,
+    DesignOptions,
+    compare_gains,
+    design_gains,
+    plot_formation_errors,
+    plot_pole_map,
+    plot_wheel_speeds,
+    validation_summary,
+)
 from analysis.notebook_support import html_table, panel, quick_mode
-from analysis.studies.validation import settle_time
-from analysis.tuning import wheel_speeds
 
 QUICK = quick_mode()
 OUT = Path(tempfile.mkdtemp(prefix="encircle-design-"))
 
 
 # %%
-def first_event(sc):
-    times = [e.time for e in sc.events if e.time > 0]
-    return min(times) if times else sc.duration
-
-
 def compare(name, max_wheel_speed):
-    """Design gains for ``name`` at the given wheel limit, compare them in simulation;
-    returns the comparison rows and the HTML panel."""
+    """Design gains for ``name`` at the given wheel limit and compare them in simulation;
+    returns the summary and the HTML panel."""
     try:
         base = ec.load_scenario(name)
         robot = {**base.robot.model_dump(), "max_wheel_speed": float(max_wheel_speed)}
         sc = base.replace(robot=robot)
-        design = design_gains(sc)
-    except ec.ConfigError as exc:
+        res = design_gains(sc, DesignOptions.quick(sc) if QUICK else None)
+    except (ec.ConfigError, DesignError) as exc:
         return None, panel(f"<p><b>not designed:</b> {html.escape(str(exc))}</p>")
-    gains, solver = design["gains"], design["solver"]
-    parts = [html_table(["solver", "value"], sorted(solver.items()), caption="IPOPT")]
-    figures = []
-    designed = sc.with_gains(**gains)
-    horizon = first_event(sc)
-    rows = []
-    for label, s in (("hand-picked", sc), ("designed", designed)):
-        run = ec.simulate(s, duration=horizon, localization="ideal")
-        wheels = wheel_speeds(run)
-        p, tr = run.scenario.planner, run.scenario.tracker
-        rows.append((label, p.K_rho, p.K_phi, tr.Kp, tr.Kd, settle_time(run),
-                     float(np.nanmax(wheels)), run.scenario.robot.max_wheel_speed))
-        figures += plot_run(run, OUT / f"{name}-{label}")
+    parts = [html_table(["solver", "value"], sorted(res.solver.items()), caption="IPOPT"),
+             html_table(["gain", "hand-picked", "designed"],
+                        [(g, getattr(sc.planner if g.startswith("K_") else sc.tracker, g), v)
+                         for g, v in res.gains.items()], caption="gains")]
+    runs = compare_gains(sc, res.gains)
+    summary = validation_summary(runs)
+    rows = [(label, summary[label]["settle_time"], res.predicted["settle_time"]
+             if label == "designed" else None, summary[label]["peak_wheel_speed"],
+             summary[label]["max_wheel_speed"]) for label in runs]
     parts.append(html_table(
-        ["gains", "K_rho", "K_phi", "Kp", "Kd", "settle time (2% band) [s]",
+        ["gains", "settle time (2% band) [s]", "predicted by the design [s]",
          "peak wheel speed [m/s]", "limit [m/s]"], rows,
-        caption=f"{name}, simulated up to the first event ({horizon:.0f} s)"))
-    return rows, panel(*parts, *figures)
+        caption=f"{name}, simulated up to the first event "
+                f"({summary['designed']['duration']:.0f} s); designed sooner: "
+                f"{summary['designed_sooner']}"))
+    out = OUT / name
+    out.mkdir(parents=True, exist_ok=True)
+    parts += [plot_formation_errors(runs, out / "errors.png"),
+              plot_wheel_speeds(runs, out / "wheels.png"),
+              plot_pole_map(sc, {"hand-picked": {}, "designed": res.gains}, out / "poles.png")]
+    return summary, panel(*parts)
 
 
 controls = {
@@ -92,7 +96,7 @@ controls = {
 
 # %%
 if QUICK:
-    rows, page = compare("paper-fig4", 0.3)
+    summary, page = compare("paper-fig4", 0.3)
     display(HTML(page))
 else:
     display(widgets.VBox(list(controls.values())))

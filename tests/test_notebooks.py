@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -19,11 +18,12 @@ KERNEL = "encircle-test-python"
 #: removed without this set changing with it.
 EXPECTED = {"00-tour", "01-derivations", "02-spectra", "03-certificates", "04-validation",
             "05-tune-gains", "06-gain-design"}
-#: Notebooks written against a module that is not on this branch yet: 06 needs
-#: ``analysis.design`` (the casadi gain design, another branch). The lead removes it from
-#: this set when merging that branch; ``test_awaited_modules_are_still_missing`` fails as
-#: soon as the module exists, so the entry cannot outlive its reason.
-AWAITING = {"06-gain-design": "analysis.design"}
+#: Notebooks written against a package that is not in this tree yet: 06 needs
+#: ``analysis/design`` (the casadi gain design, another branch). The lead removes the entry
+#: when merging; ``test_awaited_packages_are_still_missing`` fails as soon as the package
+#: is in the tree, so the entry cannot outlive its reason. (The tree is checked, not the
+#: import: an editable install elsewhere may make the module importable.)
+AWAITING = {"06-gain-design": "analysis/design/__init__.py"}
 
 #: What each notebook must print (text/plain, text/html or stream output), beyond a figure.
 MUST_SHOW = {
@@ -34,7 +34,8 @@ MUST_SHOW = {
     "04-validation": ["laser", "predicted", "measured", "L2 gain", "<table"],
     "05-tune-gains": ["quick mode: 60 s and 80 s runs", "angular speed [rad/s]",
                       "peak wheel speed", "L2 gain", "<table"],
-    "06-gain-design": ["IPOPT", "settle time (2% band)", "hand-picked", "designed", "<table"],
+    "06-gain-design": ["IPOPT", "settle time (2% band)", "hand-picked", "designed sooner",
+                       "<table"],
 }
 
 
@@ -82,10 +83,10 @@ def test_the_suite_is_the_expected_set_of_notebooks() -> None:
     assert set(AWAITING) <= EXPECTED and set(MUST_SHOW) == EXPECTED
 
 
-def test_awaited_modules_are_still_missing() -> None:
-    for stem, module in AWAITING.items():
-        assert importlib.util.find_spec(module) is None, (
-            f"{module} exists now: remove {stem!r} from AWAITING so that it is executed")
+def test_awaited_packages_are_still_missing() -> None:
+    for stem, path in AWAITING.items():
+        assert not (FOLDER.parent / path).exists(), (
+            f"{path} exists now: remove {stem!r} from AWAITING so that it is executed")
 
 
 def test_notebooks_are_jupytext_percent_paired_with_ipynb() -> None:

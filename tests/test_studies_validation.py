@@ -58,14 +58,3 @@ def test_sweep_and_bounded_real_lemma_agree() -> None:
     brl, _ = l2_gain(3, 5, g, "brl")
     assert sweep <= brl * (1 + 1e-6) and brl == pytest.approx(sweep, rel=1e-2)
 
-
-def test_settle_time_is_when_the_formation_enters_the_band() -> None:
-    from analysis.studies.validation import settle_time
-
-    sc = ec.load_scenario("paper-fig4").replace(duration=230.0)
-    run = ec.simulate(sc)
-    ts = settle_time(run)
-    assert ts is not None and 20.0 < ts < 200.0
-    assert settle_time(run, band=0.2) < ts < settle_time(run, band=0.002)
-    short = ec.simulate(sc, duration=20.0)
-    assert settle_time(short) is None

@@ -37,13 +37,12 @@ from numpy.typing import NDArray
 from analysis.studies.spectra import spectrum_map
 from encircle_core.control.exosystems import phase_rates
 from encircle_core.control.ordering import RingNeighbours, ring_neighbours
-from encircle_core.sim.metrics import formation_series
 from encircle_core.sim.run import Run
 from encircle_core.sim.scenario import Scenario
 from proofs.lyapunov import l2gain, ring
 
 __all__ = ["decay_fits", "fit_decay_rate", "l2_gain", "noise_amplification",
-           "phase_error_norm", "planner_gains_of", "settle_time"]
+           "phase_error_norm", "planner_gains_of"]
 
 FLOOR = 1e-8
 
@@ -225,27 +224,3 @@ def noise_amplification(scenario: Scenario, n: int, noise: float, rng: np.random
             "rms_error_white": float(np.sqrt(zw / T)),
             "rms_bound_white": gain * float(np.sqrt(ww / T)), "horizon": T}
 
-
-def settle_time(run: Run, band: float = 0.02) -> float | None:
-    """First time after which, up to the first event (or the end), every active robot is
-    within ``band`` of ``R`` from the target and of ``2 R sin(pi/n)`` from its successor
-    (the 2% band of issue 8); ``None`` if the run never settles before it."""
-    a = run.arrays
-    t = a["t"]
-    cut = min([float(e["time"]) for e in run.events if e["time"] > t[0]] + [np.inf])
-    ks = np.flatnonzero(t < cut - 1e-9) if np.isfinite(cut) else np.arange(len(t))
-    s = formation_series(t, a["pose"], a["active"], a["target"])
-    R = run.scenario.planner.R
-    inside = np.zeros(len(ks), dtype=bool)
-    for j, k in enumerate(ks):
-        on = a["active"][k]
-        n = int(on.sum())
-        ok = np.all(np.abs(s["rho"][k, on] - R) <= band * R)
-        if n >= 2:
-            want = 2 * R * np.sin(np.pi / n)
-            ok = ok and np.all(np.abs(s["gap_dist"][k, on] - want) <= band * want)
-        inside[j] = ok
-    if not inside[-1]:
-        return None
-    out = np.flatnonzero(~inside)
-    return float(t[ks[0]]) if not out.size else float(t[ks[out[-1] + 1]])
