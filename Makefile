@@ -5,7 +5,7 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 
-.PHONY: test report report-check readme-figure lint clean-venv
+.PHONY: test report report-check readme-figure notebooks lint clean-venv
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -27,6 +27,13 @@ report-check: $(STAMP)
 # the README's picture, regenerated from a simulation
 readme-figure: $(STAMP)
 	$(BIN)/python -m analysis.report.readme_figure docs/paper-fig4-trajectories.png
+
+# JupyterLab on notebooks/: the .py files are the source (jupytext percent format, paired
+# with .ipynb); --sync (re)writes the git-ignored .ipynb from them, or the .py from an
+# .ipynb saved later. The jupytext extension of JupyterLab keeps the pair in step on save.
+notebooks: $(STAMP)
+	$(BIN)/jupytext --sync notebooks/*.py
+	$(BIN)/jupyter lab notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -7,8 +7,10 @@ included) in the same process. Records are wall times in seconds, ``ratio`` =
 * ``sim_fig4_ideal_700s``: the whole ``paper-fig4``;
 * ``sim_n1000_ideal_20s``: 1000 robots that all hear each other (a grid 1-4 m round the
   target, radio range 20 m), no events, 20 s;
-* ``tune_update_n10_200s``: one slider update of the tuning notebook, 10 robots (Version 1,
-  built here), 200 s, with the Fig. 5 metrics the notebook shows;
+* ``tune_update_n10_200s``: one slider update of the tuning notebook
+  (:func:`analysis.tuning.tune_update` on ``scenario_from_sliders(version=1, n=10)``, 200 s:
+  the simulation, the steady-state table, the wheel speeds, the eigenvalue map); baseline
+  the same update with the numpy loop;
 * full mode only, no baseline: ``sim_n10000_range100m_ideal_5s`` and
   ``sim_n10000_range3m_ideal_5s`` (10,000 robots, all hearing each other or over 3 m
   multihop, 5 s; the ``note`` gives the real-time factor, to compare with ARGoS's about
@@ -102,21 +104,33 @@ def _wall(fn: Any) -> float:
 
 def _compared(name: str, sc: Scenario, T: float, quick_fraction: float | None,
               repeat: int) -> dict[str, Any]:
-    """Compiled vs numpy wall time of ``simulate(sc, duration=T)``."""
-    simulate(sc, duration=min(T, 1.0))  # compile or load the kernels
-    value = best_time(lambda: simulate(sc, duration=T), repeat=repeat, min_time=0.0)
+    """Compiled vs numpy wall time of ``simulate(sc, duration=T)`` (ideal localization),
+    or of one tuning-notebook update when ``name`` is ``tune_update_*``."""
+    if name.startswith("tune_update"):
+        from analysis.tuning import tune_update
+
+        def job(T: float, engine: str) -> Any:
+            return tune_update(sc, duration=T, engine=engine)
+    else:
+        def job(T: float, engine: str) -> Any:
+            return simulate(sc, duration=T, localization="ideal", engine=engine)
+
+    job(min(T, 1.0), "compiled")  # compile or load the kernels
+    value = best_time(lambda: job(T, "compiled"), repeat=repeat, min_time=0.0)
     if quick_fraction is None:
-        base = _wall(lambda: simulate(sc, duration=T, engine="numpy"))
+        base = _wall(lambda: job(T, "numpy"))
         return seconds_record(name, value, base)
     part = T * quick_fraction
-    base = _wall(lambda: simulate(sc, duration=part, engine="numpy")) / quick_fraction
+    base = _wall(lambda: job(part, "numpy")) / quick_fraction
     return seconds_record(name, value, base, note=f"baseline: the numpy loop over {part:g} s "
                           f"of the {T:g} s, scaled by {1 / quick_fraction:g}")
 
 
 def run(quick: bool = False) -> list[dict[str, Any]]:
     fig4 = load_scenario("paper-fig4")
-    tune = grid_team(10, 0.5, 20.0, "tune-n10")
+    from analysis.tuning import scenario_from_sliders
+
+    tune = scenario_from_sliders(version=1, n=10, duration=200.0)
     big = grid_team(1000, 3.0, 20.0, "n1000")
     out = [
         _compared("sim_fig4_ideal_700s", fig4, fig4.duration, 0.1 if quick else None,
