@@ -12,7 +12,7 @@ from distributed import LocalCluster
 
 from analysis.campaign import campaign_base, plan, run_campaign
 from analysis.cli import main
-from encircle_core.sim.runfile import load_run, save_run
+from encircle_core.sim.runfile import read_run, save_run
 from encircle_core.sim.scenario import load_scenario
 from encircle_core.sim.simulate import simulate
 
@@ -30,7 +30,7 @@ def laser_runs(tmp_path_factory):
     for name, seed in (("a", 4), ("b", 4), ("c", 5)):
         d = tmp_path_factory.mktemp(name)
         save_run(simulate(sc, localization="laser", seed=seed, duration=12.0), d)
-        out[name] = load_run(d)[0]
+        out[name] = read_run(d)[0]
     return out
 
 

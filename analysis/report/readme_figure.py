@@ -18,14 +18,14 @@ DPI = 80
 def readme_figure(path: str | Path, scenario: str = "paper-fig4") -> Path:
     """Simulate ``scenario`` (ideal localization, seed 0) and write its trajectories."""
     from analysis.plots import plot_trajectories
-    from encircle_core.sim.runfile import load_run, save_run
+    from encircle_core.sim.runfile import read_run, save_run
     from encircle_core.sim.scenario import load_scenario
     from encircle_core.sim.simulate import simulate
 
     run = simulate(load_scenario(scenario), localization="ideal", seed=0)
     with tempfile.TemporaryDirectory() as tmp:
         save_run(run, Path(tmp))
-        arrays, info = load_run(Path(tmp))
+        arrays, info = read_run(Path(tmp))
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         return plot_trajectories(arrays, info, path, dpi=DPI)
