@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from analysis.cli import main
-from encircle_core.sim.agent import AgentParams, estimation_errors, noisy_increments
+from encircle_core.sim.agent import AgentParams, noisy_increments
+from encircle_core.sim.estimation_metrics import estimation_errors
 from encircle_core.sim.metrics import formation_series
 from encircle_core.sim.runfile import read_run
 from encircle_core.sim.scenario import load_scenario

@@ -60,8 +60,7 @@ from encircle_core.sensing.detector import Detections, DetectorParams, detect
 from encircle_core.sensing.laser import LaserParams, scan
 from encircle_core.sensing.scene import MarkerParams, scene_segments
 
-__all__ = ["TARGET", "AgentParams", "noisy_increments", "Localizer", "Agents",
-           "estimation_errors", "localization_metrics"]
+__all__ = ["TARGET", "AgentParams", "noisy_increments", "Localizer", "Agents"]
 
 TARGET = -1
 """Carrier id of the target (robot ids are >= 0)."""
@@ -267,62 +266,3 @@ class Agents:
         q = compose(compose(inverse(self.odo.get(rid, zero)), est),
                     self.odo.get(TARGET, zero))
         return inverse(q)
-
-
-def estimation_errors(arrays: dict[str, NDArray]) -> tuple[NDArray[np.float64],
-                                                            NDArray[np.float64]]:
-    """Errors ``(T, N)`` of ``est_polar``'s rho [m] and phi [rad, wrapped] against the truth.
-
-    NaN where a robot is absent or has no estimate. The truth is the polar state about the
-    target in the world frame, which is the target frame (heading 0, see module notes).
-    """
-    from encircle_core.control.geometry import polar_of_pose, wrap_angle
-
-    truth = polar_of_pose(arrays["pose"], arrays["target"][:, None, :])
-    est = arrays["est_polar"]
-    return est[..., 0] - truth[..., 0], wrap_angle(est[..., 2] - truth[..., 2])
-
-
-def localization_metrics(run: object, window: float = 30.0) -> dict[str, object]:
-    """Estimation errors of rho and phi per steady-state window and over the whole run.
-
-    Parameters
-    ----------
-    run
-        A :class:`~encircle_core.sim.simulate.Run` whose ``metrics["windows"]`` are set.
-    window
-        Window length [s] (as in :func:`~encircle_core.sim.metrics.run_metrics`).
-
-    Returns
-    -------
-    ``{"mode", "windows": [{"start", "end", "rho_max_abs_err", "rho_rms_err",
-    "phi_max_abs_err", "phi_rms_err"}], "whole_run": {...}, "first_estimate_time":
-    {robot id: s or None}}``; errors in m and rad over the samples with an estimate.
-    """
-    a = run.arrays  # type: ignore[attr-defined]
-    t = a["t"]
-    e_rho, e_phi = estimation_errors(a)
-
-    def stats(sel: NDArray[np.bool_]) -> dict[str, float | None]:
-        r, p = e_rho[sel], e_phi[sel]
-        ok = np.isfinite(r) & np.isfinite(p)
-        if not ok.any():
-            return {"rho_max_abs_err": None, "rho_rms_err": None,
-                    "phi_max_abs_err": None, "phi_rms_err": None}
-        r, p = r[ok], p[ok]
-        return {"rho_max_abs_err": float(np.max(np.abs(r))),
-                "rho_rms_err": float(np.sqrt(np.mean(r**2))),
-                "phi_max_abs_err": float(np.max(np.abs(p))),
-                "phi_rms_err": float(np.sqrt(np.mean(p**2)))}
-
-    windows = []
-    for w in run.metrics.get("windows", []):  # type: ignore[attr-defined]
-        sel = (t >= w["start"]) & (t <= w["end"])
-        windows.append({"start": w["start"], "end": w["end"], **stats(sel)})
-    has = np.isfinite(a["est_polar"][..., 0])
-    first = {}
-    for c, rid in enumerate(run.ids):  # type: ignore[attr-defined]
-        k = np.flatnonzero(has[:, c])
-        first[str(rid)] = float(t[k[0]]) if len(k) else None
-    return {"mode": "laser", "window_seconds": window, "windows": windows,
-            "whole_run": stats(np.ones(len(t), dtype=bool)), "first_estimate_time": first}

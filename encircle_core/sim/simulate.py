@@ -1,38 +1,43 @@
-"""The simulation loop, at the control period ``dt``: world -> (true polar state) ->
-controller -> world with ideal localization, or world -> on-board laser, detector and
-mutual localizer (:mod:`encircle_core.sim.agent`) -> controller -> world with laser
-localization. See DESIGN.md section 5 for the run file."""
+"""The simulation loop, at the control period ``dt``, for every localization strategy:
+
+world -> events -> strategy senses -> each robot's belief of its pose in the target frame
+-> ring from the broadcast reference phases -> controller -> record -> world moves ->
+strategy reads odometry.
+
+A robot without a belief commands ``v = omega = 0`` and is not on the ring; its exosystem
+starts at its first belief (with ideal localization, at its join). See docs/architecture.md
+("Run files") for what is recorded.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from encircle_core.control.controller import (
-    ControllerState,
-    ControlOutput,
-    control_step,
-    output_of_polar,
-)
+from encircle_core.control.controller import ControllerState, control_step
 from encircle_core.control.dfl import init_xi
 from encircle_core.control.exosystems import planner_rates
 from encircle_core.control.flatness import flat_map
-from encircle_core.control.geometry import polar_of_pose, pose_of_polar, wrap_angle
+from encircle_core.control.geometry import pose_of_polar, wrap_angle
 from encircle_core.control.ordering import heard_neighbours
 from encircle_core.control.unicycle import unicycle_step
 from encircle_core.errors import ConfigError
-from encircle_core.localization.se2 import relative_pose
-from encircle_core.sim.agent import TARGET, AgentParams, Agents, localization_metrics
 from encircle_core.sim.metrics import run_metrics
 from encircle_core.sim.radio_ideal import hearing_matrix
 from encircle_core.sim.run import Run
-from encircle_core.sim.scenario import Scenario
+from encircle_core.sim.scenario import Event, Scenario
+from encircle_core.sim.strategies import (
+    LOCALIZATION_MODES,
+    Belief,
+    Localization,
+    World,
+    make_localization,
+)
 
 __all__ = ["LOCALIZATION_MODES", "simulate"]
-
-LOCALIZATION_MODES = ("ideal", "laser")
 
 
 def simulate(
@@ -50,7 +55,7 @@ def simulate(
         ``"ideal"``: each robot knows its true (rho, gamma, phi) about the target.
         ``"laser"``: each robot estimates it with its laser, detector and mutual
         localizer (:mod:`encircle_core.sim.agent`); it stands still until it has an
-        estimate (``est_polar`` NaN until then).
+        estimate (``est_polar`` NaN until then). See :mod:`encircle_core.sim.strategies`.
     seed
         Overrides the scenario's seed (the source of every random number of the run).
     duration
@@ -75,231 +80,194 @@ def simulate(
     seed = scenario.seed if seed is None else seed
     if seed < 0:
         raise ConfigError(f"seed must be a non-negative integer, not {seed}")
-    rng = np.random.default_rng(seed)  # ideal mode draws nothing
+    rng = np.random.default_rng(seed)
     T = scenario.duration if duration is None else float(duration)
     scenario = scenario.replace(duration=T, seed=seed)
-    if localization == "laser":
-        return _simulate_laser(scenario, seed, rng, T)
-    dt, steps, gains, tracker, robot, ids, col, N, forcing = _setup(scenario, T)
+    ids = [r.id for r in scenario.robots]
+    return _run_loop(scenario, make_localization(localization, scenario, ids, rng))
 
-    pose = np.full((N, 3), np.nan)
-    active = np.zeros(N, dtype=bool)
-    ctrl = ControllerState(*(np.zeros(N) for _ in range(4)))
-    pending = sorted(scenario.events, key=lambda e: e.time)
-    starters = [col[r.id] for r in scenario.robots if r.active]
 
-    rec_idx, out = _run_arrays(steps, scenario.record_every, dt, N)
-    Tn = len(rec_idx)
-    happened: list[dict[str, Any]] = []
-    r_slot = 0
+@dataclass
+class _Loop:
+    """The loop's state: the world, who takes part, who acts, the controllers, the events."""
 
-    def join(cols: list[int], t: float, target: NDArray[np.float64]) -> None:
-        for c in cols:
-            pose[c] = scenario.robots[c].pose
-        active[cols] = True
-        _start_exosystems(ctrl, np.asarray(cols), polar_of_pose(pose[cols], target),
-                          np.flatnonzero(active), pose, scenario, forcing)
+    scenario: Scenario
+    ids: list[int]
+    forcing: NDArray[np.float64]
+    pose: NDArray[np.float64]
+    active: NDArray[np.bool_]
+    ready: NDArray[np.bool_]
+    ctrl: ControllerState
+    pending: list[Event]
+    happened: list[dict[str, Any]] = field(default_factory=list)
 
+    @classmethod
+    def start(cls, scenario: Scenario) -> _Loop:
+        ids = [r.id for r in scenario.robots]
+        N = len(ids)
+        return cls(scenario, ids,
+                   np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids]),
+                   np.full((N, 3), np.nan), np.zeros(N, dtype=bool), np.zeros(N, dtype=bool),
+                   ControllerState(*(np.zeros(N) for _ in range(4))),
+                   sorted(scenario.events, key=lambda e: e.time))
+
+    def world(self, t: float) -> World:
+        return World(self.pose, self.active,
+                     np.array([*self.scenario.target_position(t), 0.0]))
+
+
+@dataclass
+class _Recorder:
+    """The arrays of ``run.npz`` and which steps fill them (docs/architecture.md)."""
+
+    steps: np.ndarray
+    out: dict[str, NDArray[Any]]
+    slot: int = 0
+
+    @classmethod
+    def empty(cls, steps: int, every: int, dt: float, N: int) -> _Recorder:
+        idx = np.arange(0, steps + 1, every)
+        Tn = len(idx)
+        return cls(idx, {
+            "t": idx * dt,
+            "pose": np.full((Tn, N, 3), np.nan),
+            "active": np.zeros((Tn, N), dtype=bool),
+            "target": np.zeros((Tn, 2)),
+            "est_polar": np.full((Tn, N, 3), np.nan),
+            "ref": np.full((Tn, N, 2), np.nan),
+            "cmd": np.full((Tn, N, 2), np.nan),
+            "Omega_r": np.full((Tn, N), np.nan),
+        })
+
+    def record(self, k: int, world: World, idx: NDArray[np.int64], polar: NDArray[np.float64],
+               sub: ControllerState, v: NDArray[np.float64], omega: NDArray[np.float64]
+               ) -> None:
+        """Record step ``k`` if it is a recorded one: ``idx`` the acting robots, ``polar``
+        their beliefs, ``sub`` their controller state, ``v, omega`` (N,) the commands."""
+        if self.slot >= len(self.steps) or self.steps[self.slot] != k:
+            return
+        s, o, on = self.slot, self.out, np.flatnonzero(world.active)
+        o["pose"][s] = world.pose
+        o["active"][s] = world.active
+        o["target"][s] = world.target[:2]
+        o["est_polar"][s, idx] = polar
+        o["ref"][s, idx, 0] = sub.rho_r
+        o["ref"][s, idx, 1] = wrap_angle(sub.phi_r)
+        o["cmd"][s, on, 0] = v[on]
+        o["cmd"][s, on, 1] = omega[on]
+        o["Omega_r"][s, idx] = sub.Omega_r
+        self.slot += 1
+
+
+def _apply_events(st: _Loop, t: float, loc: Localization) -> None:
+    """Joins and kidnaps due at ``t`` (a joining robot appears at its scenario pose)."""
+    while st.pending and st.pending[0].time <= t + 1e-9:
+        ev = st.pending.pop(0)
+        c = st.ids.index(ev.robot)
+        if ev.kind == "join":
+            st.pose[c] = st.scenario.robots[c].pose
+            st.active[c] = True
+            loc.join(c)
+        else:
+            st.active[c] = st.ready[c] = False
+            st.pose[c] = np.nan
+            loc.leave(c)
+        st.happened.append({"time": round(t, 9), "kind": ev.kind, "robot": ev.robot,
+                            "scheduled": ev.time})
+
+
+def _ring_hears(st: _Loop, idx: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """Who holds whose reference phase among the acting robots ``idx``."""
+    radio = st.scenario.radio
+    return hearing_matrix(st.pose[idx, :2], radio.range, radio.multihop)
+
+
+def _start_exosystems(st: _Loop, cols: NDArray[np.int64], polar: NDArray[np.float64]) -> None:
+    """Start the exosystems of robots ``cols`` at their belief ``polar``, in place:
+    ``rho^r = rho``, ``phi^r = phi``, ``Omega^r = 0``, and the DFL's xi at the reference
+    speed given their neighbours among the acting robots (``cols`` among them)."""
+    rho_r, phi_r, Om, xi = st.ctrl
+    rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
+    ring = np.flatnonzero(st.ready)
+    nb = heard_neighbours(phi_r[ring], _ring_hears(st, ring))
+    gains = st.scenario.planner.gains()
+    rates = planner_rates(rho_r[ring], nb, Om[ring], st.forcing[ring], gains)
+    ref = flat_map(rho_r[ring], rates.drho, rates.ddrho, phi_r[ring], rates.dphi, rates.ddphi)
+    pick = np.isin(ring, cols)
+    xi[ring[pick]] = init_xi(ref.v[pick], st.scenario.tracker.gains())
+
+
+def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
+    """Robots with a belief act; those with a first belief start their exosystems."""
+    has = np.zeros_like(st.active)
+    has[on] = np.isfinite(belief.pose[:, 0])
+    if np.array_equal(has, st.ready):
+        return
+    st.ready &= has
+    new = np.flatnonzero(has & ~st.ready)
+    st.ready |= has
+    if len(new):
+        _start_exosystems(st, new, belief.polar[np.searchsorted(on, new)])
+
+
+def _run_loop(scenario: Scenario, loc: Localization) -> Run:
+    dt = scenario.dt
+    steps = int(round(scenario.duration / dt))
+    gains, tracker = scenario.planner.gains(), scenario.tracker.gains()
+    robot = scenario.robot.params()
+    st = _Loop.start(scenario)
+    N = len(st.ids)
+    rec = _Recorder.empty(steps, scenario.record_every, dt, N)
+    for r in scenario.robots:
+        if r.active:
+            c = st.ids.index(r.id)
+            st.pose[c], st.active[c] = r.pose, True
+            loc.join(c)
     for k in range(steps + 1):
         t = k * dt
-        target = np.array(scenario.target_position(t))
-        if k == 0:
-            join(starters, t, target)
-        while pending and pending[0].time <= t + 1e-9:
-            ev = pending.pop(0)
-            c = col[ev.robot]
-            if ev.kind == "join":
-                join([c], t, target)
-            else:
-                active[c] = False
-                pose[c] = np.nan
-            happened.append({"time": round(t, 9), "kind": ev.kind, "robot": ev.robot,
-                             "scheduled": ev.time})
-        idx = np.flatnonzero(active)
-        polar = polar_of_pose(pose[idx], target)
-        if np.any(polar[:, 0] < 1e-9):
+        _apply_events(st, t, loc)
+        world = st.world(t)
+        on = np.flatnonzero(st.active)
+        d = st.pose[on, :2] - world.target[:2]
+        if np.any(d[:, 0] ** 2 + d[:, 1] ** 2 < 1e-18):
             raise ConfigError(f"t={t:.2f} s: a robot reached the target's position; "
                               "its polar coordinates are undefined")
-        sub = ControllerState(*(a[idx] for a in ctrl))
-        hears = hearing_matrix(pose[idx, :2], scenario.radio.range, scenario.radio.multihop)
-        nb = heard_neighbours(sub.phi_r, hears)
-        res = control_step(sub, output_of_polar(polar), nb, forcing[idx], gains, tracker, robot, dt)
-        v, omega = res.v, res.omega
-        if scenario.reference_only:
+        loc.sense(k, world)
+        belief = loc.believe(world, on)
+        _update_ready(st, belief, on)
+        idx = np.flatnonzero(st.ready)
+        if len(idx) == len(on):
+            rel, polar = belief
+        else:
+            pick = np.searchsorted(on, idx)
+            rel, polar = belief.pose[pick], belief.polar[pick]
+        sub = ControllerState(*(a[idx] for a in st.ctrl))
+        v, omega = np.zeros(N), np.zeros(N)
+        res = None
+        if len(idx):
+            nb = heard_neighbours(sub.phi_r, _ring_hears(st, idx))
+            res = control_step(sub, rel, nb, st.forcing[idx], gains, tracker, robot, dt)
+            v[idx], omega[idx] = res.v, res.omega
+        before = World(st.pose.copy(), st.active.copy(), world.target) if loc.odometric \
+            else world
+        if scenario.reference_only and res is not None:
             r = res.rates
             ref = flat_map(sub.rho_r, r.drho, r.ddrho, sub.phi_r, r.dphi, r.ddphi)
-            pose[idx] = pose_of_polar(np.stack([sub.rho_r, ref.gamma, sub.phi_r], -1), target)
-            polar = polar_of_pose(pose[idx], target)
-            v, omega = ref.v, ref.omega
-        if r_slot < Tn and rec_idx[r_slot] == k:
-            out["pose"][r_slot] = pose
-            out["active"][r_slot] = active
-            out["target"][r_slot] = target
-            out["est_polar"][r_slot, idx] = polar
-            out["ref"][r_slot, idx, 0] = sub.rho_r
-            out["ref"][r_slot, idx, 1] = wrap_angle(sub.phi_r)
-            out["cmd"][r_slot, idx, 0] = v
-            out["cmd"][r_slot, idx, 1] = omega
-            out["Omega_r"][r_slot, idx] = sub.Omega_r
-            r_slot += 1
+            st.pose[idx] = pose_of_polar(np.stack([sub.rho_r, ref.gamma, sub.phi_r], -1),
+                                         world.target[:2])
+            polar = loc.believe(world, idx).polar
+            v[idx], omega[idx] = ref.v, ref.omega
+        rec.record(k, world, idx, polar, sub, v, omega)
         if k == steps:
             break
         if not scenario.reference_only:
-            pose[idx] = unicycle_step(pose[idx], v, omega, dt)
-        nxt = res.next_state
-        for full, part in zip(ctrl, nxt, strict=True):
-            full[idx] = part
-    run = Run(scenario, seed, localization, ids, forcing, out, happened)
-    run.metrics = run_metrics(run)
-    return run
-
-
-def _setup(scenario: Scenario, T: float) -> tuple[Any, ...]:
-    """What both loops derive from the scenario: ``dt, steps, gains, tracker, robot, ids,
-    col (id -> column), N, forcing``."""
-    ids = [r.id for r in scenario.robots]
-    forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
-    return (scenario.dt, int(round(T / scenario.dt)), scenario.planner.gains(),
-            scenario.tracker.gains(), scenario.robot.params(), ids,
-            {rid: k for k, rid in enumerate(ids)}, len(ids), forcing)
-
-
-def _run_arrays(steps: int, every: int, dt: float,
-                N: int) -> tuple[NDArray[np.int64], dict[str, NDArray[Any]]]:
-    """Recorded step indices and the empty arrays of ``run.npz`` (DESIGN.md section 5)."""
-    rec_idx = np.arange(0, steps + 1, every)
-    Tn = len(rec_idx)
-    return rec_idx, {
-        "t": rec_idx * dt,
-        "pose": np.full((Tn, N, 3), np.nan),
-        "active": np.zeros((Tn, N), dtype=bool),
-        "target": np.zeros((Tn, 2)),
-        "est_polar": np.full((Tn, N, 3), np.nan),
-        "ref": np.full((Tn, N, 2), np.nan),
-        "cmd": np.full((Tn, N, 2), np.nan),
-        "Omega_r": np.full((Tn, N), np.nan),
-    }
-
-
-def _start_exosystems(ctrl: ControllerState, cols: NDArray[np.int64],
-                      polar: NDArray[np.float64], ring: NDArray[np.int64],
-                      pose: NDArray[np.float64], scenario: Scenario,
-                      forcing: NDArray[np.float64]) -> None:
-    """Start the exosystems of robots ``cols`` at their ``polar`` estimate, in place:
-    ``rho^r = rho``, ``phi^r = phi``, ``Omega^r = 0``, and the DFL's xi at the reference
-    speed given the neighbours on ``ring`` (the robots on the ring, ``cols`` among them)."""
-    rho_r, phi_r, Om, xi = ctrl
-    rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
-    radio = scenario.radio
-    nb = heard_neighbours(phi_r[ring], hearing_matrix(pose[ring, :2], radio.range,
-                                                      radio.multihop))
-    gains = scenario.planner.gains()
-    rates = planner_rates(rho_r[ring], nb, Om[ring], forcing[ring], gains)
-    ref = flat_map(rho_r[ring], rates.drho, rates.ddrho, phi_r[ring], rates.dphi,
-                   rates.ddphi)
-    pick = np.isin(ring, cols)
-    xi[ring[pick]] = init_xi(ref.v[pick], scenario.tracker.gains())
-
-
-def _simulate_laser(scenario: Scenario, seed: int, rng: np.random.Generator, T: float) -> Run:
-    """The loop with the on-board agents of :mod:`encircle_core.sim.agent` in it.
-
-    World -> laser scans (every ``round(laser period / dt)`` steps) and noisy odometry ->
-    mutual localizers -> each robot's pose in the target frame -> controller -> world.
-    A robot without an estimate commands ``v = omega = 0`` and is not on the ring; its
-    exosystem starts at its first estimate (as :func:`simulate` starts it at the truth).
-    """
-    dt, steps, gains, tracker, robot, ids, col, N, forcing = _setup(scenario, T)
-    aparams = AgentParams()
-    agents = Agents(aparams, rng)
-    scan_every = max(1, int(round(aparams.laser.period / dt)))
-    radio = scenario.radio
-
-    pose = np.full((N, 3), np.nan)
-    active = np.zeros(N, dtype=bool)
-    ready = np.zeros(N, dtype=bool)
-    ctrl = ControllerState(*(np.zeros(N) for _ in range(4)))
-    pending = sorted(scenario.events, key=lambda e: e.time)
-    rec_idx, out = _run_arrays(steps, scenario.record_every, dt, N)
-    Tn = len(rec_idx)
-    happened: list[dict[str, Any]] = []
-    r_slot = 0
-
-    def start(cols: NDArray[np.int64], est: NDArray[np.float64]) -> None:
-        """Exosystems of the robots ``cols`` at their first estimate (see ``join``)."""
-        _start_exosystems(ctrl, cols, polar_of_pose(est[cols]), np.flatnonzero(ready), pose,
-                          scenario, forcing)
-
-    for r in scenario.robots:
-        if r.active:
-            pose[col[r.id]] = r.pose
-            active[col[r.id]] = True
-            agents.join(r.id)
-    target_pose = np.array([*scenario.target_position(0.0), 0.0])
-    for k in range(steps + 1):
-        t = k * dt
-        while pending and pending[0].time <= t + 1e-9:
-            ev = pending.pop(0)
-            c = col[ev.robot]
-            if ev.kind == "join":
-                pose[c] = scenario.robots[c].pose
-                active[c] = True
-                agents.join(ev.robot)
-            else:
-                active[c] = ready[c] = False
-                pose[c] = np.nan
-                agents.leave(ev.robot)
-            happened.append({"time": round(t, 9), "kind": ev.kind, "robot": ev.robot,
-                             "scheduled": ev.time})
-        on = np.flatnonzero(active)
-        carriers = [ids[c] for c in on] + [TARGET]
-        world = np.vstack([pose[on], target_pose])
-        hears = hearing_matrix(world[:, :2], radio.range, radio.multihop)
-        if k % scan_every == 0:
-            agents.sense(carriers, world, hears)
-        est = np.full((N, 3), np.nan)
-        for c in on:
-            q = agents.pose_in_target_frame(ids[c])
-            if q is not None:
-                est[c] = q
-        has = active & np.isfinite(est[:, 0])
-        ready &= has
-        new = np.flatnonzero(has & ~ready)
-        ready |= has
-        if len(new):
-            start(new, est)
-        idx = np.flatnonzero(ready)
-        v, omega = np.zeros(N), np.zeros(N)
-        res: ControlOutput | None = None
-        if len(idx):
-            sub = ControllerState(*(a[idx] for a in ctrl))
-            nb = heard_neighbours(sub.phi_r, hearing_matrix(pose[idx, :2], radio.range,
-                                                            radio.multihop))
-            res = control_step(sub, est[idx], nb, forcing[idx], gains, tracker, robot, dt)
-            v[idx], omega[idx] = res.v, res.omega
-        if r_slot < Tn and rec_idx[r_slot] == k:
-            out["pose"][r_slot] = pose
-            out["active"][r_slot] = active
-            out["target"][r_slot] = target_pose[:2]
-            out["est_polar"][r_slot, idx] = polar_of_pose(est[idx])
-            out["ref"][r_slot, idx, 0] = ctrl.rho_r[idx]
-            out["ref"][r_slot, idx, 1] = wrap_angle(ctrl.phi_r[idx])
-            out["cmd"][r_slot, on, 0] = v[on]
-            out["cmd"][r_slot, on, 1] = omega[on]
-            out["Omega_r"][r_slot, idx] = ctrl.Omega_r[idx]
-            r_slot += 1
-        if k == steps:
-            break
-        before = world.copy()
-        pose[on] = unicycle_step(pose[on], v[on], omega[on], dt)
-        target_pose = np.array([*scenario.target_position(t + dt), 0.0])
-        after = np.vstack([pose[on], target_pose])
-        agents.odometry(carriers, relative_pose(before, after))
+            st.pose[on] = unicycle_step(st.pose[on], v[on], omega[on], dt)
+        if loc.odometric:
+            loc.odometry(before, st.world((k + 1) * dt))
         if res is not None:
-            for full, part in zip(ctrl, res.next_state, strict=True):
+            for full, part in zip(st.ctrl, res.next_state, strict=True):
                 full[idx] = part
-
-    run = Run(scenario, seed, "laser", ids, forcing, out, happened)
+    run = Run(scenario, scenario.seed, loc.mode, st.ids, st.forcing, rec.out, st.happened)
     run.metrics = run_metrics(run)
-    run.metrics["localization"] = localization_metrics(run, run.metrics["window_seconds"])
+    run.metrics.update(loc.metrics(run))
     return run
