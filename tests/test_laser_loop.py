@@ -110,3 +110,103 @@ def test_run_json_of_ideal_mode_is_unchanged(tmp_path):
     assert main(["simulate", "paper-fig4", "--duration", "2", "--out", str(tmp_path)]) == 0
     info = json.loads((tmp_path / "run.json").read_text())
     assert info["localization"] == "ideal" and "localization" not in info["metrics"]
+
+
+
+def _fig4_with(tmp_path, extra: str):
+    from encircle_core.sim.scenario import builtin_text
+
+    path = tmp_path / "sc.yaml"
+    path.write_text(builtin_text("paper-fig4") + extra)
+    return path
+
+
+def test_the_scenario_configures_the_sensing_stack():
+    from encircle_core.sim.scenario import builtin_text, parse_scenario
+    from encircle_core.sim.sensing_config import agent_params
+    from encircle_core.sim.strategies import make_localization
+
+    sc = parse_scenario(builtin_text("paper-fig4") + """
+localization:
+  laser: {period: 0.2, range_sigma: 0.02, dropout_prob: 0.05, max_range: 1.8}
+  detector: {max_width: 0.1}
+  odometry: {rel_xy: 0.03, bias: 0.02}
+  filter: {p_detect: 0.6, registration: {gate: 12.0}, respawn_every: 5}
+""")
+    p = agent_params(sc.localization)
+    assert p.laser.period == pytest.approx(0.2) and p.laser.range_sigma == 0.02
+    assert p.laser.dropout_prob == 0.05 and p.laser.max_range == 1.8
+    assert p.detector.max_width == 0.1 and p.odo_rel_xy == 0.03 and p.odo_bias == 0.02
+    assert p.ekf.p_detect == 0.6 and p.registration.gate == 12.0 and p.respawn_every == 5
+    assert p.odo_rel_theta == AgentParams().odo_rel_theta  # left out: the default
+    assert agent_params(load_scenario("paper-fig4").localization) == AgentParams()
+    loc = make_localization("laser", sc, [1, 2, 3, 4], np.random.default_rng(0))
+    assert loc.scan_every == 4 and loc.agents.params == p
+
+
+@pytest.mark.parametrize("extra, key", [
+    ("localization: {laser: {dropout_prob: 1.5}}", "localization.laser.dropout_prob"),
+    ("localization: {laser: {period: -0.1}}", "localization.laser.period"),
+    ("localization: {filter: {p_detect: 1.0}}", "localization.filter.p_detect"),
+    ("localization: {odometry: {bias: .nan}}", "localization.odometry.bias"),
+    ("localization: {lazer: {}}", "localization.lazer"),
+    ("localization: {detector: {min_width: 0.2, max_width: 0.1}}", "min_width"),
+    ("world: {clutter: [{position: [1.0]}]}", "world.clutter.0.position"),
+])
+def test_bad_localization_values_exit_2_with_one_line(tmp_path, capsys, extra, key):
+    path = _fig4_with(tmp_path, "\n" + extra + "\n")
+    assert main(["simulate", str(path), "--duration", "1", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and key in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_odometry_bias_scales_the_reading():
+    from dataclasses import replace
+
+    prm = replace(AgentParams(), odo_bias=0.1, odo_rel_xy=0.0, odo_rel_theta=0.0,
+                  odo_theta_per_m=0.0)
+    u = np.array([[0.01, 0.002, 0.003]])
+    np.testing.assert_allclose(noisy_increments(u, prm, np.random.default_rng(0)), 1.1 * u)
+
+
+def test_world_bodies_show_in_the_scans():
+    """A silent marker and a false feature (a marker-sized post) are detected where they
+    are; a robot-sized body without marker returns laser points."""
+    from encircle_core.localization.se2 import transform
+    from encircle_core.sensing.detector import detect
+    from encircle_core.sensing.laser import true_ranges
+    from encircle_core.sim.agent import Agents, world_bodies
+    from encircle_core.sim.scenario import builtin_text, parse_scenario
+
+    sc = parse_scenario(builtin_text("paper-fig4") + """
+world:
+  clutter: [{position: [0.0, 1.0], marker: false}, {position: [1.0, 0.0], marker: true,
+             heading: 3.14159}]
+  false_features: [{position: [-1.0, 0.0]}]
+""")
+    b = world_bodies(sc)
+    assert b.silent_markers.shape == (1, 3) and b.posts.shape == (2, 2)
+    assert b.post_sides.tolist() == [sc.robot.body_diameter, AgentParams().marker.width]
+    agents = Agents(AgentParams(), np.random.default_rng(0), b)
+    prm = AgentParams()
+    marker = b.silent_markers[0, :2] - prm.marker.offset * np.array([1.0, 0.0])
+
+    def seen(robot):
+        robot = np.array([robot])
+        r = true_ranges(robot, agents._scene(robot), prm.laser)
+        return r[0], transform(robot[0], detect(r, prm.laser, prm.detector)[0].points)
+
+    def near(pts, p, tol=0.03):
+        return len(pts) > 0 and np.min(np.linalg.norm(pts - p, axis=1)) < tol
+
+    _, found = seen([0.2, 0.0, 0.0])
+    assert near(found, marker)                      # the silent marker, ahead
+    _, found = seen([-0.2, 0.0, np.pi])
+    assert near(found, np.array([-1.0, 0.0]), 0.07)  # the false feature (its face)
+    r, _ = seen([0.0, 0.5, np.pi / 2])
+    assert np.isfinite(r).any()                     # the body returns points
+    r_empty = true_ranges(np.array([[0.0, 0.5, np.pi / 2]]),
+                          Agents(prm, np.random.default_rng(0))._scene(
+                              np.array([[0.0, 0.5, np.pi / 2]])), prm.laser)
+    assert not np.isfinite(r_empty).any()           # and nothing else is there

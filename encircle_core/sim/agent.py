@@ -49,6 +49,7 @@ Odometry
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -58,9 +59,13 @@ from encircle_core.localization.registration import RegistrationParams, register
 from encircle_core.localization.se2 import compose, inverse
 from encircle_core.sensing.detector import Detections, DetectorParams, detect
 from encircle_core.sensing.laser import LaserParams, scan
-from encircle_core.sensing.scene import MarkerParams, scene_segments
+from encircle_core.sensing.scene import MarkerParams, Scene, scene_segments
 
-__all__ = ["TARGET", "AgentParams", "noisy_increments", "Localizer", "Agents"]
+if TYPE_CHECKING:
+    from encircle_core.sim.scenario import Scenario
+
+__all__ = ["TARGET", "AgentParams", "WorldBodies", "world_bodies", "noisy_increments",
+           "Localizer", "Agents"]
 
 TARGET = -1
 """Carrier id of the target (robot ids are >= 0)."""
@@ -92,6 +97,9 @@ class AgentParams:
         by other robots is not modelled).
     odo_rel_xy, odo_rel_theta, odo_theta_per_m
         Odometry noise actually applied (see the module notes) [-, -, rad/m].
+    odo_bias
+        Fractional scale error of the odometry: a reading is ``(1 + odo_bias) u`` plus
+        the noise (the filters do not know it).
     track_robots
         Also keep filters on the other robots (True), or only on the target.
     spawn_weight
@@ -111,24 +119,58 @@ class AgentParams:
     odo_rel_xy: float = 0.02
     odo_rel_theta: float = 0.02
     odo_theta_per_m: float = 0.02
+    odo_bias: float = 0.0
     track_robots: bool = True
     spawn_weight: float = 0.01
     respawn_every: int = 10
+
+
+class WorldBodies(NamedTuple):
+    """Bodies in the scans that neither move nor talk (the scenario's ``world``)."""
+
+    silent_markers: NDArray[np.float64]
+    """``(M, 3)`` poses of silent marker carriers."""
+    posts: NDArray[np.float64]
+    """``(P, 2)`` centres of square posts (plain bodies and false features)."""
+    post_sides: NDArray[np.float64]
+    """``(P,)`` their sides [m]."""
+    post_yaws: NDArray[np.float64]
+    """``(P,)`` their orientations [rad]."""
+
+
+def world_bodies(scenario: Scenario) -> WorldBodies:
+    """The scenario's ``world``: clutter with a marker is a silent marker carrier, clutter
+    without one a post of the robot's body diameter, a false feature a post of the
+    marker's width (:mod:`encircle_core.sim.sensing_config`)."""
+    w = scenario.world
+    marker_w = MarkerParams().width
+    silent = [[*c.position, c.heading] for c in w.clutter if c.marker]
+    posts = [(c.position, scenario.robot.body_diameter, c.heading)
+             for c in w.clutter if not c.marker]
+    posts += [(f.position, marker_w, f.yaw) for f in w.false_features]
+    return WorldBodies(np.array(silent, dtype=float).reshape(-1, 3),
+                       np.array([p[0] for p in posts], dtype=float).reshape(-1, 2),
+                       np.array([p[1] for p in posts], dtype=float),
+                       np.array([p[2] for p in posts], dtype=float))
+
+
+NO_BODIES = WorldBodies(np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
 
 
 def noisy_increments(u: ArrayLike, params: AgentParams, rng: np.random.Generator
                      ) -> NDArray[np.float64]:
     """Odometry readings ``(n, 3)`` of the true increments ``u (n, 3)``.
 
-    Standard deviations ``odo_rel_xy * d`` on x and y and ``odo_rel_theta * |dtheta| +
-    odo_theta_per_m * d`` on the heading, ``d = hypot(dx, dy)``; one draw of
-    ``rng.standard_normal((n, 3))``.
+    ``(1 + odo_bias) u`` plus noise of standard deviations ``odo_rel_xy * d`` on x and y
+    and ``odo_rel_theta * |dtheta| + odo_theta_per_m * d`` on the heading, ``d = hypot(dx,
+    dy)``; one draw of ``rng.standard_normal((n, 3))``.
     """
     u = np.asarray(u, dtype=float).reshape(-1, 3)
     d = np.hypot(u[:, 0], u[:, 1])
     sxy = params.odo_rel_xy * d
     sth = params.odo_rel_theta * np.abs(u[:, 2]) + params.odo_theta_per_m * d
-    return u + np.stack([sxy, sxy, sth], -1) * rng.standard_normal(u.shape)
+    read = u if params.odo_bias == 0 else (1.0 + params.odo_bias) * u
+    return read + np.stack([sxy, sxy, sth], -1) * rng.standard_normal(u.shape)
 
 
 class Localizer:
@@ -185,8 +227,10 @@ class Agents:
         The run's generator: laser noise and dropouts, odometry noise.
     """
 
-    def __init__(self, params: AgentParams, rng: np.random.Generator) -> None:
+    def __init__(self, params: AgentParams, rng: np.random.Generator,
+                 bodies: WorldBodies = NO_BODIES) -> None:
         self.params = params
+        self.bodies = bodies
         self.rng = rng
         self.localizers: dict[int, Localizer] = {}
         self.odo: dict[int, NDArray[np.float64]] = {}
@@ -244,13 +288,24 @@ class Agents:
         self.odo = {}
         self._scans += 1
         p = np.asarray(poses, dtype=float).reshape(-1, 3)
-        ranges = scan(p, scene_segments(p, prm.marker), prm.laser, self.rng)
+        ranges = scan(p, self._scene(p), prm.laser, self.rng)
         dets = dict(zip(carriers, detect(ranges, prm.laser, prm.detector), strict=True))
         respawn = prm.respawn_every > 0 and self._scans % prm.respawn_every == 0
         for i, loc in self.localizers.items():
             heard = self._heard(carriers, hears, i)
             loc.predict(odo[i], {j: odo[j] for j in heard})
             loc.observe(dets[i], {j: dets[j] for j in heard}, respawn)
+
+    def _scene(self, scanners: NDArray[np.float64]) -> Scene:
+        """The markers of the scanning carriers (first, so that each skips its own), the
+        silent markers and the posts."""
+        b = self.bodies
+        carriers = np.vstack([scanners, b.silent_markers]) if len(b.silent_markers) \
+            else scanners
+        if not len(b.posts):
+            return scene_segments(carriers, self.params.marker)
+        return scene_segments(carriers, self.params.marker, posts=b.posts,
+                              post_side=b.post_sides, post_yaw=b.post_yaws)
 
     def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
         """Robot ``rid``'s estimate of its own pose ``(x, y, theta)`` in the target's frame.

@@ -21,6 +21,7 @@ from encircle_core.control.dfl import TrackerGains
 from encircle_core.control.exosystems import PlannerGains
 from encircle_core.control.unicycle import RobotParams
 from encircle_core.errors import ConfigError
+from encircle_core.sim.sensing_config import BurstConfig, LocalizationConfig, WorldConfig
 
 __all__ = ["GAIN_NAMES", "Scenario", "builtin_names", "builtin_text", "load_scenario",
            "parse_scenario", "scenario_from_dict"]
@@ -95,10 +96,29 @@ class RobotConfig(_Model):
 
 class RadioConfig(_Model):
     """Communication set D_c: a disc of ``range`` metres; ``multihop`` relays within a
-    connected component."""
+    connected component. ``loss``: probability that a message is lost (per receiver and
+    sender, each control step), optionally in Gilbert-Elliott ``burst``s; ``delay``: its
+    latency [s]; ``timeout``: a sender is forgotten when its last message arrived longer
+    ago than this [s] (default: 0 without loss, a sender counts in the steps its messages
+    arrive; 1 s with loss). See :mod:`encircle_core.sim.phase_radio`."""
 
     range: Pos = 3.0
     multihop: bool = True
+    loss: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    delay: NonNeg = 0.0
+    burst: BurstConfig | None = None
+    timeout: NonNeg | None = None
+
+    @property
+    def ideal(self) -> bool:
+        """No loss and no delay: every message arrives in the step it is sent."""
+        return self.loss == 0 and self.delay == 0 and self.burst is None
+
+    def timeout_s(self) -> float:
+        """The timeout [s] in effect (see the class notes)."""
+        if self.timeout is not None:
+            return self.timeout
+        return 0.0 if self.loss == 0 and self.burst is None else 1.0
 
 
 class TargetConfig(_Model):
@@ -150,6 +170,8 @@ class Scenario(_Model):
     robot: RobotConfig = Field(default_factory=RobotConfig)
     radio: RadioConfig = Field(default_factory=RadioConfig)
     target: TargetConfig = Field(default_factory=TargetConfig)
+    localization: LocalizationConfig = Field(default_factory=LocalizationConfig)
+    world: WorldConfig = Field(default_factory=WorldConfig)
     robots: Annotated[list[RobotSpec], Field(min_length=1)]
     events: list[Event] = Field(default_factory=list)
 

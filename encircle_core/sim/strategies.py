@@ -134,11 +134,12 @@ class LaserLocalization:
 
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
                  rng: np.random.Generator) -> None:
-        from encircle_core.sim.agent import TARGET, Agents  # the sensing stack, on demand
+        # the sensing stack, on demand
+        from encircle_core.sim.agent import TARGET, Agents, world_bodies
 
         self.ids = ids
         self.radio = scenario.radio
-        self.agents = Agents(params, rng)
+        self.agents = Agents(params, rng, world_bodies(scenario))
         self.target_id = TARGET
         self.scan_every = max(1, int(round(params.laser.period / scenario.dt)))
 
@@ -190,8 +191,8 @@ def make_localization(mode: str, scenario: Scenario, ids: list[int],
     if mode == "ideal":
         return IdealLocalization()
     if mode == "laser":
-        from encircle_core.sim.agent import AgentParams
+        from encircle_core.sim.sensing_config import agent_params
 
-        return LaserLocalization(scenario, ids, AgentParams(), rng)
+        return LaserLocalization(scenario, ids, agent_params(scenario.localization), rng)
     raise ConfigError(f"unknown localization {mode!r} "
                       f"(choose from {', '.join(LOCALIZATION_MODES)})")
