@@ -15,6 +15,10 @@ Model, per communication step:
   that has arrived (older ones arriving late are discarded), for ``hold_steps`` steps.
   A robot always holds its own current message.
 
+:class:`Channel` is the model the simulation loop uses: a fixed delay, per-message loss
+(optionally Gilbert-Elliott bursts per link) and a timeout after which a silent sender is
+forgotten; the stations' messages are looked up by the caller by (sender, sent step).
+
 Connectivity is computed vectorized (``scipy.sparse.csgraph``); randomness comes only
 from the generator passed to :meth:`Radio.deliver`.
 """
@@ -33,7 +37,7 @@ from encircle_core.errors import ConfigError
 from encircle_core.sensing.perception import PerceptionSet
 
 __all__ = ["RadioParams", "Message", "Radio", "link_graph", "reachability",
-           "check_dp_inside_dc"]
+           "check_dp_inside_dc", "ChannelParams", "Channel", "channel_params"]
 
 
 @dataclass(frozen=True)
@@ -246,3 +250,129 @@ class Radio:
                 out[i][j] = m
         self.step += 1
         return out
+
+
+@dataclass(frozen=True)
+class ChannelParams:
+    """Parameters of :class:`Channel` (probabilities per message, times in steps).
+
+    Parameters
+    ----------
+    loss
+        Probability that a message is lost (per receiver and sender), in [0, 1); in the
+        good state when ``burst`` is given.
+    delay_steps
+        Latency of every message (>= 0).
+    timeout_steps
+        A sender counts as heard while its newest held message arrived at most this many
+        steps ago (0: only in the step it arrives).
+    burst
+        ``(p_good_to_bad, p_bad_to_good, loss_bad)``: a Gilbert-Elliott chain per
+        (receiver, sender) pair, switching once per step; ``loss_bad`` is the loss
+        probability in the bad state. None: independent losses.
+    """
+
+    loss: float = 0.0
+    delay_steps: int = 0
+    timeout_steps: int = 0
+    burst: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if not (0 <= self.loss < 1):
+            raise ConfigError(f"radio loss must be in [0, 1), got {self.loss}")
+        for key in ("delay_steps", "timeout_steps"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | np.integer) and v >= 0):
+                raise ConfigError(f"radio {key} must be an integer >= 0, got {v}")
+
+
+class Channel:
+    """Who holds whose newest message, with loss, burst loss and a fixed delay.
+
+    Vectorized over a fixed set of ``n`` stations. Every step each station broadcasts one
+    message (its state at that step); the caller says who is in reach of whom
+    (:func:`~encircle_core.sim.radio_ideal.hearing_matrix`, or :func:`reachability`), the
+    channel drops each (receiver, sender) message with the loss probability and delivers
+    the rest ``delay_steps`` later. With a fixed delay messages arrive in order, so the
+    newest arrival is the newest message. Payloads stay with the caller, looked up by
+    (sender, sent step).
+
+    Parameters
+    ----------
+    n
+        Number of stations.
+    params
+        Channel parameters.
+    """
+
+    def __init__(self, n: int, params: ChannelParams) -> None:
+        self.n = n
+        self.params = params
+        self.held = np.full((n, n), -1, dtype=np.int64)
+        self.arrived = np.full((n, n), -1, dtype=np.int64)
+        self.bad = np.zeros((n, n), dtype=bool)
+        self._queue: list[tuple[int, int, NDArray[np.bool_]]] = []
+
+    def step(self, k: int, reach: ArrayLike, rng: np.random.Generator
+             ) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        """Broadcast at step ``k`` and deliver what is due.
+
+        Parameters
+        ----------
+        k
+            The step (increasing by one per call).
+        reach
+            ``(n, n)`` bool, ``reach[i, j]``: i is in reach of j's broadcast this step
+            (absent or silent stations: all False in their column; diagonal ignored).
+        rng
+            The run's generator (one ``random((n, n))`` draw per step with loss, two with
+            bursts).
+
+        Returns
+        -------
+        held
+            ``(n, n)`` the sent step of the newest message i holds from j (-1: none;
+            the diagonal is ``k``, a station knows its own state).
+        heard
+            ``(n, n)`` bool, j counts as heard by i (see ``timeout_steps``; diagonal True).
+        """
+        p = self.params
+        mask = np.array(reach, dtype=bool)
+        np.fill_diagonal(mask, False)
+        loss: float | NDArray[np.float64] = p.loss
+        if p.burst is not None:
+            g2b, b2g, loss_bad = p.burst
+            u = rng.random((self.n, self.n))
+            self.bad = np.where(self.bad, u >= b2g, u < g2b)
+            loss = np.where(self.bad, loss_bad, p.loss)
+        if p.burst is not None or p.loss > 0:
+            mask &= rng.random((self.n, self.n)) >= loss
+        self._queue.append((k + p.delay_steps, k, mask))
+        while self._queue and self._queue[0][0] <= k:
+            _, sent, m = self._queue.pop(0)
+            self.held[m] = sent
+            self.arrived[m] = k
+        heard = (self.held >= 0) & (k - self.arrived <= p.timeout_steps)
+        held = self.held.copy()
+        np.fill_diagonal(held, k)
+        np.fill_diagonal(heard, True)
+        return held, heard
+
+    def forget(self, station: int) -> None:
+        """Station ``station`` (re)starts: nobody holds its old messages, it holds none."""
+        for a in (self.held, self.arrived):
+            a[station, :] = -1
+            a[:, station] = -1
+        self._queue = [(t, s, m & ~self._mask_of(station)) for t, s, m in self._queue]
+
+    def _mask_of(self, station: int) -> NDArray[np.bool_]:
+        m = np.zeros((self.n, self.n), dtype=bool)
+        m[station, :] = m[:, station] = True
+        return m
+
+
+def channel_params(loss: float, delay: float, timeout: float, dt: float,
+                   burst: tuple[float, float, float] | None = None) -> ChannelParams:
+    """:class:`ChannelParams` from seconds: ``delay`` and ``timeout`` rounded to steps of
+    ``dt``."""
+    return ChannelParams(loss, int(round(delay / dt)), int(round(timeout / dt)), burst)

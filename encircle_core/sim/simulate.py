@@ -1,8 +1,8 @@
 """The simulation loop, at the control period ``dt``, for every localization strategy:
 
 world -> events -> strategy senses -> each robot's belief of its pose in the target frame
--> ring from the broadcast reference phases -> controller -> record -> world moves ->
-strategy reads odometry.
+-> ring from the broadcast reference phases (:mod:`encircle_core.sim.phase_radio`: range,
+loss, delay) -> controller -> record -> world moves -> strategy reads odometry.
 
 A robot without a belief commands ``v = omega = 0`` and is not on the ring; its exosystem
 starts at its first belief (with ideal localization, at its join). See docs/architecture.md
@@ -26,6 +26,7 @@ from encircle_core.control.ordering import heard_neighbours
 from encircle_core.control.unicycle import unicycle_step
 from encircle_core.errors import ConfigError
 from encircle_core.sim.metrics import run_metrics
+from encircle_core.sim.phase_radio import PhaseRadio
 from encircle_core.sim.radio_ideal import hearing_matrix
 from encircle_core.sim.run import Run
 from encircle_core.sim.scenario import Event, Scenario
@@ -84,7 +85,7 @@ def simulate(
     T = scenario.duration if duration is None else float(duration)
     scenario = scenario.replace(duration=T, seed=seed)
     ids = [r.id for r in scenario.robots]
-    return _run_loop(scenario, make_localization(localization, scenario, ids, rng))
+    return _run_loop(scenario, make_localization(localization, scenario, ids, rng), rng)
 
 
 @dataclass
@@ -159,7 +160,7 @@ class _Recorder:
         self.slot += 1
 
 
-def _apply_events(st: _Loop, t: float, loc: Localization) -> None:
+def _apply_events(st: _Loop, t: float, loc: Localization, radio: PhaseRadio) -> None:
     """Joins and kidnaps due at ``t`` (a joining robot appears at its scenario pose)."""
     while st.pending and st.pending[0].time <= t + 1e-9:
         ev = st.pending.pop(0)
@@ -168,10 +169,12 @@ def _apply_events(st: _Loop, t: float, loc: Localization) -> None:
             st.pose[c] = st.scenario.robots[c].pose
             st.active[c] = True
             loc.join(c)
+            radio.forget(c)
         else:
             st.active[c] = st.ready[c] = False
             st.pose[c] = np.nan
             loc.leave(c)
+            radio.forget(c)
         st.happened.append({"time": round(t, 9), "kind": ev.kind, "robot": ev.robot,
                             "scheduled": ev.time})
 
@@ -210,7 +213,7 @@ def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
         _start_exosystems(st, new, belief.polar[np.searchsorted(on, new)])
 
 
-def _run_loop(scenario: Scenario, loc: Localization) -> Run:
+def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -> Run:
     dt = scenario.dt
     steps = int(round(scenario.duration / dt))
     gains, tracker = scenario.planner.gains(), scenario.tracker.gains()
@@ -218,6 +221,7 @@ def _run_loop(scenario: Scenario, loc: Localization) -> Run:
     st = _Loop.start(scenario)
     N = len(st.ids)
     rec = _Recorder.empty(steps, scenario.record_every, dt, N)
+    radio = PhaseRadio(scenario.radio, N, dt, rng)
     for r in scenario.robots:
         if r.active:
             c = st.ids.index(r.id)
@@ -225,7 +229,7 @@ def _run_loop(scenario: Scenario, loc: Localization) -> Run:
             loc.join(c)
     for k in range(steps + 1):
         t = k * dt
-        _apply_events(st, t, loc)
+        _apply_events(st, t, loc, radio)
         world = st.world(t)
         on = np.flatnonzero(st.active)
         d = st.pose[on, :2] - world.target[:2]
@@ -245,9 +249,11 @@ def _run_loop(scenario: Scenario, loc: Localization) -> Run:
         v, omega = np.zeros(N), np.zeros(N)
         res = None
         if len(idx):
-            nb = heard_neighbours(sub.phi_r, _ring_hears(st, idx))
-            res = control_step(sub, rel, nb, st.forcing[idx], gains, tracker, robot, dt)
+            nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r)
+            res = control_step(sub, rel, nb, st.forcing[idx], gains, tracker, robot, dt,
+                               heard_dphi)
             v[idx], omega[idx] = res.v, res.omega
+            radio.sent_rates(k, idx, res.rates.dphi)
         before = World(st.pose.copy(), st.active.copy(), world.target) if loc.odometric \
             else world
         if scenario.reference_only and res is not None:

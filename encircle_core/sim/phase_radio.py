@@ -1,0 +1,128 @@
+"""The broadcast reference phases (Sec. 2, item 2; Eqs. (3)-(6) need the neighbours'):
+who is on robot i's ring and which phases it orders.
+
+Every control step each acting robot broadcasts its reference phase ``phi_i^r(k)`` with the
+rate ``dphi_i^r(k-1)`` that produced it (the planner's explicit Euler step). The radio disc
+D_c (``radio.range``, multi-hop) says who is in reach; the :class:`~encircle_core.sensing.
+radio.Channel` drops messages with probability ``radio.loss`` (or in Gilbert-Elliott
+bursts) and delivers the rest ``radio.delay`` later (rounded to control steps).
+
+Choices
+-------
+* A robot orders the phases it *holds*: the newest received from each sender it still
+  hears (``radio.timeout``), as sent, with no extrapolation over the delay. With a delay d
+  every robot sees its neighbours ``Omega d`` behind, so on the splay state ``phi_bar_i -
+  phi_i = -Omega d`` for all i and Version 1's ring turns at ``Omega (1 - K_phi d)``
+  instead of Omega (a 2 % slowdown for K_phi = 0.1 1/s, d = 0.2 s).
+* The neighbours' rates in phi^r'' (the tracker's feed-forward) are the broadcast ones; a
+  rate not received yet (the first message of a robot) is replaced by the receiver's own
+  last rate (0 in its first step).
+* The DFL's xi at an exosystem start uses the instantaneous disc (an initialization only).
+* ``radio.ideal`` (no loss, no delay): every robot holds its neighbours' current phases;
+  this is computed directly (no channel), as before the channel existed.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from encircle_core.control.ordering import RingNeighbours, heard_neighbours
+from encircle_core.sensing.radio import Channel, channel_params
+from encircle_core.sim.radio_ideal import hearing_matrix
+
+if TYPE_CHECKING:
+    from encircle_core.sim.scenario import RadioConfig
+
+__all__ = ["PhaseRadio", "radio_channel"]
+
+
+def radio_channel(radio: RadioConfig, n: int, dt: float) -> Channel:
+    """The :class:`~encircle_core.sensing.radio.Channel` of ``radio`` for ``n`` stations."""
+    burst = None if radio.burst is None else (radio.burst.p_good_to_bad,
+                                              radio.burst.p_bad_to_good, radio.burst.loss_bad)
+    return Channel(n, channel_params(radio.loss, radio.delay, radio.timeout_s(), dt, burst))
+
+
+class PhaseRadio:
+    """The phase broadcast of ``N`` robots.
+
+    Parameters
+    ----------
+    radio
+        The scenario's radio section.
+    N
+        Number of robot columns.
+    dt
+        Control period [s].
+    rng
+        The run's generator (message losses).
+    """
+
+    def __init__(self, radio: RadioConfig, N: int, dt: float,
+                 rng: np.random.Generator) -> None:
+        self.radio = radio
+        self.rng = rng
+        self.ideal = radio.ideal
+        self.channel = radio_channel(radio, N, dt)
+        p = self.channel.params
+        self.H = p.delay_steps + p.timeout_steps + 2
+        self.phi = np.full((self.H, N), np.nan)
+        self.dphi = np.full((self.H, N), np.nan)
+        self.N = N
+
+    def reach(self, pose: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """``(n, n)`` who is in reach of whom among the robots ``idx`` (instantaneous)."""
+        return hearing_matrix(pose[idx, :2], self.radio.range, self.radio.multihop)
+
+    def forget(self, col: int) -> None:
+        """Robot ``col`` leaves or (re)joins."""
+        self.channel.forget(col)
+
+    def neighbours(self, k: int, pose: NDArray[np.float64], idx: NDArray[np.int64],
+                   phi_r: NDArray[np.float64]
+                   ) -> tuple[RingNeighbours, tuple[NDArray[np.float64],
+                                                    NDArray[np.float64]] | None]:
+        """Ring neighbours of the acting robots ``idx`` at step ``k`` and the neighbours'
+        broadcast rates (None with the ideal radio: the rates of this step).
+
+        ``phi_r (n,)`` are their reference phases now (what they broadcast). A rate not
+        received yet is replaced by the receiver's own last one (0 before it has one).
+        """
+        hears = self.reach(pose, idx)
+        if self.ideal:
+            return heard_neighbours(phi_r, hears), None
+        n = len(idx)
+        slot = k % self.H
+        self.phi[slot] = np.nan
+        self.phi[slot, idx] = phi_r
+        reach = np.zeros((self.N, self.N), dtype=bool)
+        reach[np.ix_(idx, idx)] = hears
+        held, heard = self.channel.step(k, reach, self.rng)
+        held, heard = held[np.ix_(idx, idx)], heard[np.ix_(idx, idx)]
+        sent = np.where(heard, held, k) % self.H
+        P = self.phi[sent, idx[None, :]]
+        D = self.dphi[sent, idx[None, :]]
+        own_dphi = np.nan_to_num(self.dphi[slot, idx])
+        diag = np.arange(n)
+        P[diag, diag] = phi_r
+        heard &= np.isfinite(P)
+        D = np.where(np.isfinite(D), D, own_dphi[:, None])
+        D[diag, diag] = own_dphi
+        succ, pred = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.intp)
+        ahead, behind = np.empty(n), np.empty(n)
+        for a in range(n):
+            nb = heard_neighbours(np.where(heard[a], P[a], 0.0), heard[a][None, :]
+                                  .repeat(n, 0))
+            succ[a], pred[a] = nb.succ[a], nb.pred[a]
+            ahead[a], behind[a] = nb.gap_ahead[a], nb.gap_behind[a]
+        return (RingNeighbours(succ, pred, ahead, behind), (D[diag, succ], D[diag, pred]))
+
+    def sent_rates(self, k: int, idx: NDArray[np.int64], dphi: NDArray[np.float64]) -> None:
+        """The rates ``dphi (n,)`` computed at step ``k`` go with the phases of step k+1."""
+        if not self.ideal:
+            slot = (k + 1) % self.H
+            self.dphi[slot] = np.nan
+            self.dphi[slot, idx] = dphi
