@@ -176,7 +176,8 @@ def test_world_bodies_show_in_the_scans():
     from encircle_core.localization.se2 import transform
     from encircle_core.sensing.detector import detect
     from encircle_core.sensing.laser import true_ranges
-    from encircle_core.sim.agent import Agents, world_bodies
+    from encircle_core.sim.agent import world_bodies
+    from encircle_core.sim.onboard import Agents
     from encircle_core.sim.scenario import builtin_text, parse_scenario
 
     sc = parse_scenario(builtin_text("paper-fig4") + """

@@ -1,8 +1,10 @@
 """The on-board agents of the laser simulation: sensor -> detector -> mutual localizer.
 
-A thin stateful shell over the pure functions of :mod:`encircle_core.sensing` and
-:mod:`encircle_core.localization` (DESIGN.md section 4, Fig. 1). The world is passed in;
-nothing here reads the truth except to build the scene and the odometry it corrupts.
+Their parameters, the odometry they read and the extra bodies of the world; the stateful
+shell over the pure functions of :mod:`encircle_core.sensing` and
+:mod:`encircle_core.localization` is :mod:`encircle_core.sim.onboard` (Fig. 1). The world
+is passed in; nothing reads the truth except to build the scene and the odometry it
+corrupts.
 
 Choices made (documented here because the paper leaves them open)
 -------------------------------------------------------------------
@@ -17,9 +19,9 @@ Carriers
     the target-centred frame below axis-aligned with the world frame, so ``est_polar``
     and the true polar coordinates are directly comparable.
 Radio
-    The ideal disc (``radio.range``, multi-hop) over the carriers' true positions: robot
-    i holds, each step, the odometry increment and (at scan steps) the detections of
-    every carrier it hears. No loss, no delay.
+    The disc (``radio.range``, multi-hop) over the carriers' true positions, with the
+    scenario's loss and delay (:mod:`encircle_core.sim.onboard`): robot i holds the
+    newest state (detections, odometry) of every carrier it hears.
 Mutual localizer (per robot i, per carrier j it hears)
     When i holds no filter on j, it runs the multiple registration
     (:func:`~encircle_core.localization.register_detections`) on its and j's detections
@@ -54,18 +56,17 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from encircle_core.localization.multi_ekf import MultiEKF, MultiEKFParams
-from encircle_core.localization.registration import RegistrationParams, register_detections
-from encircle_core.localization.se2 import compose, inverse
-from encircle_core.sensing.detector import Detections, DetectorParams, detect
-from encircle_core.sensing.laser import LaserParams, scan
-from encircle_core.sensing.scene import MarkerParams, Scene, scene_segments
+from encircle_core.localization.multi_ekf import MultiEKFParams
+from encircle_core.localization.registration import RegistrationParams
+from encircle_core.sensing.detector import DetectorParams
+from encircle_core.sensing.laser import LaserParams
+from encircle_core.sensing.scene import MarkerParams
 
 if TYPE_CHECKING:
     from encircle_core.sim.scenario import Scenario
 
-__all__ = ["TARGET", "AgentParams", "WorldBodies", "world_bodies", "noisy_increments",
-           "Localizer", "Agents"]
+__all__ = ["TARGET", "AgentParams", "WorldBodies", "NO_BODIES", "world_bodies",
+           "noisy_increments"]
 
 TARGET = -1
 """Carrier id of the target (robot ids are >= 0)."""
@@ -171,153 +172,3 @@ def noisy_increments(u: ArrayLike, params: AgentParams, rng: np.random.Generator
     sth = params.odo_rel_theta * np.abs(u[:, 2]) + params.odo_theta_per_m * d
     read = u if params.odo_bias == 0 else (1.0 + params.odo_bias) * u
     return read + np.stack([sxy, sxy, sth], -1) * rng.standard_normal(u.shape)
-
-
-class Localizer:
-    """Robot i's mutual localizer: one :class:`MultiEKF` per carrier it tracks."""
-
-    def __init__(self, params: AgentParams) -> None:
-        self.params = params
-        self.filters: dict[int, MultiEKF] = {}
-
-    def predict(self, u_own: NDArray[np.float64], odometry: dict[int, NDArray[np.float64]]
-                ) -> None:
-        """Predict every filter with i's and j's increments; drop those of unheard j."""
-        for j in list(self.filters):
-            if j in odometry:
-                self.filters[j].predict(u_own, odometry[j])
-            else:
-                del self.filters[j]
-
-    def observe(self, own: Detections, heard: dict[int, Detections],
-                respawn: bool = True) -> None:
-        """Update with a scan: register the carriers without a filter, update the others
-        (and, when ``respawn``, spawn their fresh registrations into the bank)."""
-        for j in list(self.filters):
-            if j not in heard:
-                del self.filters[j]
-        for j, det in heard.items():
-            f = self.filters.get(j)
-            if f is not None:
-                f.update_detections(own, det)
-                if not respawn or self.params.spawn_weight <= 0:
-                    continue
-            hyps = register_detections(own, det, self.params.registration)
-            if not hyps:
-                continue
-            if f is None:
-                self.filters[j] = MultiEKF.from_hypotheses(hyps, self.params.ekf)
-            else:
-                f.spawn(hyps, self.params.spawn_weight)
-
-    def estimate(self, j: int) -> NDArray[np.float64] | None:
-        """Dominant pose of j in i's frame, or None without a filter."""
-        f = self.filters.get(j)
-        return None if f is None else f.dominant()[0]
-
-
-class Agents:
-    """The on-board stacks of all robots, and the target's sensor and radio.
-
-    Parameters
-    ----------
-    params
-        Sensing and localization parameters.
-    rng
-        The run's generator: laser noise and dropouts, odometry noise.
-    """
-
-    def __init__(self, params: AgentParams, rng: np.random.Generator,
-                 bodies: WorldBodies = NO_BODIES) -> None:
-        self.params = params
-        self.bodies = bodies
-        self.rng = rng
-        self.localizers: dict[int, Localizer] = {}
-        self.odo: dict[int, NDArray[np.float64]] = {}
-        self._scans = -1
-
-    def join(self, rid: int) -> None:
-        """Robot ``rid`` starts (again) with no filters."""
-        self.localizers[rid] = Localizer(self.params)
-        self.odo.pop(rid, None)
-
-    def leave(self, rid: int) -> None:
-        """Robot ``rid`` is removed from the world."""
-        self.localizers.pop(rid, None)
-        self.odo.pop(rid, None)
-
-    def _heard(self, carriers: list[int], hears: NDArray[np.bool_], i: int
-               ) -> list[int]:
-        row = hears[carriers.index(i)]
-        keep = [c for c, h in zip(carriers, row, strict=True) if h]
-        if not self.params.track_robots:
-            keep = [c for c in keep if c == TARGET]
-        return keep
-
-    def odometry(self, carriers: list[int], true_increments: ArrayLike) -> None:
-        """Read every carrier's odometry over a control step (accumulated until a scan).
-
-        Parameters
-        ----------
-        carriers
-            Ids of the carriers (robots, then :data:`TARGET`), in the rows' order.
-        true_increments
-            ``(C, 3)`` true increments (end pose in the start frame).
-        """
-        u = noisy_increments(true_increments, self.params, self.rng)
-        for c, uc in zip(carriers, u, strict=True):
-            self.odo[c] = compose(self.odo.get(c, np.zeros(3)), uc)
-
-    def sense(self, carriers: list[int], poses: ArrayLike, hears: NDArray[np.bool_]) -> None:
-        """Predict with the accumulated odometry, then scan, detect and update.
-
-        Every carrier scans the scene of all markers (robots and target); robot i holds
-        the odometry and detections of the carriers it hears.
-
-        Parameters
-        ----------
-        carriers
-            Carrier ids in the order of ``poses``' rows.
-        poses
-            ``(C, 3)`` true world poses of the carriers.
-        hears
-            ``(C, C)`` who holds whose broadcast this step.
-        """
-        prm = self.params
-        odo = {c: self.odo.get(c, np.zeros(3)) for c in carriers}
-        self.odo = {}
-        self._scans += 1
-        p = np.asarray(poses, dtype=float).reshape(-1, 3)
-        ranges = scan(p, self._scene(p), prm.laser, self.rng)
-        dets = dict(zip(carriers, detect(ranges, prm.laser, prm.detector), strict=True))
-        respawn = prm.respawn_every > 0 and self._scans % prm.respawn_every == 0
-        for i, loc in self.localizers.items():
-            heard = self._heard(carriers, hears, i)
-            loc.predict(odo[i], {j: odo[j] for j in heard})
-            loc.observe(dets[i], {j: dets[j] for j in heard}, respawn)
-
-    def _scene(self, scanners: NDArray[np.float64]) -> Scene:
-        """The markers of the scanning carriers (first, so that each skips its own), the
-        silent markers and the posts."""
-        b = self.bodies
-        carriers = np.vstack([scanners, b.silent_markers]) if len(b.silent_markers) \
-            else scanners
-        if not len(b.posts):
-            return scene_segments(carriers, self.params.marker)
-        return scene_segments(carriers, self.params.marker, posts=b.posts,
-                              post_side=b.post_sides, post_yaw=b.post_yaws)
-
-    def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
-        """Robot ``rid``'s estimate of its own pose ``(x, y, theta)`` in the target's frame.
-
-        The inverse of the dominant hypothesis of its filter on the target; None while it
-        has none.
-        """
-        loc = self.localizers.get(rid)
-        est = None if loc is None else loc.estimate(TARGET)
-        if est is None:
-            return None
-        zero = np.zeros(3)
-        q = compose(compose(inverse(self.odo.get(rid, zero)), est),
-                    self.odo.get(TARGET, zero))
-        return inverse(q)

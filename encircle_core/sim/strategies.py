@@ -135,13 +135,18 @@ class LaserLocalization:
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
                  rng: np.random.Generator) -> None:
         # the sensing stack, on demand
-        from encircle_core.sim.agent import TARGET, Agents, world_bodies
+        from encircle_core.sim.agent import TARGET, world_bodies
+        from encircle_core.sim.onboard import Agents
+        from encircle_core.sim.phase_radio import radio_channel
 
         self.ids = ids
         self.radio = scenario.radio
-        self.agents = Agents(params, rng, world_bodies(scenario))
-        self.target_id = TARGET
         self.scan_every = max(1, int(round(params.laser.period / scenario.dt)))
+        channel = None if self.radio.ideal else radio_channel(self.radio, len(ids) + 1,
+                                                             scenario.dt)
+        stations = {rid: c for c, rid in enumerate(ids)} | {TARGET: len(ids)}
+        self.agents = Agents(params, rng, world_bodies(scenario), channel, stations)
+        self.target_id = TARGET
 
     def join(self, col: int) -> None:
         self.agents.join(self.ids[col])
@@ -155,11 +160,14 @@ class LaserLocalization:
         return [self.ids[c] for c in on] + [self.target_id], poses
 
     def sense(self, k: int, world: World) -> None:
-        if k % self.scan_every:
-            return
         carriers, poses = self._carriers(world)
+        scanning = k % self.scan_every == 0
+        if scanning:
+            self.agents.scan_all(carriers, poses)
         hears = hearing_matrix(poses[:, :2], self.radio.range, self.radio.multihop)
-        self.agents.sense(carriers, poses, hears)
+        self.agents.exchange(k, carriers, carriers, hears)
+        if scanning or self.agents.channel is not None:
+            self.agents.localize()
 
     def believe(self, world: World, cols: NDArray[np.int64]) -> Belief:
         est = np.full((len(cols), 3), np.nan)

@@ -1,0 +1,291 @@
+"""On-board estimation of the laser loop: every carrier's scans and odometry, what each
+robot holds of the others' over the radio, and its mutual localizer (one multi-EKF per
+carrier it tracks). The parameters and the choices are in :mod:`encircle_core.sim.agent`.
+
+Messages (``radio`` of the scenario)
+    Every control step each talking carrier broadcasts its state: the index m of its
+    latest scan, that scan's detections, the odometry increments U(s) between its scans
+    s-1 and s for the last ``history`` scans, and the increment accumulated since scan m.
+    The :class:`~encircle_core.sensing.radio.Channel` drops or delays it like a phase
+    message (:mod:`encircle_core.sim.phase_radio`); robot i holds the newest it received
+    from each carrier and forgets a carrier after ``radio.timeout``.
+Filters under delay and loss
+    Robot i keeps its own scans and increments. Its filter on j stands at some scan f;
+    when i holds news of j (a scan m > f) and has its own scan m, it predicts with both
+    composed increments U(f+1..m) and updates with both detection sets of scan m (or
+    registers, without a filter). A gap longer than the history drops the filter (it is
+    registered again). The estimate i acts on is the filter's, moved by i's increments
+    since scan f and by the target's since f as far as i holds them. With the ideal radio
+    everything is current (this is then the loop of the ideal disc: news at scan steps).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from encircle_core.localization.multi_ekf import MultiEKF
+from encircle_core.localization.registration import register_detections
+from encircle_core.localization.se2 import compose, inverse
+from encircle_core.sensing.detector import Detections, detect
+from encircle_core.sensing.laser import scan
+from encircle_core.sensing.scene import Scene, scene_segments
+from encircle_core.sim.agent import NO_BODIES, TARGET, AgentParams, WorldBodies, noisy_increments
+
+if TYPE_CHECKING:
+    from encircle_core.sensing.radio import Channel
+
+__all__ = ["Localizer", "Agents", "fold"]
+
+_ZERO = np.zeros(3)
+
+
+def fold(increments: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """The composition ``u_1 (+) u_2 (+) ...`` (the zero pose for none; ``u_1`` for one)."""
+    if not increments:
+        return np.zeros(3)
+    out = increments[0]
+    for u in increments[1:]:
+        out = compose(out, u)
+    return out
+
+
+class _State(NamedTuple):
+    """A carrier's broadcast state at one step (see the module notes)."""
+
+    scan: int
+    partial: NDArray[np.float64] | None
+
+
+class Localizer:
+    """Robot i's mutual localizer: one :class:`MultiEKF` per carrier it tracks, and the
+    scan each stands at."""
+
+    def __init__(self, params: AgentParams) -> None:
+        self.params = params
+        self.filters: dict[int, MultiEKF] = {}
+        self.at: dict[int, int] = {}
+
+    def drop(self, j: int) -> None:
+        self.filters.pop(j, None)
+        self.at.pop(j, None)
+
+    def advance(self, j: int, m: int, own: Detections, det: Detections,
+                u_own: NDArray[np.float64] | None, u_j: NDArray[np.float64] | None,
+                respawn: bool) -> None:
+        """Bring the filter on j to scan ``m``: predict with the increments (None: the
+        history has a gap, register afresh), update with both detection sets, and spawn
+        this scan's registration when ``respawn``; register when there is no filter."""
+        f = self.filters.get(j)
+        if f is not None and (u_own is None or u_j is None):
+            self.drop(j)
+            f = None
+        if f is not None:
+            f.predict(u_own, u_j)
+            f.update_detections(own, det)
+            self.at[j] = m
+            if not respawn or self.params.spawn_weight <= 0:
+                return
+        hyps = register_detections(own, det, self.params.registration)
+        if not hyps:
+            return
+        if f is None:
+            self.filters[j] = MultiEKF.from_hypotheses(hyps, self.params.ekf)
+            self.at[j] = m
+        else:
+            f.spawn(hyps, self.params.spawn_weight)
+
+    def estimate(self, j: int) -> tuple[NDArray[np.float64], int] | None:
+        """Dominant pose of j in i's frame at the filter's scan, and that scan."""
+        f = self.filters.get(j)
+        return None if f is None else (f.dominant()[0], self.at[j])
+
+
+class Agents:
+    """The on-board stacks of all robots, and the target's sensor and radio.
+
+    Parameters
+    ----------
+    params
+        Sensing and localization parameters.
+    rng
+        The run's generator: laser noise and dropouts, odometry noise, message losses.
+    bodies
+        Extra bodies in the scans.
+    channel, stations
+        The radio channel and each carrier's station in it; None: the ideal radio (every
+        message arrives in its step, to whoever is within range).
+    history
+        How many scans of increments a message carries.
+    """
+
+    def __init__(self, params: AgentParams, rng: np.random.Generator,
+                 bodies: WorldBodies = NO_BODIES, channel: Channel | None = None,
+                 stations: dict[int, int] | None = None, history: int = 20) -> None:
+        self.params = params
+        self.rng = rng
+        self.bodies = bodies
+        self.channel = channel
+        self.stations = stations or {}
+        self.history = history
+        self.localizers: dict[int, Localizer] = {}
+        self.partial: dict[int, NDArray[np.float64]] = {}
+        self.scans: dict[int, dict[int, tuple[Detections, NDArray[np.float64]]]] = {}
+        self.last_scan: dict[int, int] = {}
+        self.states: dict[int, dict[int, _State]] = {}
+        self.held: dict[int, dict[int, _State]] = {}
+        self._scans = -1
+
+    def join(self, rid: int) -> None:
+        """Robot ``rid`` starts (again) with no filters and no history."""
+        self.leave(rid)
+        self.localizers[rid] = Localizer(self.params)
+
+    def leave(self, rid: int) -> None:
+        """Robot ``rid`` is removed from the world."""
+        for d in (self.localizers, self.partial, self.scans, self.last_scan, self.states,
+                  self.held):
+            d.pop(rid, None)
+        if self.channel is not None and rid in self.stations:
+            self.channel.forget(self.stations[rid])
+
+    def odometry(self, carriers: list[int], true_increments: ArrayLike) -> None:
+        """Read every carrier's odometry over a control step (accumulated until its scan).
+
+        Parameters
+        ----------
+        carriers
+            Ids of the carriers (robots, then :data:`TARGET`), in the rows' order.
+        true_increments
+            ``(C, 3)`` true increments (end pose in the start frame).
+        """
+        u = noisy_increments(true_increments, self.params, self.rng)
+        for c, uc in zip(carriers, u, strict=True):
+            self.partial[c] = compose(self.partial.get(c, np.zeros(3)), uc)
+
+    def _scene(self, scanners: NDArray[np.float64]) -> Scene:
+        """The markers of the scanning carriers (first, so that each skips its own), the
+        silent markers and the posts."""
+        b = self.bodies
+        carriers = np.vstack([scanners, b.silent_markers]) if len(b.silent_markers) \
+            else scanners
+        if not len(b.posts):
+            return scene_segments(carriers, self.params.marker)
+        return scene_segments(carriers, self.params.marker, posts=b.posts,
+                              post_side=b.post_sides, post_yaw=b.post_yaws)
+
+    def scan_all(self, carriers: list[int], poses: ArrayLike, silent: ArrayLike | None = None
+                 ) -> None:
+        """Every carrier scans (``silent (S, 3)``: marker carriers that do not scan)."""
+        prm = self.params
+        self._scans += 1
+        m = self._scans
+        p = np.asarray(poses, dtype=float).reshape(-1, 3)
+        markers = p if silent is None else np.vstack([p, silent])
+        ranges = scan(p, self._scene(markers), prm.laser, self.rng)
+        dets = detect(ranges, prm.laser, prm.detector)
+        for c, det in zip(carriers, dets, strict=True):
+            hist = self.scans.setdefault(c, {})
+            hist[m] = (det, self.partial.pop(c, np.zeros(3)))
+            hist.pop(m - self.history, None)
+            self.last_scan[c] = m
+        self.partial = {c: u for c, u in self.partial.items() if c not in carriers}
+
+    def exchange(self, k: int, carriers: list[int], talking: list[int],
+                 hears: NDArray[np.bool_], poses_reach: NDArray[np.bool_] | None = None
+                 ) -> None:
+        """Broadcast every talking carrier's state at step ``k`` and hold what arrives.
+
+        ``hears (C, C)``: who is within range of whom (carriers' order). With the ideal
+        radio robot i holds exactly the current states of the carriers it hears.
+        """
+        now = {c: _State(self.last_scan.get(c, -1), self.partial.get(c))
+               for c in talking}
+        if self.channel is None:
+            row = {c: r for r, c in enumerate(carriers)}
+            for i in self.localizers:
+                ri = row[i]
+                self.held[i] = {j: now[j] for j in talking
+                                if j != i and hears[ri, row[j]]}
+            return
+        keep = self.channel.params.delay_steps + self.channel.params.timeout_steps + 1
+        for c in talking:
+            st = self.states.setdefault(c, {})
+            st[k] = now[c]
+            st.pop(k - keep - 1, None)
+        n = self.channel.n
+        reach = np.zeros((n, n), dtype=bool)
+        col = [self.stations[c] for c in carriers]
+        talk = np.array([c in now for c in carriers])
+        sub = hears & talk[None, :]
+        reach[np.ix_(col, col)] = sub
+        held, heard = self.channel.step(k, reach, self.rng)
+        for i in self.localizers:
+            si = self.stations[i]
+            got = {}
+            for j in talking:
+                sj = self.stations[j]
+                if j != i and heard[si, sj] and held[si, sj] in self.states.get(j, {}):
+                    got[j] = self.states[j][int(held[si, sj])]
+            self.held[i] = got
+
+    def _increments(self, c: int, f: int, m: int) -> NDArray[np.float64] | None:
+        """U_c(f+1) (+) ... (+) U_c(m) from c's scan history (None if some are gone)."""
+        hist = self.scans.get(c, {})
+        if any(s not in hist for s in range(f + 1, m + 1)):
+            return None
+        return fold([hist[s][1] for s in range(f + 1, m + 1)])
+
+    def localize(self, targets_only: bool = False) -> None:
+        """Every robot brings its filters up to the news it holds (module notes)."""
+        prm = self.params
+        for i, loc in self.localizers.items():
+            held = self.held.get(i, {})
+            if not prm.track_robots:
+                held = {j: s for j, s in held.items() if j == TARGET}
+            for j in list(loc.filters):
+                if j not in held:
+                    loc.drop(j)
+            own = self.scans.get(i, {})
+            for j, state in held.items():
+                m = state.scan
+                f = loc.at.get(j)
+                if m < 0 or (f is not None and m <= f) or m not in own:
+                    continue
+                det_j = self.scans.get(j, {}).get(m)
+                if det_j is None:
+                    continue
+                u_own = u_j = None
+                if f is not None:
+                    u_own, u_j = self._increments(i, f, m), self._increments(j, f, m)
+                respawn = prm.respawn_every > 0 and m % prm.respawn_every == 0
+                loc.advance(j, m, own[m][0], det_j[0], u_own, u_j, respawn)
+
+    def motion_since(self, c: int, f: int, upto: _State | None) -> NDArray[np.float64]:
+        """Carrier c's motion since its scan f as known from ``upto`` (its state as held;
+        None: nothing more known)."""
+        if upto is None or upto.scan < f:
+            return _ZERO
+        parts = [self.scans[c][s][1] for s in range(f + 1, upto.scan + 1)
+                 if s in self.scans.get(c, {})]
+        if upto.partial is not None:
+            parts.append(upto.partial)
+        return fold(parts) if parts else _ZERO
+
+    def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
+        """Robot ``rid``'s estimate of its own pose ``(x, y, theta)`` in the target's frame.
+
+        The inverse of the dominant hypothesis of its filter on the target, moved by both
+        carriers' motion since the filter's scan; None while it has no filter.
+        """
+        loc = self.localizers.get(rid)
+        got = None if loc is None else loc.estimate(TARGET)
+        if got is None:
+            return None
+        est, f = got
+        own = _State(self.last_scan.get(rid, -1), self.partial.get(rid))
+        a_i = self.motion_since(rid, f, own)
+        a_t = self.motion_since(TARGET, f, self.held.get(rid, {}).get(TARGET))
+        return inverse(compose(compose(inverse(a_i), est), a_t))
