@@ -28,7 +28,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.multi_ekf import MultiEKF
 from encircle_core.localization.registration import register_detections
-from encircle_core.localization.se2 import compose, inverse
+from encircle_core.localization.se2 import compose, inverse, transform
+from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.detector import Detections, detect
 from encircle_core.sensing.laser import scan
 from encircle_core.sensing.scene import Scene, scene_segments
@@ -118,13 +119,26 @@ class Agents:
         The radio channel and each carrier's station in it; None: the ideal radio (every
         message arrives in its step, to whoever is within range).
     history
-        How many scans of increments a message carries.
+        How many scans of increments (and odometric poses) a message carries.
+    target
+        None: the target cooperates (it scans and talks). Otherwise it is silent and each
+        robot identifies it with these parameters (:mod:`encircle_core.localization.target`).
+    lag
+        Scans by which the identification waits for the teammates' views (the radio
+        delay in scans).
     """
 
     def __init__(self, params: AgentParams, rng: np.random.Generator,
                  bodies: WorldBodies = NO_BODIES, channel: Channel | None = None,
-                 stations: dict[int, int] | None = None, history: int = 20) -> None:
+                 stations: dict[int, int] | None = None, history: int = 20,
+                 target: TargetParams | None = None, lag: int = 0) -> None:
         self.params = params
+        self.target_params = target
+        self.trackers: dict[int, TargetTracker] = {}
+        self.views: dict[int, dict[int, dict[int, tuple[NDArray[np.float64],
+                                                        NDArray[np.float64]]]]] = {}
+        self.q_odo: dict[int, dict[int, NDArray[np.float64]]] = {}
+        self.lag = lag
         self.rng = rng
         self.bodies = bodies
         self.channel = channel
@@ -142,11 +156,13 @@ class Agents:
         """Robot ``rid`` starts (again) with no filters and no history."""
         self.leave(rid)
         self.localizers[rid] = Localizer(self.params)
+        if self.target_params is not None:
+            self.trackers[rid] = TargetTracker(self.target_params, self.params.marker.offset)
 
     def leave(self, rid: int) -> None:
         """Robot ``rid`` is removed from the world."""
         for d in (self.localizers, self.partial, self.scans, self.last_scan, self.states,
-                  self.held):
+                  self.held, self.trackers, self.views, self.q_odo):
             d.pop(rid, None)
         if self.channel is not None and rid in self.stations:
             self.channel.forget(self.stations[rid])
@@ -190,6 +206,11 @@ class Agents:
             hist = self.scans.setdefault(c, {})
             hist[m] = (det, self.partial.pop(c, np.zeros(3)))
             hist.pop(m - self.history, None)
+            if self.target_params is not None:
+                q = self.q_odo.setdefault(c, {})
+                prev = q.get(self.last_scan.get(c, -1))
+                q[m] = hist[m][1] if prev is None else compose(prev, hist[m][1])
+                q.pop(m - self.history, None)
             self.last_scan[c] = m
         self.partial = {c: u for c, u in self.partial.items() if c not in carriers}
 
@@ -262,6 +283,76 @@ class Agents:
                     u_own, u_j = self._increments(i, f, m), self._increments(j, f, m)
                 respawn = prm.respawn_every > 0 and m % prm.respawn_every == 0
                 loc.advance(j, m, own[m][0], det_j[0], u_own, u_j, respawn)
+                if i in self.trackers and loc.at.get(j) == m:
+                    self.views.setdefault(i, {}).setdefault(m, {})[j] = (
+                        loc.filters[j].dominant()[0], det_j[0].points)
+
+    def identify(self, scanned: bool) -> None:
+        """Silent target: every robot updates its candidate tracks with the scan that its
+        teammates' views have reached (its latest, or ``lag`` scans back under delay)."""
+        if not scanned:
+            return
+        for i, tr in self.trackers.items():
+            m = self.last_scan.get(i, -1) - self.lag
+            own = self.scans.get(i, {}).get(m)
+            if own is None or m not in self.q_odo.get(i, {}):
+                continue
+            views = self.views.get(i, {})
+            tr.update(m, i, self.q_odo[i][m], own[0].points, views.pop(m, {}))
+            for old in [s for s in views if s < m]:
+                del views[old]
+
+    def odometric_pose(self, rid: int) -> NDArray[np.float64] | None:
+        """Robot ``rid``'s pose now in its odometric frame F (its pose at its join)."""
+        m = self.last_scan.get(rid, -1)
+        q = self.q_odo.get(rid, {}).get(m)
+        if q is None:
+            return None
+        part = self.partial.get(rid)
+        return q if part is None else compose(q, part)
+
+    def frame_rotations(self, rids: list[int], tol: float = 0.25) -> NDArray[np.float64]:
+        """``(n, n)`` orientation of robot b's odometric frame in robot a's, NaN when a
+        cannot tell (:mod:`encircle_core.localization.target`, the common phase
+        reference): ``theta(Q_a) + theta(X_ab) - theta(Q_b)`` at the filter's scan, with
+        ``X_ab`` the heaviest hypothesis of a's filter on b among those that map b's target
+        (which b broadcasts, in F_b) onto a's own within ``tol`` [m]; NaN if none does (they
+        encircle different candidates, or a has no filter on b)."""
+        n = len(rids)
+        out = np.full((n, n), np.nan)
+        tgt = {i: self.trackers[i].target() if i in self.trackers else None for i in rids}
+        for a, i in enumerate(rids):
+            out[a, a] = 0.0
+            loc = self.localizers.get(i)
+            if loc is None or tgt[i] is None:
+                continue
+            for b, j in enumerate(rids):
+                f = loc.at.get(j)
+                if b == a or f is None or tgt[j] is None:
+                    continue
+                qa, qb = self.q_odo.get(i, {}).get(f), self.q_odo.get(j, {}).get(f)
+                if qa is None or qb is None:
+                    continue
+                p_a = transform(inverse(qa), tgt[i])
+                p_b = transform(inverse(qb), tgt[j])
+                bank = loc.filters[j]
+                hyps = bank.x
+                miss = np.linalg.norm(transform(hyps, p_b) - p_a, axis=-1)
+                ok = np.flatnonzero(miss <= tol)
+                if len(ok):
+                    k = ok[np.argmax(bank.weights[ok])]
+                    out[a, b] = qa[2] + hyps[k, 2] - qb[2]
+        return out
+
+    def pose_about_silent_target(self, rid: int) -> NDArray[np.float64] | None:
+        """Robot ``rid``'s pose in its target frame (F's axes, centred at the identified
+        target), or None before it has locked on a target."""
+        tr = self.trackers.get(rid)
+        tgt = None if tr is None else tr.target()
+        q = self.odometric_pose(rid)
+        if tgt is None or q is None:
+            return None
+        return np.array([q[0] - tgt[0], q[1] - tgt[1], q[2]])
 
     def motion_since(self, c: int, f: int, upto: _State | None) -> NDArray[np.float64]:
         """Carrier c's motion since its scan f as known from ``upto`` (its state as held;

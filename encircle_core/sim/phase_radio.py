@@ -20,6 +20,8 @@ Choices
 * The DFL's xi at an exosystem start uses the instantaneous disc (an initialization only).
 * ``radio.ideal`` (no loss, no delay): every robot holds its neighbours' current phases;
   this is computed directly (no channel), as before the channel existed.
+* Robots whose phases live in different frames (the silent target) rotate what they hold
+  into their own (``rotations``, :mod:`encircle_core.localization.target`).
 """
 
 from __future__ import annotations
@@ -82,7 +84,7 @@ class PhaseRadio:
         self.channel.forget(col)
 
     def neighbours(self, k: int, pose: NDArray[np.float64], idx: NDArray[np.int64],
-                   phi_r: NDArray[np.float64]
+                   phi_r: NDArray[np.float64], rotations: NDArray[np.float64] | None = None
                    ) -> tuple[RingNeighbours, tuple[NDArray[np.float64],
                                                     NDArray[np.float64]] | None]:
         """Ring neighbours of the acting robots ``idx`` at step ``k`` and the neighbours'
@@ -90,9 +92,11 @@ class PhaseRadio:
 
         ``phi_r (n,)`` are their reference phases now (what they broadcast). A rate not
         received yet is replaced by the receiver's own last one (0 before it has one).
+        ``rotations (n, n)``: robot a adds ``rotations[a, b]`` to b's phase (b's phase
+        frame into a's; NaN: a cannot convert it and leaves b off its ring).
         """
         hears = self.reach(pose, idx)
-        if self.ideal:
+        if self.ideal and rotations is None:
             return heard_neighbours(phi_r, hears), None
         n = len(idx)
         slot = k % self.H
@@ -107,6 +111,8 @@ class PhaseRadio:
         D = self.dphi[sent, idx[None, :]]
         own_dphi = np.nan_to_num(self.dphi[slot, idx])
         diag = np.arange(n)
+        if rotations is not None:
+            P = P + rotations
         P[diag, diag] = phi_r
         heard &= np.isfinite(P)
         D = np.where(np.isfinite(D), D, own_dphi[:, None])

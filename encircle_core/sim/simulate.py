@@ -141,19 +141,25 @@ class _Recorder:
         })
 
     def record(self, k: int, world: World, idx: NDArray[np.int64], polar: NDArray[np.float64],
-               sub: ControllerState, v: NDArray[np.float64], omega: NDArray[np.float64]
-               ) -> None:
+               sub: ControllerState, v: NDArray[np.float64], omega: NDArray[np.float64],
+               frame: NDArray[np.float64] | None = None) -> None:
         """Record step ``k`` if it is a recorded one: ``idx`` the acting robots, ``polar``
-        their beliefs, ``sub`` their controller state, ``v, omega`` (N,) the commands."""
+        their beliefs, ``sub`` their controller state, ``v, omega`` (N,) the commands,
+        ``frame`` the orientations of their target frames (added to the phases)."""
         if self.slot >= len(self.steps) or self.steps[self.slot] != k:
             return
         s, o, on = self.slot, self.out, np.flatnonzero(world.active)
         o["pose"][s] = world.pose
         o["active"][s] = world.active
         o["target"][s] = world.target[:2]
+        phi_r = sub.phi_r
+        if frame is not None:
+            polar = polar.copy()
+            polar[:, 2] = wrap_angle(polar[:, 2] + frame)
+            phi_r = phi_r + frame
         o["est_polar"][s, idx] = polar
         o["ref"][s, idx, 0] = sub.rho_r
-        o["ref"][s, idx, 1] = wrap_angle(sub.phi_r)
+        o["ref"][s, idx, 1] = wrap_angle(phi_r)
         o["cmd"][s, on, 0] = v[on]
         o["cmd"][s, on, 1] = omega[on]
         o["Omega_r"][s, idx] = sub.Omega_r
@@ -240,16 +246,19 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -
         belief = loc.believe(world, on)
         _update_ready(st, belief, on)
         idx = np.flatnonzero(st.ready)
+        frame = belief.frame
         if len(idx) == len(on):
-            rel, polar = belief
+            rel, polar = belief.pose, belief.polar
         else:
             pick = np.searchsorted(on, idx)
             rel, polar = belief.pose[pick], belief.polar[pick]
+            frame = None if frame is None else frame[pick]
         sub = ControllerState(*(a[idx] for a in st.ctrl))
         v, omega = np.zeros(N), np.zeros(N)
         res = None
         if len(idx):
-            nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r)
+            nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r,
+                                              loc.phase_rotations(idx))
             res = control_step(sub, rel, nb, st.forcing[idx], gains, tracker, robot, dt,
                                heard_dphi)
             v[idx], omega[idx] = res.v, res.omega
@@ -263,7 +272,7 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -
                                          world.target[:2])
             polar = loc.believe(world, idx).polar
             v[idx], omega[idx] = ref.v, ref.omega
-        rec.record(k, world, idx, polar, sub, v, omega)
+        rec.record(k, world, idx, polar, sub, v, omega, frame)
         if k == steps:
             break
         if not scenario.reference_only:

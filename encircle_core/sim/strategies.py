@@ -54,9 +54,14 @@ class Belief(NamedTuple):
     """What robots believe, one row per robot asked about (NaN rows: no belief yet)."""
 
     pose: NDArray[np.float64]
-    """``(n, 3)`` own pose ``(x, y, theta)`` in the target's frame (what the DFL uses)."""
+    """``(n, 3)`` own pose ``(x, y, theta)`` in the robot's target frame (what the DFL
+    uses)."""
     polar: NDArray[np.float64]
-    """``(n, 3)`` the same as ``(rho, gamma, phi)`` (``est_polar`` of the run file)."""
+    """``(n, 3)`` the same as ``(rho, gamma, phi)``; the exosystems start from it."""
+    frame: NDArray[np.float64] | None = None
+    """``(n,)`` the true orientation [rad] of each robot's target frame in the world, when
+    the frames differ (the silent target); the recorder adds it to the phases so that
+    ``est_polar`` and ``ref`` are in the world's axes. None: the frames are the world's."""
 
 
 class Localization(Protocol):
@@ -80,6 +85,10 @@ class Localization(Protocol):
 
     def odometry(self, before: World, after: World) -> None:
         """The robots active in ``before`` moved to ``after`` over one control step."""
+
+    def phase_rotations(self, cols: NDArray[np.int64]) -> NDArray[np.float64] | None:
+        """``(n, n)`` rotation from robot b's phase frame into robot a's (NaN: a cannot
+        convert b's phase; None: one common frame)."""
 
     def metrics(self, run: Run) -> dict[str, Any]:
         """Extra ``run.metrics`` entries of this strategy."""
@@ -106,6 +115,9 @@ class IdealLocalization:
 
     def odometry(self, before: World, after: World) -> None:
         pass
+
+    def phase_rotations(self, cols: NDArray[np.int64]) -> NDArray[np.float64] | None:
+        return None
 
     def metrics(self, run: Run) -> dict[str, Any]:
         return {}
@@ -135,6 +147,7 @@ class LaserLocalization:
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
                  rng: np.random.Generator) -> None:
         # the sensing stack, on demand
+        from encircle_core.localization.target import TargetParams
         from encircle_core.sim.agent import TARGET, world_bodies
         from encircle_core.sim.onboard import Agents
         from encircle_core.sim.phase_radio import radio_channel
@@ -145,8 +158,12 @@ class LaserLocalization:
         channel = None if self.radio.ideal else radio_channel(self.radio, len(ids) + 1,
                                                              scenario.dt)
         stations = {rid: c for c, rid in enumerate(ids)} | {TARGET: len(ids)}
-        self.agents = Agents(params, rng, world_bodies(scenario), channel, stations)
+        self.cooperating = scenario.target.cooperating
+        lag = 0 if channel is None else -(-channel.params.delay_steps // self.scan_every)
+        self.agents = Agents(params, rng, world_bodies(scenario), channel, stations,
+                             target=None if self.cooperating else TargetParams(), lag=lag)
         self.target_id = TARGET
+        self.start_heading = np.array([r.pose[2] for r in scenario.robots])
 
     def join(self, col: int) -> None:
         self.agents.join(self.ids[col])
@@ -155,7 +172,10 @@ class LaserLocalization:
         self.agents.leave(self.ids[col])
 
     def _carriers(self, world: World) -> tuple[list[int], NDArray[np.float64]]:
+        """The talking carriers (robots, and the target when it cooperates), poses."""
         on = np.flatnonzero(world.active)
+        if not self.cooperating:
+            return [self.ids[c] for c in on], world.pose[on]
         poses = np.vstack([world.pose[on], world.target])
         return [self.ids[c] for c in on] + [self.target_id], poses
 
@@ -163,24 +183,41 @@ class LaserLocalization:
         carriers, poses = self._carriers(world)
         scanning = k % self.scan_every == 0
         if scanning:
-            self.agents.scan_all(carriers, poses)
+            silent = None if self.cooperating else self._silent_target(world.target)
+            self.agents.scan_all(carriers, poses, silent)
         hears = hearing_matrix(poses[:, :2], self.radio.range, self.radio.multihop)
         self.agents.exchange(k, carriers, carriers, hears)
         if scanning or self.agents.channel is not None:
             self.agents.localize()
+        if not self.cooperating:
+            self.agents.identify(scanning)
+
+    def _silent_target(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The silent target as a marker carrier whose marker is centred on its position
+        (what the robots see of it is what they encircle)."""
+        off = self.agents.params.marker.offset
+        c, s = np.cos(target[2]), np.sin(target[2])
+        return np.array([[target[0] - c * off, target[1] - s * off, target[2]]])
 
     def believe(self, world: World, cols: NDArray[np.int64]) -> Belief:
         est = np.full((len(cols), 3), np.nan)
+        where = self.agents.pose_in_target_frame if self.cooperating else \
+            self.agents.pose_about_silent_target
         for r, c in enumerate(cols):
-            q = self.agents.pose_in_target_frame(self.ids[c])
+            q = where(self.ids[c])
             if q is not None:
                 est[r] = q
-        return Belief(est, polar_of_pose(est))
+        frame = None if self.cooperating else self.start_heading[cols]
+        return Belief(est, polar_of_pose(est), frame)
+
+    def phase_rotations(self, cols: NDArray[np.int64]) -> NDArray[np.float64] | None:
+        if self.cooperating:
+            return None
+        return self.agents.frame_rotations([self.ids[c] for c in cols])
 
     def odometry(self, before: World, after: World) -> None:
         carriers, p0 = self._carriers(before)
-        on = np.flatnonzero(before.active)
-        p1 = np.vstack([after.pose[on], after.target])
+        _, p1 = self._carriers(World(after.pose, before.active, after.target))
         self.agents.odometry(carriers, relative_pose(p0, p1))
 
     def metrics(self, run: Run) -> dict[str, Any]:

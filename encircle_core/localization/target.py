@@ -1,0 +1,206 @@
+"""Identification of a non-cooperating target (Sec. 3, 5 of the paper): the robot-like
+feature in the scans that no teammate's registration explains.
+
+A silent target neither scans nor talks, so no registration can be run with it. What a
+robot sees of it is one more anonymous marker detection. The paper leaves open how that
+detection is singled out and where the robots take their common phase reference from;
+this module documents the choices.
+
+How the target is identified (per robot i, at each of its scans)
+    1. *Explained* detections: a detection within ``explain_radius`` of where i's
+       dominant mutual-localization hypotheses put a teammate's marker
+       (:func:`~encircle_core.localization.registration.marker_predictions`) is that
+       teammate. The rest are *unexplained*.
+    2. Teammates' views: every teammate j whose filter stands at the same scan lends its
+       detections, mapped into i's frame by the dominant pose of j; those that fall on a
+       robot's predicted marker (i's own included) are explained, the rest are more
+       unexplained views.
+    3. Tracks: unexplained views are mapped into i's *odometric frame* F_i (the frame of
+       i's pose when it joined, carried along by its odometry) and associated (nearest
+       within ``gate``) with candidate tracks, each a static-position Kalman filter with a
+       random walk of ``q`` per scan; i's own views count with std ``r``, a teammate's with
+       ``r_teammate``. A view no track takes starts a new track. A track not seen for
+       ``forget_scans`` scans is dropped, and so is a track other than the locked one on
+       which a teammate's marker is now predicted (a teammate not yet localized; the
+       locked track is spared, as a wrong hypothesis may predict a teammate there). ``q``
+       is large enough for the track to follow the drift of F_i (the odometry's), so the
+       position relative to the robot stays that of its latest views.
+    4. Choice: a track is *eligible* once seen in ``min_hits`` scans by at least
+       ``min_support`` distinct robots (i and its teammates) within the last
+       ``support_scans`` scans. Robot i locks on the eligible track with the most
+       supporters (seen consistently by several robots), then the most hits (persistent:
+       laser artefacts come and go), then the nearest (the robots are deployed about their
+       target);
+       it keeps the lock while the track lives (so a robot-like object appearing later
+       does not steal it), and chooses again only when the locked track is dropped.
+       ``min_support`` is 1 by default: at the start the robots see the target but not
+       each other (markers are on their backs), so no teammate's view can confirm it yet,
+       and insisting on two would leave them standing still; the teammates' support then
+       ranks candidates once mutual localization is up.
+
+Two candidates
+    Any silent marker carrier is a candidate: a robot that fell silent (a kidnapped robot
+    put down within sight, its radio off) looks exactly like the target. Before the lock
+    the choice goes to the best-supported candidate; once locked, a robot keeps its
+    target. Robots that see different candidates first can lock on different ones; the
+    tests show both outcomes (tests/test_noncooperating.py).
+
+The common phase reference (see :mod:`encircle_core.sim.onboard`)
+    Robot i expresses its polar state about the target, and its exosystem's phase, in the
+    axes of F_i, centred at the target's position in F_i. A neighbour j broadcasts its
+    phase in F_j's axes together with its odometric heading; i rotates it into F_i by the
+    orientation of F_j in F_i, ``theta(Q_i) + theta(X_ij) - theta(Q_j)`` at a common scan,
+    where ``Q`` are the odometric poses and ``X_ij`` the dominant pose of j in i's frame
+    from mutual localization. Only phase differences enter Eqs. (3)-(6), so each robot's
+    frame may differ (and drift with its odometry) as long as the rotations are consistent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from encircle_core.errors import ConfigError
+from encircle_core.localization.registration import marker_predictions
+from encircle_core.localization.se2 import transform
+
+__all__ = ["TargetParams", "Track", "TargetTracker", "unexplained"]
+
+
+@dataclass(frozen=True)
+class TargetParams:
+    """Parameters of the identification (m, scans); see the module notes."""
+
+    explain_radius: float = 0.08
+    gate: float = 0.15
+    q: float = 0.01
+    r: float = 0.01
+    r_teammate: float = 0.03
+    min_hits: int = 20
+    min_support: int = 1
+    support_scans: int = 20
+    forget_scans: int = 100
+
+    def __post_init__(self) -> None:
+        for key in ("explain_radius", "gate", "q", "r", "r_teammate"):
+            v = getattr(self, key)
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"target identification {key} must be positive, got {v}")
+        for key in ("min_hits", "min_support", "support_scans", "forget_scans"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | np.integer) and v >= 1):
+                raise ConfigError(f"target identification {key} must be an integer >= 1, "
+                                  f"got {v}")
+
+
+@dataclass(eq=False)
+class Track:
+    """A candidate: position ``x`` in F_i with covariance ``P``, and its history."""
+
+    x: NDArray[np.float64]
+    P: NDArray[np.float64]
+    hits: int = 0
+    last_seen: int = 0
+    seen_by: dict[int, int] = field(default_factory=dict)
+
+    def support(self, scan: int, window: int) -> int:
+        """Distinct robots that saw it within the last ``window`` scans."""
+        return sum(1 for s in self.seen_by.values() if scan - s < window)
+
+
+def unexplained(points: ArrayLike, markers: ArrayLike, radius: float) -> NDArray[np.bool_]:
+    """Which ``points (k, 2)`` lie farther than ``radius`` from every ``markers (M, 2)``."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    m = np.asarray(markers, dtype=float).reshape(-1, 2)
+    if not len(m) or not len(p):
+        return np.ones(len(p), dtype=bool)
+    d2 = np.sum((p[:, None, :] - m[None, :, :]) ** 2, axis=-1)
+    return np.all(d2 > radius**2, axis=1)
+
+
+class TargetTracker:
+    """Robot i's candidate tracks and its locked target (module notes).
+
+    Parameters
+    ----------
+    params
+        Identification parameters.
+    offset
+        Marker centre's x in its carrier's frame [m].
+    """
+
+    def __init__(self, params: TargetParams, offset: float) -> None:
+        self.params = params
+        self.offset = offset
+        self.tracks: list[Track] = []
+        self.locked: Track | None = None
+
+    def update(self, scan: int, me: int, q_odo: ArrayLike, own: ArrayLike,
+               teammates: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]]) -> None:
+        """One scan of robot ``me``.
+
+        Parameters
+        ----------
+        scan
+            The scan index.
+        me
+            Robot i's id (for the supporters).
+        q_odo
+            ``(3,)`` i's odometric pose Q_i at the scan (its pose in F_i).
+        own
+            ``(k, 2)`` i's detections (its frame).
+        teammates
+            ``{j: (X_ij (3,), det_j (k_j, 2))}``: the dominant pose of j in i's frame and
+            j's detections, for the teammates whose filters stand at this scan.
+        """
+        prm = self.params
+        poses = np.array([x for x, _ in teammates.values()]).reshape(-1, 3)
+        markers = marker_predictions(poses, self.offset)[0].reshape(-1, 2)
+        own = np.asarray(own, dtype=float).reshape(-1, 2)
+        views = [(me, p, prm.r) for p in own[unexplained(own, markers, prm.explain_radius)]]
+        mine = np.array([[self.offset, 0.0]])
+        for j, (x_ij, det) in teammates.items():
+            pts = transform(x_ij, np.asarray(det, dtype=float).reshape(-1, 2))
+            keep = unexplained(pts, np.vstack([markers, mine]), prm.explain_radius)
+            views += [(j, p, prm.r_teammate) for p in pts[keep]]
+        for t in self.tracks:
+            t.P = t.P + prm.q**2 * np.eye(2)
+        for who, p, r in views:
+            self._associate(scan, who, transform(q_odo, p), r)
+        teammates_now = transform(q_odo, markers)
+        self.tracks = [t for t in self.tracks if scan - t.last_seen < prm.forget_scans
+                       and (t is self.locked
+                            or unexplained(t.x, teammates_now, prm.explain_radius)[0])]
+        if self.locked is not None and not any(t is self.locked for t in self.tracks):
+            self.locked = None
+        if self.locked is None:
+            ok = [t for t in self.tracks if t.hits >= prm.min_hits
+                  and t.support(scan, prm.support_scans) >= prm.min_support]
+            here = np.asarray(q_odo, dtype=float)[:2]
+            if ok:
+                self.locked = max(ok, key=lambda t: (t.support(scan, prm.support_scans),
+                                                     t.hits, -float(np.hypot(*(t.x - here)))))
+
+    def _associate(self, scan: int, who: int, z: NDArray[np.float64], r: float) -> None:
+        best, d_best = None, self.params.gate
+        for t in self.tracks:
+            d = float(np.hypot(*(z - t.x)))
+            if d < d_best:
+                best, d_best = t, d
+        if best is None:
+            self.tracks.append(Track(z.copy(), r**2 * np.eye(2), 1, scan, {who: scan}))
+            return
+        S = best.P + r**2 * np.eye(2)
+        K = best.P @ np.linalg.inv(S)
+        best.x = best.x + K @ (z - best.x)
+        best.P = (np.eye(2) - K) @ best.P
+        if best.seen_by.get(who) != scan and best.last_seen != scan:
+            best.hits += 1
+        best.last_seen = scan
+        best.seen_by[who] = scan
+
+    def target(self) -> NDArray[np.float64] | None:
+        """The locked target's position in F_i, or None."""
+        return None if self.locked is None else self.locked.x.copy()
