@@ -125,7 +125,7 @@ def one_run(base: dict[str, Any], fault: str, seed: int, tol: float) -> dict[str
     rng = np.random.default_rng(seed)
     data, t_fault, robot, param = FAULTS[fault].apply(strip_events(copy.deepcopy(base)), rng)
     sc = scenario_from_dict(data, origin=f"{fault} seed {seed}")
-    run = simulate(sc, seed=seed)
+    run = simulate(sc, seed=seed, localization="ideal")
     rec, gap, rho = recovery(run.arrays, sc.planner.R, t_fault, tol)
     return {"seed": seed, "fault": fault, "fault_time": round(t_fault, 6), "robot": robot,
             "param": param, "n_after": int(run.arrays["active"][-1].sum()),

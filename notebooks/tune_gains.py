@@ -54,7 +54,8 @@ def with_gains(K_rho, K_phi, Omega, Kp, Kd):
 def run_and_show(K_rho, K_phi, Omega, Kp, Kd, duration):
     """Simulate, print the steady-state table, show the trajectories and Fig. 5."""
     try:
-        run = simulate(with_gains(K_rho, K_phi, Omega, Kp, Kd), duration=float(duration))
+        run = simulate(with_gains(K_rho, K_phi, Omega, Kp, Kd), duration=float(duration),
+                       localization="ideal")
     except ConfigError as exc:
         print(f"not run: {exc}")
         return None

@@ -9,7 +9,7 @@ from encircle_core.sim.simulate import simulate
 
 def test_fig3_reference_trajectories():
     sc = load_scenario("paper-fig3")
-    run = simulate(sc)
+    run = simulate(sc, localization="ideal")
     a = run.arrays
     # the robots ride their references exactly
     rel = a["pose"][..., :2] - a["target"][:, None, :]

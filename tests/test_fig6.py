@@ -9,7 +9,7 @@ from encircle_core.sim.simulate import simulate
 
 def test_moving_target_is_encircled():
     sc = load_scenario("paper-fig6")
-    run = simulate(sc, duration=400.0)
+    run = simulate(sc, duration=400.0, localization="ideal")
     a = run.arrays
     speed = np.hypot(*np.diff(a["target"], axis=0).T) / np.diff(a["t"])
     robot_speed = sc.planner.R * sc.planner.Omega

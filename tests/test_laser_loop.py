@@ -107,9 +107,18 @@ def test_odometry_noise_grows_with_distance_and_vanishes_at_rest():
 
 
 def test_run_json_of_ideal_mode_is_unchanged(tmp_path):
-    assert main(["simulate", "paper-fig4", "--duration", "2", "--out", str(tmp_path)]) == 0
+    assert main(["simulate", "paper-fig4", "--localization", "ideal", "--duration", "2",
+                 "--out", str(tmp_path)]) == 0
     info = json.loads((tmp_path / "run.json").read_text())
     assert info["localization"] == "ideal" and "localization" not in info["metrics"]
+
+
+def test_the_laser_is_the_default(tmp_path):
+    assert main(["simulate", "paper-fig4", "--duration", "1", "--out", str(tmp_path)]) == 0
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["localization"] == "laser" and "localization" in info["metrics"]
+    run = simulate(load_scenario("paper-fig4"), duration=0.5)
+    assert run.localization == "laser"
 
 
 

@@ -25,7 +25,7 @@ def test_show_output_is_accepted_unchanged(tmp_path, capsys):
         assert main(["scenarios", "show", name]) == 0
         path = tmp_path / f"{name}.yaml"
         path.write_text(capsys.readouterr().out)
-        assert main(["simulate", str(path), "--duration", "2", "--out",
+        assert main(["simulate", str(path), "--localization", "ideal", "--duration", "2", "--out",
                      str(tmp_path / name)]) == 0
         capsys.readouterr()
         assert (tmp_path / name / "run.npz").exists()
@@ -33,7 +33,8 @@ def test_show_output_is_accepted_unchanged(tmp_path, capsys):
 
 def test_same_seed_same_numbers_and_overrides(tmp_path):
     for k in ("a", "b"):
-        assert main(["simulate", "paper-fig4", "--duration", "20", "--seed", "7", "--out",
+        assert main(["simulate", "paper-fig4", "--localization", "ideal", "--duration", "20",
+                     "--seed", "7", "--out",
                      str(tmp_path / k)]) == 0
     a, ia = read_run(tmp_path / "a")
     b, _ = read_run(tmp_path / "b")
@@ -51,7 +52,8 @@ def test_user_yaml_with_moving_target(tmp_path):
     data["duration"] = 200.0
     path = tmp_path / "moving.yaml"
     path.write_text(yaml.safe_dump(data))
-    assert main(["simulate", str(path), "--out", str(tmp_path / "m")]) == 0
+    assert main(["simulate", str(path), "--localization", "ideal", "--out",
+                 str(tmp_path / "m")]) == 0
     arrays, info = read_run(tmp_path / "m")
     assert np.allclose(arrays["target"][-1], [0.6, 0.0])
     w = info["metrics"]["windows"][-1]

@@ -1,4 +1,4 @@
-"""``encircle simulate SCENARIO [--out DIR] [--localization ideal|laser] [--seed N]
+"""``encircle simulate SCENARIO [--out DIR] [--localization laser|ideal] [--seed N]
 [--duration S] [--plot]``."""
 
 from __future__ import annotations
@@ -12,7 +12,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output folder (default runs/<scenario name>)")
-    p.add_argument("--localization", default="ideal", choices=("ideal", "laser"))
+    p.add_argument("--localization", default="laser", choices=("laser", "ideal"),
+                   help="laser: on-board laser, detector and mutual localization (default); "
+                        "ideal: every robot knows its true pose about the target")
     p.add_argument("--seed", type=int, default=None, help="overrides the scenario's seed")
     p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                    help="overrides the scenario's duration")

@@ -26,7 +26,8 @@ def _simulate(ctx: Context, name: str, quick_duration: float | None) -> tuple[An
     from encircle_core.sim.simulate import simulate
 
     scenario = load_scenario(name)
-    run = simulate(scenario, duration=quick_duration if ctx.quick else None)
+    run = simulate(scenario, duration=quick_duration if ctx.quick else None,
+                   localization="ideal")
     save_run(run, ctx.root / "runs" / name)
     return run, read_run(ctx.root / "runs" / name)
 

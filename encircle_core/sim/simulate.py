@@ -44,7 +44,7 @@ __all__ = ["LOCALIZATION_MODES", "simulate"]
 def simulate(
     scenario: Scenario,
     *,
-    localization: str = "ideal",
+    localization: str = "laser",
     seed: int | None = None,
     duration: float | None = None,
 ) -> Run:
@@ -53,10 +53,10 @@ def simulate(
     Parameters
     ----------
     localization
-        ``"ideal"``: each robot knows its true (rho, gamma, phi) about the target.
-        ``"laser"``: each robot estimates it with its laser, detector and mutual
+        ``"laser"`` (the default): each robot estimates it with its laser, detector and mutual
         localizer (:mod:`encircle_core.sim.agent`); it stands still until it has an
-        estimate (``est_polar`` NaN until then). See :mod:`encircle_core.sim.strategies`.
+        estimate (``est_polar`` NaN until then). ``"ideal"``: each robot knows its true
+        (rho, gamma, phi) about the target. See :mod:`encircle_core.sim.strategies`.
     seed
         Overrides the scenario's seed (the source of every random number of the run).
     duration

@@ -1,0 +1,111 @@
+"""The non-cooperating target: it neither scans nor talks; each robot identifies it as the
+persistent robot-like feature no teammate explains (encircle_core/localization/target.py),
+including when two candidates compete (a robot that fell silent)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from encircle_core.errors import ConfigError
+from encircle_core.localization.target import TargetParams, TargetTracker, unexplained
+from encircle_core.sim.scenario import load_scenario
+from encircle_core.sim.simulate import _run_loop
+from encircle_core.sim.strategies import make_localization
+
+OFF = -0.05
+ME = np.zeros(3)  # robot i at the origin of its odometric frame
+
+
+def _feed(tr, scans, start=0, own=(), teammates=None):
+    for s in range(start, start + scans):
+        tr.update(s, 1, ME, np.array(own, dtype=float).reshape(-1, 2), teammates or {})
+
+
+def test_explained_detections_are_teammates():
+    teammate = np.array([1.0, 0.5, np.pi])      # j in i's frame, marker at (1.05, 0.5)
+    own = [[1.05, 0.5], [0.8, -0.3]]
+    assert unexplained(own, [[1.05, 0.5]], 0.08).tolist() == [False, True]
+    tr = TargetTracker(TargetParams(), OFF)
+    _feed(tr, 25, own=own, teammates={2: (teammate, np.zeros((0, 2)))})
+    np.testing.assert_allclose(tr.target(), [0.8, -0.3], atol=1e-9)
+    assert len(tr.tracks) == 1
+
+
+def test_persistence_is_needed_and_the_persistent_candidate_wins():
+    tr = TargetTracker(TargetParams(), OFF)
+    _feed(tr, 19, own=[[0.9, 0.0]])
+    assert tr.target() is None                   # 19 scans: not yet (min_hits 20)
+    for s in range(19, 60):                      # an artefact flickers on and off
+        pts = [[0.9, 0.0]] + ([[0.5, 0.5]] if s % 3 == 0 else [])
+        tr.update(s, 1, ME, np.array(pts), {})
+    np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=1e-9)
+
+
+def test_a_robot_that_falls_silent_does_not_steal_the_lock():
+    """Once locked, a second robot-like object (a kidnapped robot put down with its radio
+    off, seen as well and as persistently) does not take over; the lock moves to it only
+    when the target is lost (not seen for forget_scans scans)."""
+    tr = TargetTracker(TargetParams(), OFF)
+    _feed(tr, 30, own=[[0.9, 0.0]])
+    _feed(tr, 200, start=30, own=[[0.9, 0.0], [0.6, 0.6]])
+    np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=1e-9)
+    _feed(tr, 99, start=230, own=[[0.6, 0.6]])   # the target hidden for 99 scans
+    np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=1e-9)
+    _feed(tr, 2, start=329, own=[[0.6, 0.6]])    # ... and lost: the silent robot is next
+    np.testing.assert_allclose(tr.target(), [0.6, 0.6], atol=1e-9)
+
+
+def test_before_the_lock_the_better_supported_candidate_wins():
+    """Two equally persistent candidates, one of them also seen by a teammate: that one."""
+    tr = TargetTracker(TargetParams(), OFF)
+    teammate = np.array([2.0, 0.0, np.pi])      # j at (2, 0) facing i
+    a, b = np.array([0.6, 0.6]), np.array([0.9, -0.2])
+    # j sees candidate b: in j's frame, b = R(pi)^T (b - t)
+    b_in_j = -(b - teammate[:2])
+    _feed(tr, 25, own=[a, b], teammates={2: (teammate, b_in_j[None, :])})
+    np.testing.assert_allclose(tr.target(), b, atol=1e-3)
+    assert next(t for t in tr.tracks if t is tr.locked).support(24, 20) == 2
+
+
+def test_bad_identification_parameters():
+    with pytest.raises(ConfigError, match="target identification gate"):
+        TargetParams(gate=0.0)
+    with pytest.raises(ConfigError, match="min_hits"):
+        TargetParams(min_hits=0)
+
+
+@pytest.fixture(scope="module")
+def silent_run():
+    sc = load_scenario("noncooperating").replace(duration=12.0)
+    rng = np.random.default_rng(0)
+    loc = make_localization("laser", sc, [r.id for r in sc.robots], rng)
+    return loc, _run_loop(sc, loc, rng)
+
+
+def test_the_silent_target_neither_scans_nor_talks(silent_run):
+    loc, _ = silent_run
+    from encircle_core.sim.agent import TARGET
+
+    ag = loc.agents
+    assert TARGET not in ag.scans and all(TARGET not in h for h in ag.held.values())
+    assert all(TARGET not in lz.filters for lz in ag.localizers.values())
+
+
+def test_robots_locked_on_the_target_know_their_distance(silent_run):
+    """Robot 3 (seed 0) sees the target at once, locks on it after 20 scans and then knows
+    rho to a few cm and moves (robot 1 locks at about 15 s; robot 2 locks on another,
+    spurious feature at first: measured, and reported as a limitation)."""
+    from encircle_core.sim.estimation_metrics import estimation_errors
+
+    _, run = silent_run
+    a = run.arrays
+    e_rho, _ = estimation_errors(a)
+    first = run.metrics["localization"]["first_estimate_time"]
+    assert first["3"] is not None and first["3"] < 3.0
+    k = a["t"] >= 5.0
+    c3 = run.ids.index(3)
+    assert np.nanmax(np.abs(e_rho[k, c3])) < 0.05
+    assert np.ptp(a["pose"][:, c3, 0]) > 0.05  # it moves
+    # phases and references are recorded in the world's axes
+    assert np.all(np.isfinite(a["ref"][k, c3]))
