@@ -92,20 +92,37 @@ def test_the_silent_target_neither_scans_nor_talks(silent_run):
     assert all(TARGET not in lz.filters for lz in ag.localizers.values())
 
 
-def test_robots_locked_on_the_target_know_their_distance(silent_run):
-    """Robot 3 (seed 0) sees the target at once, locks on it after 20 scans and then knows
-    rho to a few cm and moves (robot 1 locks at about 15 s; robot 2 locks on another,
-    spurious feature at first: measured, and reported as a limitation)."""
+def test_robots_lock_on_the_target_and_know_their_distance(silent_run):
+    """Seed 0: every robot locks on the target within 3 s (20 of its own scans; the
+    filters between robots standing still explain nothing until motion confirms them),
+    then knows rho to a few cm and moves."""
     from encircle_core.sim.estimation_metrics import estimation_errors
 
     _, run = silent_run
     a = run.arrays
     e_rho, _ = estimation_errors(a)
     first = run.metrics["localization"]["first_estimate_time"]
-    assert first["3"] is not None and first["3"] < 3.0
+    for rid in (1, 2, 3):
+        assert first[str(rid)] is not None and first[str(rid)] < 3.0
     k = a["t"] >= 5.0
-    c3 = run.ids.index(3)
-    assert np.nanmax(np.abs(e_rho[k, c3])) < 0.05
-    assert np.ptp(a["pose"][:, c3, 0]) > 0.05  # it moves
-    # phases and references are recorded in the world's axes
-    assert np.all(np.isfinite(a["ref"][k, c3]))
+    on = a["active"][-1]
+    assert np.nanmax(np.abs(e_rho[k][:, on])) < 0.03
+    assert np.all(np.ptp(a["pose"][:, on, 0], axis=0) > 0.05)  # they move
+    assert np.all(np.isfinite(a["ref"][k][:, on]))
+
+
+def test_without_confirmation_a_wrong_registration_makes_a_phantom():
+    """With confirm_travel = 0, robot 2's registration with robot 1 (both standing, both
+    seeing only the target, which each takes for the other's marker) explains away its
+    view of the target and maps robot 1's view to a phantom: robot 2 locks on it."""
+    from encircle_core.localization.target import TargetParams
+    from encircle_core.sim.estimation_metrics import estimation_errors
+
+    sc = load_scenario("noncooperating").replace(duration=12.0)
+    rng = np.random.default_rng(0)
+    loc = make_localization("laser", sc, [r.id for r in sc.robots], rng)
+    loc.agents.target_params = TargetParams(confirm_travel=0.0)
+    a = _run_loop(sc, loc, rng).arrays
+    e_rho, _ = estimation_errors(a)
+    late = a["t"] >= 9.0
+    assert np.nanmax(np.abs(e_rho[late, 1])) > 0.3  # column 1 is robot 2

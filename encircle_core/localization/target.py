@@ -10,7 +10,12 @@ How the target is identified (per robot i, at each of its scans)
     1. *Explained* detections: a detection within ``explain_radius`` of where i's
        dominant mutual-localization hypotheses put a teammate's marker
        (:func:`~encircle_core.localization.registration.marker_predictions`) is that
-       teammate. The rest are *unexplained*.
+       teammate. The rest are *unexplained*. Only *confirmed* filters explain: those
+       predicted over at least ``confirm_travel`` [m] of the two robots' motion since
+       registration. Two robots standing still that both see only the silent target
+       register each other with the target as each other's marker (the distances
+       agree); motion tells that hypothesis from the truth, so until then a filter
+       explains nothing.
     2. Teammates' views: every teammate j whose filter stands at the same scan lends its
        detections, mapped into i's frame by the dominant pose of j; those that fall on a
        robot's predicted marker (i's own included) are explained, the rest are more
@@ -27,10 +32,12 @@ How the target is identified (per robot i, at each of its scans)
        position relative to the robot stays that of its latest views.
     4. Choice: a track is *eligible* once seen in ``min_hits`` scans by at least
        ``min_support`` distinct robots (i and its teammates) within the last
-       ``support_scans`` scans. Robot i locks on the eligible track with the most
-       supporters (seen consistently by several robots), then the most hits (persistent:
-       laser artefacts come and go), then the nearest (the robots are deployed about their
-       target);
+       ``support_scans`` scans. Robot i locks on the eligible track that it sees itself
+       persistently (``min_hits`` of its own scans) before one known from teammates only
+       (a teammate's view is mapped by a hypothesis that may be wrong, which can make a
+       persistent phantom), then on the most supporters (seen consistently by several
+       robots), then the most own and total hits (laser artefacts come and go), then the
+       nearest (the robots are deployed about their target);
        it keeps the lock while the track lives (so a robot-like object appearing later
        does not steal it), and chooses again only when the locked track is dropped.
        ``min_support`` is 1 by default: at the start the robots see the target but not
@@ -82,8 +89,12 @@ class TargetParams:
     min_support: int = 1
     support_scans: int = 20
     forget_scans: int = 100
+    confirm_travel: float = 0.1
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.confirm_travel) and self.confirm_travel >= 0):
+            raise ConfigError(f"target identification confirm_travel must be >= 0, got "
+                              f"{self.confirm_travel}")
         for key in ("explain_radius", "gate", "q", "r", "r_teammate"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v > 0):
@@ -104,6 +115,7 @@ class Track:
     hits: int = 0
     last_seen: int = 0
     seen_by: dict[int, int] = field(default_factory=dict)
+    own_hits: int = 0
 
     def support(self, scan: int, window: int) -> int:
         """Distinct robots that saw it within the last ``window`` scans."""
@@ -168,7 +180,7 @@ class TargetTracker:
         for t in self.tracks:
             t.P = t.P + prm.q**2 * np.eye(2)
         for who, p, r in views:
-            self._associate(scan, who, transform(q_odo, p), r)
+            self._associate(scan, who, transform(q_odo, p), r, who == me)
         teammates_now = transform(q_odo, markers)
         self.tracks = [t for t in self.tracks if scan - t.last_seen < prm.forget_scans
                        and (t is self.locked
@@ -180,18 +192,23 @@ class TargetTracker:
                   and t.support(scan, prm.support_scans) >= prm.min_support]
             here = np.asarray(q_odo, dtype=float)[:2]
             if ok:
-                self.locked = max(ok, key=lambda t: (t.support(scan, prm.support_scans),
-                                                     t.hits, -float(np.hypot(*(t.x - here)))))
+                self.locked = max(ok, key=lambda t: (
+                    t.own_hits >= prm.min_hits, t.support(scan, prm.support_scans),
+                    t.own_hits, t.hits, -float(np.hypot(*(t.x - here)))))
 
-    def _associate(self, scan: int, who: int, z: NDArray[np.float64], r: float) -> None:
+    def _associate(self, scan: int, who: int, z: NDArray[np.float64], r: float,
+                   own: bool) -> None:
         best, d_best = None, self.params.gate
         for t in self.tracks:
             d = float(np.hypot(*(z - t.x)))
             if d < d_best:
                 best, d_best = t, d
         if best is None:
-            self.tracks.append(Track(z.copy(), r**2 * np.eye(2), 1, scan, {who: scan}))
+            self.tracks.append(Track(z.copy(), r**2 * np.eye(2), 1, scan, {who: scan},
+                                     int(own)))
             return
+        if own and best.seen_by.get(who) != scan:
+            best.own_hits += 1
         S = best.P + r**2 * np.eye(2)
         K = best.P @ np.linalg.inv(S)
         best.x = best.x + K @ (z - best.x)

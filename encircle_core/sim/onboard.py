@@ -68,10 +68,12 @@ class Localizer:
         self.params = params
         self.filters: dict[int, MultiEKF] = {}
         self.at: dict[int, int] = {}
+        self.travel: dict[int, float] = {}
 
     def drop(self, j: int) -> None:
         self.filters.pop(j, None)
         self.at.pop(j, None)
+        self.travel.pop(j, None)
 
     def advance(self, j: int, m: int, own: Detections, det: Detections,
                 u_own: NDArray[np.float64] | None, u_j: NDArray[np.float64] | None,
@@ -85,6 +87,8 @@ class Localizer:
             f = None
         if f is not None:
             f.predict(u_own, u_j)
+            self.travel[j] = self.travel.get(j, 0.0) + float(np.hypot(*u_own[:2])
+                                                             + np.hypot(*u_j[:2]))
             f.update_detections(own, det)
             self.at[j] = m
             if not respawn or self.params.spawn_weight <= 0:
@@ -283,7 +287,8 @@ class Agents:
                     u_own, u_j = self._increments(i, f, m), self._increments(j, f, m)
                 respawn = prm.respawn_every > 0 and m % prm.respawn_every == 0
                 loc.advance(j, m, own[m][0], det_j[0], u_own, u_j, respawn)
-                if i in self.trackers and loc.at.get(j) == m:
+                if i in self.trackers and loc.at.get(j) == m and \
+                        loc.travel.get(j, 0.0) >= self.target_params.confirm_travel:
                     self.views.setdefault(i, {}).setdefault(m, {})[j] = (
                         loc.filters[j].dominant()[0], det_j[0].points)
 
