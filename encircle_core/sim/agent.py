@@ -40,12 +40,20 @@ Common frame and control
     axis: the target's heading), so the phases they broadcast need no rotation. Filters
     on other robots are kept (the paper's mutual localization) but the controller only
     needs the one on the target.
+Silent target (``target.cooperating: false``)
+    The target is a marker carrier (its marker centred on its position) that neither
+    scans nor talks. Each robot identifies it and takes its own odometric frame, centred
+    at the target, as its target frame; neighbours' phases are rotated into it
+    (:mod:`encircle_core.localization.target`). ``est_polar`` and ``ref`` are recorded in
+    the world's axes (the simulator adds the true orientation of each robot's frame).
 Odometry
     The increment over a step (end pose in the start frame) plus Gaussian noise with
     standard deviations ``rel_xy * d`` (position) and ``rel_theta * |dtheta| +
     theta_per_m * d`` (heading), d the distance travelled: noise grows with distance and
-    a standing carrier's odometry is exact. The filters assume the larger default model
-    of :class:`~encircle_core.localization.MultiEKFParams`.
+    a standing carrier's odometry is exact; ``odo_bias`` scales the reading. The filters
+    assume the larger default model of :class:`~encircle_core.localization.MultiEKFParams`.
+    Every parameter can be set in the scenario's ``localization`` section
+    (:mod:`encircle_core.sim.sensing_config`).
 """
 
 from __future__ import annotations
