@@ -45,15 +45,25 @@ def test_persistence_is_needed_and_the_persistent_candidate_wins():
 def test_a_robot_that_falls_silent_does_not_steal_the_lock():
     """Once locked, a second robot-like object (a kidnapped robot put down with its radio
     off, seen as well and as persistently) does not take over; the lock moves to it only
-    when the target is lost (not seen for forget_scans scans)."""
-    tr = TargetTracker(TargetParams(), OFF)
+    when the target is lost (not seen for keep_locked_scans scans)."""
+    prm = TargetParams()
+    tr = TargetTracker(prm, OFF)
     _feed(tr, 30, own=[[0.9, 0.0]])
     _feed(tr, 200, start=30, own=[[0.9, 0.0], [0.6, 0.6]])
     np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=1e-9)
-    _feed(tr, 99, start=230, own=[[0.6, 0.6]])   # the target hidden for 99 scans
+    hidden = prm.keep_locked_scans - 1
+    _feed(tr, hidden, start=230, own=[[0.6, 0.6]])   # the target hidden ...
     np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=1e-9)
-    _feed(tr, 2, start=329, own=[[0.6, 0.6]])    # ... and lost: the silent robot is next
+    _feed(tr, 2, start=230 + hidden, own=[[0.6, 0.6]])  # ... and lost: the silent robot
     np.testing.assert_allclose(tr.target(), [0.6, 0.6], atol=1e-9)
+
+
+def test_a_teammate_predicted_on_the_locked_target_does_not_explain_it_away():
+    tr = TargetTracker(TargetParams(), OFF)
+    _feed(tr, 25, own=[[0.9, 0.0]])
+    wrong = np.array([0.95, 0.0, 0.0])  # a wrong hypothesis: j's marker on the target
+    _feed(tr, 50, start=25, own=[[0.9, 0.0]], teammates={2: (wrong, np.zeros((0, 2)))})
+    assert tr.locked.last_seen == 74
 
 
 def test_before_the_lock_the_better_supported_candidate_wins():

@@ -27,7 +27,9 @@ How the target is identified (per robot i, at each of its scans)
        ``r_teammate``. A view no track takes starts a new track. A track not seen for
        ``forget_scans`` scans is dropped, and so is a track other than the locked one on
        which a teammate's marker is now predicted (a teammate not yet localized; the
-       locked track is spared, as a wrong hypothesis may predict a teammate there). ``q``
+       locked track is spared, as a wrong hypothesis may predict a teammate there: views
+       within ``gate`` of the locked track are never explained away, and it is kept for
+       ``keep_locked_scans`` scans without views, e.g. hidden behind teammates). ``q``
        is large enough for the track to follow the drift of F_i (the odometry's), so the
        position relative to the robot stays that of its latest views.
     4. Choice: a track is *eligible* once seen in ``min_hits`` scans by at least
@@ -71,7 +73,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.errors import ConfigError
 from encircle_core.localization.registration import marker_predictions
-from encircle_core.localization.se2 import transform
+from encircle_core.localization.se2 import inverse, transform
 
 __all__ = ["TargetParams", "Track", "TargetTracker", "unexplained"]
 
@@ -89,6 +91,7 @@ class TargetParams:
     min_support: int = 1
     support_scans: int = 20
     forget_scans: int = 100
+    keep_locked_scans: int = 600
     confirm_travel: float = 0.1
 
     def __post_init__(self) -> None:
@@ -99,7 +102,8 @@ class TargetParams:
             v = getattr(self, key)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"target identification {key} must be positive, got {v}")
-        for key in ("min_hits", "min_support", "support_scans", "forget_scans"):
+        for key in ("min_hits", "min_support", "support_scans", "forget_scans",
+                    "keep_locked_scans"):
             v = getattr(self, key)
             if not (isinstance(v, int | np.integer) and v >= 1):
                 raise ConfigError(f"target identification {key} must be an integer >= 1, "
@@ -171,20 +175,27 @@ class TargetTracker:
         poses = np.array([x for x, _ in teammates.values()]).reshape(-1, 3)
         markers = marker_predictions(poses, self.offset)[0].reshape(-1, 2)
         own = np.asarray(own, dtype=float).reshape(-1, 2)
-        views = [(me, p, prm.r) for p in own[unexplained(own, markers, prm.explain_radius)]]
+        on_lock = np.zeros((0, 2))
+        if self.locked is not None:
+            on_lock = transform(inverse(np.asarray(q_odo, dtype=float)), self.locked.x)[None]
+        keep = unexplained(own, markers, prm.explain_radius) | \
+            ~unexplained(own, on_lock, prm.gate)
+        views = [(me, p, prm.r) for p in own[keep]]
         mine = np.array([[self.offset, 0.0]])
         for j, (x_ij, det) in teammates.items():
             pts = transform(x_ij, np.asarray(det, dtype=float).reshape(-1, 2))
-            keep = unexplained(pts, np.vstack([markers, mine]), prm.explain_radius)
+            keep = unexplained(pts, np.vstack([markers, mine]), prm.explain_radius) | \
+                ~unexplained(pts, on_lock, prm.gate)
             views += [(j, p, prm.r_teammate) for p in pts[keep]]
         for t in self.tracks:
             t.P = t.P + prm.q**2 * np.eye(2)
         for who, p, r in views:
             self._associate(scan, who, transform(q_odo, p), r, who == me)
         teammates_now = transform(q_odo, markers)
-        self.tracks = [t for t in self.tracks if scan - t.last_seen < prm.forget_scans
-                       and (t is self.locked
-                            or unexplained(t.x, teammates_now, prm.explain_radius)[0])]
+        self.tracks = [t for t in self.tracks if (
+            scan - t.last_seen < prm.keep_locked_scans if t is self.locked else
+            scan - t.last_seen < prm.forget_scans
+            and unexplained(t.x, teammates_now, prm.explain_radius)[0])]
         if self.locked is not None and not any(t is self.locked for t in self.tracks):
             self.locked = None
         if self.locked is None:
