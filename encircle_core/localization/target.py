@@ -50,18 +50,27 @@ How the target is identified (per robot i, at each of its scans)
 Two candidates
     Any silent marker carrier is a candidate: a robot that fell silent (a kidnapped robot
     put down within sight, its radio off) looks exactly like the target. Before the lock
-    the choice goes to the best-supported candidate; once locked, a robot keeps its
-    target. Robots that see different candidates first can lock on different ones; the
-    tests show both outcomes (tests/test_noncooperating.py).
+    the choice goes to the candidate the robot sees itself, then the best-supported; once
+    locked, a robot keeps its target (a silent robot appearing later does not steal it)
+    until the target has been unseen for ``keep_locked_scans`` scans
+    (tests/test_noncooperating.py). Robots that lock on different candidates find no
+    hypothesis consistent with both targets and stay off each other's rings.
 
 The common phase reference (see :mod:`encircle_core.sim.onboard`)
     Robot i expresses its polar state about the target, and its exosystem's phase, in the
     axes of F_i, centred at the target's position in F_i. A neighbour j broadcasts its
-    phase in F_j's axes together with its odometric heading; i rotates it into F_i by the
-    orientation of F_j in F_i, ``theta(Q_i) + theta(X_ij) - theta(Q_j)`` at a common scan,
-    where ``Q`` are the odometric poses and ``X_ij`` the dominant pose of j in i's frame
-    from mutual localization. Only phase differences enter Eqs. (3)-(6), so each robot's
-    frame may differ (and drift with its odometry) as long as the rotations are consistent.
+    phase in F_j's axes together with its odometric heading and its target's position in
+    F_j; i rotates the phase into F_i by the orientation of F_j in F_i, ``theta(Q_i) +
+    theta(X_ij) - theta(Q_j)`` at a common scan, where ``Q`` are the odometric poses and
+    ``X_ij`` the heaviest hypothesis of i's multi-EKF on j among those that map j's target
+    onto i's own within 0.25 m (the target is a landmark both see: it rules out hypotheses
+    that put it elsewhere, though not a rotation about it). F_i and F_j are fixed up to
+    odometry drift, so the rotation is a constant: i keeps its first estimate, follows new
+    ones within 0.3 rad, and lets a disagreeing one replace it only after 600 in a row
+    (30 s; wrong hypotheses rotated about the target come and go, measured: without this
+    the pair estimates flipped by 2.3-3 rad for tens of seconds). Only phase differences
+    enter Eqs. (3)-(6), so each robot's frame may differ (and drift with its odometry) as
+    long as the rotations are consistent. Before any estimate i leaves j off its ring.
 """
 
 from __future__ import annotations

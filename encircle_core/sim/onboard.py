@@ -142,6 +142,7 @@ class Agents:
         self.views: dict[int, dict[int, dict[int, tuple[NDArray[np.float64],
                                                         NDArray[np.float64]]]]] = {}
         self.q_odo: dict[int, dict[int, NDArray[np.float64]]] = {}
+        self.rotations: dict[tuple[int, int], tuple[float, int]] = {}
         self.lag = lag
         self.rng = rng
         self.bodies = bodies
@@ -168,6 +169,7 @@ class Agents:
         for d in (self.localizers, self.partial, self.scans, self.last_scan, self.states,
                   self.held, self.trackers, self.views, self.q_odo):
             d.pop(rid, None)
+        self.rotations = {k: v for k, v in self.rotations.items() if rid not in k}
         if self.channel is not None and rid in self.stations:
             self.channel.forget(self.stations[rid])
 
@@ -321,8 +323,10 @@ class Agents:
         cannot tell (:mod:`encircle_core.localization.target`, the common phase
         reference): ``theta(Q_a) + theta(X_ab) - theta(Q_b)`` at the filter's scan, with
         ``X_ab`` the heaviest hypothesis of a's filter on b among those that map b's target
-        (which b broadcasts, in F_b) onto a's own within ``tol`` [m]; NaN if none does (they
-        encircle different candidates, or a has no filter on b)."""
+        (which b broadcasts, in F_b) onto a's own within ``tol`` [m]. As F_a and F_b are
+        fixed up to odometry drift, a keeps its estimate when none does (and smooths it,
+        see ``_keep_rotation``); NaN before a first estimate (no filter on b, or they
+        encircle different candidates)."""
         n = len(rids)
         out = np.full((n, n), np.nan)
         tgt = {i: self.trackers[i].target() if i in self.trackers else None for i in rids}
@@ -346,8 +350,30 @@ class Agents:
                 ok = np.flatnonzero(miss <= tol)
                 if len(ok):
                     k = ok[np.argmax(bank.weights[ok])]
-                    out[a, b] = qa[2] + hyps[k, 2] - qb[2]
+                    self._keep_rotation(i, j, qa[2] + hyps[k, 2] - qb[2])
+        for a, i in enumerate(rids):
+            for b, j in enumerate(rids):
+                got = self.rotations.get((i, j))
+                if b != a and got is not None:
+                    out[a, b] = got[0]
         return out
+
+    def _keep_rotation(self, i: int, j: int, value: float, agree: float = 0.3,
+                       overrule: int = 600) -> None:
+        """The orientation of F_j in F_i is constant up to odometry drift: keep the first
+        estimate, follow new ones within ``agree`` [rad], and let a disagreeing one replace
+        it only after ``overrule`` disagreeing estimates in a row."""
+        old = self.rotations.get((i, j))
+        if old is None:
+            self.rotations[(i, j)] = (value, 0)
+            return
+        d = float(np.angle(np.exp(1j * (value - old[0]))))
+        if abs(d) <= agree:
+            self.rotations[(i, j)] = (old[0] + d, 0)
+        elif old[1] + 1 >= overrule:
+            self.rotations[(i, j)] = (value, 0)
+        else:
+            self.rotations[(i, j)] = (old[0], old[1] + 1)
 
     def pose_about_silent_target(self, rid: int) -> NDArray[np.float64] | None:
         """Robot ``rid``'s pose in its target frame (F's axes, centred at the identified
