@@ -23,11 +23,10 @@ from analysis.cli import main
 from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import load_scenario
 
-SUPPORTED = ("kidnap", "join", "kidnap-relocate", "short-radio", "target-speed")
-NEEDS_SIMULATOR = {"radio-loss": "radio.loss", "radio-delay": "radio.delay",
-                   "dropout": "localization.laser.dropout",
-                   "odometry-bias": "localization.odometry.bias", "clutter": "world.clutter",
-                   "gain-mismatch": "robots[].planner"}
+SUPPORTED = ("kidnap", "join", "kidnap-relocate", "short-radio", "target-speed",
+             "radio-loss", "radio-delay")
+LASER_ONLY = ("dropout", "odometry-bias", "clutter")
+NEEDS_SIMULATOR = {"gain-mismatch": "robots[].planner"}
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +41,8 @@ def task(base, fault, seed, level=None, **kw):
 
 
 def test_registry_lists_every_fault_of_the_issue():
-    assert set(FAULTS) == set(SUPPORTED) | set(NEEDS_SIMULATOR)
+    assert set(FAULTS) == set(SUPPORTED) | set(LASER_ONLY) | set(NEEDS_SIMULATOR)
+    assert all(FAULTS[f].laser_only for f in LASER_ONLY)
     for f in FAULTS.values():
         assert f.description and f.magnitude and f.unit and math.isfinite(f.default)
 
@@ -60,6 +60,19 @@ def test_kidnap_recovers_and_is_deterministic(base):
 def test_default_magnitude_succeeds(base, fault):
     row, _ = one_run(task(base, fault, 0))
     assert row["success"], row
+
+
+@pytest.mark.parametrize("fault", ("radio-loss", *LASER_ONLY))
+def test_default_magnitude_succeeds_in_the_laser_loop(base, fault):
+    f = FAULTS[fault]
+    row, _ = one_run(Task(base, fault, f.default, 0, "laser", f.tol))
+    assert row["success"], row
+    assert max(row["radius_err"], row["spacing_err"], row["phase_err"]) < f.tol
+
+
+def test_radio_loss_beyond_one_fails_in_one_line(base):
+    with pytest.raises(ConfigError, match="probability in"):
+        one_run(task(base, "radio-loss", 0, 1.0))
 
 
 def test_short_radio_fails_below_the_splay_chord(base):
@@ -205,7 +218,7 @@ def test_list_faults_prints_every_fault(capsys):
     (["--fault", "join", "--seeds", "2", "--levels", "0.2"], "beyond R"),
     (["--fault", "join", "--seeds", "2", "--sweep", "K_phi"], "KEY=v1,v2"),
     (["--fault", "join", "--seeds", "2", "--sweep", "K_phi=nan"], "not a finite number"),
-    (["--fault", "radio-loss", "--seeds", "2"], "needs scenario key radio.loss"),
+    (["--fault", "gain-mismatch", "--seeds", "2"], "needs scenario key robots[].planner"),
     (["--fault", "join", "--seeds", "2", "--duration", "-1"], "--duration"),
     (["--seeds", "2"], "--fault is required"),
 ])

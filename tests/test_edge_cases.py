@@ -59,7 +59,7 @@ def test_robot_on_the_circle_with_zero_reference_speed():
                           sc.planner.gains())
     ref = flat_map(np.full(2, R), rates.drho, rates.ddrho, phases, rates.dphi, rates.ddphi)
     assert abs(ref.v[0]) < 1e-12 and ref.v[1] > 0.05  # the case is what it claims
-    rho_err, gap_err, rate_err = final_formation(simulate(sc))
+    rho_err, gap_err, rate_err = final_formation(simulate(sc, localization="ideal"))
     assert rho_err < 0.01 and gap_err < 0.01 and rate_err < 0.01
 
 
@@ -78,7 +78,7 @@ def test_flat_map_near_rho_zero_is_finite():
 def test_robot_near_the_target_spirals_out():
     """A robot 2 mm from the target (tiny body): rho -> 0 at the start, finite run."""
     sc = scenario([(0.002, 0.0, 0.0)], duration=150.0, robot={"body_diameter": 0.001})
-    rho_err, _, rate_err = final_formation(simulate(sc))
+    rho_err, _, rate_err = final_formation(simulate(sc, localization="ideal"))
     assert rho_err < 0.01 and rate_err < 0.01
 
 
@@ -91,19 +91,21 @@ def test_coincident_phases_separate():
     """Three robots on one ray (phase 0): ties broken by index, then the splay state."""
     poses = [(0.8, 0.0, 0.0), (1.2, 0.0, 0.0), (1.6, 0.0, 0.0)]
     assert len(set(polar_of_pose(np.array(poses))[:, 2])) == 1
-    rho_err, gap_err, rate_err = final_formation(simulate(scenario(poses, duration=250.0)))
+    run = simulate(scenario(poses, duration=250.0), localization="ideal")
+    rho_err, gap_err, rate_err = final_formation(run)
     assert rho_err < 0.01 and gap_err < 0.01 and rate_err < 0.01
 
 
 def test_single_robot_circles_at_omega():
-    rho_err, gap_err, rate_err = final_formation(simulate(scenario([(1.2, 0.4, 2.5)])))
+    run = simulate(scenario([(1.2, 0.4, 2.5)]), localization="ideal")
+    rho_err, gap_err, rate_err = final_formation(run)
     assert rho_err < 0.01 and gap_err < 1e-9 and rate_err < 0.01
 
 
 def test_two_robots_end_antipodal():
     """n = 2: the phases end pi apart, not merely at distance 2R (which the distance alone
     would also allow at the wrong radius)."""
-    run = simulate(scenario([(1.2, 0.4, 2.5), (-0.6, 1.1, -0.3)]))
+    run = simulate(scenario([(1.2, 0.4, 2.5), (-0.6, 1.1, -0.3)]), localization="ideal")
     rho_err, gap_err, rate_err = final_formation(run)
     assert rho_err < 0.01 and gap_err < 0.01 and rate_err < 0.01
     phi = polar_of_pose(run.arrays["pose"][-1])[:, 2]

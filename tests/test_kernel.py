@@ -31,7 +31,7 @@ def variant(name: str, **changes) -> object:
 
 def assert_same_run(scenario, T: float) -> dict:
     """Run both loops and compare every array; return the reference arrays."""
-    ref = simulate(scenario, duration=T, engine="numpy")
+    ref = simulate(scenario, duration=T, localization="ideal", engine="numpy")
     arrays, happened = run_ideal_compiled(scenario, T)
     assert happened == ref.events
     assert set(arrays) == set(ref.arrays)
@@ -100,7 +100,7 @@ def test_robot_on_the_target_stops_both_loops():
     sc = variant("paper-fig3", planner={"R": 1e-10, "K_rho": 10.0}, duration=5.0)
     for engine in ("numpy", "compiled"):
         with pytest.raises(SimulationError, match="reached the target"):
-            simulate(sc, engine=engine)
+            simulate(sc, localization="ideal", engine=engine)
 
 
 def test_cli_reports_a_stopped_run_in_one_line(tmp_path, capsys):
@@ -133,9 +133,9 @@ def test_simulate_defaults_to_the_compiled_engine(monkeypatch):
 
     monkeypatch.setattr(kernel, "run_ideal_compiled", spy)
     sc = load_scenario("paper-fig4")
-    a = simulate(sc, duration=30.0)
+    a = simulate(sc, duration=30.0, localization="ideal")
     assert calls == [30.0]
-    b = simulate(sc, duration=30.0, engine="numpy")
+    b = simulate(sc, duration=30.0, localization="ideal", engine="numpy")
     assert calls == [30.0]
     assert np.allclose(a.arrays["pose"], b.arrays["pose"], atol=TOL, rtol=0, equal_nan=True)
     assert a.events == b.events and a.metrics.keys() == b.metrics.keys()
@@ -163,4 +163,32 @@ def test_property_gains_and_poses(K_rho, K_phi, Omega, Kp, Kd, version, radii, p
               for k, ((x, y), h) in enumerate(zip(xy, headings, strict=True))]
     sc = variant("paper-fig4", planner=planner, tracker={"Kp": Kp, "Kd": Kd}, robots=robots,
                  events=[], record_every=5)
+    assert_same_run(sc, 60.0)
+
+
+def test_auto_engine_runs_the_loop_where_the_kernel_lacks_the_radio(monkeypatch):
+    import encircle_core.kernel as kernel
+
+    calls = []
+    monkeypatch.setattr(kernel, "run_ideal_compiled",
+                        lambda sc, T: calls.append(T) or run_ideal_compiled(sc, T))
+    base = load_scenario("paper-fig4")
+    lossy = base.replace(radio={**base.radio.model_dump(), "loss": 0.3, "delay": 0.2})
+    run = simulate(lossy, duration=20.0, localization="ideal")
+    assert calls == [] and run.localization == "ideal"
+    with pytest.raises(ConfigError, match="does not model radio loss or delay"):
+        simulate(lossy, duration=20.0, localization="ideal", engine="compiled")
+    with pytest.raises(ConfigError, match="ideal localization only"):
+        simulate(base, duration=1.0, localization="laser", engine="compiled")
+
+
+def test_phases_a_rounding_apart_give_one_ring_in_both_engines():
+    # phases 0, 1e-138, 0: per-robot gaps round to 0 and 2 pi, and a per-robot ring from a
+    # hearing matrix is not one cycle; both loops take the ring from one sort (found by
+    # hypothesis, K_rho = K_phi = 0.5, Omega = 0.25, Kp = Kd = 1)
+    xy = [(1.0, 0.0), (2.0 * np.cos(1.12e-138), 2.0 * np.sin(1.12e-138)), (0.5, 0.0)]
+    robots = [{"id": k + 1, "pose": [x, y, 0.0], "active": True} for k, (x, y) in enumerate(xy)]
+    sc = variant("paper-fig4", planner={"version": 1, "R": 0.5, "K_rho": 0.5, "K_phi": 0.5,
+                                        "Omega": 0.25},
+                 tracker={"Kp": 1.0, "Kd": 1.0}, robots=robots, events=[], record_every=5)
     assert_same_run(sc, 60.0)

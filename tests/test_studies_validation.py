@@ -30,7 +30,7 @@ def test_fit_recovers_a_known_rate_above_the_noise_floor() -> None:
 def test_decay_after_each_event_is_the_predicted_slowest_mode() -> None:
     base = ec.load_scenario("paper-fig4")
     sc = base.replace(events=[{"time": 60.0, "kind": "join", "robot": 4}], duration=160.0)
-    run = ec.simulate(sc)
+    run = ec.simulate(sc, localization="ideal")
     fits = decay_fits(run, "ref")
     assert [f["n"] for f in fits] == [3, 4]
     for f in fits:

@@ -69,7 +69,7 @@ def test_tune_update_reports_what_the_notebook_shows() -> None:
 
 
 def test_steady_state_rows_follow_the_metrics() -> None:
-    run = ec.simulate(scenario_from_sliders(n=3, duration=40.0))
+    run = ec.simulate(scenario_from_sliders(n=3, duration=40.0), localization="ideal")
     rows = steady_state_rows(run)
     w = run.metrics["windows"][-1]
     assert [r[2] for r in rows] == ["consecutive distance [m]", "distance to target [m]",
@@ -81,7 +81,8 @@ def test_steady_state_rows_follow_the_metrics() -> None:
 def test_steady_state_means_are_those_of_the_whole_series() -> None:
     from encircle_core.sim.metrics import formation_series
 
-    run = ec.simulate(ec.load_scenario("paper-fig4"), duration=240.0)
+    run = ec.simulate(ec.load_scenario("paper-fig4"), duration=240.0,
+                      localization="ideal")
     a = run.arrays
     s = formation_series(a["t"], a["pose"], a["active"], a["target"])
     keys = {"consecutive distance [m]": "gap_dist", "distance to target [m]": "rho",

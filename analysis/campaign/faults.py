@@ -232,7 +232,7 @@ def _radio_delay(data: dict[str, Any], rng: np.random.Generator, level: float) -
 
 def _dropout(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
     _probability("dropout", level)
-    return Injection(_set(data, "localization.laser.dropout", float(level)), 0.0)
+    return Injection(_set(data, "localization.laser.dropout_prob", float(level)), 0.0)
 
 
 def _odometry_bias(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
@@ -289,7 +289,7 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
     Fault("radio-delay", "every radio message arrives late, from the start", "latency", "s",
           0.2, _radio_delay, needs=("radio.delay",)),
     Fault("dropout", "laser beams drop out, from the start", "probability a beam drops",
-          "probability", 0.1, _dropout, needs=("localization.laser.dropout",),
+          "probability", 0.1, _dropout, needs=("localization.laser.dropout_prob",),
           laser_only=True),
     Fault("odometry-bias", "every odometry is scaled wrongly, from the start",
           "fractional scale error", "fraction", 0.02, _odometry_bias,

@@ -38,6 +38,7 @@ from encircle_core.kernel.control import (
     wrap_angle,
 )
 from encircle_core.kernel.ring import radio_ring
+from encircle_core.sim.runfile import empty_arrays
 
 if TYPE_CHECKING:
     from encircle_core.sim.scenario import Scenario
@@ -288,21 +289,3 @@ def run_ideal_compiled(scenario: Scenario,
         raise SimulationError(f"t={fail * dt:.2f} s: a robot reached the target's position; "
                               "its polar coordinates are undefined")
     return arrays, happened
-
-
-def empty_arrays(steps: int, every: int, dt: float, N: int) -> dict[str, NDArray[Any]]:
-    """The arrays of ``run.npz`` before the run (the run-file contract of
-    ``docs/architecture.md``): NaN where a robot is absent, ``active`` False, one row every
-    ``every`` steps."""
-    rec = np.arange(0, steps + 1, every)
-    Tn = len(rec)
-    return {
-        "t": rec * dt,
-        "pose": np.full((Tn, N, 3), np.nan),
-        "active": np.zeros((Tn, N), dtype=bool),
-        "target": np.zeros((Tn, 2)),
-        "est_polar": np.full((Tn, N, 3), np.nan),
-        "ref": np.full((Tn, N, 2), np.nan),
-        "cmd": np.full((Tn, N, 2), np.nan),
-        "Omega_r": np.full((Tn, N), np.nan),
-    }

@@ -22,8 +22,8 @@ independent, so the two differ only by round-off (tested).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Literal
+from collections.abc import Hashable, Mapping, Sequence
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,7 +40,8 @@ from encircle_core.localization.registration import (
 )
 from encircle_core.sensing.detector import Detections
 
-__all__ = ["LocalizerBank", "pack_params", "BACKENDS"]
+__all__ = ["LocalizerBank", "Advance", "advance_filters", "register_pair", "spawn_into",
+           "pack_params", "BACKENDS"]
 
 BACKENDS = ("compiled", "reference")
 Pair = tuple[int, int]
@@ -71,6 +72,107 @@ def pack_params(p: MultiEKFParams) -> tuple[NDArray[np.float64], NDArray[np.floa
     v[kernel.K_OCC] = 1.0 if p.occlusion else 0.0
     blind = np.array(p.perception.blind_sectors, dtype=float).reshape(-1, 2)
     return v, blind
+
+
+class Advance(NamedTuple):
+    """One filter's step: predict with the observer's increment ``u_i`` and the carrier's
+    ``u_j``, then update with the detections ``det_i`` (observer) and ``det_j`` (carrier).
+
+    ``group``: the filters whose observer view is the same (the same observer at the same
+    scan, predicted from the same scan, so with the same ``u_i`` and ``det_i``); each
+    filter's occluders and alternative explanations are the dominant estimates of the
+    other filters of its group (module notes, step 3).
+    """
+
+    filt: MultiEKF
+    u_i: NDArray[np.float64]
+    u_j: NDArray[np.float64]
+    det_i: Detections
+    det_j: Detections
+    group: Hashable
+
+
+def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
+                    backend: Literal["compiled", "reference"] = "compiled") -> None:
+    """Steps 2-4 of the module notes for every job, in place: one compiled call for all
+    of them (``"compiled"``) or the plain :class:`MultiEKF` methods job by job."""
+    if not jobs:
+        return
+    if backend == "reference":
+        for job in jobs:
+            job.filt.predict(job.u_i, job.u_j)
+        centre = [marker_predictions(j.filt.x[int(np.argmax(j.filt.logw))], ekf.offset)[0]
+                  for j in jobs]
+        for n, job in enumerate(jobs):
+            others = np.array([centre[m] for m, o in enumerate(jobs)
+                               if m != n and o.group == job.group]).reshape(-1, 2)
+            job.filt.update_detections(job.det_i, job.det_j, others)
+        return
+    # rows of the kernel's odometry and detection arrays: one per group (the observer's
+    # view) and one per job (the carrier's)
+    group_row: dict[Hashable, int] = {}
+    u_rows: list[NDArray[np.float64]] = []
+    dets: list[Detections] = []
+    obs, car = [], []
+    for job in jobs:
+        if job.group not in group_row:
+            group_row[job.group] = len(u_rows)
+            u_rows.append(np.asarray(job.u_i, dtype=float))
+            dets.append(job.det_i)
+        obs.append(group_row[job.group])
+    for job in jobs:
+        car.append(len(u_rows))
+        u_rows.append(np.asarray(job.u_j, dtype=float))
+        dets.append(job.det_j)
+    prm, blind = pack_params(ekf)
+    _bank_step_compiled([j.filt for j in jobs], np.array(obs, dtype=np.int64),
+                        np.array(car, dtype=np.int64), np.stack(u_rows), dets, prm, blind)
+
+
+def _bank_step_compiled(fs: Sequence[MultiEKF], obs: NDArray[np.int64],
+                        car: NDArray[np.int64], u: NDArray[np.float64],
+                        detections: Sequence[Detections], prm: NDArray[np.float64],
+                        blind: NDArray[np.float64]) -> None:
+    """Predict and update the filters ``fs`` in one call of the compiled bank step
+    (``obs``, ``car``: each filter's rows of ``u`` and ``detections``)."""
+    sizes = np.array([len(f) for f in fs])
+    fstart = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    x = np.concatenate([f.x for f in fs])
+    p = np.concatenate([f.P for f in fs])
+    lw = np.concatenate([f.logw for f in fs])
+    counts = np.array([len(d.points) for d in detections])
+    dstart = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    dp = np.concatenate([d.points.reshape(-1, 2) for d in detections]).astype(float)
+    dc = np.concatenate([d.covs.reshape(-1, 2, 2) for d in detections]).astype(float)
+    xo, po, lwo, fo, _ = kernel.bank_step(x, p, lw, fstart, obs, car, u, dp, dc, dstart,
+                                          prm, blind)
+    for n, f in enumerate(fs):
+        a, b = fo[n], fo[n + 1]
+        f.x, f.P, f.logw = xo[a:b], po[a:b], lwo[a:b]
+
+
+def register_pair(det_i: Detections, det_j: Detections, registration: RegistrationParams,
+                  backend: Literal["compiled", "reference"] = "compiled"
+                  ) -> list[Hypothesis]:
+    """The multiple registration of j's detections against i's (compiled or plain)."""
+    reg = register_compiled if backend == "compiled" else register
+    return reg(det_i.points, det_i.covs, det_j.points, det_j.covs, registration)
+
+
+def spawn_into(f: MultiEKF, hyps: Sequence[Hypothesis], weight: float, ekf: MultiEKFParams,
+               backend: Literal["compiled", "reference"] = "compiled") -> None:
+    """:meth:`MultiEKF.spawn`, with the compiled prune and merge for ``"compiled"``."""
+    if backend == "reference":
+        f.spawn(hyps, weight)
+        return
+    n = len(hyps)
+    prm, _ = pack_params(ekf)
+    x = np.concatenate([f.x, np.stack([h.pose for h in hyps])])
+    p = np.concatenate([f.P, np.stack([h.cov for h in hyps])])
+    lw = np.concatenate([f.logw + np.log1p(-min(n * weight, 0.5)), np.full(n, np.log(weight))])
+    lw = lw - kernel.logsumexp(lw)
+    rows, lwn = kernel.prune_merge(x, p, lw, prm)
+    f.x, f.P, f.logw = x[rows], p[rows], lwn
 
 
 class LocalizerBank:
@@ -188,30 +290,11 @@ class LocalizerBank:
 
     def _update_compiled(self, keys: list[Pair], row: dict[int, int], u: NDArray[np.float64],
                          detections: Sequence[Detections]) -> None:
-        fs = [self.filters[k] for k in keys]
-        sizes = np.array([len(f) for f in fs])
-        fstart = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-        x = np.concatenate([f.x for f in fs])
-        p = np.concatenate([f.P for f in fs])
-        lw = np.concatenate([f.logw for f in fs])
-        counts = np.array([len(d.points) for d in detections])
-        dstart = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        dp = np.concatenate([d.points.reshape(-1, 2) for d in detections]).astype(float)
-        dc = np.concatenate([d.covs.reshape(-1, 2, 2) for d in detections]).astype(float)
         obs = np.array([row[k[0]] for k in keys], dtype=np.int64)
         car = np.array([row[k[1]] for k in keys], dtype=np.int64)
-        xo, po, lwo, fo, _ = kernel.bank_step(x, p, lw, fstart, obs, car, u, dp, dc, dstart,
-                                              self._prm, self._blind)
-        for n, f in enumerate(fs):
-            a, b = fo[n], fo[n + 1]
-            f.x, f.P, f.logw = xo[a:b], po[a:b], lwo[a:b]
+        _bank_step_compiled([self.filters[k] for k in keys], obs, car, u, detections,
+                            self._prm, self._blind)
 
     def _spawn_compiled(self, f: MultiEKF, hyps: Sequence[Hypothesis]) -> None:
         """:meth:`MultiEKF.spawn` with the compiled prune and merge."""
-        n, w = len(hyps), self.spawn_weight
-        x = np.concatenate([f.x, np.stack([h.pose for h in hyps])])
-        p = np.concatenate([f.P, np.stack([h.cov for h in hyps])])
-        lw = np.concatenate([f.logw + np.log1p(-min(n * w, 0.5)), np.full(n, np.log(w))])
-        lw = lw - kernel.logsumexp(lw)
-        rows, lwn = kernel.prune_merge(x, p, lw, self._prm)
-        f.x, f.P, f.logw = x[rows], p[rows], lwn
+        spawn_into(f, hyps, self.spawn_weight, self.ekf, "compiled")

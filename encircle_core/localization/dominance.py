@@ -64,6 +64,9 @@ def true_hypothesis_fraction(est: ArrayLike, truth: ArrayLike, pairs: Sequence[P
     [{"observer", "carrier", "steps", "fraction", "first_fix_step"}]}``; a pair never fixed
     has ``steps`` 0 and ``fraction`` None.
     """
+    if not len(pairs):  # no filter ever (e.g. a run too short for a first fix)
+        return {"overall": None, "steps": 0, "tol_xy": float(tol_xy),
+                "tol_theta": float(tol_theta), "pairs": []}
     e = np.asarray(est, dtype=float).reshape(-1, len(pairs), 3)
     t = np.asarray(truth, dtype=float).reshape(e.shape)
     ok = true_dominates(e, t, tol_xy, tol_theta)

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from encircle_core.io import write_atomic, write_json_atomic
 
@@ -47,3 +48,22 @@ def read_run(run_dir: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]
     with np.load(d / "run.npz") as z:
         arrays = {k: z[k] for k in z.files}
     return arrays, json.loads((d / "run.json").read_text())
+
+
+def empty_arrays(steps: int, every: int, dt: float, N: int) -> dict[str, NDArray[Any]]:
+    """The arrays of ``run.npz`` before a run of ``steps`` control periods of ``dt``
+    recording every ``every``-th (docs/architecture.md, "Run files"): NaN where a robot is
+    absent or has no estimate, ``active`` False."""
+    rec = np.arange(0, steps + 1, every)
+    Tn = len(rec)
+    return {
+        "t": rec * dt,
+        "pose": np.full((Tn, N, 3), np.nan),
+        "active": np.zeros((Tn, N), dtype=bool),
+        "target": np.zeros((Tn, 2)),
+        "est_polar": np.full((Tn, N, 3), np.nan),
+        "ref": np.full((Tn, N, 2), np.nan),
+        "cmd": np.full((Tn, N, 2), np.nan),
+        "Omega_r": np.full((Tn, N), np.nan),
+    }
+

@@ -1,0 +1,243 @@
+"""Identification of a non-cooperating target (Sec. 3, 5 of the paper): the robot-like
+feature in the scans that no teammate's registration explains.
+
+A silent target neither scans nor talks, so no registration can be run with it. What a
+robot sees of it is one more anonymous marker detection. The paper leaves open how that
+detection is singled out and where the robots take their common phase reference from;
+this module documents the choices.
+
+How the target is identified (per robot i, at each of its scans)
+    1. *Explained* detections: a detection within ``explain_radius`` of where i's
+       dominant mutual-localization hypotheses put a teammate's marker
+       (:func:`~encircle_core.localization.registration.marker_predictions`) is that
+       teammate. The rest are *unexplained*. Only *confirmed* filters explain: those
+       predicted over at least ``confirm_travel`` [m] of the two robots' motion since
+       registration. Two robots standing still that both see only the silent target
+       register each other with the target as each other's marker (the distances
+       agree); motion tells that hypothesis from the truth, so until then a filter
+       explains nothing.
+    2. Teammates' views: every teammate j whose filter stands at the same scan lends its
+       detections, mapped into i's frame by the dominant pose of j; those that fall on a
+       robot's predicted marker (i's own included) are explained, the rest are more
+       unexplained views.
+    3. Tracks: unexplained views are mapped into i's *odometric frame* F_i (the frame of
+       i's pose when it joined, carried along by its odometry) and associated (nearest
+       within ``gate``) with candidate tracks, each a static-position Kalman filter with a
+       random walk of ``q`` per scan; i's own views count with std ``r``, a teammate's with
+       ``r_teammate``. A view no track takes starts a new track. A track not seen for
+       ``forget_scans`` scans is dropped, and so is a track other than the locked one on
+       which a teammate's marker is now predicted (a teammate not yet localized; the
+       locked track is spared, as a wrong hypothesis may predict a teammate there: views
+       within ``gate`` of the locked track are never explained away, and it is kept for
+       ``keep_locked_scans`` scans without views, e.g. hidden behind teammates). ``q``
+       is large enough for the track to follow the drift of F_i (the odometry's), so the
+       position relative to the robot stays that of its latest views.
+    4. Choice: a track is *eligible* once seen in ``min_hits`` scans by at least
+       ``min_support`` distinct robots (i and its teammates) within the last
+       ``support_scans`` scans. Robot i locks on the eligible track that it sees itself
+       persistently (``min_hits`` of its own scans) before one known from teammates only
+       (a teammate's view is mapped by a hypothesis that may be wrong, which can make a
+       persistent phantom), then on the most supporters (seen consistently by several
+       robots), then the most own and total hits (laser artefacts come and go), then the
+       nearest (the robots are deployed about their target);
+       it keeps the lock while the track lives (so a robot-like object appearing later
+       does not steal it), and chooses again only when the locked track is dropped.
+       ``min_support`` is 1 by default: at the start the robots see the target but not
+       each other (markers are on their backs), so no teammate's view can confirm it yet,
+       and insisting on two would leave them standing still; the teammates' support then
+       ranks candidates once mutual localization is up.
+
+Two candidates
+    Any silent marker carrier is a candidate: a robot that fell silent (a kidnapped robot
+    put down within sight, its radio off) looks exactly like the target. Before the lock
+    the choice goes to the candidate the robot sees itself, then the best-supported; once
+    locked, a robot keeps its target (a silent robot appearing later does not steal it)
+    until the target has been unseen for ``keep_locked_scans`` scans
+    (tests/test_noncooperating.py). Robots that lock on different candidates find no
+    hypothesis consistent with both targets and stay off each other's rings.
+
+The common phase reference (see :mod:`encircle_core.sim.onboard`)
+    Robot i expresses its polar state about the target, and its exosystem's phase, in the
+    axes of F_i, centred at the target's position in F_i. A neighbour j broadcasts its
+    phase in F_j's axes together with its odometric heading and its target's position in
+    F_j; i rotates the phase into F_i by the orientation of F_j in F_i, ``theta(Q_i) +
+    theta(X_ij) - theta(Q_j)`` at a common scan, where ``Q`` are the odometric poses and
+    ``X_ij`` the heaviest hypothesis of i's multi-EKF on j among those that map j's target
+    onto i's own within 0.25 m (the target is a landmark both see: it rules out hypotheses
+    that put it elsewhere, though not a rotation about it). F_i and F_j are fixed up to
+    odometry drift, so the rotation is a constant: i keeps its first estimate, follows new
+    ones within 0.3 rad, and lets a disagreeing one replace it only after 600 in a row
+    (30 s; wrong hypotheses rotated about the target come and go, measured: without this
+    the pair estimates flipped by 2.3-3 rad for tens of seconds). Only phase differences
+    enter Eqs. (3)-(6), so each robot's frame may differ (and drift with its odometry) as
+    long as the rotations are consistent. Before any estimate i leaves j off its ring.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from encircle_core.errors import ConfigError
+from encircle_core.localization.registration import marker_predictions
+from encircle_core.localization.se2 import inverse, transform
+
+__all__ = ["TargetParams", "Track", "TargetTracker", "unexplained"]
+
+
+@dataclass(frozen=True)
+class TargetParams:
+    """Parameters of the identification (m, scans); see the module notes."""
+
+    explain_radius: float = 0.08
+    gate: float = 0.15
+    q: float = 0.01
+    r: float = 0.01
+    r_teammate: float = 0.03
+    min_hits: int = 20
+    min_support: int = 1
+    support_scans: int = 20
+    forget_scans: int = 100
+    keep_locked_scans: int = 600
+    confirm_travel: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.confirm_travel) and self.confirm_travel >= 0):
+            raise ConfigError(f"target identification confirm_travel must be >= 0, got "
+                              f"{self.confirm_travel}")
+        for key in ("explain_radius", "gate", "q", "r", "r_teammate"):
+            v = getattr(self, key)
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"target identification {key} must be positive, got {v}")
+        for key in ("min_hits", "min_support", "support_scans", "forget_scans",
+                    "keep_locked_scans"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | np.integer) and v >= 1):
+                raise ConfigError(f"target identification {key} must be an integer >= 1, "
+                                  f"got {v}")
+
+
+@dataclass(eq=False)
+class Track:
+    """A candidate: position ``x`` in F_i with covariance ``P``, and its history."""
+
+    x: NDArray[np.float64]
+    P: NDArray[np.float64]
+    hits: int = 0
+    last_seen: int = 0
+    seen_by: dict[int, int] = field(default_factory=dict)
+    own_hits: int = 0
+
+    def support(self, scan: int, window: int) -> int:
+        """Distinct robots that saw it within the last ``window`` scans."""
+        return sum(1 for s in self.seen_by.values() if scan - s < window)
+
+
+def unexplained(points: ArrayLike, markers: ArrayLike, radius: float) -> NDArray[np.bool_]:
+    """Which ``points (k, 2)`` lie farther than ``radius`` from every ``markers (M, 2)``."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    m = np.asarray(markers, dtype=float).reshape(-1, 2)
+    if not len(m) or not len(p):
+        return np.ones(len(p), dtype=bool)
+    d2 = np.sum((p[:, None, :] - m[None, :, :]) ** 2, axis=-1)
+    return np.all(d2 > radius**2, axis=1)
+
+
+class TargetTracker:
+    """Robot i's candidate tracks and its locked target (module notes).
+
+    Parameters
+    ----------
+    params
+        Identification parameters.
+    offset
+        Marker centre's x in its carrier's frame [m].
+    """
+
+    def __init__(self, params: TargetParams, offset: float) -> None:
+        self.params = params
+        self.offset = offset
+        self.tracks: list[Track] = []
+        self.locked: Track | None = None
+
+    def update(self, scan: int, me: int, q_odo: ArrayLike, own: ArrayLike,
+               teammates: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]]) -> None:
+        """One scan of robot ``me``.
+
+        Parameters
+        ----------
+        scan
+            The scan index.
+        me
+            Robot i's id (for the supporters).
+        q_odo
+            ``(3,)`` i's odometric pose Q_i at the scan (its pose in F_i).
+        own
+            ``(k, 2)`` i's detections (its frame).
+        teammates
+            ``{j: (X_ij (3,), det_j (k_j, 2))}``: the dominant pose of j in i's frame and
+            j's detections, for the teammates whose filters stand at this scan.
+        """
+        prm = self.params
+        poses = np.array([x for x, _ in teammates.values()]).reshape(-1, 3)
+        markers = marker_predictions(poses, self.offset)[0].reshape(-1, 2)
+        own = np.asarray(own, dtype=float).reshape(-1, 2)
+        on_lock = np.zeros((0, 2))
+        if self.locked is not None:
+            on_lock = transform(inverse(np.asarray(q_odo, dtype=float)), self.locked.x)[None]
+        keep = unexplained(own, markers, prm.explain_radius) | \
+            ~unexplained(own, on_lock, prm.gate)
+        views = [(me, p, prm.r) for p in own[keep]]
+        mine = np.array([[self.offset, 0.0]])
+        for j, (x_ij, det) in teammates.items():
+            pts = transform(x_ij, np.asarray(det, dtype=float).reshape(-1, 2))
+            keep = unexplained(pts, np.vstack([markers, mine]), prm.explain_radius) | \
+                ~unexplained(pts, on_lock, prm.gate)
+            views += [(j, p, prm.r_teammate) for p in pts[keep]]
+        for t in self.tracks:
+            t.P = t.P + prm.q**2 * np.eye(2)
+        for who, p, r in views:
+            self._associate(scan, who, transform(q_odo, p), r, who == me)
+        teammates_now = transform(q_odo, markers)
+        self.tracks = [t for t in self.tracks if (
+            scan - t.last_seen < prm.keep_locked_scans if t is self.locked else
+            scan - t.last_seen < prm.forget_scans
+            and unexplained(t.x, teammates_now, prm.explain_radius)[0])]
+        if self.locked is not None and not any(t is self.locked for t in self.tracks):
+            self.locked = None
+        if self.locked is None:
+            ok = [t for t in self.tracks if t.hits >= prm.min_hits
+                  and t.support(scan, prm.support_scans) >= prm.min_support]
+            here = np.asarray(q_odo, dtype=float)[:2]
+            if ok:
+                self.locked = max(ok, key=lambda t: (
+                    t.own_hits >= prm.min_hits, t.support(scan, prm.support_scans),
+                    t.own_hits, t.hits, -float(np.hypot(*(t.x - here)))))
+
+    def _associate(self, scan: int, who: int, z: NDArray[np.float64], r: float,
+                   own: bool) -> None:
+        best, d_best = None, self.params.gate
+        for t in self.tracks:
+            d = float(np.hypot(*(z - t.x)))
+            if d < d_best:
+                best, d_best = t, d
+        if best is None:
+            self.tracks.append(Track(z.copy(), r**2 * np.eye(2), 1, scan, {who: scan},
+                                     int(own)))
+            return
+        if own and best.seen_by.get(who) != scan:
+            best.own_hits += 1
+        S = best.P + r**2 * np.eye(2)
+        K = best.P @ np.linalg.inv(S)
+        best.x = best.x + K @ (z - best.x)
+        best.P = (np.eye(2) - K) @ best.P
+        if best.seen_by.get(who) != scan and best.last_seen != scan:
+            best.hits += 1
+        best.last_seen = scan
+        best.seen_by[who] = scan
+
+    def target(self) -> NDArray[np.float64] | None:
+        """The locked target's position in F_i, or None."""
+        return None if self.locked is None else self.locked.x.copy()
