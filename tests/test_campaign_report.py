@@ -22,6 +22,6 @@ def test_quick_section(tmp_path):
 
 def test_modes():
     assert campaigns.mode(SimpleNamespace(quick=True, full=True)) == "quick"
-    assert campaigns.mode(SimpleNamespace(quick=False)) == "default"
+    assert campaigns.mode(SimpleNamespace(quick=False, full=False)) == "default"
     assert campaigns.mode(SimpleNamespace(quick=False, full=True)) == "full"
     assert campaigns.SIZES["full"].seeds >= 100 and campaigns.SIZES["full"].executor == "dask"

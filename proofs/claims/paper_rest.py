@@ -219,6 +219,11 @@ def _v3_run(n: int, kphi_h: float, h: float, kom: float) -> dict[str, float]:
             "smallest_gap": float(r["smallest_gap"])}
 
 
+def _prose(expr: str) -> str:
+    """A sympy string as the prose of a condition: ``K_Omega*h**2/2`` -> ``K_Omega h^2/2``."""
+    return expr.replace("**", "^").replace("*", " ")
+
+
 def _limit_cycle(a: Mapping[str, Any]) -> Result:
     h, kom = 0.5, 0.1
     rows = {}
@@ -244,8 +249,8 @@ def _limit_cycle(a: Mapping[str, Any]) -> Result:
                                       **rows[str(n)]})
     n = 6
     return Result("conditional", ("sorted-planner", "jury"), ev,
-                  condition=f"K_phi h > {a['threshold']} (m_max = 2 for even n, 1 + cos(pi/n) "
-                            "for odd n); below it the sorted planner converges",
+                  condition=f"K_phi h > {_prose(a['threshold'])} (m_max = 2 for even n, "
+                            "1 + cos(pi/n) for odd n); below it the sorted planner converges",
                   counterexample={"version": 3, "n": n, "h": h, "K_Omega": kom,
                                   "K_phi_h": 0.9 * rows[str(n)]["threshold_K_phi_h"],
                                   **rows[str(n)]["at_0.9"]})
