@@ -32,7 +32,11 @@ How the target is identified (per robot i, at each of its scans)
        ``keep_locked_scans`` scans without views, e.g. hidden behind teammates). ``q``
        is large enough for the track to follow the drift of F_i (the odometry's), so the
        position relative to the robot stays that of its latest views.
-    4. Choice: a track is *eligible* once seen in ``min_hits`` scans by at least
+    4. Choice: a track is *eligible* when it has stayed put (within ``still_slack +
+       max_drift * age`` [m] of where it was first seen: a still or slow target, not a
+       teammate circling at several cm/s; a locked track that moves is unlocked, so a
+       robot that joins and locks on a teammate not yet localized lets it go as soon as
+       it has moved) and was seen in ``min_hits`` scans by at least
        ``min_support`` distinct robots (i and its teammates) within the last
        ``support_scans`` scans. Robot i locks on the eligible track that it sees itself
        persistently (``min_hits`` of its own scans) before one known from teammates only
@@ -101,13 +105,16 @@ class TargetParams:
     support_scans: int = 20
     forget_scans: int = 100
     keep_locked_scans: int = 600
+    still_slack: float = 0.03
+    max_drift: float = 0.0002
     confirm_travel: float = 0.1
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.confirm_travel) and self.confirm_travel >= 0):
             raise ConfigError(f"target identification confirm_travel must be >= 0, got "
                               f"{self.confirm_travel}")
-        for key in ("explain_radius", "gate", "q", "r", "r_teammate"):
+        for key in ("explain_radius", "gate", "q", "r", "r_teammate", "still_slack",
+                    "max_drift"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"target identification {key} must be positive, got {v}")
@@ -129,6 +136,16 @@ class Track:
     last_seen: int = 0
     seen_by: dict[int, int] = field(default_factory=dict)
     own_hits: int = 0
+    x0: NDArray[np.float64] | None = None
+    born: int = 0
+
+    def still(self, scan: int, params: TargetParams) -> bool:
+        """It has stayed within ``still_slack + max_drift * age`` of where it was first
+        seen (the target is still or slow; teammates move at several cm/s)."""
+        if self.x0 is None:
+            return True
+        return bool(np.hypot(*(self.x - self.x0)) <= params.still_slack
+                    + params.max_drift * (scan - self.born))
 
     def support(self, scan: int, window: int) -> int:
         """Distinct robots that saw it within the last ``window`` scans."""
@@ -205,10 +222,11 @@ class TargetTracker:
             scan - t.last_seen < prm.keep_locked_scans if t is self.locked else
             scan - t.last_seen < prm.forget_scans
             and unexplained(t.x, teammates_now, prm.explain_radius)[0])]
-        if self.locked is not None and not any(t is self.locked for t in self.tracks):
+        if self.locked is not None and (not any(t is self.locked for t in self.tracks)
+                                        or not self.locked.still(scan, prm)):
             self.locked = None
         if self.locked is None:
-            ok = [t for t in self.tracks if t.hits >= prm.min_hits
+            ok = [t for t in self.tracks if t.hits >= prm.min_hits and t.still(scan, prm)
                   and t.support(scan, prm.support_scans) >= prm.min_support]
             here = np.asarray(q_odo, dtype=float)[:2]
             if ok:
@@ -225,7 +243,7 @@ class TargetTracker:
                 best, d_best = t, d
         if best is None:
             self.tracks.append(Track(z.copy(), r**2 * np.eye(2), 1, scan, {who: scan},
-                                     int(own)))
+                                     int(own), z.copy(), scan))
             return
         if own and best.seen_by.get(who) != scan:
             best.own_hits += 1
