@@ -121,18 +121,33 @@ def test_robots_lock_on_the_target_and_know_their_distance(silent_run):
     assert np.all(np.isfinite(a["ref"][k][:, on]))
 
 
-def test_without_confirmation_a_wrong_registration_makes_a_phantom():
-    """With confirm_travel = 0, robot 2's registration with robot 1 (both standing, both
-    seeing only the target, which each takes for the other's marker) explains away its
-    view of the target and maps robot 1's view to a phantom: robot 2 locks on it."""
+def test_without_confirmation_a_wrong_registration_hides_the_target():
+    """With confirm_travel = 0, robots 1 and 2 (standing, both seeing only the target,
+    which each takes for the other's marker when they register) explain their views of
+    the target away and never lock within 12 s; with the default they lock within 3 s
+    (test above)."""
     from encircle_core.localization.target import TargetParams
-    from encircle_core.sim.estimation_metrics import estimation_errors
 
     sc = load_scenario("noncooperating").replace(duration=12.0)
     rng = np.random.default_rng(0)
     loc = make_localization("laser", sc, [r.id for r in sc.robots], rng)
     loc.agents.target_params = TargetParams(confirm_travel=0.0)
-    a = _run_loop(sc, loc, rng).arrays
-    e_rho, _ = estimation_errors(a)
-    late = a["t"] >= 9.0
-    assert np.nanmax(np.abs(e_rho[late, 1])) > 0.3  # column 1 is robot 2
+    first = _run_loop(sc, loc, rng).metrics["localization"]["first_estimate_time"]
+    assert first["1"] is None and first["2"] is None and first["3"] is not None
+
+
+def test_a_moving_candidate_is_not_the_target():
+    """A teammate not yet localized, circling at 3 cm/s (3 mm per scan), is persistent and
+    seen well, but it moves: the still feature is chosen; a locked track that starts to
+    move is let go."""
+    tr = TargetTracker(TargetParams(), OFF)
+    for s in range(40):
+        mover = [0.5 + 0.003 * s, 0.4]
+        tr.update(s, 1, ME, np.array([mover, [0.9, -0.3]]), {})
+    np.testing.assert_allclose(tr.target(), [0.9, -0.3], atol=1e-9)
+    tr = TargetTracker(TargetParams(), OFF)
+    _feed(tr, 25, own=[[0.5, 0.4]])
+    assert tr.target() is not None
+    for s in range(25, 60):
+        tr.update(s, 1, ME, np.array([[0.5 + 0.003 * (s - 24), 0.4]]), {})
+    assert tr.target() is None
