@@ -318,12 +318,21 @@ class Agents:
                 self.views.setdefault(i, {}).setdefault(m, {})[j] = (
                     loc.filters[j].dominant()[0], det_j.points)
 
-    def current_dominants(self) -> dict[tuple[int, int], NDArray[np.float64]]:
-        """The dominant pose of every filter that stands at the latest scan, by (observer,
-        carrier): what :class:`~encircle_core.localization.DominanceLog` records."""
-        m = self._scans
-        return {(i, j): f.dominant()[0] for i, loc in self.localizers.items()
-                for j, f in loc.filters.items() if loc.at.get(j) == m}
+    def new_dominants(self, seen: dict[tuple[int, int], int]
+                      ) -> dict[int, dict[tuple[int, int], NDArray[np.float64]]]:
+        """The dominant pose of every filter that reached a scan it was not recorded at
+        (``seen``: the last scan recorded per (observer, carrier), updated), grouped by
+        that scan: what :class:`~encircle_core.localization.DominanceLog` records against
+        the truth of that scan (under radio delay filters stand a few scans back)."""
+        out: dict[int, dict[tuple[int, int], NDArray[np.float64]]] = {}
+        for i, loc in self.localizers.items():
+            for j, f in loc.filters.items():
+                m = loc.at.get(j)
+                if m is None or seen.get((i, j)) == m:
+                    continue
+                seen[(i, j)] = m
+                out.setdefault(m, {})[(i, j)] = f.dominant()[0]
+        return out
 
     def identify(self, scanned: bool) -> None:
         """Silent target: every robot updates its candidate tracks with the scan that its

@@ -167,6 +167,9 @@ class LaserLocalization:
         from encircle_core.localization.dominance import DominanceLog
 
         self.dominance = DominanceLog()
+        self._seen: dict[tuple[int, int], int] = {}
+        self._truth: dict[int, tuple[list[int], NDArray[np.float64]]] = {}
+        self._scan = -1
 
     def join(self, col: int) -> None:
         self.agents.join(self.ids[col])
@@ -193,7 +196,12 @@ class LaserLocalization:
         if scanning or self.agents.channel is not None:
             self.agents.localize()
         if scanning:
-            self.dominance.record(self.agents.current_dominants(), carriers, poses)
+            self._scan += 1
+            self._truth[self._scan] = (carriers, poses.copy())
+            self._truth.pop(self._scan - self.agents.history - 1, None)
+        for m, dom in sorted(self.agents.new_dominants(self._seen).items()):
+            if m in self._truth:
+                self.dominance.record(dom, *self._truth[m])
         if not self.cooperating:
             self.agents.identify(scanning)
 
