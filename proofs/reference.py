@@ -39,7 +39,8 @@ def ring(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class Case:
-    """One reference-dynamics case (the counterexample form of DESIGN.md section 5)."""
+    """One reference-dynamics case (the counterexample form of docs/architecture.md,
+    "Contracts")."""
 
     version: int
     phi0: tuple[float, ...]

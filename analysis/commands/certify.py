@@ -1,5 +1,5 @@
 """``encircle certify --version 1|2|3 --n N --gains K_phi=..,Omega=..,s=..,K_Omega=..
---method full|reduced|all-n --out FILE.npz`` (DESIGN.md section 5).
+--method full|reduced|all-n --out FILE.npz`` (docs/architecture.md, "Contracts").
 
 Writes ``A`` (Appendix error dynamics; ``(e_Omega, e_phi)`` stacked for Version 3), ``P``,
 ``alpha`` with ``P > 0`` and ``A'P + PA + 2 alpha P <= 0`` on ``1'e = 0``, the subspace

@@ -2,7 +2,7 @@
 claim check of ``proofs``.
 
 Prints one row per claim (id, verdict, method, one line of evidence) in at most 100 columns and
-writes the claims file (DESIGN.md section 5): every record carries ``scope`` and
+writes the claims file (docs/architecture.md, "Contracts"): every record carries ``scope`` and
 ``depends_on``; with ``--mutants`` also ``mutants`` (``{"change", "verdict", "killed"}``) and
 the file a top-level ``mutation`` record (``{"mutants", "killed"}``) plus the dependency
 ``edges``. The claims that need the simulator (:mod:`analysis.claims_sim`) are added to the
@@ -117,7 +117,8 @@ def claims_document(records: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def write_claims(path: str | Path, records: list[dict[str, Any]]) -> Path:
-    """Write the claims file (DESIGN.md section 5, :func:`claims_document`) atomically.
+    """Write the claims file (docs/architecture.md, "Contracts"; :func:`claims_document`)
+    atomically.
 
     Parameters
     ----------
