@@ -2,8 +2,8 @@
 
 After dynamic feedback linearization (Oriolo et al., 2002) the tracking error of each
 flat output obeys ``e'' + Kd e' + Kp e = 0`` (docs/architecture.md, "The simulation
-loop"): per axis the companion matrix ``A_t = [[0, 1], [-Kp, -Kd]]``, rate ``-max Re`` of the roots of
-``s^2 + Kd s + Kp``.
+loop"): per axis the companion matrix ``A_t = [[0, 1], [-Kp, -Kd]]``, rate ``-max Re``
+of the roots of ``s^2 + Kd s + Kp``.
 
 Cascade. With the full feedforward ``u = y_d'' + ...`` the tracker's error does not see
 the planner at all (block-diagonal cascade, rate ``min(alpha_p, alpha_t)``). Without the
