@@ -117,6 +117,47 @@ def _save(fig: Any, path: Path, dpi: int = 120) -> Path:
     return path
 
 
+def plot_estimation(arrays: dict[str, np.ndarray], info: dict[str, Any], path: Path) -> Path:
+    """The on-board estimates against the truth, per robot: the errors of rho [cm], gamma
+    [deg] and of the phase difference to the successor in the ring [deg] (what the planner
+    acts on), NaN before a robot's first fix; events dotted."""
+    from encircle_core.control.geometry import polar_of_pose, wrap_angle
+
+    t = arrays["t"]
+    truth = polar_of_pose(arrays["pose"], arrays["target"][:, None, :])
+    est = arrays["est_polar"]
+    e_rho = 100 * (est[..., 0] - truth[..., 0])
+    e_gamma = np.degrees(wrap_angle(est[..., 1] - truth[..., 1]))
+    e_gap = np.full_like(e_rho, np.nan)
+    for k in range(len(t)):
+        on = np.flatnonzero(arrays["active"][k] & np.isfinite(est[k, :, 2]))
+        if len(on) < 2:
+            continue
+        order = on[np.argsort(np.mod(truth[k, on, 2], 2 * np.pi), kind="stable")]
+        nxt = np.roll(order, -1)
+        d_est = wrap_angle(est[k, nxt, 2] - est[k, order, 2])
+        d_true = wrap_angle(truth[k, nxt, 2] - truth[k, order, 2])
+        e_gap[k, order] = np.degrees(wrap_angle(d_est - d_true))
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.0), sharex=True)
+    ids = info.get("robot_ids", list(range(arrays["pose"].shape[1])))
+    for j in range(arrays["pose"].shape[1]):
+        for ax, e in zip(axes, (e_rho, e_gamma, e_gap), strict=True):
+            ax.plot(t, e[:, j], lw=0.7, label=f"robot {ids[j]}")
+    for ev in info["events"]:
+        for ax in axes:
+            ax.axvline(ev["time"], color="0.6", lw=0.6, ls=":")
+    for ax, label in zip(axes, ("rho error [cm]", "gamma error [deg]",
+                                "phase-difference error [deg]"), strict=True):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.set_yscale("symlog", linthresh=0.1)
+    axes[0].legend(fontsize=7, loc="upper right", ncol=2)
+    axes[2].set_xlabel("t [s]")
+    fig.suptitle(f"{info['scenario']['name']}: on-board estimates against the truth "
+                 f"({info.get('localization', '')})")
+    return _save(fig, path)
+
+
 def plot_run(run: Run | str | Path, out: str | Path | None = None) -> list[Path]:
     """Write ``trajectories.png`` and ``fig5.png`` of a run.
 

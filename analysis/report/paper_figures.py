@@ -15,19 +15,22 @@ TITLE = "2. The paper's figures, reproduced"
 # What the paper prints for the experiment of Figs. 4-5 (Sec. 6): the numbers we compare to.
 PAPER_FIG4 = {"version": 1, "R": 0.5, "Omega": 0.06,
               "events": [(200.0, "join"), (310.0, "kidnap"), (600.0, "kidnap")]}
-# (scenario, paper figure, duration in --quick or None for the full length)
-RUNS = (("paper-fig3", "Fig. 3", None), ("paper-fig4", "Figs. 4-5", 300.0),
-        ("paper-fig6", "Fig. 6", 120.0))
+# (scenario, paper figure, duration in --quick or None for the full length, localization):
+# the experiments (Figs. 4-6) with the laser in the loop, as the paper's robots ran them;
+# Fig. 3 is the reference trajectories alone (no sensing involved)
+RUNS = (("paper-fig3", "Fig. 3", None, "ideal"), ("paper-fig4", "Figs. 4-5", 300.0, "laser"),
+        ("paper-fig6", "Fig. 6", 120.0, "laser"))
 
 
-def _simulate(ctx: Context, name: str, quick_duration: float | None) -> tuple[Any, Any]:
+def _simulate(ctx: Context, name: str, quick_duration: float | None,
+              localization: str) -> tuple[Any, Any]:
     from encircle_core.sim.runfile import read_run, save_run
     from encircle_core.sim.scenario import load_scenario
     from encircle_core.sim.simulate import simulate
 
     scenario = load_scenario(name)
     run = simulate(scenario, duration=quick_duration if ctx.quick else None,
-                   localization="ideal")
+                   localization=localization, seed=ctx.seed)
     save_run(run, ctx.root / "runs" / name)
     return run, read_run(ctx.root / "runs" / name)
 
@@ -66,6 +69,32 @@ def steady_state_table(arrays: dict[str, np.ndarray], windows: list[dict[str, An
                   "ours (mean)", "ours: max rel. error"), rows)
 
 
+def estimation_table(run: Any) -> str:
+    """Per robot: the time of its first fix, the RMS errors of its rho and phase estimates
+    after it, and how often its filter on the target held the true hypothesis dominant."""
+    loc = run.metrics.get("localization", {})
+    first = loc.get("first_estimate_time", {})
+    per = {str(p["observer"]): p for p in
+           loc.get("true_hypothesis", {}).get("target", {}).get("pairs", [])}
+    from encircle_core.sim.estimation_metrics import estimation_errors
+
+    e_rho, e_phi = estimation_errors(run.arrays)
+    rows = []
+    for c, rid in enumerate(run.ids):
+        ok = np.isfinite(e_rho[:, c])
+        r_rho = float(np.sqrt(np.mean(e_rho[ok, c] ** 2))) if ok.any() else None
+        r_phi = float(np.sqrt(np.mean(e_phi[ok, c] ** 2))) if ok.any() else None
+        rows.append((rid, first.get(str(rid)), None if r_rho is None else 100 * r_rho,
+                     None if r_phi is None else float(np.degrees(r_phi)),
+                     per.get(str(rid), {}).get("fraction")))
+    whole = loc.get("true_hypothesis", {}).get("target", {}).get("overall")
+    return (table(("robot", "first fix [s]", "rho RMS error [cm]", "phase RMS error [deg]",
+                   "true hypothesis dominant (target filter)"), rows)
+            + "\n\nTrue hypothesis dominant over all target filters: "
+            + ("-" if whole is None else f"{100 * whole:.2f}% of the scan steps after the "
+               "first fix") + ".")
+
+
 def _scenario_vs_paper(planner: dict[str, Any], events: list[dict[str, Any]]) -> str:
     ours = [(float(e["time"]), e["kind"]) for e in events]
     same = (planner["version"] == PAPER_FIG4["version"] and planner["R"] == PAPER_FIG4["R"]
@@ -95,19 +124,23 @@ def build(ctx: Context) -> SectionResult:
     Markdown with the trajectory figures, the Fig. 5 panels and the steady-state table;
     the runs are kept in ``runs/<scenario>/`` of the report.
     """
-    from analysis.plots import plot_fig5, plot_trajectories
+    from analysis.plots import plot_estimation, plot_fig5, plot_trajectories
 
     md = [f"## {TITLE}",
-          "Ideal localization (each robot knows its own (rho, gamma, phi) about the target); "
-          "unicycles with wheel-speed saturation, tracked by the DFL controller. The run "
-          "files are in `runs/<scenario>/` (`run.npz`, `run.json`)."]
+          "Figs. 4-6 with the laser in the loop, as the paper's robots ran them: every robot "
+          "and the cooperating target scan at 10 Hz, detect the anonymous markers, exchange "
+          "detections and odometry by radio, and each robot steers from its own estimate "
+          "of its pose about the target (mutual localization with a multi-EKF per heard "
+          "carrier), standing still until it has one. Fig. 3 is the reference trajectories "
+          "alone. Unicycles with wheel-speed saturation, tracked by the DFL controller. The "
+          "run files are in `runs/<scenario>/` (`run.npz`, `run.json`)."]
     figures: list[str] = []
     missing: list[str] = []
     from encircle_core.errors import ConfigError
 
-    for name, fig, quick_duration in RUNS:
+    for name, fig, quick_duration, localization in RUNS:
         try:
-            run, (arrays, info) = _simulate(ctx, name, quick_duration)
+            run, (arrays, info) = _simulate(ctx, name, quick_duration, localization)
         except ConfigError as exc:
             md.append(f"### {fig}: `{name}`")
             md.append(missing_note(f"scenario `{name}`", f"{exc}; the paper's {fig} is "
@@ -115,7 +148,7 @@ def build(ctx: Context) -> SectionResult:
             missing.append(name)
             continue
         T = float(arrays["t"][-1])
-        md.append(f"### {fig}: `{name}` ({T:.0f} s simulated"
+        md.append(f"### {fig}: `{name}` ({T:.0f} s simulated, {localization} localization"
                   + (", shortened by --quick" if ctx.quick and quick_duration else "") + ")")
         md.append(info["scenario"].get("description", ""))
         traj = plot_trajectories(arrays, info, ctx.figure(f"{name}-trajectories.png"))
@@ -129,6 +162,11 @@ def build(ctx: Context) -> SectionResult:
             figures.append(ctx.rel(panels))
             md.append("Paper's experiment beside our scenario:")
             md.append(_scenario_vs_paper(planner, info["events"]))
+        if localization == "laser":
+            est = plot_estimation(arrays, info, ctx.figure(f"{name}-estimation.png"))
+            md.append(image(ctx, est, f"{name}: on-board estimation errors per robot"))
+            figures.append(ctx.rel(est))
+            md.append(estimation_table(run))
         windows = run.metrics.get("windows", [])
         md.append(f"Steady state over the last {run.metrics.get('window_seconds', 0):.0f} s "
                   "before each event and at the end. The paper gives the formulas; its values "
