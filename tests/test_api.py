@@ -96,3 +96,31 @@ def test_model_copy_of_a_section_validates(fig4: ec.Scenario) -> None:
         fig4.planner.model_copy(update={"K_phi": -5.0})
     assert fig4.planner.model_copy(update={"K_phi": 0.3}).K_phi == 0.3
     assert fig4.model_copy(update={"duration": 5.0}).duration == 5.0
+
+
+def test_robots_may_run_their_own_planner_gains(fig4: ec.Scenario) -> None:
+    data = fig4.model_dump(mode="python")
+    data["robots"][0]["planner"] = {"K_phi": 0.2, "Omega": 0.07}
+    sc = ec.scenario_from_dict(data)
+    g = sc.robot_gains([r.id for r in sc.robots])
+    assert list(g.K_phi) == [0.2, 0.1, 0.1, 0.1] and list(g.Omega) == [0.07, 0.06, 0.06, 0.06]
+    assert g.K_rho == 0.1  # not given per robot: the team's scalar
+    run = ec.simulate(sc, duration=30.0, localization="ideal")  # the numpy loop runs it
+    same = ec.simulate(fig4, duration=30.0, localization="ideal")
+    assert not np.allclose(run.arrays["ref"], same.arrays["ref"], equal_nan=True)
+    for bad, words in (({"K_phi": -0.1}, "K_phi"), ({"Omega": 0.0}, "Omega must be nonzero")):
+        data["robots"][0]["planner"] = bad
+        with pytest.raises(ec.ConfigError, match=words):
+            ec.scenario_from_dict(data)
+    data["robots"][0]["planner"] = {"Omega": 0.07}
+    data["planner"] = {"version": 2, "R": 0.5, "K_rho": 0.1, "K_phi": 0.1, "s": 20.0}
+    with pytest.raises(ec.ConfigError, match="Version 1 only"):
+        ec.scenario_from_dict(data)
+
+
+def test_per_robot_gains_are_checked_like_the_team_gains(fig4: ec.Scenario) -> None:
+    g = fig4.planner.gains()
+    with pytest.raises(ec.ConfigError, match="positive"):
+        g.per_robot(K_phi=np.array([0.1, -0.2]))
+    with pytest.raises(ec.ConfigError, match="cannot be set per robot"):
+        g.per_robot(R=np.array([0.5, 0.6]))

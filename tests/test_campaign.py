@@ -24,9 +24,8 @@ from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import load_scenario
 
 SUPPORTED = ("kidnap", "join", "kidnap-relocate", "short-radio", "target-speed",
-             "radio-loss", "radio-delay")
+             "radio-loss", "radio-delay", "gain-mismatch")
 LASER_ONLY = ("dropout", "odometry-bias", "clutter")
-NEEDS_SIMULATOR = {"gain-mismatch": "robots[].planner"}
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +40,7 @@ def task(base, fault, seed, level=None, **kw):
 
 
 def test_registry_lists_every_fault_of_the_issue():
-    assert set(FAULTS) == set(SUPPORTED) | set(LASER_ONLY) | set(NEEDS_SIMULATOR)
+    assert set(FAULTS) == set(SUPPORTED) | set(LASER_ONLY)
     assert all(FAULTS[f].laser_only for f in LASER_ONLY)
     for f in FAULTS.values():
         assert f.description and f.magnitude and f.unit and math.isfinite(f.default)
@@ -108,33 +107,26 @@ def test_two_robots_off_by_23_degrees_fail_the_phase_test():
     assert judge(arrays, R, 0.0, 0.02, 0.5).success
 
 
-def unsupported_line(fault):
-    return (f"fault {fault} needs scenario key {NEEDS_SIMULATOR[fault]}, which this "
-            "simulator does not support")
+def test_a_fault_needing_an_unknown_key_is_refused_in_one_line(base):
+    """check_supported asks the scenario validator: a key it does not know is refused."""
+    from dataclasses import replace
+
+    fake = replace(FAULTS["radio-loss"], name="radio-jam", needs=("radio.jam",),
+                   apply=lambda data, rng, level: FAULTS["radio-loss"].apply(
+                       {**data, "radio": {**data["radio"], "jam": level}}, rng, 0.1))
+    with pytest.raises(ConfigError) as info:
+        check_supported(fake, base)
+    assert str(info.value) == ("fault radio-jam needs scenario key radio.jam, which this "
+                               "simulator does not support")
+    for fault in FAULTS.values():
+        check_supported(fault, base)  # every listed fault is supported
 
 
-@pytest.mark.parametrize("fault", sorted(NEEDS_SIMULATOR))
-def test_faults_needing_simulator_keys_say_so_or_succeed(base, fault):
-    """While the scenario model rejects the key: exactly the one-line refusal. Once it
-    accepts it: the fault's default magnitude succeeds in the laser loop."""
-    f = FAULTS[fault]
-    try:
-        check_supported(f, base)
-    except ConfigError as exc:
-        assert str(exc) == unsupported_line(fault)
-        return
-    row, _ = one_run(Task(base, fault, f.default, 0, "laser", f.tol))
-    assert row["success"], row
-
-
-@pytest.mark.parametrize("fault", [
-    pytest.param(name, marks=pytest.mark.xfail(strict=True, raises=ConfigError,
-                                               reason=unsupported_line(name)))
-    for name in sorted(NEEDS_SIMULATOR)])
-def test_fault_needing_simulator_keys_is_supported(base, fault):
-    """Flips to a failure (strict xfail) once the simulator supports the key: then drop
-    the mark and check the numbers the issue asks for (radio-loss 30%: >= 90% of 20)."""
-    check_supported(FAULTS[fault], base)
+def test_gain_mismatch_grows_the_phase_error_with_the_spread(base):
+    small = one_run(task(base, "gain-mismatch", 0, 0.05))[0]
+    large = one_run(task(base, "gain-mismatch", 0, 0.3))[0]
+    assert small["success"] and not large["success"]
+    assert large["phase_err"] > 3 * small["phase_err"]
 
 
 def test_plan_is_one_task_per_level_value_and_seed(base):
@@ -218,7 +210,6 @@ def test_list_faults_prints_every_fault(capsys):
     (["--fault", "join", "--seeds", "2", "--levels", "0.2"], "beyond R"),
     (["--fault", "join", "--seeds", "2", "--sweep", "K_phi"], "KEY=v1,v2"),
     (["--fault", "join", "--seeds", "2", "--sweep", "K_phi=nan"], "not a finite number"),
-    (["--fault", "gain-mismatch", "--seeds", "2"], "needs scenario key robots[].planner"),
     (["--fault", "join", "--seeds", "2", "--duration", "-1"], "--duration"),
     (["--seeds", "2"], "--fault is required"),
 ])

@@ -298,7 +298,11 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
           "stand 2-4 R from the target", "objects", "count", 2, _clutter,
           needs=("world.clutter",), laser_only=True),
     Fault("gain-mismatch", "each robot runs its own planner gains (K_rho, K_phi, Omega "
-          "scaled by 1 +- level)", "relative gain spread", "fraction", 0.2, _gain_mismatch,
+          "scaled by 1 +- level). Version 1 then settles with phase errors e_i that balance "
+          "K_phi e_i = mean(Omega) - Omega_i, so the gaps stay irregular by about "
+          "level Omega / K_phi: measured on paper-fig4 (K_phi = 0.1, Omega = 0.06, 6 seeds), "
+          "0.05 keeps every gap within 2%, 0.1 fails 2 of 6, 0.2 about half",
+          "relative gain spread", "fraction", 0.05, _gain_mismatch,
           needs=("robots.0.planner",)),
 )}
 

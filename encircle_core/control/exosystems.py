@@ -73,6 +73,32 @@ class PlannerGains:
         else:
             require_positive("planner", self, (needed,))
 
+    def per_robot(self, **gains: FloatArray) -> PlannerGains:
+        """These gains with some of ``K_rho``, ``K_phi``, ``Omega`` given per robot as
+        ``(n,)`` arrays (robots running their own gains; every function of this module
+        broadcasts over them). Arrays are checked as the scalars are: positive and finite,
+        Omega finite and nonzero.
+
+        Raises
+        ------
+        ConfigError
+            For another name or a value out of its domain.
+        """
+        import copy
+
+        new = copy.copy(self)
+        for name, value in gains.items():
+            if name not in ("K_rho", "K_phi", "Omega"):
+                raise ConfigError(f"planner gain {name!r} cannot be set per robot")
+            arr = np.asarray(value, dtype=float)
+            bad = ~np.isfinite(arr) | ((arr == 0) if name == "Omega" else (arr <= 0))
+            if bad.any():
+                raise ConfigError(f"planner {name} per robot must be "
+                                  f"{'finite and nonzero' if name == 'Omega' else 'positive'}"
+                                  f", not {arr[bad][0]!r}")
+            object.__setattr__(new, name, arr)
+        return new
+
 
 class PlannerRates(NamedTuple):
     """Reference outputs' first and second time derivatives (and Omega^r' in Version 3)."""
@@ -92,7 +118,7 @@ def radius_rates(rho_r: FloatArray, gains: PlannerGains) -> tuple[FloatArray, Fl
 
 def radius_step(rho_r: FloatArray, gains: PlannerGains, h: float) -> FloatArray:
     """Exact flow of Eq. (2) over ``h`` seconds."""
-    return gains.R + (rho_r - gains.R) * float(np.exp(-gains.K_rho * h))
+    return gains.R + (rho_r - gains.R) * np.exp(-gains.K_rho * h)
 
 
 def phase_rates(

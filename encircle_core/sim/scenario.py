@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -191,13 +192,30 @@ class TargetConfig(_Model):
         return self
 
 
+class RobotGains(_Model):
+    """Planner gains of one robot that differ from the team's (``planner``): robots that
+    run their own ``K_rho``, ``K_phi`` [1/s] or ``Omega`` [rad/s, Version 1]."""
+
+    K_rho: Pos | None = None
+    K_phi: Pos | None = None
+    Omega: float | None = None
+
+    @model_validator(mode="after")
+    def _nonzero(self) -> RobotGains:
+        if self.Omega == 0:
+            raise ValueError("Omega must be nonzero")
+        return self
+
+
 class RobotSpec(_Model):
     """A robot: ``id``, initial ``pose`` [x, y, theta], ``active`` at t = 0 or not (a
-    robot inactive at t = 0 takes part from its ``join`` event on)."""
+    robot inactive at t = 0 takes part from its ``join`` event on), and optionally its own
+    ``planner`` gains (:class:`RobotGains`)."""
 
     id: Annotated[int, Field(ge=0)]
     pose: Vec3
     active: bool = True
+    planner: RobotGains | None = None
 
 
 class Event(_Model):
@@ -257,6 +275,10 @@ class Scenario(_Model):
                 active[ev.robot] = False
         if not any(r.active for r in self.robots):
             raise ValueError("no robot is active at t = 0")
+        for r in self.robots:
+            if r.planner is not None and r.planner.Omega is not None \
+                    and self.planner.version != 1:
+                raise ValueError(f"robot {r.id}: planner.Omega applies to Version 1 only")
         for r in self.robots:
             if not r.active and r.id not in joined:
                 raise ValueError(f"robot {r.id} is inactive and never joins")
@@ -321,6 +343,21 @@ class Scenario(_Model):
                                   f"{', '.join(GAIN_NAMES)}")
             data[section][name] = value
         return scenario_from_dict(data, origin=self.name)
+
+    def robot_gains(self, ids: list[int]) -> PlannerGains:
+        """The planner gains with the robots' own (``robots[].planner``) as ``(N,)`` arrays
+        in the column order ``ids``; the team's scalars when no robot has its own."""
+        g = self.planner.gains()
+        own = {r.id: r.planner for r in self.robots if r.planner is not None}
+        if not own:
+            return g
+        per = {}
+        for name in ("K_rho", "K_phi", "Omega"):
+            if any(getattr(p, name) is not None for p in own.values()):
+                team = getattr(g, name)
+                per[name] = np.array([team if own.get(i) is None or getattr(own[i], name)
+                                      is None else getattr(own[i], name) for i in ids])
+        return g.per_robot(**per)
 
     def target_position(self, t: float) -> tuple[float, float]:
         """The target's position at time ``t``."""

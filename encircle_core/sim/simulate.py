@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from encircle_core.control.controller import ControllerState, control_step
 from encircle_core.control.dfl import init_xi
-from encircle_core.control.exosystems import planner_rates
+from encircle_core.control.exosystems import PlannerGains, planner_rates
 from encircle_core.control.flatness import flat_map
 from encircle_core.control.geometry import pose_of_polar, wrap_angle
 from encircle_core.control.unicycle import unicycle_step
@@ -116,8 +116,13 @@ def simulate(
 
 def compiled_supports(scenario: Scenario) -> str | None:
     """None when the compiled ideal loop models ``scenario``; else what it lacks (the
-    kernel has the ideal radio disc only: no message loss, no delay)."""
-    return None if scenario.radio.ideal else "radio loss or delay"
+    kernel has the ideal radio disc only, no message loss or delay, and the team's planner
+    gains for every robot)."""
+    if not scenario.radio.ideal:
+        return "radio loss or delay"
+    if any(r.planner is not None for r in scenario.robots):
+        return "per-robot planner gains"
+    return None
 
 
 def _run_compiled(scenario: Scenario) -> Run:
@@ -226,11 +231,19 @@ def _start_exosystems(st: _Loop, cols: NDArray[np.int64], polar: NDArray[np.floa
     ring = np.flatnonzero(st.ready)
     radio = st.scenario.radio
     nb = radio_neighbours(phi_r[ring], st.pose[ring, :2], radio.range, radio.multihop)
-    gains = st.scenario.planner.gains()
+    gains = _of_robots(st.scenario.robot_gains(st.ids), ring)
     rates = planner_rates(rho_r[ring], nb, Om[ring], st.forcing[ring], gains)
     ref = flat_map(rho_r[ring], rates.drho, rates.ddrho, phi_r[ring], rates.dphi, rates.ddphi)
     pick = np.isin(ring, cols)
     xi[ring[pick]] = init_xi(ref.v[pick], st.scenario.tracker.gains())
+
+
+def _of_robots(gains: PlannerGains, cols: NDArray[np.int64]) -> PlannerGains:
+    """The gains of the robots ``cols``: per-robot gains (``robots[].planner``) are arrays
+    over all columns, picked here; the team's scalars pass through."""
+    per = {k: getattr(gains, k)[cols] for k in ("K_rho", "K_phi", "Omega")
+           if isinstance(getattr(gains, k), np.ndarray)}
+    return gains.per_robot(**per) if per else gains
 
 
 def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
@@ -249,7 +262,8 @@ def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
 def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -> Run:
     dt = scenario.dt
     steps = int(round(scenario.duration / dt))
-    gains, tracker = scenario.planner.gains(), scenario.tracker.gains()
+    team_gains = scenario.robot_gains([r.id for r in scenario.robots])
+    tracker = scenario.tracker.gains()
     robot = scenario.robot.params()
     st = _Loop.start(scenario)
     N = len(st.ids)
@@ -286,7 +300,8 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -
         if len(idx):
             nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r,
                                               loc.phase_rotations(idx))
-            res = control_step(sub, rel, nb, st.forcing[idx], gains, tracker, robot, dt,
+            res = control_step(sub, rel, nb, st.forcing[idx], _of_robots(team_gains, idx),
+                               tracker, robot, dt,
                                heard_dphi)
             v[idx], omega[idx] = res.v, res.omega
             radio.sent_rates(k, idx, res.rates.dphi)
