@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 from analysis.bench import available
-from encircle_core.sim import simulate as simulate_module
 
 
 def test_laser_loop_record_is_well_formed_and_says_how_it_was_scaled():
@@ -19,9 +18,13 @@ def test_laser_loop_record_is_well_formed_and_says_how_it_was_scaled():
     assert "quick mode" in rec["note"]
 
 
-def test_the_backend_substitution_is_undone():
+def test_the_backend_is_chosen_by_the_scenario():
+    from encircle_core.sim.scenario import load_scenario
+    from encircle_core.sim.sensing_config import agent_params
+
     module = available()["laser_loop"]
-    before = simulate_module.AgentParams
-    with module._backend("reference"):
-        assert simulate_module.AgentParams().backend == "reference"
-    assert simulate_module.AgentParams is before and before().backend == "compiled"
+    sc = load_scenario("paper-fig4")
+    ref = module.with_backend(sc, "reference")
+    assert agent_params(ref.localization).backend == "reference"
+    assert agent_params(sc.localization).backend == "compiled"
+    assert sc.localization is None or sc.localization.filter.backend is None

@@ -2,8 +2,8 @@
 
 ``value`` is the wall time of the run with the compiled localizer and sensing (the
 default), after a 1 s warm-up run that loads the numba caches. ``baseline`` is the same
-loop with the plain numpy implementations (``AgentParams.backend = "reference"``, kept for
-the tests), timed over a shorter run and scaled linearly to 700 s; the first 70 s hold
+loop with the plain numpy implementations (the scenario's
+``localization.filter.backend: reference``, kept for the tests), timed over a shorter run and scaled linearly to 700 s; the first 70 s hold
 three robots and the target (9 filters), about the run's average of 9.4. ``ratio`` is
 ``baseline / value`` (the speed-up). Quick mode times shorter runs for both, scaled the
 same way, and says so in the record's ``note``.
@@ -12,43 +12,33 @@ same way, and says so in the record's ``note``.
 from __future__ import annotations
 
 import time
-from contextlib import contextmanager
-from dataclasses import replace
 from typing import Any
 
-from encircle_core.sim import simulate as simulate_module
-from encircle_core.sim.agent import AgentParams
-from encircle_core.sim.scenario import load_scenario
+from encircle_core.sim.scenario import Scenario, load_scenario
 from encircle_core.sim.simulate import simulate
 
 NAME = "laser_loop"
 TARGET = 700.0
 
 
-@contextmanager
-def _backend(name: str):
-    """The laser loop builds ``AgentParams()`` itself; substitute one with ``backend``."""
-    original = simulate_module.AgentParams
-    simulate_module.AgentParams = lambda: replace(AgentParams(), backend=name)  # type: ignore
-    try:
-        yield
-    finally:
-        simulate_module.AgentParams = original  # type: ignore[misc]
+def with_backend(scenario: Scenario, backend: str) -> Scenario:
+    """``scenario`` with its localizer implementation set (``localization.filter.backend``)."""
+    loc = scenario.localization.model_dump() if scenario.localization is not None else {}
+    loc.setdefault("filter", {})["backend"] = backend
+    return scenario.replace(localization=loc)
 
 
 def _wall(duration: float, backend: str) -> float:
-    sc = load_scenario("paper-fig4")
-    with _backend(backend):
-        t0 = time.perf_counter()
-        simulate(sc, localization="laser", duration=duration)
-        return time.perf_counter() - t0
+    sc = with_backend(load_scenario("paper-fig4"), backend)
+    t0 = time.perf_counter()
+    simulate(sc, localization="laser", duration=duration)
+    return time.perf_counter() - t0
 
 
 def measure(fast_duration: float, reference_duration: float, quick: bool
             ) -> dict[str, Any]:
     """One ``sim_fig4_laser_700s`` record from runs of the given simulated durations [s]."""
-    with _backend("compiled"):
-        simulate(load_scenario("paper-fig4"), localization="laser", duration=1.0)
+    simulate(load_scenario("paper-fig4"), localization="laser", duration=1.0)  # warm-up
     fast = _wall(fast_duration, "compiled") * TARGET / fast_duration
     ref = _wall(reference_duration, "reference") * TARGET / reference_duration
     scaled = "" if fast_duration == TARGET else f" over {fast_duration:g} s scaled to 700 s"
