@@ -4,9 +4,10 @@
 default), after a 1 s warm-up run that loads the numba caches. ``baseline`` is the same
 loop with the plain numpy implementations (the scenario's
 ``localization.filter.backend: reference``, kept for the tests), timed over a shorter
-run and scaled linearly to 700 s; the first 70 s hold three robots and the target (9 filters), about the run's average of 9.4. ``ratio`` is
-``baseline / value`` (the speed-up). Quick mode times shorter runs for both, scaled the
-same way, and says so in the record's ``note``.
+run and scaled linearly to 700 s; the first 70 s hold three robots and the target (9
+filters), about the run's average of 9.4. ``ratio`` is ``baseline / value`` (the
+speed-up). Quick mode times shorter runs for both, scaled the same way, and says so in
+the record's ``note``.
 """
 
 from __future__ import annotations
