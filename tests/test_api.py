@@ -124,3 +124,22 @@ def test_per_robot_gains_are_checked_like_the_team_gains(fig4: ec.Scenario) -> N
         g.per_robot(K_phi=np.array([0.1, -0.2]))
     with pytest.raises(ec.ConfigError, match="cannot be set per robot"):
         g.per_robot(R=np.array([0.5, 0.6]))
+
+
+def test_a_robot_can_be_put_back_elsewhere(fig4: ec.Scenario) -> None:
+    events = [{"time": 20.0, "kind": "kidnap", "robot": 2},
+              {"time": 25.0, "kind": "join", "robot": 2, "pose": [0.0, -1.5, 1.0]},
+              {"time": 26.0, "kind": "join", "robot": 4}]
+    sc = fig4.replace(events=events, duration=30.0)
+    run = ec.simulate(sc, localization="ideal")  # the numpy loop (the kernel says so)
+    c = run.ids.index(2)
+    k = int(np.searchsorted(run.arrays["t"], 25.0))
+    np.testing.assert_allclose(run.arrays["pose"][k, c], [0.0, -1.5, 1.0], atol=0.02)
+    with pytest.raises(ec.ConfigError, match="does not model joins at a new pose"):
+        ec.simulate(sc, localization="ideal", engine="compiled")
+    for bad, words in (([{**events[0], "pose": [0.0, 1.0, 0.0]}, *events[1:]],
+                        "only a join event takes a pose"),
+                       ([events[0], {**events[1], "pose": [0.05, 0.0, 0.0]}, events[2]],
+                        "joins on the target")):
+        with pytest.raises(ec.ConfigError, match=words):
+            fig4.replace(events=bad)

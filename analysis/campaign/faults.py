@@ -146,16 +146,14 @@ def _join(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injec
 
 def _kidnap_relocate(data: dict[str, Any], rng: np.random.Generator,
                      level: float) -> Injection:
-    """Removed, then put back at its start pose ``level`` s later: elsewhere than where it
-    was taken, so the teammates' filters on it are stale.
+    """Removed, then put back ``level`` s later elsewhere: at a free spot 1.35-1.65 m from
+    the target with a random heading (as a joining robot starts), so the teammates'
+    filters on it are stale and must be dropped.
 
-    Measured in the laser loop (paper-fig4, 200 s, seeds 0-3): 3 of 4 recover. In seed 0
-    robot 2 is put back at (-0.60, 1.11), heading -3 deg, at bearing 118.6 deg of the
-    target's heading. Measured there in 20 s laser runs: alone with the target it never
-    localizes; with its teammates at their paper-fig4 starts it does at 0.4 s; with them
-    on the circle heading tangentially nobody does. Presumably the target does not detect
-    its marker, and registration then needs features both see, which teammates circling
-    with their markers edge-on to the target do not provide.
+    Putting it back at its own start pose was tried first: in the laser loop (paper-fig4,
+    200 s) seed 0 put robot 2 back at bearing 118.6 deg of the target's heading, where
+    neither it nor its circling teammates could register (alone with the target it never
+    localized; with teammates at their starts it did at 0.4 s), 3 of 4 seeds recovered.
     """
     if not level > 0:
         raise ConfigError(f"fault 'kidnap-relocate' needs a positive time away, not {level}")
@@ -164,8 +162,10 @@ def _kidnap_relocate(data: dict[str, Any], rng: np.random.Generator,
         raise ConfigError("fault 'kidnap-relocate' needs at least 2 robots")
     victim = int(robots[int(rng.integers(len(robots)))]["id"])
     t = _early(data, rng)
+    pose = _free_spot(data, rng, 1.35, 1.65, _target_xy(data))
     data["events"] = [{"time": t, "kind": "kidnap", "robot": victim},
-                      {"time": round(t + level, 2), "kind": "join", "robot": victim}]
+                      {"time": round(t + level, 2), "kind": "join", "robot": victim,
+                       "pose": pose}]
     return Injection(data, t, victim)
 
 
@@ -273,8 +273,9 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
           1, _kidnap),
     Fault("join", "a new robot joins at 30-45% of the run from a free spot",
           "its start distance from the target", "m", 1.5, _join),
-    Fault("kidnap-relocate", "a robot is removed at 30-45% of the run and put back at its "
-          "start pose (elsewhere: its teammates' filters on it are stale)",
+    Fault("kidnap-relocate", "a robot is removed at 30-45% of the run and put back "
+          "elsewhere (1.35-1.65 m from the target, any heading): its teammates' filters on "
+          "it are stale",
           "time away", "s", 1.0, _kidnap_relocate),
     Fault("short-radio", "radio range cut to a multiple of the splay chord 2R sin(pi/n) "
           "from the start (below 1 the ring cannot close; in the laser loop a robot that "

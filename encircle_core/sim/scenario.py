@@ -219,11 +219,19 @@ class RobotSpec(_Model):
 
 
 class Event(_Model):
-    """``join`` (the robot starts at its pose) or ``kidnap`` (it is removed)."""
+    """``join`` (the robot starts at its pose, or at ``pose`` [x, y, theta] when given:
+    a robot put back elsewhere) or ``kidnap`` (it is removed)."""
 
     time: NonNeg
     kind: Literal["join", "kidnap"]
     robot: Annotated[int, Field(ge=0)]
+    pose: Vec3 | None = None
+
+    @model_validator(mode="after")
+    def _pose_for_joins(self) -> Event:
+        if self.pose is not None and self.kind != "join":
+            raise ValueError("only a join event takes a pose")
+        return self
 
 
 class Scenario(_Model):
@@ -287,6 +295,13 @@ class Scenario(_Model):
 
     def _check_placement(self) -> None:
         body = self.robot.body_diameter
+        for e in self.events:
+            if e.pose is not None:
+                tx, ty = self.target_position(e.time)
+                d = math.hypot(e.pose[0] - tx, e.pose[1] - ty)
+                if d < body:
+                    raise ValueError(f"robot {e.robot} joins on the target at t={e.time} "
+                                     f"({d:.3g} m from it; body diameter {body} m)")
         joins = {e.robot: e.time for e in self.events if e.kind == "join"}
         for r in self.robots:
             tx, ty = self.target_position(joins.get(r.id, 0.0))

@@ -122,6 +122,8 @@ def compiled_supports(scenario: Scenario) -> str | None:
         return "radio loss or delay"
     if any(r.planner is not None for r in scenario.robots):
         return "per-robot planner gains"
+    if any(e.pose is not None for e in scenario.events):
+        return "joins at a new pose"
     return None
 
 
@@ -209,7 +211,7 @@ def _apply_events(st: _Loop, t: float, loc: Localization, radio: PhaseRadio) -> 
         ev = st.pending.pop(0)
         c = st.ids.index(ev.robot)
         if ev.kind == "join":
-            st.pose[c] = st.scenario.robots[c].pose
+            st.pose[c] = st.scenario.robots[c].pose if ev.pose is None else ev.pose
             st.active[c] = True
             loc.join(c)
             radio.forget(c)
