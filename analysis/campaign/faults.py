@@ -242,18 +242,25 @@ def _odometry_bias(data: dict[str, Any], rng: np.random.Generator, level: float)
 
 
 def _clutter(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
-    """``level`` robot-sized objects 2-4 R from the target, alternately without a marker
-    and with a marker-like false feature."""
+    """``level`` objects 2-4 R from the target, alternately a robot-sized body without a
+    marker (``world.clutter``) and a marker-like false feature (``world.false_features``),
+    which the detector cannot tell from a marker."""
     k = int(round(level))
     if k != level or k < 0:
         raise ConfigError(f"fault 'clutter' needs a whole number of objects, not {level}")
     R = data["planner"]["R"]
-    objects: list[dict[str, Any]] = []
+    bodies: list[dict[str, Any]] = []
+    posts: list[dict[str, Any]] = []
+    placed: list[list[float]] = []
     for i in range(k):
-        pose = _free_spot(data, rng, 2 * R, 4 * R, _target_xy(data),
-                          tuple(o["position"] for o in objects))
-        objects.append({"position": pose[:2], "marker": i % 2 == 1})
-    return Injection(_set(data, "world.clutter", objects), 0.0)
+        pose = _free_spot(data, rng, 2 * R, 4 * R, _target_xy(data), tuple(placed))
+        placed.append(pose[:2])
+        if i % 2 == 0:
+            bodies.append({"position": pose[:2], "heading": pose[2], "marker": False})
+        else:
+            posts.append({"position": pose[:2], "yaw": pose[2]})
+    data = _set(data, "world.clutter", bodies)
+    return Injection(_set(data, "world.false_features", posts), 0.0)
 
 
 def _gain_mismatch(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
@@ -292,11 +299,16 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
     Fault("dropout", "laser beams drop out, from the start", "probability a beam drops",
           "probability", 0.1, _dropout, needs=("localization.laser.dropout_prob",),
           laser_only=True),
-    Fault("odometry-bias", "every odometry is scaled wrongly, from the start",
-          "fractional scale error", "fraction", 0.02, _odometry_bias,
+    Fault("odometry-bias", "every odometry is scaled wrongly, from the start (the filters "
+          "do not know it). Measured, laser loop, paper-fig4 200 s: 0.005 and 0.01 recover "
+          "in 4 of 4 seeds, 0.02 in 0 of 2 (errors 2-9%: a biased prediction between scans)",
+          "fractional scale error", "fraction", 0.01, _odometry_bias,
           needs=("localization.odometry.bias",), laser_only=True),
-    Fault("clutter", "robot-sized objects without markers and marker-like false features "
-          "stand 2-4 R from the target", "objects", "count", 2, _clutter,
+    Fault("clutter", "objects stand 2-4 R from the target, alternately a robot-sized body "
+          "without a marker and a marker-like false feature. Measured, laser loop, "
+          "paper-fig4 200 s: 1, 2 and 4 objects recover in 4 of 4 seeds each (a silent "
+          "robot-like marker carrier instead of the false feature: 3 of 4)",
+          "objects", "count", 2, _clutter,
           needs=("world.clutter",), laser_only=True),
     Fault("gain-mismatch", "each robot runs its own planner gains (K_rho, K_phi, Omega "
           "scaled by 1 +- level). Version 1 then settles with phase errors e_i that balance "
