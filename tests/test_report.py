@@ -486,3 +486,17 @@ def test_full_mode_reaches_the_campaign_section(tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as info:
         main(["report", "--quick", "--full", "--out", str(tmp_path / "r")])
     assert info.value.code == 2 and not (tmp_path / "r").exists()
+
+
+def test_claims_dependency_graph_is_layered_and_shown(built: Path) -> None:
+    from analysis.report.claim_graph import layers
+
+    recs = [{"id": "a", "verdict": "proved", "depends_on": []},
+            {"id": "b", "verdict": "proved", "depends_on": ["a"]},
+            {"id": "c", "verdict": "confirmed", "depends_on": ["a", "b"]},
+            {"id": "alone", "verdict": "refuted", "depends_on": []}]
+    assert layers(recs) == {"a": 0, "b": 1, "c": 2}
+    recs[2]["depends_on"] = ["a"]  # c no longer rests on b: one layer left
+    assert layers(recs)["c"] == 1
+    md = (built / "index.md").read_text()
+    assert "figures/claims-dependencies.png" in md and "are not drawn" in md

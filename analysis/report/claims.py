@@ -19,6 +19,7 @@ from analysis.report.base import (
     details,
     escape_md,
     fmt,
+    image,
     table,
 )
 from analysis.report.mathml import MathSet
@@ -138,6 +139,18 @@ def _evidence_id(rec: dict[str, Any]) -> str:
     return "evidence-" + anchor(rec["id"])
 
 
+def _graph(ctx: Context, records: list[dict[str, Any]], files: list[str]) -> list[str]:
+    """The dependency graph's heading, figure and caption (its file joins ``files``)."""
+    from analysis.report.claim_graph import plot_dependencies
+
+    path, alone = plot_dependencies(records, ctx.figure("claims-dependencies.png"))
+    files.append(ctx.rel(path))
+    return ["### What each verdict rests on",
+            image(ctx, path, "dependency graph of the claims, coloured by verdict"),
+            f"Each claim is at most as strong as the claims it rests on; {alone} claims "
+            "neither rest on another nor support one and are not drawn."]
+
+
 def build(ctx: Context) -> SectionResult:
     """Run every claim check, write ``claims.json``, and tabulate the verdicts.
 
@@ -208,6 +221,7 @@ def build(ctx: Context) -> SectionResult:
                    escape_md(", ".join(r.get("methods", [])) or "-"),
                    float(r.get("seconds", 0.0)))
                   for r in sorted(records, key=lambda r: _rank(r))]),
+           *_graph(ctx, records, files),
            "### Refuted and conditional claims in detail"]
     md += [_detail(r, math, "\n\n".join(figures.get(r["id"], [])) or None) for r in detailed]
     md += ["### Evidence of the proved and confirmed claims",
@@ -223,7 +237,6 @@ def _ordering_figures(ctx: Context, records: list[dict[str, Any]]
     """Phase-trajectory figures of every phase-ordering counterexample: their Markdown
     images by claim id, their files, and the crossings that the re-simulation does not
     reproduce."""
-    from analysis.report.base import image
     from analysis.report.ordering_figures import (
         crossing_agrees,
         ordering_cases,
