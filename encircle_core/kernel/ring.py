@@ -200,10 +200,7 @@ def disc_components(x, y, r, by_x):
             ri = _find(parent, i)
             rj = _find(parent, j)
             if ri != rj and _linked(x, y, i, j, r):
-                if ri < rj:
-                    parent[rj] = ri
-                else:
-                    parent[ri] = rj
+                _union(parent, ri, rj)
     return _labels(parent)
 
 
@@ -284,11 +281,17 @@ def cell_components(x, y, r):
                     continue
                 i, _ = _first_link(x, y, cell_of, starts, a, b, r)
                 if i >= 0:
-                    if ra < rb:
-                        parent[rb] = ra
-                    else:
-                        parent[ra] = rb
+                    _union(parent, ra, rb)
     return _labels(parent)
+
+
+@njit(cache=True)
+def _union(parent, ra, rb):
+    """Join the components of roots ``ra`` and ``rb`` under the lower index."""
+    if ra < rb:
+        parent[rb] = ra
+    else:
+        parent[ra] = rb
 
 
 @njit(cache=True)

@@ -119,7 +119,7 @@ class AgentParams:
     respawn_every
         Spawn every this many scans (10: once a second); 0 never.
     backend
-        Localizer implementation (:class:`~encircle_core.localization.LocalizerBank`):
+        Localizer implementation (:func:`~encircle_core.localization.bank.advance_filters`):
         ``"compiled"`` or the plain numpy ``"reference"``.
     """
 
