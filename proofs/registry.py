@@ -21,7 +21,10 @@ re-runs on its own. Dependencies must be registered claims and the graph acyclic
 (:func:`dependency_edges`, :func:`check_graph`).
 
 Scope. ``scope = {"n": ..., "gains": ...}`` says for which team sizes and gains the verdict
-is meant; a ``proved`` claim's ``scope["n"]`` must start with ``"all n"``.
+is meant; a ``proved`` claim's ``scope["n"]`` must start with ``"all n"``, and its check may
+not enumerate team sizes: the original statement's check runs under
+:func:`proofs.enumeration.concrete_team_sizes`, and a ``proved`` verdict whose check held
+a concrete n is lowered to ``confirmed``, the record saying where (``enumerated_n``).
 """
 
 from __future__ import annotations
@@ -191,16 +194,28 @@ def check_graph(claims: Iterable[Claim]) -> None:
         visit(cid, ())
 
 
-def _run_check(claim: Claim, statement: Mapping[str, Any]) -> dict[str, Any]:
-    """One run of the check; a crash is recorded (``status: crashed``), not raised."""
+def _run_check(claim: Claim, statement: Mapping[str, Any], audit: bool = False
+               ) -> dict[str, Any]:
+    """One run of the check; a crash is recorded (``status: crashed``), not raised. With
+    ``audit``, a ``proved`` verdict whose check held a concrete team size is lowered."""
+    from proofs.enumeration import concrete_team_sizes
+
+    sizes: dict[str, list[int]] = {}
     try:
-        res = claim.check(MappingProxyType(dict(statement)))
+        if audit:
+            res, sizes = concrete_team_sizes(claim.check, MappingProxyType(dict(statement)))
+        else:
+            res = claim.check(MappingProxyType(dict(statement)))
     except Exception as exc:  # noqa: BLE001 - a crashing check is reported, not fatal
         return {"verdict": "open", "methods": [], "status": "crashed",
                 "evidence": {"error": f"{type(exc).__name__}: {exc}",
                              "traceback": traceback.format_exc(limit=5)}}
     out: dict[str, Any] = {"verdict": res.verdict, "methods": list(res.methods),
                            "evidence": res.evidence, "status": "ok"}
+    if res.verdict == "proved" and sizes:
+        out["verdict"] = "confirmed"
+        out["unaudited_verdict"] = "proved"
+        out["enumerated_n"] = sizes
     if res.condition is not None:
         out["condition"] = res.condition
     if res.counterexample is not None:
@@ -216,7 +231,7 @@ def run_claim(claim: Claim, mutants: bool = False) -> dict[str, Any]:
                               "asserted": dict(claim.asserted),
                               "scope": dict(claim.scope),
                               "depends_on": list(claim.depends_on)}
-    record.update(_run_check(claim, claim.asserted))
+    record.update(_run_check(claim, claim.asserted, audit=True))
     if mutants:
         rows = []
         for m in claim.mutants:

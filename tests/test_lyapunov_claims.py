@@ -55,3 +55,20 @@ def test_alln_family_is_proved_exactly(records):
     for v in (1, 2, 3):
         proof = r["evidence"][f"v{v}"]["proof"]
         assert proof["covers_sqrt2"] and all(p["M_pd"] and p["Q_pd"] for p in proof["pieces"])
+
+
+@pytest.mark.parametrize("version", [1, 2, 3])
+def test_alln_rate_matches_exact_spectral_rate_at_sample_sizes(version):
+    """The certified rate alpha(m), evaluated at the slowest mode m_1(n), against the exact
+    spectral rate at sample team sizes (the proved check itself instantiates no n)."""
+    from proofs.claims.lyapunov import CLAIMS
+    from proofs.lyapunov import ring, symbolic
+
+    claim = next(c for c in CLAIMS if c.id == "lyapunov-all-n-proof")
+    g = ring.Gains(K_phi=1.0, Omega=0.06, s=10.0, K_Omega=0.25)
+    rate = symbolic.parse_rate(claim.asserted[f"rate_v{3 if version == 3 else 12}"])
+    rate = rate.subs({symbolic.K: g.K_phi, symbolic.KO: g.K_Omega})
+    for n in (3, 50, 10**4):
+        ratio = float(rate.subs(symbolic.m, float(ring.mode_m(n, 1)))) / ring.exact_rate(
+            version, n, g)
+        assert 0.0 < ratio <= 1.0 + 1e-9, (n, ratio)

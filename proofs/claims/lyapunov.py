@@ -94,7 +94,7 @@ def _version_certificates(version: int) -> tuple[dict[str, Any], list[float], bo
 def _alln_proof(a: Mapping[str, Any]) -> Result:
     """Per-mode certificates as explicit functions of the gains and the mode parameter m,
     valid on the whole gain domain (:mod:`proofs.lyapunov.symbolic`)."""
-    from proofs.lyapunov import ring, symbolic
+    from proofs.lyapunov import symbolic
 
     dom = {"K_phi": a["K_phi"], "K_Omega": a["K_Omega"]}
     ev: dict[str, Any] = {"certificate_v3": symbolic.explicit_certificate(),
@@ -107,16 +107,9 @@ def _alln_proof(a: Mapping[str, Any]) -> Result:
         # exactly (Bernstein) - evidence of how close a fixed-gain certificate gets
         ev[f"v{v}"] = {**r, "proof": _fixed_gain_family_proof(v),
                        "proof_scope": f"the SOS family at the default gains {GAINS}"}
-    # the rate at team size n: alpha(m_1), checked against the exact spectral rate
-    g = ring.Gains(K_phi=1.0, Omega=0.06, s=10.0, K_Omega=0.25)
-    subs = {symbolic.K: g.K_phi, symbolic.KO: g.K_Omega}
-    inst = {}
-    for v in (1, 2, 3):
-        rate = symbolic.parse_rate(a[f"rate_v{3 if v == 3 else 12}"]).subs(subs)
-        for n in (3, 50, 10**4):
-            m1 = float(ring.mode_m(n, 1))
-            inst[f"v{v}_n{n}"] = float(rate.subs(symbolic.m, m1)) / ring.exact_rate(v, n, g)
-    ev["alpha_n_over_exact_at_default_gains"] = inst
+    # no team size is instantiated here (a proved check may not enumerate n,
+    # proofs/enumeration.py); tests/test_lyapunov_claims.py compares alpha(m_1(n)) with the
+    # exact spectral rate at n = 3, 50, 10^4
     methods = ("sympy", "explicit-certificate", "case-split")
     if all(r["proved"] for r in res.values()):
         return Result("proved", methods, ev)

@@ -33,8 +33,8 @@ def _q(x: float, den: int = 10**12) -> Fraction:
 
 
 def _add(p: Poly, q: Poly) -> Poly:
-    n = max(len(p), len(q))
-    return [(p[i] if i < len(p) else 0) + (q[i] if i < len(q) else 0) for i in range(n)]
+    length = max(len(p), len(q))
+    return [(p[i] if i < len(p) else 0) + (q[i] if i < len(q) else 0) for i in range(length)]
 
 
 def _mul(p: Poly, q: Poly) -> Poly:
@@ -51,9 +51,9 @@ def _scale(p: Poly, k: Fraction | Poly) -> Poly:
 
 
 def _mmul(A: PMat, B: PMat) -> PMat:
-    n, m, l_ = len(A), len(B), len(B[0])
+    rows, m, l_ = len(A), len(B), len(B[0])
     out = []
-    for i in range(n):
+    for i in range(rows):
         row = []
         for j in range(l_):
             acc: Poly = [Fraction(0)]

@@ -1,0 +1,80 @@
+"""A proved claim's check may not enumerate team sizes (proofs/enumeration.py): the audit
+sees a planted enumerating check under every size name, lowers its "proved", and finds no
+concrete n in any registered proved claim (caches cleared before each, so a helper cached
+by an earlier claim is recomputed and seen)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+import sympy as sp
+
+from proofs.enumeration import SIZE_NAMES, clear_caches, concrete_team_sizes
+from proofs.registry import Claim, Result, all_claims, mutant, run_claim
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _sample_for(name: str):
+    """A check that computes its statement at n = 3..6, the team size bound to ``name``
+    (compiled with this file's name, so the audit's folder filter sees it)."""
+    src = (f"def inner({name}):\n    return {name} * {name}\n\n"
+           f"def check(a):\n    total = 0\n    for {name} in range(3, 7):\n"
+           f"        total += inner({name})\n"
+           f"    return Result('proved' if a['ok'] else 'open', ('planted',), "
+           f"{{'total': total}})\n")
+    space = {"Result": Result}
+    exec(compile(src, __file__, "exec"), space)
+    return space["check"]
+
+
+@pytest.mark.parametrize("name", SIZE_NAMES)
+def test_audit_sees_concrete_sizes_under_each_name(name):
+    check = _sample_for(name)
+    _, sizes = concrete_team_sizes(check, {"ok": True}, roots=(HERE,))
+    assert any(v == [3, 4, 5, 6] for v in sizes.values()), sizes
+
+
+def test_audit_ignores_symbolic_n():
+    def check(a):
+        n = sp.Symbol("n", positive=True, integer=True)
+        k = sp.Symbol("k")
+        return Result("proved", ("sympy",), {"sum": str(sp.summation(k, (k, 1, n)))})
+
+    _, sizes = concrete_team_sizes(check, {}, roots=(HERE,))
+    assert sizes == {}
+
+
+def test_sympy_integer_size_is_seen():
+    def check(a):
+        n = sp.Symbol("n").subs(sp.Symbol("n"), 5)
+        return Result("proved", ("sympy",), {"n": int(n)})
+
+    _, sizes = concrete_team_sizes(check, {}, roots=(HERE,))
+    assert list(sizes.values()) == [[5]]
+
+
+def test_run_claim_lowers_proved_that_enumerates(monkeypatch):
+    import proofs.enumeration as en
+
+    monkeypatch.setattr(en, "_ROOT", HERE + os.sep)
+    claim = Claim("planted-enumeration", "test", "a proof by samples", _sample_for("n"),
+                  {"ok": True}, (mutant("not ok", ok=False),),
+                  {"n": "all n >= 3", "gains": "none"})
+    rec = run_claim(claim)
+    assert rec["verdict"] == "confirmed" and rec["unaudited_verdict"] == "proved"
+    assert any(v == [3, 4, 5, 6] for v in rec["enumerated_n"].values())
+
+
+def test_no_proved_claim_enumerates_n():
+    proved = []
+    for c in all_claims():
+        if not c.scope["n"].startswith("all n"):  # cannot be proved (test_claims_mutation)
+            continue
+        clear_caches()
+        res, sizes = concrete_team_sizes(c.check, c.asserted)
+        if res.verdict == "proved":
+            proved.append(c.id)
+            assert sizes == {}, (c.id, sizes)
+    assert len(proved) >= 10, proved
