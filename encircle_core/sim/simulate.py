@@ -38,7 +38,7 @@ from encircle_core.sim.strategies import (
     make_localization,
 )
 
-__all__ = ["ENGINES", "LOCALIZATION_MODES", "compiled_supports", "simulate"]
+__all__ = ["ENGINES", "LOCALIZATION_MODES", "compiled_supports", "run_strategy", "simulate"]
 
 #: ``"auto"``: the compiled kernel where it models the scenario (:func:`compiled_supports`),
 #: else this module's loop; ``"compiled"``: the kernel, refused where it does not apply;
@@ -259,6 +259,15 @@ def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
     st.ready |= has
     if len(new):
         _start_exosystems(st, new, belief.polar[np.searchsorted(on, new)])
+
+
+def run_strategy(scenario: Scenario, localization: Localization,
+                 rng: np.random.Generator) -> Run:
+    """Run the loop with a strategy the caller made (:func:`make_localization`) and keeps,
+    to inspect its on-board state afterwards; ``rng`` must be the generator the strategy
+    was made with (the run's single source of randomness). :func:`simulate` is this with
+    ``np.random.default_rng(seed)``."""
+    return _run_loop(scenario, localization, rng)
 
 
 def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -> Run:

@@ -1,0 +1,34 @@
+"""sec3-target-identification on the laser loop: with the target the only silent
+robot-like object every robot finds it and the robots' frames agree; a robot that fell
+silent in front of robot 1 is taken for the target (the counterexample re-runs)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.claims_identification import CLAIMS, identification
+from proofs.registry import run_claim
+
+
+@pytest.fixture(scope="module")
+def record():
+    return run_claim(CLAIMS[0], mutants=True)
+
+
+def test_verdict_is_conditional_on_a_single_silent_candidate(record):
+    assert record["verdict"] == "conditional", record["evidence"]
+    ev = record["evidence"]["with_1_silent_candidates"]
+    assert ev["max_position_error_m"] < 0.03 and ev["max_phase_difference_error_rad"] < 0.05
+    assert ev["pairs_without_estimate"] == 0
+
+
+def test_every_mutant_is_killed(record):
+    assert record["mutants"] and all(m["killed"] for m in record["mutants"]), record["mutants"]
+
+
+def test_counterexample_reruns(record):
+    cx = record["counterexample"]
+    again = identification(len(cx["silent_candidates"]) - 1, cx["duration"])
+    np.testing.assert_allclose(max(again["position_error_m"]), cx["max_position_error_m"])
+    assert max(again["position_error_m"]) > 0.3  # a robot encircles the silent robot
