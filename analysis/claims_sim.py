@@ -32,9 +32,11 @@ WINDOWS = ((0.0, 200.0), (200.0, 310.0), (310.0, DURATION))
 
 
 @lru_cache(maxsize=4)
-def formation_error(K_phi: float | None = None) -> dict[str, np.ndarray | float]:
-    """``t``, ``E(t)``, ``n(t)`` of the ``paper-fig4`` run (ideal localization), optionally
-    with another ``K_phi``; cached per process (the claims and their mutants share it)."""
+def formation_error(K_phi: float | None = None, localization: str = "ideal"
+                    ) -> dict[str, np.ndarray | float]:
+    """``t``, ``E(t)``, ``n(t)`` of the ``paper-fig4`` run (``localization``: ideal or
+    laser), optionally with another ``K_phi``; cached per process (the claims and their
+    mutants share it)."""
     from encircle_core.sim.scenario import load_scenario, scenario_from_dict
     from encircle_core.sim.simulate import simulate
 
@@ -43,7 +45,7 @@ def formation_error(K_phi: float | None = None) -> dict[str, np.ndarray | float]
         data = sc.model_dump()
         data["planner"]["K_phi"] = K_phi
         sc = scenario_from_dict(data)
-    run = simulate(sc, localization="ideal", duration=DURATION, seed=0)
+    run = simulate(sc, localization=localization, duration=DURATION, seed=0)
     a = run.arrays
     t, pose, act, tg = a["t"], a["pose"], a["active"], a["target"]
     ph = np.arctan2(pose[..., 1] - tg[:, None, 1], pose[..., 0] - tg[:, None, 0])
@@ -98,32 +100,49 @@ def _prompt(a: Mapping[str, Any]) -> Result:
                                   **bad})
 
 
-def _local(a: Mapping[str, Any]) -> Result:
-    run = formation_error(a["K_phi"])
-    tol = float(a["tolerance"])
+def _decay_rows(run: dict, expr: str) -> list[dict[str, Any]]:
+    """Per event window: the predicted rate and the measured slope of ``log E``."""
     rows = []
     for t0, t1 in WINDOWS:
         t, E, n = _window(run, t0, t1)
-        pred = _rate(a["rate"], n, run["K_phi"], run["dt"], run["Kp"], run["Kd"])
-        fit = (E > 1e-4) & (E < 1e-1) & np.isfinite(E)
+        pred = _rate(expr, n, run["K_phi"], run["dt"], run["Kp"], run["Kd"])
+        tail = E[t > t1 - 30.0]
+        floor = float(np.nanmedian(tail)) if np.isfinite(tail).any() else 0.0
+        fit = (E > max(1e-4, 10.0 * floor)) & (E < 1e-1) & np.isfinite(E)
         if fit.sum() < 20:
             rows.append({"event_time": t0, "n": n, "predicted": pred, "measured": None,
+                         "noise_floor": floor,
                          "final_E": float(E[-1]) if np.isfinite(E[-1]) else str(E[-1])})
             continue
         slope = -float(np.polyfit(t[fit], np.log(E[fit]), 1)[0])
         rows.append({"event_time": t0, "n": n, "predicted": pred, "measured": slope,
-                     "ratio": slope / pred, "final_E": float(E[-1])})
-    ev = {"windows": rows, "K_phi": run["K_phi"], "dt": run["dt"],
-          "prediction": "min(planner mode -log|1 - dt K_phi m_1|/dt, tracker K_d/2): the DFL "
-                        "error decays at the tracker rate, the formation at the slowest "
-                        "sampled planner mode", "scenario": "paper-fig4, ideal localization"}
-    ok = all(r["measured"] is not None and abs(r["ratio"] - 1) <= tol for r in rows)
-    if ok:
-        return Result("confirmed", ("simulation", "closed-form"), ev)
-    bad = next(r for r in rows if r["measured"] is None or abs(r["ratio"] - 1) > tol)
-    return Result("refuted", ("simulation", "closed-form"), ev,
-                  counterexample={"scenario": "paper-fig4", "localization": "ideal", "seed": 0,
-                                  "K_phi": run["K_phi"], **bad})
+                     "ratio": slope / pred, "noise_floor": floor, "fit_points": int(fit.sum()),
+                     "final_E": float(E[-1])})
+    return rows
+
+
+def _local(a: Mapping[str, Any]) -> Result:
+    tol = float(a["tolerance"])
+    ev: dict[str, Any] = {
+        "prediction": "min(planner mode -log|1 - dt K_phi m_1|/dt, tracker K_d/2): the DFL "
+                      "error decays at the tracker rate, the formation at the slowest "
+                      "sampled planner mode", "scenario": "paper-fig4, seed 0"}
+
+    def bad_row(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
+        return next((r for r in rows if r["measured"] is None or abs(r["ratio"] - 1) > tol),
+                    None)
+
+    for mode in ("ideal", "laser"):
+        run = formation_error(a["K_phi"], mode)
+        rows = _decay_rows(run, a["rate"])
+        ev[f"{mode}_windows"] = rows
+        ev["K_phi"], ev["dt"] = run["K_phi"], run["dt"]
+        bad = bad_row(rows)
+        if bad is not None:
+            return Result("refuted", ("simulation", "closed-form"), ev,
+                          counterexample={"scenario": "paper-fig4", "localization": mode,
+                                          "seed": 0, "K_phi": run["K_phi"], **bad})
+    return Result("confirmed", ("simulation", "closed-form"), ev)
 
 
 @lru_cache(maxsize=16)
@@ -216,7 +235,8 @@ CLAIMS = (
           {"rate": _SAMPLED, "tolerance": 0.1, "K_phi": None},
           (mutant("rate of the unsampled mode doubled", rate="2*" + _PLANNER),
            mutant("gain outside the sampled domain (K_phi dt = 2.25 > 2/m_max)", K_phi=45.0)),
-          {"n": "n = 3, 4, 3 (paper-fig4 windows)", "gains": "paper-fig4, dt = 0.05 s; "
+          {"n": "n = 3, 4, 3 (paper-fig4 windows; ideal and laser loops)",
+           "gains": "paper-fig4, dt = 0.05 s; "
            "assumption K_phi dt < 2/m_max (lyapunov-sampled-data)"},
           ("prop1", "lyapunov-tracker"), cost=8.0),
     Claim("sec6-target-speed", "Sec. 6, Fig. 6", "encirclement is satisfactory (radial error "

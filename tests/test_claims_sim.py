@@ -27,8 +27,10 @@ def test_sim_claims_confirmed_and_mutants_killed(records: dict[str, dict]) -> No
 
 def test_local_rate_matches_and_breaks_outside_the_sampled_domain(records: dict[str, dict]
                                                                   ) -> None:
-    rows = records["closed-loop-local"]["evidence"]["windows"]
-    assert all(abs(r["ratio"] - 1) < 0.02 for r in rows)  # measured vs predicted decay rate
+    ev = records["closed-loop-local"]["evidence"]
+    assert all(abs(r["ratio"] - 1) < 0.02 for r in ev["ideal_windows"])  # measured/predicted
+    # the full laser loop: above its noise floor, the same rate within 10%
+    assert all(abs(r["ratio"] - 1) < 0.1 and r["fit_points"] >= 20 for r in ev["laser_windows"])
     broken = [m for m in records["closed-loop-local"]["mutants"] if "outside" in m["change"]]
     assert broken and broken[0]["verdict"] == "refuted"
 
