@@ -120,7 +120,9 @@ def _save(fig: Any, path: Path, dpi: int = 120) -> Path:
 def plot_estimation(arrays: dict[str, np.ndarray], info: dict[str, Any], path: Path) -> Path:
     """The on-board estimates against the truth, per robot: the errors of rho [cm], gamma
     [deg] and of the phase difference to the successor in the ring [deg] (what the planner
-    acts on), NaN before a robot's first fix; events dotted."""
+    acts on), NaN before a robot's first fix (marked by a triangle at the time to it); and
+    how many hypotheses its multi-EKFs hold in all (``hypotheses`` of the run, when
+    recorded); events dotted."""
     from encircle_core.control.geometry import polar_of_pose, wrap_angle
 
     t = arrays["t"]
@@ -138,23 +140,34 @@ def plot_estimation(arrays: dict[str, np.ndarray], info: dict[str, Any], path: P
         d_est = wrap_angle(est[k, nxt, 2] - est[k, order, 2])
         d_true = wrap_angle(truth[k, nxt, 2] - truth[k, order, 2])
         e_gap[k, order] = np.degrees(wrap_angle(d_est - d_true))
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.0), sharex=True)
+    hyps = arrays.get("hypotheses")
+    series = [e_rho, e_gamma, e_gap]
+    labels = ["rho error [cm]", "gamma error [deg]", "phase-difference error [deg]"]
+    if hyps is not None and np.isfinite(hyps).any():
+        series.append(hyps)
+        labels.append("hypotheses held")
+    fig, axes = plt.subplots(len(series), 1, figsize=(7.0, 2.3 * len(series)), sharex=True)
     ids = info.get("robot_ids", list(range(arrays["pose"].shape[1])))
+    first = info.get("metrics", {}).get("localization", {}).get("first_estimate_time", {})
     for j in range(arrays["pose"].shape[1]):
-        for ax, e in zip(axes, (e_rho, e_gamma, e_gap), strict=True):
-            ax.plot(t, e[:, j], lw=0.7, label=f"robot {ids[j]}")
+        lines = [ax.plot(t, e[:, j], lw=0.7, label=f"robot {ids[j]}")[0]
+                 for ax, e in zip(axes, series, strict=True)]
+        t_fix = first.get(str(ids[j]))
+        if t_fix is not None:
+            axes[0].plot([t_fix], [0.0], marker="v", ms=6, color=lines[0].get_color(),
+                         ls="none")
     for ev in info["events"]:
         for ax in axes:
             ax.axvline(ev["time"], color="0.6", lw=0.6, ls=":")
-    for ax, label in zip(axes, ("rho error [cm]", "gamma error [deg]",
-                                "phase-difference error [deg]"), strict=True):
+    for k, (ax, label) in enumerate(zip(axes, labels, strict=True)):
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-        ax.set_yscale("symlog", linthresh=0.1)
+        if k < 3:
+            ax.set_yscale("symlog", linthresh=0.1)
     axes[0].legend(fontsize=7, loc="upper right", ncol=2)
-    axes[2].set_xlabel("t [s]")
+    axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{info['scenario']['name']}: on-board estimates against the truth "
-                 f"({info.get('localization', '')})")
+                 f"({info.get('localization', '')}; triangle: first fix)")
     return _save(fig, path)
 
 

@@ -71,7 +71,8 @@ def steady_state_table(arrays: dict[str, np.ndarray], windows: list[dict[str, An
 
 def estimation_table(run: Any) -> str:
     """Per robot: the time of its first fix, the RMS errors of its rho and phase estimates
-    after it, and how often its filter on the target held the true hypothesis dominant."""
+    after it, how often its filter on the target held the true hypothesis dominant, and
+    how many hypotheses its filters held (median and largest over the run)."""
     loc = run.metrics.get("localization", {})
     first = loc.get("first_estimate_time", {})
     per = {str(p["observer"]): p for p in
@@ -79,17 +80,21 @@ def estimation_table(run: Any) -> str:
     from encircle_core.sim.estimation_metrics import estimation_errors
 
     e_rho, e_phi = estimation_errors(run.arrays)
+    hyps = run.arrays.get("hypotheses", np.full(e_rho.shape, np.nan))
     rows = []
     for c, rid in enumerate(run.ids):
+        held = hyps[np.isfinite(hyps[:, c]), c]
         ok = np.isfinite(e_rho[:, c])
         r_rho = float(np.sqrt(np.mean(e_rho[ok, c] ** 2))) if ok.any() else None
         r_phi = float(np.sqrt(np.mean(e_phi[ok, c] ** 2))) if ok.any() else None
         rows.append((rid, first.get(str(rid)), None if r_rho is None else 100 * r_rho,
                      None if r_phi is None else float(np.degrees(r_phi)),
-                     per.get(str(rid), {}).get("fraction")))
+                     per.get(str(rid), {}).get("fraction"),
+                     f"{np.median(held):.0f} / {held.max():.0f}" if held.size else None))
     whole = loc.get("true_hypothesis", {}).get("target", {}).get("overall")
     return (table(("robot", "first fix [s]", "rho RMS error [cm]", "phase RMS error [deg]",
-                   "true hypothesis dominant (target filter)"), rows)
+                   "true hypothesis dominant (target filter)",
+                   "hypotheses held (median / max)"), rows)
             + "\n\nTrue hypothesis dominant over all target filters: "
             + ("-" if whole is None else f"{100 * whole:.2f}% of the scan steps after the "
                "first fix") + ".")

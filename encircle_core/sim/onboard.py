@@ -349,6 +349,15 @@ class Agents:
             for old in [s for s in views if s < m]:
                 del views[old]
 
+    def hypothesis_counts(self, rids: list[int]) -> NDArray[np.float64]:
+        """``(n,)`` how many hypotheses each robot's filters hold in all (0: none yet)."""
+        out = np.zeros(len(rids))
+        for a, rid in enumerate(rids):
+            loc = self.localizers.get(rid)
+            if loc is not None:
+                out[a] = sum(len(f.x) for f in loc.filters.values())
+        return out
+
     def odometric_pose(self, rid: int) -> NDArray[np.float64] | None:
         """Robot ``rid``'s pose now in its odometric frame F (its pose at its join)."""
         m = self.last_scan.get(rid, -1)

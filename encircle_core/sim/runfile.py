@@ -65,5 +65,6 @@ def empty_arrays(steps: int, every: int, dt: float, N: int) -> dict[str, NDArray
         "ref": np.full((Tn, N, 2), np.nan),
         "cmd": np.full((Tn, N, 2), np.nan),
         "Omega_r": np.full((Tn, N), np.nan),
+        "hypotheses": np.full((Tn, N), np.nan),
     }
 

@@ -181,10 +181,12 @@ class _Recorder:
 
     def record(self, k: int, world: World, idx: NDArray[np.int64], polar: NDArray[np.float64],
                sub: ControllerState, v: NDArray[np.float64], omega: NDArray[np.float64],
-               frame: NDArray[np.float64] | None = None) -> None:
+               frame: NDArray[np.float64] | None = None,
+               hypotheses: NDArray[np.float64] | None = None) -> None:
         """Record step ``k`` if it is a recorded one: ``idx`` the acting robots, ``polar``
         their beliefs, ``sub`` their controller state, ``v, omega`` (N,) the commands,
-        ``frame`` the orientations of their target frames (added to the phases)."""
+        ``frame`` the orientations of their target frames (added to the phases),
+        ``hypotheses`` (one per active robot) how many hypotheses its filters hold."""
         if self.slot >= len(self.steps) or self.steps[self.slot] != k:
             return
         s, o, on = self.slot, self.out, np.flatnonzero(world.active)
@@ -202,6 +204,8 @@ class _Recorder:
         o["cmd"][s, on, 0] = v[on]
         o["cmd"][s, on, 1] = omega[on]
         o["Omega_r"][s, idx] = sub.Omega_r
+        if hypotheses is not None:
+            o["hypotheses"][s, on] = hypotheses
         self.slot += 1
 
 
@@ -325,7 +329,7 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -
                                          world.target[:2])
             polar = loc.believe(world, idx).polar
             v[idx], omega[idx] = ref.v, ref.omega
-        rec.record(k, world, idx, polar, sub, v, omega, frame)
+        rec.record(k, world, idx, polar, sub, v, omega, frame, belief.hypotheses)
         if k == steps:
             break
         if not scenario.reference_only:

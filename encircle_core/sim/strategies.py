@@ -62,6 +62,9 @@ class Belief(NamedTuple):
     """``(n,)`` the true orientation [rad] of each robot's target frame in the world, when
     the frames differ (the silent target); the recorder adds it to the phases so that
     ``est_polar`` and ``ref`` are in the world's axes. None: the frames are the world's."""
+    hypotheses: NDArray[np.float64] | None = None
+    """``(n,)`` how many hypotheses the robot's multi-EKFs hold, over all its filters (on
+    the target and on teammates); None: no filters (ideal localization)."""
 
 
 class Localization(Protocol):
@@ -221,7 +224,8 @@ class LaserLocalization:
             if q is not None:
                 est[r] = q
         frame = None if self.cooperating else self.start_heading[cols]
-        return Belief(est, polar_of_pose(est), frame)
+        return Belief(est, polar_of_pose(est), frame, self.agents.hypothesis_counts(
+            [self.ids[c] for c in cols]))
 
     def phase_rotations(self, cols: NDArray[np.int64]) -> NDArray[np.float64] | None:
         if self.cooperating:
