@@ -20,7 +20,7 @@ _EXPORTS: dict[str, str] = {
     "ConfigError": "encircle_core.errors",
     "GAIN_NAMES": "encircle_core.sim.scenario",
     "Scenario": "encircle_core.sim.scenario",
-    "builtin_names": "encircle_core.sim.scenario",
+    "builtin_names": "encircle_core.sim.builtin",
     "load_scenario": "encircle_core.sim.scenario",
     "parse_scenario": "encircle_core.sim.scenario",
     "scenario_from_dict": "encircle_core.sim.scenario",

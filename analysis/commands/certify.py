@@ -22,8 +22,6 @@ import argparse
 import json
 import math
 
-import numpy as np
-
 from analysis.io import write_atomic
 from encircle_core.errors import ConfigError
 
@@ -147,6 +145,8 @@ def run(args: argparse.Namespace) -> int:
     given = {t.partition("=")[0].strip() for t in (args.gains or "").split(",") if t.strip()}
     used = applicable(gains, version)
     cert = certify(version, n, gains, args.method)
+    import numpy as np
+
     out: dict[str, np.ndarray] = {
         "alpha": np.float64(cert.alpha), "exact": np.float64(cert.exact),
         "ratio": np.float64(cert.ratio), "seconds": np.float64(cert.seconds),

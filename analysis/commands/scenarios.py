@@ -14,7 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from encircle_core.errors import ConfigError
-    from encircle_core.sim.scenario import builtin_names, builtin_text, parse_scenario
+    from encircle_core.sim.builtin import builtin_description, builtin_names, builtin_text
 
     if args.action == "show":
         if not args.name:
@@ -25,6 +25,5 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"unexpected argument {args.name!r} (did you mean 'show "
                           f"{args.name}'?)")
     for name in builtin_names():
-        sc = parse_scenario(builtin_text(name), origin=name)
-        print(f"{name:<18} {sc.description}")
+        print(f"{name:<18} {builtin_description(name)}")
     return 0

@@ -14,7 +14,6 @@ import difflib
 import itertools
 import math
 import typing
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -26,6 +25,7 @@ from encircle_core.control.dfl import TrackerGains
 from encircle_core.control.exosystems import PlannerGains
 from encircle_core.control.unicycle import RobotParams
 from encircle_core.errors import ConfigError
+from encircle_core.sim.builtin import builtin_names, builtin_text
 from encircle_core.sim.sensing_config import BurstConfig, LocalizationConfig, WorldConfig
 
 __all__ = ["GAIN_NAMES", "Scenario", "builtin_names", "builtin_text", "load_scenario",
@@ -84,7 +84,8 @@ _PLANNER_KEY_VERSION = {"Omega": 1, "s": 2, "K_Omega": 3, "xi": 3}
 def _foreign_planner_keys(version: Any, planner: dict[str, Any]) -> list[str]:
     """One line per key of ``planner`` that belongs to another version than ``version``
     (a key set to None, or xi to {}, counts as absent)."""
-    if version not in _PLANNER_NEEDS or isinstance(version, bool):
+    if isinstance(version, bool) or not isinstance(version, int) or \
+            version not in _PLANNER_NEEDS:  # an unhashable version (a list) is no version
         return []
     return [f"planner.{key} does not apply to Version {version} (only to Version {owner}); "
             f"remove it" for key, owner in _PLANNER_KEY_VERSION.items()
@@ -388,18 +389,6 @@ class Scenario(_Model):
         return wps[-1][1], wps[-1][2]
 
 
-def builtin_names() -> list[str]:
-    """Names of the built-in scenarios."""
-    root = resources.files("encircle_core.sim") / "scenarios"
-    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
-
-
-def builtin_text(name: str) -> str:
-    """The YAML text of a built-in scenario."""
-    if name not in builtin_names():
-        raise ConfigError(f"unknown scenario {name!r} (built-in: {', '.join(builtin_names())};"
-                          " or give a YAML file)")
-    return (resources.files("encircle_core.sim") / "scenarios" / f"{name}.yaml").read_text()
 
 
 def parse_scenario(text: str, origin: str = "<string>") -> Scenario:
