@@ -193,6 +193,19 @@ def build(ctx: Context) -> SectionResult:
            + ("" if not survivors else " Survivors: " + "; ".join(survivors) + ".")
            if score["mutants"] else "Mutants not run in quick mode (`encircle verify "
            "--mutants` runs them).")]
+    proved = [r for r in records if verdict_of(r) == "proved"]
+    enumerated = [r for r in records if r.get("enumerated_n")]
+
+    def held(r: dict[str, Any]) -> list[int]:
+        return sorted({k for v in r["enumerated_n"].values() for k in v})
+
+    md.append(f"**No proof by samples:** every check ran under an audit that records any "
+              f"concrete team size n its code held (`proofs/enumeration.py`); a `proved` "
+              f"verdict whose check held one is lowered to `confirmed`. {len(proved)} claims "
+              "are proved with no concrete n; "
+              + ("lowered: " + ", ".join(f"{code_span(r['id'])} (held n = {held(r)})"
+                                         for r in enumerated)
+                 if enumerated else "none was lowered") + ".")
     if crashed:
         md.append(f"> **{len(crashed)} check(s) crashed** and have no verdict: "
                   + ", ".join(code_span(r["id"]) for r in crashed) + ".")
