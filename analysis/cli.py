@@ -4,6 +4,11 @@ Each subcommand lives in :mod:`analysis.commands` as a module exposing
 ``register(subparsers)`` (adds its parser, sets ``func``) and is listed in
 :data:`COMMANDS`. Bad input raises :class:`encircle_core.errors.ConfigError`, which
 :func:`main` turns into one line per problem on stderr and exit status 2.
+
+Threads: the commands parallelize across processes (claims, report sections, campaign
+runs), so each process uses one BLAS/OpenMP thread unless ``OPENBLAS_NUM_THREADS`` /
+``OMP_NUM_THREADS`` say otherwise (set before numpy loads; threaded dense solves in two
+processes on two cores fight each other: measured 17 s against 2.9 s for one SDP claim).
 """
 
 from __future__ import annotations
@@ -14,7 +19,10 @@ import os
 import sys
 from collections.abc import Sequence
 
-from encircle_core.errors import ConfigError, SimulationError
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from encircle_core.errors import ConfigError, SimulationError  # noqa: E402
 
 COMMANDS = ("simulate", "scenarios", "plot", "verify", "certify", "bench", "report", "campaign",
             "design")

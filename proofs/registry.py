@@ -284,7 +284,8 @@ def _run_by_id(args: tuple[str, bool, tuple[str, ...]]) -> dict[str, Any]:
 
 
 def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
-               workers: int | None = 1, extra: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+               workers: int | None = 1, extra: tuple[str, ...] = (),
+               cache: Any = None) -> list[dict[str, Any]]:
     """Run the selected claims (all by default) and return their records, capped by their
     dependencies (:func:`cap_verdicts`), in registry order.
 
@@ -301,6 +302,10 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
         that process.
     extra
         Further claim modules (see :func:`all_claims`).
+    cache
+        A :class:`proofs.record_cache.RecordCache`: records of the very same code and
+        libraries are taken from it (marked ``cached``), the others computed and stored.
+        None (default): everything is computed.
     """
     claims = all_claims(extra) if extra else all_claims()
     check_graph(claims)
@@ -310,21 +315,28 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
         if unknown:
             raise KeyError(f"unknown claim id(s): {', '.join(sorted(unknown))}")
         claims = [c for c in claims if c.id in wanted]
+    import copy
     import multiprocessing
 
     if multiprocessing.current_process().daemon:
         workers = 1
-    if workers is None or workers > 1:
+    records: list[dict[str, Any] | None] = [
+        None if cache is None else cache.get(c.id, mutants) for c in claims]
+    todo = [i for i, r in enumerate(records) if r is None]
+    if len(todo) > 1 and (workers is None or workers > 1):
         from concurrent.futures import ProcessPoolExecutor
 
-        order = sorted(range(len(claims)), key=lambda i: -claims[i].cost)  # costliest first
+        order = sorted(todo, key=lambda i: -claims[i].cost)  # costliest first
         with ProcessPoolExecutor(max_workers=workers) as pool:
             done = list(pool.map(_run_by_id, [(claims[i].id, mutants, extra) for i in order]))
-        records = [None] * len(claims)
         for i, rec in zip(order, done, strict=True):
             records[i] = rec
     else:
-        records = [run_claim(c, mutants) for c in claims]
+        for i in todo:
+            records[i] = run_claim(claims[i], mutants)
+    if cache is not None:
+        for i in todo:
+            cache.put(copy.deepcopy(records[i]), mutants)  # stored before capping
     return cap_verdicts(records)
 
 

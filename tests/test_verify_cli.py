@@ -11,9 +11,10 @@ from proofs import registry
 from proofs.registry import Claim, mutant
 
 
-def test_verify_writes_claims_and_fits_100_columns(tmp_path, capsys) -> None:
+def test_verify_writes_claims_and_fits_100_columns(tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # a short path: the "wrote PATH" line carries it whole
     out = tmp_path / "claims.json"
-    rc = main(["verify", "--only", "lemma", "eq2-radius", "order-v2", "--json", str(out)])
+    rc = main(["verify", "--only", "lemma", "eq2-radius", "order-v2", "--json", "claims.json"])
     assert rc == 0
     text = capsys.readouterr().out
     assert all(len(line) <= 100 for line in text.splitlines())

@@ -1,5 +1,5 @@
-"""``encircle verify [--json PATH] [--only ID ...] [--mutants] [--workers N]``: run every
-claim check of ``proofs``.
+"""``encircle verify [--json PATH] [--only ID ...] [--mutants] [--workers N] [--no-cache]``:
+run every claim check of ``proofs``.
 
 Prints one row per claim (id, verdict, method, one line of evidence) in at most 100 columns and
 writes the claims file (docs/architecture.md, "Contracts"): every record carries ``scope`` and
@@ -8,7 +8,9 @@ the file a top-level ``mutation`` record (``{"mutants", "killed"}``) plus the de
 ``edges``. The claims that need the simulator (:mod:`analysis.claims_sim`) are added to the
 registry's by name, so that ``proofs`` stays independent of ``encircle_core``. Claims run
 in worker processes (``--workers``, default: the CPU count), the
-records in registry order whatever the scheduling. Exit 0 when every check ran, 1 when one
+records in registry order whatever the scheduling. A record computed by the very same code
+and library versions is reused from the on-disk cache (:mod:`proofs.record_cache`; the last
+line says how many; ``--no-cache`` computes all). Exit 0 when every check ran, 1 when one
 crashed.
 """
 
@@ -22,6 +24,7 @@ from typing import Any
 
 from analysis.io import write_json_atomic
 from encircle_core.errors import ConfigError
+from proofs.record_cache import jsonable
 
 WIDTH = 100
 #: claims that need the simulator (see those modules)
@@ -39,6 +42,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "must differ) and report the mutation score")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes (default: the number of CPUs; 1 = in-process)")
+    p.add_argument("--no-cache", action="store_true",
+                   help="compute every record (by default a record computed by the very same "
+                        "code and library versions is reused from $ENCIRCLE_CACHE, else "
+                        "~/.cache/encircle)")
     p.set_defaults(func=run)
 
 
@@ -82,28 +89,6 @@ def format_table(records: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def jsonable(obj: Any) -> Any:
-    """Plain JSON values: numpy scalars/arrays unwrapped, non-finite floats and other objects
-    (sympy expressions) as strings, so the claims file is always valid JSON."""
-    import math
-
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return jsonable(obj.item())
-    if isinstance(obj, bool) or obj is None or isinstance(obj, str | int):
-        return obj
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else str(obj)
-    return str(obj)
-
-
 def claims_document(records: list[dict[str, Any]]) -> dict[str, Any]:
     """``{"claims": [...], "edges": [[id, dependency], ...]}`` and, when the records ran
     their mutants, ``"mutation": {"mutants": N, "killed": K}``."""
@@ -140,15 +125,17 @@ def run(args: argparse.Namespace) -> int:
     import os
     import time
 
+    from proofs.record_cache import RecordCache
     from proofs.registry import mutation_score, run_claims
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be >= 1, not {args.workers}")
     workers = args.workers or os.cpu_count() or 1
     start = time.perf_counter()
+    cache = None if args.no_cache else RecordCache()
     try:
         records = run_claims(args.only, mutants=args.mutants, workers=workers,
-                             extra=SIM_CLAIMS)
+                             extra=SIM_CLAIMS, cache=cache)
     except KeyError as exc:
         raise ConfigError(str(exc.args[0])) from None
     print(format_table(records))
@@ -162,6 +149,9 @@ def run(args: argparse.Namespace) -> int:
             print(_clip(f"  survived: {s}", WIDTH))
     write_claims(args.json, records)
     print(f"wrote {args.json} ({time.perf_counter() - start:.1f} s, {workers} worker(s))")
+    if cache is not None:
+        print(f"cache: {cache.hits} of {len(records)} records reused (same code and "
+              "libraries; --no-cache computes all)")
     crashed = [r["id"] for r in records if r.get("status") == "crashed"]
     if crashed:
         print(f"crashed: {', '.join(crashed)}", file=sys.stderr)

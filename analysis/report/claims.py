@@ -165,10 +165,14 @@ def build(ctx: Context) -> SectionResult:
     The section's Markdown; ``claims.json`` is written next to ``index.md``.
     """
     from analysis.commands.verify import SIM_CLAIMS, jsonable, write_claims
+    from proofs.record_cache import RecordCache
     from proofs.registry import mutation_score, run_claims
 
-    # quick mode skips the mutants (they double the cost); the full report runs them
-    records = jsonable(run_claims(mutants=not ctx.quick, workers=None, extra=SIM_CLAIMS))
+    # quick mode skips the mutants (they double the cost); the full report runs them.
+    # Records of the very same code and libraries come from the cache (as in verify).
+    cache = RecordCache()
+    records = jsonable(run_claims(mutants=not ctx.quick, workers=None, extra=SIM_CLAIMS,
+                                  cache=cache))
     write_claims(ctx.root / "claims.json", records)
     math = MathSet()
     counts = _counts(records)
@@ -184,7 +188,9 @@ def build(ctx: Context) -> SectionResult:
           f"{len(records)} claims checked by `encircle verify` (the same code; its file is "
           f"[claims.json](claims.json)): "
           + ", ".join(f"**{counts[v]} {v}**" for v in (*_ORDER, "CRASHED") if v in counts)
-          + ".",
+          + "." + (f" {cache.hits} of the records were computed earlier by the very same "
+                   "code and library versions and reused (`proofs/record_cache.py`)."
+                   if cache.hits else ""),
           "\n".join(f"- **{v}**: {m}" for v, m in _MEANING.items()),
           (f"**Mutation score: {score['killed']}/{score['mutants']} mutants killed** "
            f"({score['mutants'] / max(len(records), 1):.1f} per claim): each check was also run "
