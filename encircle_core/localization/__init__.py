@@ -5,7 +5,6 @@ see the module notes of :mod:`.registration` and :mod:`.multi_ekf` for every cho
 Frames: robot frames x forward, y left, origin at the reference point; SI units.
 """
 
-from encircle_core.localization.bank import LocalizerBank
 from encircle_core.localization.dominance import (
     DominanceLog,
     true_dominates,
@@ -26,7 +25,7 @@ from encircle_core.localization.registration import (
 from encircle_core.localization.se2 import compose, inverse, relative_pose, transform
 
 __all__ = [
-    "LocalizerBank", "DominanceLog", "true_dominates", "true_hypothesis_fraction",
+    "DominanceLog", "true_dominates", "true_hypothesis_fraction",
     "MultiEKF", "MultiEKFParams", "odometry_cov",
     "Hypothesis", "RegistrationParams", "marker_predictions", "merge_duplicates", "register",
     "register_compiled", "register_detections",

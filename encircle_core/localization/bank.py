@@ -1,36 +1,49 @@
-"""Every robot's mutual localizer in one object, one multi-EKF per (observer, carrier) pair.
+"""One scan step of the mutual localizers of all robots: every (observer, carrier) filter
+advanced in one batch.
 
-What one scan step does (:meth:`LocalizerBank.step`), the same for both backends:
+The loop that uses these functions is :meth:`encircle_core.sim.onboard.Agents.localize`;
+what one scan step does there, the same for both backends:
 
-1. Filters whose carrier the observer no longer hears are dropped.
-2. Every remaining filter is predicted with the observer's and the carrier's odometry
-   accumulated since the last scan (:meth:`MultiEKF.predict`).
-3. The marker centres of the dominant hypotheses of each observer's filters, after the
-   prediction, are the "other carriers" of its other filters: occluders
+1. Robot i drops its filters on the carriers it no longer holds news of (kidnapped, out
+   of radio range; :meth:`~encircle_core.sim.onboard.Localizer.drop`), and the filters
+   whose increments are no longer in the history (a gap: they are registered afresh).
+2. Every remaining filter that has news (a scan m newer than the scan f it stands at)
+   becomes an :class:`Advance` job: predicted with the observer's and the carrier's
+   odometry composed over scans f+1..m (:meth:`MultiEKF.predict`), then updated with both
+   robots' detections of scan m (:meth:`MultiEKF.update`). :func:`advance_filters` runs
+   all jobs of the step.
+3. Within :func:`advance_filters`, the marker centres of the dominant hypotheses of the
+   filters of a job's ``group`` (same observer, same scan m, same scan f), after the
+   prediction, are the "other carriers" of the job's update: occluders
    (:mod:`.visibility`) and the alternative explanation of a detection in the likelihood
    (:mod:`.multi_ekf`, Weights).
-4. Every filter is updated with both robots' detections (:meth:`MultiEKF.update`).
-5. Pairs without a filter run the multiple registration; their hypotheses start one.
-   When ``respawn``, the pairs with a filter run it as well and spawn the hypotheses into
-   the bank with ``spawn_weight``.
+4. Then the pairs with news but without a filter run the multiple registration
+   (:func:`register_pair`) and their hypotheses start one; every ``respawn_every``
+   scans the pairs with a filter run it as well and :func:`spawn_into` adds the
+   hypotheses to the filter with ``spawn_weight``
+   (:meth:`~encircle_core.sim.onboard.Localizer.register`).
 
-Backends: ``"compiled"`` runs steps 2-4 (and the prune and merge of 4 and 5) for all
-filters of the step in one call of :func:`encircle_core.kernel.localization.bank_step`;
-``"reference"`` calls the plain :class:`MultiEKF` methods filter by filter. Filters are
-independent, so the two differ only by round-off (tested).
+Backends: ``"compiled"`` runs steps 2-3 (with the prune and merge of each update) for all
+jobs in one call of :func:`encircle_core.kernel.localization.bank_step`, the registration
+with :func:`~.registration.register_compiled` and the prune and merge of a spawn with
+:func:`encircle_core.kernel.localization.prune_merge`; ``"reference"`` calls the plain
+:class:`MultiEKF` methods and :func:`~.registration.register`, filter by filter. Filters
+are independent given their group's occluders, so the two differ only by round-off
+(tested over a multi-step scenario of the on-board loop). Both refuse an unknown backend,
+a spawn weight outside (0, 1) and an odometry increment that is not 3 finite numbers.
 """
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Hashable, Sequence
 from typing import Literal, NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from encircle_core.errors import ConfigError
 from encircle_core.kernel import localization as kernel
-from encircle_core.localization.multi_ekf import MultiEKF, MultiEKFParams
+from encircle_core.localization.multi_ekf import MultiEKF, MultiEKFParams, _increment
 from encircle_core.localization.registration import (
     Hypothesis,
     RegistrationParams,
@@ -40,11 +53,16 @@ from encircle_core.localization.registration import (
 )
 from encircle_core.sensing.detector import Detections
 
-__all__ = ["LocalizerBank", "Advance", "advance_filters", "register_pair", "spawn_into",
-           "pack_params", "BACKENDS"]
+__all__ = ["Advance", "advance_filters", "register_pair", "spawn_into", "pack_params",
+           "BACKENDS"]
 
 BACKENDS = ("compiled", "reference")
-Pair = tuple[int, int]
+
+
+def _check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise ConfigError(f"unknown localizer backend {backend!r} "
+                          f"(choose from {', '.join(BACKENDS)})")
 
 
 _SCALARS = (
@@ -94,8 +112,19 @@ class Advance(NamedTuple):
 
 def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
                     backend: Literal["compiled", "reference"] = "compiled") -> None:
-    """Steps 2-4 of the module notes for every job, in place: one compiled call for all
-    of them (``"compiled"``) or the plain :class:`MultiEKF` methods job by job."""
+    """Steps 2-3 of the module notes for every job, in place: one compiled call for all
+    of them (``"compiled"``) or the plain :class:`MultiEKF` methods job by job.
+
+    Raises
+    ------
+    ConfigError
+        An unknown ``backend``, or an increment that is not 3 finite numbers (checked for
+        every job before any filter changes).
+    """
+    _check_backend(backend)
+    for job in jobs:  # the check of MultiEKF.predict, before any filter is touched
+        _increment(job.u_i, "odometry of i")
+        _increment(job.u_j, "odometry of j")
     if not jobs:
         return
     if backend == "reference":
@@ -155,13 +184,18 @@ def register_pair(det_i: Detections, det_j: Detections, registration: Registrati
                   backend: Literal["compiled", "reference"] = "compiled"
                   ) -> list[Hypothesis]:
     """The multiple registration of j's detections against i's (compiled or plain)."""
+    _check_backend(backend)
     reg = register_compiled if backend == "compiled" else register
     return reg(det_i.points, det_i.covs, det_j.points, det_j.covs, registration)
 
 
 def spawn_into(f: MultiEKF, hyps: Sequence[Hypothesis], weight: float, ekf: MultiEKFParams,
                backend: Literal["compiled", "reference"] = "compiled") -> None:
-    """:meth:`MultiEKF.spawn`, with the compiled prune and merge for ``"compiled"``."""
+    """:meth:`MultiEKF.spawn`, with the compiled prune and merge for ``"compiled"``
+    (both refuse a ``weight`` outside (0, 1) with a :class:`ConfigError`)."""
+    _check_backend(backend)
+    if not 0 < weight < 1:
+        raise ConfigError(f"spawn weight must be in (0, 1), got {weight}")
     if backend == "reference":
         f.spawn(hyps, weight)
         return
@@ -173,128 +207,3 @@ def spawn_into(f: MultiEKF, hyps: Sequence[Hypothesis], weight: float, ekf: Mult
     lw = lw - kernel.logsumexp(lw)
     rows, lwn = kernel.prune_merge(x, p, lw, prm)
     f.x, f.P, f.logw = x[rows], p[rows], lwn
-
-
-class LocalizerBank:
-    """The mutual localizers of all robots: a :class:`MultiEKF` per (observer, carrier).
-
-    Parameters
-    ----------
-    registration, ekf
-        Registration and filter parameters (same ``offset``).
-    spawn_weight
-        Weight of respawned registrations (0: register only once per pair).
-    backend
-        ``"compiled"`` (numba, batched over all pairs) or ``"reference"`` (numpy, pair by
-        pair).
-    """
-
-    def __init__(self, registration: RegistrationParams, ekf: MultiEKFParams,
-                 spawn_weight: float = 0.01,
-                 backend: Literal["compiled", "reference"] = "compiled") -> None:
-        if backend not in BACKENDS:
-            raise ConfigError(f"unknown localizer backend {backend!r} "
-                              f"(choose from {', '.join(BACKENDS)})")
-        if not 0 <= spawn_weight < 1:
-            raise ConfigError(f"spawn weight must be in [0, 1), got {spawn_weight}")
-        self.registration = registration
-        self.ekf = ekf
-        self.spawn_weight = float(spawn_weight)
-        self.backend = backend
-        self.filters: dict[Pair, MultiEKF] = {}
-        self._prm, self._blind = pack_params(ekf)
-
-    # ------------------------------------------------------------------ membership
-    def drop_observer(self, i: int) -> None:
-        """Forget every filter robot ``i`` holds (it joins anew or leaves)."""
-        for key in [k for k in self.filters if k[0] == i]:
-            del self.filters[key]
-
-    def estimate(self, i: int, j: int) -> NDArray[np.float64] | None:
-        """Dominant pose of carrier j in robot i's frame, or None without a filter."""
-        f = self.filters.get((i, j))
-        return None if f is None else f.x[int(np.argmax(f.logw))].copy()
-
-    def dominants(self) -> dict[Pair, NDArray[np.float64]]:
-        """Dominant pose of every filter, by (observer, carrier)."""
-        return {k: f.x[int(np.argmax(f.logw))].copy() for k, f in self.filters.items()}
-
-    # ----------------------------------------------------------------------- step
-    def step(self, carriers: Sequence[int], odometry: ArrayLike,
-             detections: Sequence[Detections], heard: Mapping[int, Sequence[int]],
-             respawn: bool = True) -> None:
-        """One scan step for every observer (module notes, steps 1-5).
-
-        Parameters
-        ----------
-        carriers
-            Carrier ids (robots and the target), the rows of ``odometry`` and
-            ``detections``.
-        odometry
-            ``(C, 3)`` each carrier's odometry increment since the last scan, own frame.
-        detections
-            Each carrier's detections of this scan, own frame.
-        heard
-            For each observer (a robot with a localizer) the carriers whose odometry and
-            detections it holds.
-        respawn
-            Also register the pairs that have a filter, and spawn into it.
-        """
-        row = {c: k for k, c in enumerate(carriers)}
-        u = np.asarray(odometry, dtype=float).reshape(-1, 3)
-        if len(u) != len(row) or len(detections) != len(row):
-            raise ConfigError("localizer step: one odometry row and one detection set per "
-                              "carrier are required")
-        for key in list(self.filters):
-            i, j = key
-            if i not in heard or j not in heard[i] or i not in row or j not in row:
-                del self.filters[key]
-        keys = list(self.filters)
-        if keys:
-            if self.backend == "compiled":
-                self._update_compiled(keys, row, u, detections)
-            else:
-                self._update_reference(keys, row, u, detections)
-        for i, js in heard.items():
-            for j in js:
-                f = self.filters.get((i, j))
-                if f is not None and not (respawn and self.spawn_weight > 0):
-                    continue
-                di, dj = detections[row[i]], detections[row[j]]
-                reg = register_compiled if self.backend == "compiled" else register
-                hyps = reg(di.points, di.covs, dj.points, dj.covs, self.registration)
-                if not hyps:
-                    continue
-                if f is None:
-                    self.filters[(i, j)] = MultiEKF.from_hypotheses(hyps, self.ekf)
-                elif self.backend == "compiled":
-                    self._spawn_compiled(f, hyps)
-                else:
-                    f.spawn(hyps, self.spawn_weight)
-
-    def _others(self, keys: list[Pair]) -> dict[Pair, NDArray[np.float64]]:
-        """Occluders of each filter: the observer's dominant estimates of the others."""
-        centre = {k: marker_predictions(self.filters[k].x[int(np.argmax(self.filters[k].logw))],
-                                        self.ekf.offset)[0] for k in keys}
-        return {k: np.array([centre[g] for g in keys if g[0] == k[0] and g != k]
-                            ).reshape(-1, 2) for k in keys}
-
-    def _update_reference(self, keys: list[Pair], row: dict[int, int], u: NDArray[np.float64],
-                          detections: Sequence[Detections]) -> None:
-        for i, j in keys:
-            self.filters[(i, j)].predict(u[row[i]], u[row[j]])
-        others = self._others(keys)
-        for i, j in keys:
-            self.filters[(i, j)].update_detections(detections[row[i]], detections[row[j]],
-                                                   others[(i, j)])
-
-    def _update_compiled(self, keys: list[Pair], row: dict[int, int], u: NDArray[np.float64],
-                         detections: Sequence[Detections]) -> None:
-        obs = np.array([row[k[0]] for k in keys], dtype=np.int64)
-        car = np.array([row[k[1]] for k in keys], dtype=np.int64)
-        _bank_step_compiled([self.filters[k] for k in keys], obs, car, u, detections,
-                            self._prm, self._blind)
-
-    def _spawn_compiled(self, f: MultiEKF, hyps: Sequence[Hypothesis]) -> None:
-        """:meth:`MultiEKF.spawn` with the compiled prune and merge."""
-        spawn_into(f, hyps, self.spawn_weight, self.ekf, "compiled")

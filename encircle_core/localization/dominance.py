@@ -99,7 +99,7 @@ class DominanceLog:
         ----------
         dominants
             Dominant pose of every filter by (observer, carrier), e.g.
-            :meth:`~encircle_core.localization.bank.LocalizerBank.dominants`.
+            :meth:`~encircle_core.sim.onboard.Agents.new_dominants` (one scan's).
         carriers
             Carrier ids, the rows of ``poses``.
         poses
