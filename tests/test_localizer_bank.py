@@ -12,7 +12,12 @@ import pytest
 
 from encircle_core.errors import ConfigError
 from encircle_core.kernel import localization as kernel
-from encircle_core.localization import MultiEKF, MultiEKFParams, RegistrationParams
+from encircle_core.localization import (
+    Hypothesis,
+    MultiEKF,
+    MultiEKFParams,
+    RegistrationParams,
+)
 from encircle_core.localization.bank import (
     Advance,
     advance_filters,
@@ -42,10 +47,12 @@ DEAF = range(60, 80)  # robot 0 does not hear the target during these steps (2 s
 def _world_steps(steps):
     """Three robots turning about a target: per step the true poses, who hears whom, and
     the true increments to the next step (the agents add their odometry noise). Robots 0
-    and 2 start on opposite sides of the target, which hides each from the other: with
-    robots 120 deg apart nothing is ever occluded and the occlusion model changes nothing
-    (measured: bit-identical filters with and without it)."""
-    ang = np.deg2rad([10.0, 130.0, 190.0])
+    and 2 start on opposite sides of the target, which hides each from the other, and
+    robot 1 close to robot 0: with robots 120 deg apart nothing is ever occluded and the
+    occlusion model changes nothing (measured: bit-identical filters with and without
+    it), and with robot 1 at 130 deg the occluders of step 3 (the dominant estimates of
+    the observer's other filters) change nothing with the ideal radio."""
+    ang = np.deg2rad([10.0, 40.0, 190.0])
     world = np.vstack([np.stack([0.6 * np.cos(ang), 0.6 * np.sin(ang), ang + np.pi / 2], -1),
                        [0.0, 0.0, 0.0]])
     v, w = np.array([0.05, 0.04, 0.06, 0.0]), np.array([0.1, 0.08, 0.12, 0.0])
@@ -115,7 +122,7 @@ def test_compiled_step_equals_the_reference_to_round_off(monkeypatch, occlusion,
     monkeypatch.setattr(onboard, "advance_filters", spy)
     monkeypatch.setattr(onboard, "spawn_into", spawn_spy)
     fast, ref = (_loop(b, STEPS, occlusion, loss, calls[b]) for b in ("compiled", "reference"))
-    worst, n_multi, seen, before = np.zeros(3), 0, set(), {}
+    worst, n_multi, seen, before, rejoined = np.zeros(3), 0, set(), {}, set()
     for k, (a_agents, b_agents) in enumerate(zip(fast, ref, strict=True)):
         a, b = _filters(a_agents), _filters(b_agents)
         assert a.keys() == b.keys(), k
@@ -124,10 +131,11 @@ def test_compiled_step_equals_the_reference_to_round_off(monkeypatch, occlusion,
             assert (0, TARGET) not in a
         if k == STEPS - 1:  # registered again once heard again
             assert (0, TARGET) in a
-        if k == KIDNAP:  # robot 2 kept none of its filters, and registers anew
-            renewed = {key for key in a if key[0] == 2}
-            assert renewed and all(
-                a[key][1] == k and a[key][0] is not before.get(key) for key in renewed)
+        if k == KIDNAP:  # robot 2 kept none of its filters
+            assert all(a[key][1] == k and a[key][0] is not before.get(key)
+                       for key in a if key[0] == 2)
+        if k >= KIDNAP:  # and registers anew
+            rejoined |= {key for key in a if key[0] == 2}
         before = {key: f for key, (f, _) in a.items()}
         for key, (fa, at) in a.items():
             fb, at_b = b[key]
@@ -136,11 +144,11 @@ def test_compiled_step_equals_the_reference_to_round_off(monkeypatch, occlusion,
             worst = np.maximum(worst, [np.abs(fa.x - fb.x).max(),
                                        (np.abs(fa.P - fb.P) / np.abs(fb.P).max()).max(),
                                        np.abs(fa.logw - fb.logw).max()])
-    # the scenario is what it claims: every pair tracked (with loss one pair may never
-    # register), hundreds of updates, and the weights compared where they mean something:
-    # on filters holding several hypotheses (after registrations and respawns; measured
-    # 24 filter-steps with the ideal radio, 102 with loss); respawns in both runs alike
-    assert len(seen) >= (9 if loss == 0 else 8) and n_multi >= 10
+    # the scenario is what it claims: every pair tracked, hundreds of updates, and the
+    # weights compared where they mean something: on filters holding several hypotheses
+    # (after registrations and respawns; measured 137, 99 and 109 filter-steps in the
+    # three cases); respawns in both runs alike (measured 41, 41, 31)
+    assert len(seen) == 9 and n_multi >= 50 and rejoined
     assert spawns["compiled"] == spawns["reference"] > 20
     groups = [g for step in calls["compiled"] for g in step]
     assert len(groups) > 500 and calls["reference"] == calls["compiled"]
@@ -157,9 +165,9 @@ def test_compiled_step_equals_the_reference_to_round_off(monkeypatch, occlusion,
 
 
 def test_the_scenario_exercises_the_occlusion_model(monkeypatch):
-    """Without this the comparison above could pass with the occluders ignored: in this
-    scenario the filters with and without the occlusion model part (measured: first at
-    scan 141 with the ideal radio)."""
+    """Without this the comparison above could pass with the occlusion model switched off
+    in both backends: in this scenario the filters with and without it part (measured:
+    from scan 103 on, at 47 of the 150 scans, ideal radio)."""
     monkeypatch.setattr(onboard, "scan_compiled", scan)
     monkeypatch.setattr(onboard, "detect_compiled", detect)
     calls = []
@@ -204,7 +212,7 @@ def test_bad_backend_spawn_weight_and_increments_raise_config_error():
     compiled filters and the plain registration), before any filter changes."""
     u, none = np.zeros(3), Detections(np.zeros((0, 2)), np.zeros((0, 2, 2)))
     f = MultiEKF(np.array([[1.0, 0.0, 0.0]]), 1e-4 * np.eye(3)[None], params=EKF)
-    hyp = register_pair(none, none, REG)
+    hyp = [Hypothesis(np.array([1.2, 0.1, 0.0]), 1e-4 * np.eye(3), 3, (0, 0))]
     with pytest.raises(ConfigError, match="backend 'fast'"):
         advance_filters([Advance(f, u, u, none, none, 0)], EKF, "fast")
     with pytest.raises(ConfigError, match="backend 'fast'"):
