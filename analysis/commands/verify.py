@@ -24,7 +24,7 @@ from analysis.io import write_json_atomic
 from encircle_core.errors import ConfigError
 
 WIDTH = 100
-SIM_CLAIMS = ("analysis.claims_sim",)  # claims that need the simulator (see that module)
+SIM_CLAIMS = ("analysis.claims_sim", "analysis.claims_closed_loop")  # need the simulator
 _COLS = (28, 11, 16)  # id, verdict, method; the rest is evidence
 
 
