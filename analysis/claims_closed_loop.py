@@ -29,20 +29,21 @@ from typing import Any
 
 import numpy as np
 
+from analysis.closed_loop_sim import (
+    EPS_PHI,
+    EPS_RHO,
+    HORIZON,
+    _scenario,
+    boundary_states,
+    laser_run,
+    loop_measurements,
+    quad,
+    tracker_trial,
+)
 from proofs import closed_loop as cl
 from proofs.registry import Claim, Result, mutant
 
-SCENARIO = "paper-fig4"
-EPS_RHO, EPS_PHI = 0.05, 0.1
-ROA_SECONDS = 20.0
 N_TRIALS, N_ROBOTS = 4, 3
-
-
-@lru_cache(maxsize=2)
-def _scenario(name: str = SCENARIO) -> Any:
-    from encircle_core.sim.scenario import load_scenario
-
-    return load_scenario(name)
 
 
 def loop_params(sc: Any = None, **over: float) -> cl.LoopParams:
@@ -84,88 +85,6 @@ def envelope(P: np.ndarray, c: float, steps: int, p: cl.LoopParams, rb: cl.RefBo
         D = cl.level_conditions(P, s[k] ** 2, p, rb)["D"]
         s[k + 1] = min(s[k], sl * s[k] + D)
     return s
-
-
-def boundary_states(P: np.ndarray, c: float, count: int) -> np.ndarray:
-    """``count`` deterministic tracking errors ``(e_x, e_y, e'_x, e'_y)`` with ``V = c``:
-    angle ``beta`` in the plane whitened by ``P`` (position vs velocity), the position and
-    velocity errors along spatial directions that turn with the index."""
-    L = np.linalg.cholesky(np.linalg.inv(P))
-    out = np.empty((count, 4))
-    for j in range(count):
-        beta = np.pi * j / count * 2.0
-        pq = L @ np.array([np.cos(beta), np.sin(beta)])
-        psi = 2.0 * np.pi * 5 * j / count
-        psi_v = psi + (0.5 * np.pi if j % 2 else 0.0)
-        z = np.array([pq[0] * np.cos(psi), pq[0] * np.sin(psi),
-                      pq[1] * np.cos(psi_v), pq[1] * np.sin(psi_v)])
-        out[j] = z * np.sqrt(c / quad(P, z[None])[0])
-    return out
-
-
-def quad(P: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``V = z'(P (x) I_2) z`` for rows ``z = (e_x, e_y, e'_x, e'_y)``."""
-    e, d = z[..., :2], z[..., 2:]
-    return (P[0, 0] * np.sum(e * e, -1) + 2 * P[0, 1] * np.sum(e * d, -1)
-            + P[1, 1] * np.sum(d * d, -1))
-
-
-def tracker_trial(z0: np.ndarray, seconds: float = ROA_SECONDS, *, v_max: float | None = None,
-                  Kd: float | None = None) -> dict[str, np.ndarray]:
-    """Run ``encircle_core``'s controller (planner, flatness, DFL, saturation) and unicycle
-    for ``len(z0)`` robots whose tracking errors start at ``z0`` (rows ``(e, e')``), the
-    reference at the edge of the class: ``rho^r = R + 0.9 eps_rho``, phases off the splay
-    state by ``0.1 eps_phi`` per robot. ``v_max``/``Kd`` replace the robot's wheel limit or
-    the tracker gain (to break an assumption). Returns the errors ``z`` (steps+1, n, 4),
-    whether a wheel saturated or ``xi`` was clamped at each step, and the peak wheel speed.
-    """
-    from encircle_core.control.controller import ControllerState, control_step
-    from encircle_core.control.dfl import TrackerGains
-    from encircle_core.control.exosystems import planner_rates
-    from encircle_core.control.flatness import cartesian_reference
-    from encircle_core.control.ordering import ring_neighbours
-    from encircle_core.control.unicycle import RobotParams, unicycle_step
-
-    sc = _scenario()
-    gains = sc.planner.gains()
-    tr = sc.tracker.gains() if Kd is None else TrackerGains(sc.tracker.Kp, Kd, sc.tracker.xi_min)
-    rp = sc.robot.params()
-    robot = rp if v_max is None else RobotParams(rp.wheel_base, v_max, rp.body_diameter)
-    n, h = len(z0), sc.dt
-    steps = int(round(seconds / h))
-    rho = np.full(n, gains.R + 0.9 * EPS_RHO)
-    phi = 2 * np.pi * np.arange(n) / n + 0.1 * EPS_PHI * (np.arange(n) % 3 - 1)
-    Om, forcing = np.zeros(n), np.zeros(n)
-
-    def reference(rho: np.ndarray, phi: np.ndarray) -> tuple[Any, Any]:
-        nb = ring_neighbours(phi)
-        r = planner_rates(rho, nb, Om, forcing, gains)
-        return nb, cartesian_reference(rho, r.drho, r.ddrho, phi, r.dphi, r.ddphi)
-
-    nb, ref = reference(rho, phi)
-    y = np.stack([ref.x, ref.y], -1) + z0[:, :2]
-    w = np.stack([ref.dx, ref.dy], -1) + z0[:, 2:]
-    pose = np.column_stack([y, np.arctan2(w[:, 1], w[:, 0])])
-    state = ControllerState(rho, phi, Om, np.hypot(w[:, 0], w[:, 1]))
-    z = np.empty((steps + 1, n, 4))
-    sat = np.zeros((steps + 1, n), dtype=bool)
-    clamp = np.zeros_like(sat)
-    peak = np.zeros((steps + 1, n))
-    for k in range(steps + 1):
-        nb, ref = reference(state.rho_r, state.phi_r)
-        th = pose[:, 2]
-        z[k] = np.column_stack([pose[:, 0] - ref.x, pose[:, 1] - ref.y,
-                                state.xi * np.cos(th) - ref.dx, state.xi * np.sin(th) - ref.dy])
-        if k == steps:
-            break
-        out = control_step(state, pose, nb, forcing, gains, tr, robot, h)
-        sat[k] = out.v < state.xi * (1 - 1e-12)
-        clamp[k] = out.next_state.xi <= tr.xi_min
-        scale = np.where(out.v > 0, state.xi / np.maximum(out.v, 1e-300), 1.0)
-        peak[k] = state.xi + np.abs(out.omega) * scale * 0.5 * robot.wheel_base
-        pose = unicycle_step(pose, out.v, out.omega, h)
-        state = out.next_state
-    return {"z": z, "saturated": sat, "clamped": clamp, "peak_wheel": peak}
 
 
 @lru_cache(maxsize=4)
@@ -229,7 +148,114 @@ def _roa(a: Mapping[str, Any]) -> Result:
         return Result("refuted", methods, ev, counterexample={
             "rerun": "analysis.claims_closed_loop.roa_simulation(c)", "level_c": c,
             "starts": sim["starts"]})
+    laser = _roa_laser(P, c)
+    ev["laser_loop"] = laser
+    if not (laser["entered"] and laser["V_over_c_max_after"] <= 1.0
+            and laser["reference_in_class_after"] and laser["saturated_steps_after"] == 0):
+        return Result("refuted", methods, ev, counterexample={
+            "rerun": "analysis.claims_closed_loop._roa_laser(P, c)", "level_c": c,
+            "P": ev["P"], **laser})
     return Result("proved", methods, ev)
+
+
+# the injected errors of the ideal run (rad per robot column; m per robot column)
+W_PHASE = (-0.02, 0.02, 0.02, 0.0)
+W_POSE = (0.004, -0.004, 0.004, 0.0)
+T_START = 60.0  # s: the window [T_START, HORIZON) of the ISS bound
+
+
+@lru_cache(maxsize=2)
+def _injected() -> Any:
+    from analysis.closed_loop_sim import run_injected
+
+    return run_injected(W_PHASE, W_POSE)
+
+
+def iss_bound(me: dict[str, np.ndarray], a: Mapping[str, Any], W_ph: float,
+              rotations: bool, K_phi: float | None = None) -> dict[str, Any]:
+    """The bounds of :mod:`proofs.closed_loop_iss` on the reference and the true formation
+    errors over the measured window ``me`` (:func:`loop_measurements`), with the statement
+    ``a`` (gain factor, planner norm, tracker channel) and the heard-phase error bound
+    ``W_ph``; ``rotations`` says whether the heard rates are exact (the tracker's
+    feed-forward errs by ``rho |phi''|`` otherwise). Returns the bounds, the measured
+    ratios and the assumption checks."""
+    from proofs.closed_loop_iss import planner_gain, tracker_gains
+
+    p = loop_params()
+    rb = _rb(p)
+    P = shape(p.Kd)["P"]
+    Q = np.linalg.inv(P)
+    c = cl.largest_level(P, p, rb)
+    K_phi = p.K_phi if K_phi is None else K_phi
+    fac = float(a["gain_factor"])
+    n = int(np.median(me["n"]))
+    gpl = planner_gain(n, K_phi, p.h, norm=a["planner_norm"])
+    V_ctrl = np.nanmax(quad(P, me["z_ctrl"]), 1)
+    level = float(np.nanmax(V_ctrl))
+    assumptions = {"reference_in_class": bool(np.nanmax(me["rho_err"]) <= EPS_RHO
+                                              and np.nanmax(me["e_phi"]) <= EPS_PHI),
+                   "controller_error_in_S_c": level <= c,
+                   "no_saturation": not me["saturated"].any()}
+    cond = cl.level_conditions(P, min(level, c), p, rb)
+    ff = (p.R + EPS_RHO) * 2 * K_phi ** 2 * float(np.nanmax(me["e_phi"])) if rotations else 0.0
+    q_in = (p.Kp * np.nanmax(me["p_loc"]) + p.Kd * np.nanmax(me["w_vel"])
+            + cond["u_max"] * np.nanmax(me["theta_loc"]) + ff)
+    A, F = cl.tracker_matrices(p.Kp, p.Kd, p.h)
+    tg = tracker_gains(F, P, p.lam)
+    k = np.arange(len(me["t"]))
+    free = np.sqrt(Q[0, 0] * np.nanmax(quad(P, me["z_true"][0]))) * np.sqrt(p.lam) ** k
+    E = free + fac * (tg["G11"] * cond["D_p"] + tg["G12"] * (cond["D_v"] + p.h * q_in))
+    d0 = me["delta_ref"][0][np.isfinite(me["delta_ref"][0])]
+    decay = np.minimum(np.max(np.abs(d0)) if 1 - p.h * K_phi >= 0 else np.inf,
+                       np.sqrt(n) * gpl["rho"] ** k * np.linalg.norm(d0))
+    B_ref = decay + fac * gpl["gamma"] * W_ph
+    B_true = B_ref + (2 * np.arcsin(np.minimum(1.0, E / (p.R - EPS_RHO)))
+                      if a["tracker_channel"] else 0.0)
+    r_ref, r_true = me["eps_ref"] / B_ref, me["eps_true"] / B_true
+    return {"n": n, "gamma_planner": gpl["gamma"], "planner_norm": a["planner_norm"],
+            "G11": tg["G11"], "G12": tg["G12"], "h_G12": p.h * tg["G12"],
+            "W_phase_rad": W_ph, "P_loc_max_m": float(np.nanmax(me["p_loc"])),
+            "theta_loc_max_rad": float(np.nanmax(me["theta_loc"])),
+            "w_vel_max_m/s": float(np.nanmax(me["w_vel"])), "tracker_input_m/s2": q_in,
+            "E_end_m": float(E[-1]), "bound_ref_end_rad": float(B_ref[-1]),
+            "bound_true_end_rad": float(B_true[-1]),
+            "eps_ref_end_rad": float(me["eps_ref"][-1]),
+            "eps_true_end_rad": float(me["eps_true"][-1]),
+            "eps_true_max_rad": float(np.nanmax(me["eps_true"])),
+            "ratio_ref_max": float(np.nanmax(r_ref)), "ratio_true_max": float(np.nanmax(r_true)),
+            "V_ctrl_over_c_max": level / c, "assumptions": assumptions,
+            "window_s": [float(me["t"][0]), float(me["t"][-1])]}
+
+
+@lru_cache(maxsize=2)
+def _measured(kind: str) -> dict[str, np.ndarray]:
+    """The ISS window's measurements of the injected or the laser run (cached: the
+    mutants re-use them)."""
+    return loop_measurements(_injected() if kind == "injected" else laser_run(), T_START,
+                             HORIZON)
+
+
+def _iss(a: Mapping[str, Any]) -> Result:
+    inj = iss_bound(_measured("injected"), a, max(abs(w) for w in W_PHASE), rotations=True)
+    las = iss_bound(_measured("laser"), a, 0.0, rotations=False)
+    ev = {"injected_ideal_loop": {**inj, "w_phase_rad": W_PHASE, "w_pose_m": W_POSE,
+                                  "scenario": "paper-fig4, ideal + injected errors, seed 0"},
+          "laser_loop": {**las, "scenario": "paper-fig4, laser, seed 0 (cooperating target: "
+                                            "no heard-phase error)"}}
+    methods = ("circulant-dft", "l1-impulse-response", "simulation")
+    bad = []
+    for name, r in (("injected_ideal_loop", inj), ("laser_loop", las)):
+        if not all(r["assumptions"].values()):
+            bad.append((name, "assumption", r["assumptions"]))
+        if r["ratio_ref_max"] > 1 + 1e-9 or r["ratio_true_max"] > 1 + 1e-9:
+            bad.append((name, "bound exceeded", {"ratio_ref_max": r["ratio_ref_max"],
+                                                 "ratio_true_max": r["ratio_true_max"]}))
+    if bad:
+        return Result("refuted", methods, ev, counterexample={
+            "failures": [{"run": b[0], "what": b[1], "detail": b[2]} for b in bad],
+            "rerun": "analysis.closed_loop_sim.run_injected(W_PHASE, W_POSE) / laser_run()",
+            "window_s": [T_START, HORIZON]})
+    return Result("confirmed", methods, ev)
 
 
 _ROA_STATEMENT = {"level_factor": 1.0, "speed_positivity": True, "sampled": True,
@@ -254,4 +280,39 @@ CLAIMS = (
                     "0.3 m/s, dt = 0.05 s; references with |rho^r - R| <= 0.05 m, |e_phi| <= "
                     "0.1 rad (R = 0.5 m, K_rho = K_phi = 0.1, Omega = 0.06)"},
           ("lyapunov-tracker", "lyapunov-sampled-data"), cost=3.0),
+    Claim("closed-loop-iss", "Secs. 4 and 6 (localization error in the loop)",
+          "the formation error of the full loop is input-to-state stable in the localization "
+          "errors: after the transient, max_i |d_i - 2 pi/n| <= gamma W_phase + 2 asin(E / "
+          "rho), gamma the peak-to-peak gain of the sampled Eq. (3) from heard-phase errors "
+          "(circulant modes, l1 of the impulse response; 4/3 for n = 3) and E the tracker's "
+          "peak-to-peak response to the pose-estimate errors (h G_12 = 1/K_p)",
+          _iss, {"gain_factor": 1.0, "planner_norm": "linf", "tracker_channel": True},
+          (mutant("gains divided by 10", gain_factor=0.1),
+           mutant("H-infinity norm of the modes instead of the peak-to-peak gain",
+                  planner_norm="hinf"),
+           mutant("tracker channel dropped (formation error = the reference's)",
+                  tracker_channel=False)),
+          {"n": "n = 3 (paper-fig4 before the join; the gain is computed for any n)",
+           "gains": "paper-fig4: K_phi = 0.1, dt = 0.05 (K_phi dt < 2/m_max), K_p = 1, "
+                    "K_d = 2; the tracker inside the closed-loop-roa set"},
+          ("lyapunov-l2gain", "lyapunov-sampled-data", "closed-loop-roa"), cost=6.0),
 )
+
+
+def _roa_laser(P: np.ndarray, c: float) -> dict[str, Any]:
+    """The controller's tracking error in the laser loop against ``S_c``: from the first
+    time every robot's reference is in the class and its error in ``S_c``, to 200 s."""
+    me = loop_measurements(laser_run(), 0.0, HORIZON)
+    V = quad(P, me["z_ctrl"])
+    inside = (np.nanmax(me["rho_err"], 1) <= EPS_RHO) & (np.nanmax(me["e_phi"], 1) <= EPS_PHI) \
+        & (np.nanmax(V, 1) <= c) & (me["n"] >= 2)
+    if not inside.any():
+        return {"entered": False}
+    k0 = int(np.flatnonzero(inside)[0])
+    Vw = V[k0:]
+    return {"entered": True, "t_in_s": float(me["t"][k0]),
+            "V_over_c_max_after": float(np.nanmax(Vw) / c),
+            "reference_in_class_after": bool(np.nanmax(me["rho_err"][k0:]) <= EPS_RHO
+                                             and np.nanmax(me["e_phi"][k0:]) <= EPS_PHI),
+            "saturated_steps_after": int(me["saturated"][k0:].sum()),
+            "scenario": "paper-fig4, laser, seed 0, 0-200 s"}

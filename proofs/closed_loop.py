@@ -49,13 +49,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
 from typing import Any
 
 import cvxpy as cp
 import mpmath
 import numpy as np
-import sympy as sp
 
 from proofs.lyapunov.sdp import solve
 
@@ -116,23 +114,24 @@ def _abs_hi(x: Any) -> Any:
     return iv.mpf(max(abs(x.a), abs(x.b)))
 
 
-@lru_cache(maxsize=1)
-def _G2_expr() -> tuple[sp.Expr, sp.Expr]:
+def g2_components(rho: Any, p1: Any, p2: Any, s: Any, K_rho: Any, R: Any
+                  ) -> tuple[Any, Any]:
     """Components on ``U = (cos phi, sin phi)``, ``W = (-sin phi, cos phi)`` of the second
     s-derivative of the sampled reference velocity ``G(s) = rho'(s) U + rho(s) Phi(s) W``
-    along one step: ``phi(s) = phi_k + s phi'_k``, ``Phi(s) = phi'_k + s phi''_k``, ``rho``
-    the exact flow of Eq. (2) (``rho' = K_rho (R - rho)``)."""
-    s, K, R0, p1, p2, rk = sp.symbols("s K_rho R p1 p2 rho_k")
-    rho = R0 + (rk - R0) * sp.exp(-K * s)
-    ph = s * p1  # phi_k = 0: the components on U, W do not depend on it (rotation)
+    along one step: ``phi(s) = phi_k + s p1``, ``Phi(s) = p1 + s p2``, ``rho`` the exact
+    flow of Eq. (2) (``r1 = rho' = K_rho (R - rho)``, ``r2 = -K_rho r1``,
+    ``r3 = K_rho^2 r1``). With ``a = r2 - p1 rho Phi`` and ``b = p1 r1 + r1 Phi + rho p2``
+    (``G' = a U + b W``): ``G'' = (a' - p1 b) U + (b' + p1 a) W``. Works on floats, arrays
+    and mpmath intervals (the tests compare it with sympy's derivative)."""
+    r1 = K_rho * (R - rho)
+    r2 = -K_rho * r1
+    r3 = K_rho * K_rho * r1
     Phi = p1 + s * p2
-    Gx = sp.diff(rho, s) * sp.cos(ph) - rho * Phi * sp.sin(ph)
-    Gy = sp.diff(rho, s) * sp.sin(ph) + rho * Phi * sp.cos(ph)
-    ddx, ddy = sp.diff(Gx, s, 2), sp.diff(Gy, s, 2)
-    cu = sp.expand(sp.expand_trig(ddx * sp.cos(ph) + ddy * sp.sin(ph)))
-    cw = sp.expand(sp.expand_trig(-ddx * sp.sin(ph) + ddy * sp.cos(ph)))
-    cu, cw = (sp.expand(sp.trigsimp(c)) for c in (cu, cw))
-    return cu, cw
+    a = r2 - p1 * rho * Phi
+    b = p1 * r1 + r1 * Phi + rho * p2
+    da = r3 - p1 * (r1 * Phi + rho * p2)
+    db = p1 * r2 + r2 * Phi + 2 * r1 * p2
+    return da - p1 * b, db + p1 * a
 
 
 def reference_bounds(p: LoopParams) -> RefBounds:
@@ -151,13 +150,8 @@ def reference_bounds(p: LoopParams) -> RefBounds:
     acc_u = _abs_hi(ddrho) + _abs_hi(rho * dphi ** 2)
     acc_w = 2 * _abs_hi(drho * dphi) + _abs_hi(rho * ddphi)
     a_hi = iv.sqrt(acc_u ** 2 + acc_w ** 2).b
-    cu, cw = _G2_expr()
-    env = {"s": iv.mpf([0, p.h]), "K_rho": _I(p.K_rho), "R": _I(p.R), "p1": dphi,
-           "p2": ddphi, "rho_k": rho}
-    vals = []
-    for e in (cu, cw):
-        f = sp.lambdify(list(env), e, modules=[{"exp": iv.exp}, "mpmath"])
-        vals.append(_abs_hi(f(*env.values())))
+    cu, cw = g2_components(rho, dphi, ddphi, iv.mpf([0, p.h]), _I(p.K_rho), _I(p.R))
+    vals = [_abs_hi(cu), _abs_hi(cw)]
     G2 = iv.sqrt(vals[0] ** 2 + vals[1] ** 2).b
     return RefBounds(float(v_lo), float(v_hi), float(a_hi), float(a_hi), float(G2))
 
@@ -261,7 +255,7 @@ def level_conditions(P: np.ndarray, c: float, p: LoopParams, rb: RefBounds, *,
             "wheels": (bool(wheel.a > 0), float(wheel.a)),
             "sampled": (bool(sampled.a > 0), float(sampled.a)),
             "sigma_d": float(sd.b), "sigma_u": float(su.b), "u_max": float(u_max.b),
-            "omega_max": float(om.b), "D": float(D.b),
+            "omega_max": float(om.b), "D": float(D.b), "D_p": float(Dp.b), "D_v": float(Dv.b),
             "ultimate_sqrtV": float((D / (1 - sl)).b)}
 
 
