@@ -18,7 +18,27 @@ conditions with interval arithmetic. Simulation: the controller, planner and uni
 error) for 3 robots, 4 trials of 3 robots each, from 12 deterministic directions on the
 boundary of ``S_c``, 20 s; the measured ``V`` must stay in ``S_c``, under the certified
 envelope ``s_{k+1} = sqrt(lam) s_k + D(s_k^2)``, with no wheel saturation and no ``xi``
-clamp.
+clamp. Laser loop (``paper-fig4``, seed 0, 200 s): from the first step at which every
+reference is in the class and every controller error (believed pose against the
+reference) in ``S_c``, the errors must stay in ``S_c`` with no wheel saturating.
+
+``closed-loop-iss`` (choices). Where localization errors enter this implementation: the
+planner runs on the broadcast *reference* phases, so an estimate reaches Eq. (3) only as
+the rotation of a neighbour's phase frame (the silent target's mutual localization;
+none with a cooperating target, as in ``paper-fig4``), and the DFL acts on the believed
+pose. Both channels are bounded (:mod:`proofs.closed_loop_iss`): ``eps_ref <= free +
+gamma W_phase`` and ``eps_true <= eps_ref bound + 2 asin(E / (R - eps_rho))`` with ``E``
+the free response of the true tracking error from the window's start (through ``P``) plus
+``G_11 D_p + G_12 (D_v + h q)``, ``q = K_p |p_loc| + K_d |w_v| + u_max |theta_loc| + ff``
+(sup over the window; ``D``, ``u_max`` at the level that holds the measured controller
+errors; ``ff`` the feed-forward error when the heard rates are not exact). "After the
+transient" is the window [60, 200) s, the free response from its start being part of the
+bound. Runs: the ideal loop with constant injected errors (heard phases off by -0.02,
++0.02, +0.02 rad for robots 1-3, which reaches the peak-to-peak gain for n = 3; believed
+positions 4 mm ahead/behind/ahead along the tangent) and the laser loop (its measured
+estimation errors are the inputs; ``W_phase = 0``). The bound applies while the
+reference is in the class, the controller errors in ``S_c`` and no wheel saturates: each
+is checked, and a failure refutes.
 """
 
 from __future__ import annotations
@@ -123,6 +143,7 @@ def _roa(a: Mapping[str, Any]) -> Result:
     c = float(a["level_factor"]) * cl.largest_level(
         P, p, rb_recipe, speed_floor=bool(a["speed_positivity"]), sampled=bool(a["sampled"]))
     exact = cl.lyapunov_exact(sh["P_fraction"], p.Kp, p.Kd, p.h, p.alpha, p.lam)
+    exact["reference_class_invariant"] = cl.class_invariant(p)
     cond = cl.level_conditions(P, c, p, rb)
     Q = np.linalg.inv(P)
     ev = {"P": [[str(sh["P_fraction"][0]), str(sh["P_fraction"][1])],
@@ -279,7 +300,7 @@ CLAIMS = (
            "gains": "paper-fig4: K_p = 1, K_d = 2, xi_min = 0.005 m/s, b = 0.089 m, wheels "
                     "0.3 m/s, dt = 0.05 s; references with |rho^r - R| <= 0.05 m, |e_phi| <= "
                     "0.1 rad (R = 0.5 m, K_rho = K_phi = 0.1, Omega = 0.06)"},
-          ("lyapunov-tracker", "lyapunov-sampled-data"), cost=3.0),
+          ("lyapunov-tracker",), cost=6.0),
     Claim("closed-loop-iss", "Secs. 4 and 6 (localization error in the loop)",
           "the formation error of the full loop is input-to-state stable in the localization "
           "errors: after the transient, max_i |d_i - 2 pi/n| <= gamma W_phase + 2 asin(E / "
@@ -295,7 +316,7 @@ CLAIMS = (
           {"n": "n = 3 (paper-fig4 before the join; the gain is computed for any n)",
            "gains": "paper-fig4: K_phi = 0.1, dt = 0.05 (K_phi dt < 2/m_max), K_p = 1, "
                     "K_d = 2; the tracker inside the closed-loop-roa set"},
-          ("lyapunov-l2gain", "lyapunov-sampled-data", "closed-loop-roa"), cost=6.0),
+          ("closed-loop-roa",), cost=6.0),
 )
 
 

@@ -26,7 +26,8 @@ Sampling (the loop holds ``(v, omega)`` over ``h``, integrates the unicycle exac
 ``|d_pos| <= D_p = h^2 (u_max + g2)/2``, ``|d_vel| <= D_v = (sqrt(5)/2) h^2 u_max omega_max
 + h^2 G2/2``
 (``g2``, ``G2``: second derivatives of the sampled reference's position and velocity
-along the step, bounded by interval arithmetic over the class). With ``F'PF <= lam P``
+along the step; ``g2 <= a_hi`` as ``phi''`` is 0 along an Euler step, ``G2`` by interval
+arithmetic on :func:`g2_components` over the class). With ``F'PF <= lam P``
 the P-norm triangle inequality gives ``sqrt V_{k+1} <= sqrt(lam) sqrt V_k + D``,
 ``D^2 = P_11 D_p^2 + 2|P_12| D_p D_v + P_22 D_v^2``, so ``S_c`` is invariant for the
 sampled loop when ``sqrt(lam c) + D <= sqrt(c)``; the condition asked (sampled) keeps half
@@ -154,6 +155,15 @@ def reference_bounds(p: LoopParams) -> RefBounds:
     vals = [_abs_hi(cu), _abs_hi(cw)]
     G2 = iv.sqrt(vals[0] ** 2 + vals[1] ** 2).b
     return RefBounds(float(v_lo), float(v_hi), float(a_hi), float(a_hi), float(G2))
+
+
+def class_invariant(p: LoopParams) -> bool:
+    """Whether the sampled planner keeps the reference class, exactly: ``e_phi`` steps by
+    ``M = (1 - h K_phi) I + (h K_phi / 2)(S + S^-1)``, a convex combination (``max |e_phi|``
+    cannot grow) iff ``0 <= h K_phi <= 1``; Eq. (2)'s exact flow never leaves the radius
+    band; and the reference phase rate stays positive (``Omega > K_phi eps_phi``)."""
+    hk = Fraction(p.h) * Fraction(p.K_phi)
+    return bool(0 <= hk <= 1 and Fraction(p.Omega) > Fraction(p.K_phi) * Fraction(p.eps_phi))
 
 
 def tracker_matrices(Kp: float, Kd: float, h: float) -> tuple[np.ndarray, np.ndarray]:

@@ -181,3 +181,9 @@ def test_sampled_reference_curvature_matches_sympy() -> None:
         got = cl.g2_components(rho_s, vals[p1], vals[p2], vals[s], vals[K], vals[R0])
         assert got[0] == pytest.approx(float(cu.subs(vals)), rel=1e-9, abs=1e-12)
         assert got[1] == pytest.approx(float(cw.subs(vals)), rel=1e-9, abs=1e-12)
+
+
+def test_reference_class_invariance_condition() -> None:
+    assert cl.class_invariant(m.loop_params())
+    assert not cl.class_invariant(m.loop_params(K_phi=30.0))  # h K_phi = 1.5 > 1
+    assert not cl.class_invariant(m.loop_params(Omega=0.005))  # the rate can reach 0
