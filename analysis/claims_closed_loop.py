@@ -256,10 +256,39 @@ def _measured(kind: str) -> dict[str, np.ndarray]:
                              HORIZON)
 
 
+GAIN_NS = tuple(range(2, 13))
+GAIN_HK = (0.005, 0.05, 0.25, 0.5)  # h K_phi: paper-fig4's, then across (0, 1/2]
+
+
+def _gain_formula(expr: str) -> dict[str, Any]:
+    """The asserted closed form of the planner's peak-to-peak gain against the computed
+    one, for n in :data:`GAIN_NS` and ``h K_phi`` in :data:`GAIN_HK`."""
+    import sympy as sp
+
+    from proofs.closed_loop_iss import planner_gain
+
+    sym = sp.Symbol("n", integer=True, positive=True)
+    f = sp.sympify(expr, locals={"n": sym})
+    worst = {"rel_err": 0.0}
+    for n in GAIN_NS:
+        want = float(f.subs(sym, n))
+        for hk in GAIN_HK:
+            got = planner_gain(n, hk / 0.05, 0.05)["gamma"]
+            err = abs(got / want - 1) if want > 0 else float("inf")
+            if err > worst["rel_err"]:
+                worst = {"rel_err": err, "n": n, "h_K_phi": hk, "computed": got,
+                         "formula": want}
+    return worst
+
+
 def _iss(a: Mapping[str, Any]) -> Result:
+    formula = _gain_formula(a["planner_gain"])
     inj = iss_bound(_measured("injected"), a, max(abs(w) for w in W_PHASE), rotations=True)
     las = iss_bound(_measured("laser"), a, 0.0, rotations=False)
-    ev = {"injected_ideal_loop": {**inj, "w_phase_rad": W_PHASE, "w_pose_m": W_POSE,
+    ev = {"gamma_planner_n3": inj["gamma_planner"], "h_G12": inj["h_G12"],
+          "planner_gain_formula": {"asserted": a["planner_gain"], "worst": formula,
+                                   "n": [GAIN_NS[0], GAIN_NS[-1]], "h_K_phi": GAIN_HK},
+          "injected_ideal_loop": {**inj, "w_phase_rad": W_PHASE, "w_pose_m": W_POSE,
                                   "scenario": "paper-fig4, ideal + injected errors, seed 0"},
           "laser_loop": {**las, "scenario": "paper-fig4, laser, seed 0 (cooperating target: "
                                             "no heard-phase error)"}}
@@ -271,6 +300,8 @@ def _iss(a: Mapping[str, Any]) -> Result:
         if r["ratio_ref_max"] > 1 + 1e-9 or r["ratio_true_max"] > 1 + 1e-9:
             bad.append((name, "bound exceeded", {"ratio_ref_max": r["ratio_ref_max"],
                                                  "ratio_true_max": r["ratio_true_max"]}))
+    if formula["rel_err"] > 1e-9:
+        bad.append(("planner gain formula", "differs from the computed gain", formula))
     if bad:
         return Result("refuted", methods, ev, counterexample={
             "failures": [{"run": b[0], "what": b[1], "detail": b[2]} for b in bad],
@@ -305,15 +336,19 @@ CLAIMS = (
           "the formation error of the full loop is input-to-state stable in the localization "
           "errors: after the transient, max_i |d_i - 2 pi/n| <= gamma W_phase + 2 asin(E / "
           "rho), gamma the peak-to-peak gain of the sampled Eq. (3) from heard-phase errors "
-          "(circulant modes, l1 of the impulse response; 4/3 for n = 3) and E the tracker's "
+          "(circulant modes, l1 of the impulse response: floor(n^2/2)/n whatever h K_phi in (0, "
+          "1/2], 4/3 for n = 3) and E the tracker's "
           "peak-to-peak response to the pose-estimate errors (h G_12 = 1/K_p)",
-          _iss, {"gain_factor": 1.0, "planner_norm": "linf", "tracker_channel": True},
+          _iss, {"gain_factor": 1.0, "planner_norm": "linf", "tracker_channel": True,
+                 "planner_gain": "floor(n**2/2)/n"},
           (mutant("gains divided by 10", gain_factor=0.1),
+           mutant("planner gain n/2 (right for even n only)", planner_gain="n/2"),
            mutant("H-infinity norm of the modes instead of the peak-to-peak gain",
                   planner_norm="hinf"),
            mutant("tracker channel dropped (formation error = the reference's)",
                   tracker_channel=False)),
-          {"n": "n = 3 (paper-fig4 before the join; the gain is computed for any n)",
+          {"n": "n = 3 in simulation (paper-fig4 before the join); the gain formula for "
+                "n = 2..12",
            "gains": "paper-fig4: K_phi = 0.1, dt = 0.05 (K_phi dt < 2/m_max), K_p = 1, "
                     "K_d = 2; the tracker inside the closed-loop-roa set"},
           ("closed-loop-roa",), cost=6.0),

@@ -58,8 +58,11 @@ def planner_gain(n: int, K_phi: float, h: float, *, norm: str = "linf",
     if norm == "hinf":
         gains = np.abs(sym[1:]) * g / (1.0 - np.abs(mu[1:]))
         return {"gamma": float(gains.max()), "K": 0, "tail": 0.0, "rho": rho}
-    K = int(np.ceil(np.log(tol * (1 - rho) / (2 * g * np.sqrt(n))) / np.log(rho))) + 1
-    K = max(K, 1)
+    if rho == 0.0:  # every mode but the mean dies in one step
+        K = 1
+    else:
+        K = max(int(np.ceil(np.log(tol * (1 - rho) / (2 * g * np.sqrt(n))) / np.log(rho))) + 1,
+                1)
     total = 0.0
     chunk = 4096
     for k0 in range(0, K, chunk):

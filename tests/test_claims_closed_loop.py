@@ -187,3 +187,9 @@ def test_reference_class_invariance_condition() -> None:
     assert cl.class_invariant(m.loop_params())
     assert not cl.class_invariant(m.loop_params(K_phi=30.0))  # h K_phi = 1.5 > 1
     assert not cl.class_invariant(m.loop_params(Omega=0.005))  # the rate can reach 0
+
+
+def test_planner_gain_closed_form_over_n_and_gains() -> None:
+    assert m._gain_formula("floor(n**2/2)/n")["rel_err"] < 1e-9
+    bad = m._gain_formula("n/2")
+    assert bad["rel_err"] > 0.01 and bad["n"] % 2 == 1
