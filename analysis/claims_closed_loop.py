@@ -93,6 +93,13 @@ def _rb(p: cl.LoopParams) -> cl.RefBounds:
     return cl.reference_bounds(p)
 
 
+@lru_cache(maxsize=1)
+def certified_level() -> float:
+    """The level of the original ``closed-loop-roa`` statement (cached for the ISS bound)."""
+    p = loop_params()
+    return cl.largest_level(shape(p.Kd)["P"], p, _rb(p))
+
+
 def envelope(P: np.ndarray, c: float, steps: int, p: cl.LoopParams, rb: cl.RefBounds
              ) -> np.ndarray:
     """Certified bound on ``sqrt V_k`` from ``S_c``: ``s_0 = sqrt c``, ``s_{k+1} =
@@ -206,7 +213,7 @@ def iss_bound(me: dict[str, np.ndarray], a: Mapping[str, Any], W_ph: float,
     rb = _rb(p)
     P = shape(p.Kd)["P"]
     Q = np.linalg.inv(P)
-    c = cl.largest_level(P, p, rb)
+    c = certified_level()
     K_phi = p.K_phi if K_phi is None else K_phi
     fac = float(a["gain_factor"])
     n = int(np.median(me["n"]))
