@@ -153,9 +153,8 @@ def _roa(a: Mapping[str, Any]) -> Result:
     exact["reference_class_invariant"] = cl.class_invariant(p)
     cond = cl.level_conditions(P, c, p, rb)
     Q = np.linalg.inv(P)
-    ev = {"P": [[str(sh["P_fraction"][0]), str(sh["P_fraction"][1])],
-                [str(sh["P_fraction"][1]), str(sh["P_fraction"][2])]],
-          "level_c": c, "alpha_1/s": p.alpha, "lambda_per_step": p.lam,
+    ev = {"level_c": c, "P": P.tolist(),
+          "P_exact": [str(f) for f in sh["P_fraction"]], "alpha_1/s": p.alpha, "lambda_per_step": p.lam,
           "max_position_error_m": float(np.sqrt(c * Q[0, 0])),
           "max_velocity_error_m/s": float(np.sqrt(c * Q[1, 1])),
           "reference_bounds": rb.__dict__, "exact": exact,

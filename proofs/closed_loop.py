@@ -200,14 +200,16 @@ def _lmis_hold(Q: np.ndarray, A: np.ndarray, F: np.ndarray, p: LoopParams) -> bo
 
 
 def rational_P(Q: np.ndarray, digits: int = 8) -> tuple[tuple[Fraction, ...], np.ndarray]:
-    """``P = Q^-1`` rounded to rationals ``(P11, P12, P22)`` (and as floats), scaled so that
-    ``P11 = 1``."""
+    """``P = Q^-1`` scaled so that ``P11 = 1``, its entries rounded to ``digits`` decimal
+    digits' worth of rationals and then to floats: returned as the exact rationals of those
+    floats ``(P11, P12, P22)`` and as the float matrix, so that the exact checks and the
+    interval checks are about the same matrix."""
     P = np.linalg.inv(0.5 * (Q + Q.T))
     P = P / P[0, 0]
     lim = 10 ** digits
-    fr = (Fraction(1), Fraction(P[0, 1]).limit_denominator(lim),
-          Fraction(P[1, 1]).limit_denominator(lim))
-    return fr, np.array([[1.0, float(fr[1])], [float(fr[1]), float(fr[2])]])
+    p12 = float(Fraction(P[0, 1]).limit_denominator(lim))
+    p22 = float(Fraction(P[1, 1]).limit_denominator(lim))
+    return (Fraction(1), Fraction(p12), Fraction(p22)), np.array([[1.0, p12], [p12, p22]])
 
 
 def _psd2(a: Fraction, b: Fraction, c: Fraction) -> bool:
