@@ -154,7 +154,8 @@ def _roa(a: Mapping[str, Any]) -> Result:
     cond = cl.level_conditions(P, c, p, rb)
     Q = np.linalg.inv(P)
     ev = {"level_c": c, "P": P.tolist(),
-          "P_exact": [str(f) for f in sh["P_fraction"]], "alpha_1/s": p.alpha, "lambda_per_step": p.lam,
+          "P_exact": [str(f) for f in sh["P_fraction"]], "alpha_1/s": p.alpha,
+          "lambda_per_step": p.lam,
           "max_position_error_m": float(np.sqrt(c * Q[0, 0])),
           "max_velocity_error_m/s": float(np.sqrt(c * Q[1, 1])),
           "reference_bounds": rb.__dict__, "exact": exact,
@@ -163,10 +164,11 @@ def _roa(a: Mapping[str, Any]) -> Result:
     failed = [k for k, v in exact.items() if not v] + \
         [k for k in ("speed", "wheels", "sampled") if not cond[k][0]]
     if failed:
-        z0 = boundary_states(P, c, N_TRIALS * N_ROBOTS)[:N_ROBOTS]
         return Result("refuted", methods, ev, counterexample={
             "failed_conditions": failed, "level_c": c, "P": ev["P"],
-            "rerun": "analysis.claims_closed_loop.tracker_trial(z0)", "z0": z0.tolist()})
+            "margins": {k: cond[k][1] for k in ("speed", "wheels", "sampled")},
+            "rerun": "proofs.closed_loop.level_conditions(np.array(P), level_c, "
+                     "analysis.claims_closed_loop.loop_params(), reference_bounds(...))"})
     sim = roa_simulation(c, float(a["Kd_sign"]) * p.Kd)
     ev["simulation"] = {k: v for k, v in sim.items() if k != "starts"}
     ok = (sim["V_over_c_max"] <= 1 + 1e-9 and sim["sqrtV_over_envelope_max"] <= 1 + 1e-9

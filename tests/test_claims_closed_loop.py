@@ -193,3 +193,16 @@ def test_planner_gain_closed_form_over_n_and_gains() -> None:
     assert m._gain_formula("floor(n**2/2)/n")["rel_err"] < 1e-9
     bad = m._gain_formula("n/2")
     assert bad["rel_err"] > 0.01 and bad["n"] % 2 == 1
+
+
+def test_roa_counterexample_reruns(roa_record: dict) -> None:
+    """The 'level 4x larger' mutant is refuted with a counterexample whose level fails the
+    certificate's conditions when they are evaluated again."""
+    claim = _claim("closed-loop-roa")
+    wrong = next(mu for mu in claim.mutants if mu.change == "level 4x larger")
+    res = claim.check(claim.statement_of(wrong))
+    assert res.verdict == "refuted"
+    cx = res.counterexample
+    p = m.loop_params()
+    again = cl.level_conditions(np.array(cx["P"]), cx["level_c"], p, cl.reference_bounds(p))
+    assert any(not again[k][0] for k in cx["failed_conditions"])
