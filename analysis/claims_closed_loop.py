@@ -5,8 +5,11 @@ wheel base 0.089 m, wheels at 0.3 m/s, dt = 0.05 s). The mathematics is in
 :mod:`proofs.closed_loop`; this module builds the statements, runs the simulator and
 compares. Like :mod:`analysis.claims_sim` it is added to the registry by name.
 
-``closed-loop-roa`` (choices). The reference class: ``|rho^r - R| <= 0.05 m`` and
-``|e_phi,i| <= 0.1 rad`` (the planner keeps it, :mod:`proofs.closed_loop`); every
+``closed-loop-roa`` (choices). No certificate can hold for every reference the planner can
+produce: with ``paper-fig4``'s gains ``phi^r' = Omega + K_phi e_phi`` vanishes at ``e_phi =
+-0.6 rad`` (``K_phi pi > Omega``), and with ``rho^r = R`` the reference stands still, where
+the DFL is singular. So the statement is for a reference class: ``|rho^r - R| <= 0.05 m``
+and ``|e_phi,i| <= 0.1 rad`` (the planner keeps it, :mod:`proofs.closed_loop`); every
 ``paper-fig4`` robot is in it some 30 s after its start. The statement is a recipe for the
 level ``c`` of ``S_c = {z'(P (x) I)z <= c}`` (``P`` from the SDP, rounded to rationals):
 the largest level meeting the speed, wheel and sampled-invariance conditions, times
