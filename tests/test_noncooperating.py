@@ -151,3 +151,46 @@ def test_a_moving_candidate_is_not_the_target():
     for s in range(25, 60):
         tr.update(s, 1, ME, np.array([[0.5 + 0.003 * (s - 24), 0.4]]), {})
     assert tr.target() is None
+
+
+def test_a_locked_frame_rotation_ignores_symmetric_hypotheses():
+    """R_ij locks after lock_scans agreeing estimates, follows drift within agree, and an
+    estimate rotated by 2 pi / 3 (a symmetric hypothesis of a regular formation) never
+    replaces it, however long it persists."""
+    from encircle_core.localization.phase_frames import FrameLocks, FrameParams
+
+    locks = FrameLocks(FrameParams(lock_scans=5))
+    for _ in range(4):
+        locks.offer(2, 0.5)
+    assert 2 not in locks.locked
+    locks.offer(2, 0.5)
+    assert locks.locked[2] == pytest.approx(0.5)
+    for _ in range(5000):
+        locks.offer(2, 0.5 + 2 * np.pi / 3)
+    assert locks.locked[2] == pytest.approx(0.5)
+    locks.offer(2, 0.55)                          # drift is followed
+    assert locks.locked[2] == pytest.approx(0.55)
+    locks.offer(3, 1.0)
+    locks.offer(3, 1.0 + 2 * np.pi / 3)           # a candidate that flips starts again
+    assert locks.candidate[3][1] == 1
+
+
+def test_cycle_consensus_corrects_a_wrong_lock():
+    """Robot 3 locked F_4 wrong by -2 pi / 3 (its filter on 4 held only symmetric
+    hypotheses); the paths through 1 and 2 agree on the true value and correct it. With
+    one path against one (three robots) the own lock stays."""
+    from encircle_core.localization.phase_frames import consensus
+
+    true = {1: 0.0, 2: 0.7, 3: -1.2, 4: 2.0}      # orientations of the frames F_k
+    rel = {(a, b): true[b] - true[a] for a in true for b in true if a != b}
+    locks = {k: {j: rel[(k, j)] for j in true if j != k} for k in true}
+    locks[3][4] = rel[(3, 4)] - 2 * np.pi / 3
+    locks[4][3] = rel[(4, 3)] + 2 * np.pi / 3
+    got = consensus(3, locks, 0.3)
+    for j in (1, 2, 4):
+        assert abs(np.angle(np.exp(1j * (got[j] - rel[(3, j)])))) < 1e-9
+    assert abs(np.angle(np.exp(1j * (locks[3][4] - rel[(3, 4)])))) < 1e-9
+    few = {k: {j: rel[(k, j)] for j in (1, 2, 3) if j != k} for k in (1, 2, 3)}
+    few[3][1] = rel[(3, 1)] + 2 * np.pi / 3
+    few[1][3] = rel[(1, 3)] - 2 * np.pi / 3
+    assert consensus(3, few, 0.3)[1] == pytest.approx(rel[(3, 1)] + 2 * np.pi / 3)

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.bank import Advance, advance_filters, register_pair, spawn_into
 from encircle_core.localization.multi_ekf import MultiEKF
+from encircle_core.localization.phase_frames import FrameLocks, FrameParams, consensus
 from encircle_core.localization.se2 import compose, inverse, transform
 from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.compiled import detect_compiled, scan_compiled
@@ -152,7 +153,9 @@ class Agents:
         self.views: dict[int, dict[int, dict[int, tuple[NDArray[np.float64],
                                                         NDArray[np.float64]]]]] = {}
         self.q_odo: dict[int, dict[int, NDArray[np.float64]]] = {}
-        self.rotations: dict[tuple[int, int], tuple[float, int]] = {}
+        self.frame_params = FrameParams()
+        self.frames: dict[int, FrameLocks] = {}
+        self._offered: dict[tuple[int, int], int] = {}
         self.lag = lag
         self.rng = rng
         self.bodies = bodies
@@ -173,13 +176,16 @@ class Agents:
         self.localizers[rid] = Localizer(self.params)
         if self.target_params is not None:
             self.trackers[rid] = TargetTracker(self.target_params, self.params.marker.offset)
+            self.frames[rid] = FrameLocks(self.frame_params)
 
     def leave(self, rid: int) -> None:
         """Robot ``rid`` is removed from the world."""
         for d in (self.localizers, self.partial, self.scans, self.last_scan, self.states,
-                  self.held, self.trackers, self.views, self.q_odo):
+                  self.held, self.trackers, self.views, self.q_odo, self.frames):
             d.pop(rid, None)
-        self.rotations = {k: v for k, v in self.rotations.items() if rid not in k}
+        for locks in self.frames.values():
+            locks.drop(rid)
+        self._offered = {k: v for k, v in self._offered.items() if rid not in k}
         if self.channel is not None and rid in self.stations:
             self.channel.forget(self.stations[rid])
 
@@ -358,62 +364,66 @@ class Agents:
         part = self.partial.get(rid)
         return q if part is None else compose(q, part)
 
-    def frame_rotations(self, rids: list[int], tol: float = 0.25) -> NDArray[np.float64]:
+    def frame_rotations(self, rids: list[int]) -> NDArray[np.float64]:
         """``(n, n)`` orientation of robot b's odometric frame in robot a's, NaN when a
         cannot tell (:mod:`encircle_core.localization.target`, the common phase
-        reference): ``theta(Q_a) + theta(X_ab) - theta(Q_b)`` at the filter's scan, with
-        ``X_ab`` the heaviest hypothesis of a's filter on b among those that map b's target
-        (which b broadcasts, in F_b) onto a's own within ``tol`` [m]. As F_a and F_b are
-        fixed up to odometry drift, a keeps its estimate when none does (and smooths it,
-        see ``_keep_rotation``); NaN before a first estimate (no filter on b, or they
-        encircle different candidates)."""
+        reference). At each new scan of a's filter on b (confirmed by motion), a offers
+        ``theta(Q_a) + theta(X_ab) - theta(Q_b)`` to its locks
+        (:class:`~encircle_core.localization.phase_frames.FrameLocks`), with ``X_ab`` the
+        heaviest hypothesis among those that map b's target (which b broadcasts, in F_b)
+        onto a's own within ``tol`` [m], if it weighs at least ``dominance``; a's row is
+        then the :func:`~encircle_core.localization.phase_frames.consensus` of its locks
+        and those of the teammates it hears. NaN: no path of locks reaches b (or a has
+        no target yet)."""
+        prm = self.frame_params
         n = len(rids)
         out = np.full((n, n), np.nan)
         tgt = {i: self.trackers[i].target() if i in self.trackers else None for i in rids}
+        for i in rids:
+            self._offer_rotations(i, rids, tgt, prm)
         for a, i in enumerate(rids):
             out[a, a] = 0.0
-            loc = self.localizers.get(i)
-            if loc is None or tgt[i] is None:
+            if tgt[i] is None or i not in self.frames:
                 continue
+            heard = self.held.get(i, {})
+            locks = {k: self.frames[k].locked for k in rids
+                     if k in self.frames and tgt[k] is not None and (k == i or k in heard)}
+            got = consensus(i, locks, prm.agree)
             for b, j in enumerate(rids):
-                f = loc.at.get(j)
-                if b == a or f is None or tgt[j] is None:
-                    continue
-                qa, qb = self.q_odo.get(i, {}).get(f), self.q_odo.get(j, {}).get(f)
-                if qa is None or qb is None:
-                    continue
-                p_a = transform(inverse(qa), tgt[i])
-                p_b = transform(inverse(qb), tgt[j])
-                bank = loc.filters[j]
-                hyps = bank.x
-                miss = np.linalg.norm(transform(hyps, p_b) - p_a, axis=-1)
-                ok = np.flatnonzero(miss <= tol)
-                if len(ok):
-                    k = ok[np.argmax(bank.weights[ok])]
-                    self._keep_rotation(i, j, qa[2] + hyps[k, 2] - qb[2])
-        for a, i in enumerate(rids):
-            for b, j in enumerate(rids):
-                got = self.rotations.get((i, j))
-                if b != a and got is not None:
-                    out[a, b] = got[0]
+                if b != a and j in got:
+                    out[a, b] = got[j]
         return out
 
-    def _keep_rotation(self, i: int, j: int, value: float, agree: float = 0.3,
-                       overrule: int = 600) -> None:
-        """The orientation of F_j in F_i is constant up to odometry drift: keep the first
-        estimate, follow new ones within ``agree`` [rad], and let a disagreeing one replace
-        it only after ``overrule`` disagreeing estimates in a row."""
-        old = self.rotations.get((i, j))
-        if old is None:
-            self.rotations[(i, j)] = (value, 0)
+    def _offer_rotations(self, i: int, rids: list[int],
+                         tgt: dict[int, NDArray[np.float64] | None], prm: FrameParams
+                         ) -> None:
+        """Robot i offers its locks one estimate per teammate per new filter scan."""
+        loc, locks = self.localizers.get(i), self.frames.get(i)
+        if loc is None or locks is None or tgt[i] is None:
             return
-        d = float(np.angle(np.exp(1j * (value - old[0]))))
-        if abs(d) <= agree:
-            self.rotations[(i, j)] = (old[0] + d, 0)
-        elif old[1] + 1 >= overrule:
-            self.rotations[(i, j)] = (value, 0)
-        else:
-            self.rotations[(i, j)] = (old[0], old[1] + 1)
+        for j in rids:
+            f = loc.at.get(j)
+            if j == i or f is None or tgt[j] is None or self._offered.get((i, j)) == f:
+                continue
+            self._offered[(i, j)] = f
+            qa, qb = self.q_odo.get(i, {}).get(f), self.q_odo.get(j, {}).get(f)
+            if qa is None or qb is None or \
+                    loc.travel.get(j, 0.0) < self.target_params.confirm_travel:
+                continue
+            p_a = transform(inverse(qa), tgt[i])
+            p_b = transform(inverse(qb), tgt[j])
+            bank = loc.filters[j]
+            hyps = bank.x
+            miss = np.linalg.norm(transform(hyps, p_b) - p_a, axis=-1)
+            ok = np.flatnonzero(miss <= prm.tol)
+            if not len(ok):
+                locks.miss(j)
+                continue
+            k = ok[np.argmax(bank.weights[ok])]
+            if bank.weights[k] < prm.dominance:
+                locks.miss(j)
+                continue
+            locks.offer(j, float(qa[2] + hyps[k, 2] - qb[2]))
 
     def pose_about_silent_target(self, rid: int) -> NDArray[np.float64] | None:
         """Robot ``rid``'s pose in its target frame (F's axes, centred at the identified

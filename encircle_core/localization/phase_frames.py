@@ -1,0 +1,164 @@
+"""The common phase reference with a silent target: the orientation of each teammate's
+odometric frame in a robot's own, locked while it is distinguishable and checked around
+cycles (the choices and the measurements are in :mod:`encircle_core.localization.target`,
+"The common phase reference").
+
+Robot i's estimate of the orientation ``R_ij`` of F_j in F_i comes from its multi-EKF on
+j (:meth:`~encircle_core.sim.onboard.Agents.frame_rotations` offers one per scan of that
+filter). :class:`FrameLocks` locks it after ``lock_scans`` agreeing scans and from then on
+only follows estimates within ``agree`` (odometry drift); an estimate farther off (a
+hypothesis rotated about the target by about 2 pi k / n, which explains the scans equally
+once the formation is regular) never replaces it. :func:`consensus` then takes, for every
+teammate j, the value most paths of locked rotations agree on: the direct edge i -> j and
+every i -> k -> j through a teammate k whose locks i hears, and corrects i's own lock when
+strictly more paths disagree with it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from encircle_core.errors import ConfigError
+
+__all__ = ["FrameParams", "FrameLocks", "consensus", "angle_diff"]
+
+
+def angle_diff(a: float, b: float) -> float:
+    """``a - b`` wrapped to (-pi, pi]."""
+    return float(np.angle(np.exp(1j * (a - b))))
+
+
+@dataclass(frozen=True)
+class FrameParams:
+    """Parameters of the phase frames (m, rad, scans); see the module notes.
+
+    Parameters
+    ----------
+    tol
+        The target landmark check: a hypothesis counts if it maps j's target onto i's own
+        within ``tol`` [m].
+    agree
+        Estimates within ``agree`` [rad] of each other agree (the symmetric hypotheses
+        differ by 2 pi / n >= 0.6 rad for n <= 10).
+    lock_scans
+        Consecutive agreeing estimates needed to lock.
+    dominance
+        The weight (of the filter's normalized weights) the offered hypothesis must have.
+    """
+
+    tol: float = 0.25
+    agree: float = 0.3
+    lock_scans: int = 10
+    dominance: float = 0.8
+
+    def __post_init__(self) -> None:
+        for key in ("tol", "agree"):
+            v = getattr(self, key)
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"phase frames {key} must be positive, got {v}")
+        if not (isinstance(self.lock_scans, int | np.integer) and self.lock_scans >= 1):
+            raise ConfigError(f"phase frames lock_scans must be an integer >= 1, got "
+                              f"{self.lock_scans}")
+        if not (0 <= self.dominance <= 1):
+            raise ConfigError(f"phase frames dominance must be in [0, 1], got "
+                              f"{self.dominance}")
+
+
+@dataclass
+class FrameLocks:
+    """Robot i's locked rotations ``R_ij`` (F_j in F_i) and the candidates not yet locked."""
+
+    params: FrameParams
+    locked: dict[int, float] = field(default_factory=dict)
+    candidate: dict[int, tuple[float, int]] = field(default_factory=dict)
+
+    def offer(self, j: int, value: float) -> None:
+        """One scan's estimate of ``R_ij``: it locks after ``lock_scans`` agreeing ones
+        in a row; a locked value follows estimates within ``agree`` and ignores others."""
+        agree = self.params.agree
+        if j in self.locked:
+            d = angle_diff(value, self.locked[j])
+            if abs(d) <= agree:
+                self.locked[j] = self.locked[j] + d
+            return
+        old = self.candidate.get(j)
+        if old is not None and abs(angle_diff(value, old[0])) <= agree:
+            value, count = old[0] + angle_diff(value, old[0]), old[1] + 1
+        else:
+            count = 1
+        if count >= self.params.lock_scans:
+            self.locked[j] = value
+            self.candidate.pop(j, None)
+        else:
+            self.candidate[j] = (value, count)
+
+    def miss(self, j: int) -> None:
+        """No estimate of ``R_ij`` at this scan: a candidate not yet locked starts again."""
+        self.candidate.pop(j, None)
+
+    def drop(self, j: int) -> None:
+        """Teammate j left or joined again (its odometric frame is a new one)."""
+        self.locked.pop(j, None)
+        self.candidate.pop(j, None)
+
+
+def _edge(a: int, b: int, locks: dict[int, dict[int, float]]) -> float | None:
+    """``R_ab`` from a's lock, else from b's lock on a (inverted), else None."""
+    if b in locks.get(a, {}):
+        return locks[a][b]
+    if a in locks.get(b, {}):
+        return -locks[b][a]
+    return None
+
+
+def consensus(i: int, locks: dict[int, dict[int, float]], agree: float
+              ) -> dict[int, float]:
+    """For every teammate j, the ``R_ij`` most paths agree on (module notes), and i's own
+    lock corrected in place where strictly more paths disagree with it.
+
+    Parameters
+    ----------
+    i
+        The robot.
+    locks
+        ``{k: {j: R_kj}}``: the locked rotations of i and of the teammates i hears.
+    agree
+        Paths within ``agree`` [rad] of each other agree.
+
+    Returns
+    -------
+    dict
+        ``{j: R_ij}`` for every j reached by some path.
+    """
+    known = sorted(locks)
+    others = sorted({j for k in known for j in locks[k]} | set(known))
+    out: dict[int, float] = {}
+    for j in others:
+        if j == i:
+            continue
+        paths: list[float] = []
+        direct = _edge(i, j, locks)
+        if direct is not None:
+            paths.append(direct)
+        for k in known:
+            if k in (i, j):
+                continue
+            e1, e2 = _edge(i, k, locks), _edge(k, j, locks)
+            if e1 is not None and e2 is not None:
+                paths.append(e1 + e2)
+        if not paths:
+            continue
+        support = [sum(abs(angle_diff(p, q)) <= agree for q in paths) for p in paths]
+        best = int(np.argmax(support))  # ties: the direct edge, then by teammate id
+        ref = paths[best]
+        if direct is not None and support[0] == support[best]:
+            ref = direct
+        near = [ref + angle_diff(q, ref) for q in paths if abs(angle_diff(q, ref)) <= agree]
+        value = float(np.mean(near))
+        own = locks.get(i, {}).get(j)
+        if own is not None and abs(angle_diff(own, ref)) > agree:
+            locks[i][j] = value
+        out[j] = value
+    return out
