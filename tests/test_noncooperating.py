@@ -178,7 +178,8 @@ def test_a_locked_frame_rotation_ignores_symmetric_hypotheses():
 def test_cycle_consensus_corrects_a_wrong_lock():
     """Robot 3 locked F_4 wrong by -2 pi / 3 (its filter on 4 held only symmetric
     hypotheses); the paths through 1 and 2 agree on the true value and correct it. With
-    one path against one (three robots) the own lock stays."""
+    one path against one (three robots) the own lock stays, unless the reverse lock (j's on
+i) sides with the path."""
     from encircle_core.localization.phase_frames import consensus
 
     true = {1: 0.0, 2: 0.7, 3: -1.2, 4: 2.0}      # orientations of the frames F_k
@@ -194,3 +195,6 @@ def test_cycle_consensus_corrects_a_wrong_lock():
     few[3][1] = rel[(3, 1)] + 2 * np.pi / 3
     few[1][3] = rel[(1, 3)] - 2 * np.pi / 3
     assert consensus(3, few, 0.3)[1] == pytest.approx(rel[(3, 1)] + 2 * np.pi / 3)
+    few[1][3] = rel[(1, 3)]                       # the two directions disagree: half a
+    assert consensus(3, few, 0.3)[1] == pytest.approx(rel[(3, 1)])  # vote each
+    assert few[3][1] == pytest.approx(rel[(3, 1)])

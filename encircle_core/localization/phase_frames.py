@@ -48,9 +48,9 @@ class FrameParams:
         The weight (of the filter's normalized weights) the offered hypothesis must have.
     """
 
-    tol: float = 0.25
+    tol: float = 0.06
     agree: float = 0.3
-    lock_scans: int = 10
+    lock_scans: int = 20
     dominance: float = 0.8
 
     def __post_init__(self) -> None:
@@ -139,25 +139,32 @@ def consensus(i: int, locks: dict[int, dict[int, float]], agree: float
         if j == i:
             continue
         paths: list[float] = []
-        direct = _edge(i, j, locks)
-        if direct is not None:
-            paths.append(direct)
+        votes: list[float] = []
+        own, rev = locks.get(i, {}).get(j), locks.get(j, {}).get(i)
+        rev = None if rev is None else -rev
+        both = own is not None and rev is not None
+        split = both and abs(angle_diff(own, rev)) > agree
+        for p in (own, rev) if split else (own if own is not None else rev,):
+            if p is not None:
+                paths.append(p)
+                votes.append(0.5 if split else 1.0)
         for k in known:
             if k in (i, j):
                 continue
             e1, e2 = _edge(i, k, locks), _edge(k, j, locks)
             if e1 is not None and e2 is not None:
                 paths.append(e1 + e2)
+                votes.append(1.0)
         if not paths:
             continue
-        support = [sum(abs(angle_diff(p, q)) <= agree for q in paths) for p in paths]
-        best = int(np.argmax(support))  # ties: the direct edge, then by teammate id
+        support = [sum(v for q, v in zip(paths, votes, strict=True)
+                       if abs(angle_diff(p, q)) <= agree) for p in paths]
+        best = int(np.argmax(support))  # ties: the direct edge (i's own lock first)
         ref = paths[best]
-        if direct is not None and support[0] == support[best]:
-            ref = direct
+        if support[0] == support[best]:
+            ref = paths[0]
         near = [ref + angle_diff(q, ref) for q in paths if abs(angle_diff(q, ref)) <= agree]
         value = float(np.mean(near))
-        own = locks.get(i, {}).get(j)
         if own is not None and abs(angle_diff(own, ref)) > agree:
             locks[i][j] = value
         out[j] = value

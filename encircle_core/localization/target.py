@@ -86,7 +86,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.errors import ConfigError
 from encircle_core.localization.registration import marker_predictions
-from encircle_core.localization.se2 import inverse, transform
+from encircle_core.localization.se2 import compose, inverse, transform
 
 __all__ = ["TargetParams", "Track", "TargetTracker", "unexplained"]
 
@@ -97,7 +97,10 @@ class TargetParams:
 
     explain_radius: float = 0.08
     gate: float = 0.15
-    q: float = 0.01
+    q: float = 0.0005
+    q_rel_xy: float = 0.05
+    q_rel_theta: float = 0.05
+    q_theta_per_m: float = 0.05
     r: float = 0.01
     r_teammate: float = 0.03
     min_hits: int = 20
@@ -108,18 +111,20 @@ class TargetParams:
     still_slack: float = 0.03
     max_drift: float = 0.0002
     confirm_travel: float = 0.1
+    chi2_gate: float = 11.8
+    outlier_views: int = 8
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.confirm_travel) and self.confirm_travel >= 0):
             raise ConfigError(f"target identification confirm_travel must be >= 0, got "
                               f"{self.confirm_travel}")
         for key in ("explain_radius", "gate", "q", "r", "r_teammate", "still_slack",
-                    "max_drift"):
+                    "max_drift", "chi2_gate", "q_rel_xy", "q_rel_theta", "q_theta_per_m"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"target identification {key} must be positive, got {v}")
         for key in ("min_hits", "min_support", "support_scans", "forget_scans",
-                    "keep_locked_scans"):
+                    "keep_locked_scans", "outlier_views"):
             v = getattr(self, key)
             if not (isinstance(v, int | np.integer) and v >= 1):
                 raise ConfigError(f"target identification {key} must be an integer >= 1, "
@@ -138,6 +143,7 @@ class Track:
     own_hits: int = 0
     x0: NDArray[np.float64] | None = None
     born: int = 0
+    outliers: int = 0
 
     def still(self, scan: int, params: TargetParams) -> bool:
         """It has stayed within ``still_slack + max_drift * age`` of where it was first
@@ -178,6 +184,24 @@ class TargetTracker:
         self.offset = offset
         self.tracks: list[Track] = []
         self.locked: Track | None = None
+        self._last_q: NDArray[np.float64] | None = None
+
+    def _drift(self, q_odo: NDArray[np.float64]) -> None:
+        """Grow every track's covariance by the drift of F_i since the last scan: ``q``
+        plus the odometry noise of i's increment (the multi-EKF's model: std
+        ``q_rel_xy * s`` in position, ``q_rel_theta * |dtheta| + q_theta_per_m * s`` in
+        heading, s the distance travelled) carried to the track's distance."""
+        prm = self.params
+        s = dth = 0.0
+        if self._last_q is not None:
+            u = compose(inverse(self._last_q), q_odo)
+            s, dth = float(np.hypot(u[0], u[1])), abs(float(u[2]))
+        self._last_q = q_odo.copy()
+        s_xy = prm.q_rel_xy * s
+        s_th = prm.q_rel_theta * dth + prm.q_theta_per_m * s
+        for t in self.tracks:
+            d = float(np.hypot(*(t.x - q_odo[:2])))
+            t.P = t.P + (prm.q**2 + s_xy**2 + (d * s_th) ** 2) * np.eye(2)
 
     def update(self, scan: int, me: int, q_odo: ArrayLike, own: ArrayLike,
                teammates: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]]) -> None:
@@ -213,8 +237,7 @@ class TargetTracker:
             keep = unexplained(pts, np.vstack([markers, mine]), prm.explain_radius) | \
                 ~unexplained(pts, on_lock, prm.gate)
             views += [(j, p, prm.r_teammate) for p in pts[keep]]
-        for t in self.tracks:
-            t.P = t.P + prm.q**2 * np.eye(2)
+        self._drift(np.asarray(q_odo, dtype=float))
         for who, p, r in views:
             self._associate(scan, who, transform(q_odo, p), r, who == me)
         teammates_now = transform(q_odo, markers)
@@ -241,6 +264,15 @@ class TargetTracker:
             d = float(np.hypot(*(z - t.x)))
             if d < d_best:
                 best, d_best = t, d
+        if best is not None:
+            nu = z - best.x
+            if float(nu @ np.linalg.solve(best.P + r**2 * np.eye(2), nu)) > \
+                    self.params.chi2_gate:
+                best.outliers += 1
+                if best.outliers < self.params.outlier_views:
+                    return
+                best.P = best.P + np.outer(nu, nu)
+            best.outliers = 0
         if best is None:
             self.tracks.append(Track(z.copy(), r**2 * np.eye(2), 1, scan, {who: scan},
                                      int(own), z.copy(), scan))
