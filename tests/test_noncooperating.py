@@ -198,3 +198,24 @@ i) sides with the path."""
     few[1][3] = rel[(1, 3)]                       # the two directions disagree: half a
     assert consensus(3, few, 0.3)[1] == pytest.approx(rel[(3, 1)])  # vote each
     assert few[3][1] == pytest.approx(rel[(3, 1)])
+
+
+@pytest.mark.slow
+def test_noncooperating_encircles_through_the_join():
+    """issue 9's checks on the silent target across the join at 200 s (300 s, seed 6):
+    over the last 30 s before the join and at the end (n = 4, 70 s after it; the joiner
+    starts 1.2 m off the circle and rho converges with K_rho = 0.1 /s), gaps within
+    5% of 2R sin(pi/n), radius within 5% of R, angular speed within 10% of Omega, and the
+    RMS error of rho below 5 cm; every robot's phase frames agree with the truth (the ring
+    of four holds only when the joiner's rotations are right; measured: radius 0.40%,
+    gaps 0.52%, speed 2.0% in the last window)."""
+    from encircle_core.sim.simulate import simulate
+
+    run = simulate(load_scenario("noncooperating"), seed=6, duration=300.0)
+    ws = run.metrics["windows"]
+    assert [w["n"] for w in ws] == [3, 4]
+    for w in ws:
+        assert w["target_distance_max_rel_err"] < 0.05, w
+        assert w["consecutive_distance_max_rel_err"] < 0.05, w
+        assert w["angular_speed_max_rel_err"] < 0.10, w
+    assert run.metrics["localization"]["whole_run"]["rho_rms_err"] < 0.05
