@@ -9,9 +9,10 @@ filter). :class:`FrameLocks` locks it after ``lock_scans`` agreeing scans and fr
 only follows estimates within ``agree`` (odometry drift); an estimate farther off (a
 hypothesis rotated about the target by about 2 pi k / n, which explains the scans equally
 once the formation is regular) never replaces it. :func:`consensus` then takes, for every
-teammate j, the value most paths of locked rotations agree on: the direct edge i -> j and
-every i -> k -> j through a teammate k whose locks i hears, and corrects i's own lock when
-strictly more paths disagree with it.
+teammate j, the value most paths of locked rotations agree on: the direct edge i -> j (i's
+lock and j's inverted, half a vote each when they disagree) and every i -> k -> j through
+a teammate k whose locks i hears, and corrects i's own lock when strictly more votes
+disagree with it.
 """
 
 from __future__ import annotations

@@ -22,16 +22,27 @@ How the target is identified (per robot i, at each of its scans)
        unexplained views.
     3. Tracks: unexplained views are mapped into i's *odometric frame* F_i (the frame of
        i's pose when it joined, carried along by its odometry) and associated (nearest
-       within ``gate``) with candidate tracks, each a static-position Kalman filter with a
-       random walk of ``q`` per scan; i's own views count with std ``r``, a teammate's with
-       ``r_teammate``. A view no track takes starts a new track. A track not seen for
-       ``forget_scans`` scans is dropped, and so is a track other than the locked one on
-       which a teammate's marker is now predicted (a teammate not yet localized; the
-       locked track is spared, as a wrong hypothesis may predict a teammate there: views
-       within ``gate`` of the locked track are never explained away, and it is kept for
-       ``keep_locked_scans`` scans without views, e.g. hidden behind teammates). ``q``
-       is large enough for the track to follow the drift of F_i (the odometry's), so the
-       position relative to the robot stays that of its latest views.
+       within ``gate``) with candidate tracks, each a static-position Kalman filter; i's
+       own views count with std ``r``, a teammate's with ``r_teammate``. Between scans a
+       track's covariance grows by the drift of F_i: ``q`` plus i's odometry noise over
+       its increment (the multi-EKF's model, ``q_rel_xy``, ``q_rel_theta``,
+       ``q_theta_per_m``) carried to the track's distance (measured, seed 0: the true
+       target moves in F_i by a median 0.7 mm per 100 scans, at most 3 cm while a
+       joining robot turns far from it). A view farther than the chi-square gate
+       ``chi2_gate`` from its track is an outlier and is dropped, unless
+       ``outlier_views`` come in a row (then the track takes it, its covariance widened
+       by the innovation: a moving candidate is followed and found moving). Why: the
+       detector sees the target's marker almost edge-on (bearings within about 0.1 rad
+       of edge-on) 4-7 cm off with a claimed 7 mm std (seed 0: 43 of 8911 views of the
+       target); with a flat 1 cm-per-scan random walk instead, a track unseen for a few
+       seconds jumped onto such a view and rho was 5 cm off for 4 s (radius errors of
+       8.5-10% in the windows). A view no track takes starts a new track. A track not
+       seen for ``forget_scans`` scans is dropped, and so is a track other than the
+       locked one on which a teammate's marker is now predicted (a teammate not yet
+       localized; the locked track is spared, as a wrong hypothesis may predict a
+       teammate there: views within ``gate`` of the locked track are never explained
+       away, and it is kept for ``keep_locked_scans`` scans without views, e.g. hidden
+       behind teammates).
     4. Choice: a track is *eligible* when it has stayed put (within ``still_slack +
        max_drift * age`` [m] of where it was first seen: a still or slow target, not a
        teammate circling at several cm/s; a locked track that moves is unlocked, so a
@@ -60,21 +71,53 @@ Two candidates
     (tests/test_noncooperating.py). Robots that lock on different candidates find no
     hypothesis consistent with both targets and stay off each other's rings.
 
-The common phase reference (see :mod:`encircle_core.sim.onboard`)
+The common phase reference (:mod:`encircle_core.localization.phase_frames`)
     Robot i expresses its polar state about the target, and its exosystem's phase, in the
     axes of F_i, centred at the target's position in F_i. A neighbour j broadcasts its
-    phase in F_j's axes together with its odometric heading and its target's position in
-    F_j; i rotates the phase into F_i by the orientation of F_j in F_i, ``theta(Q_i) +
-    theta(X_ij) - theta(Q_j)`` at a common scan, where ``Q`` are the odometric poses and
-    ``X_ij`` the heaviest hypothesis of i's multi-EKF on j among those that map j's target
-    onto i's own within 0.25 m (the target is a landmark both see: it rules out hypotheses
-    that put it elsewhere, though not a rotation about it). F_i and F_j are fixed up to
-    odometry drift, so the rotation is a constant: i keeps its first estimate, follows new
-    ones within 0.3 rad, and lets a disagreeing one replace it only after 600 in a row
-    (30 s; wrong hypotheses rotated about the target come and go, measured: without this
-    the pair estimates flipped by 2.3-3 rad for tens of seconds). Only phase differences
-    enter Eqs. (3)-(6), so each robot's frame may differ (and drift with its odometry) as
-    long as the rotations are consistent. Before any estimate i leaves j off its ring.
+    phase in F_j's axes together with its odometric heading, its target's position in F_j
+    and its locked frame rotations; i rotates j's phase into F_i by ``R_ij``, the
+    orientation of F_j in F_i. Only phase differences enter Eqs. (3)-(6), so each robot's
+    frame may differ (and drift with its odometry) as long as the rotations are
+    consistent. The paper's robots share the target's frame (Sec. 3: "each robot can
+    directly derive an estimate of its configuration with respect to a common
+    target-centred frame"); with a silent target there is no such frame to measure, and
+    this is how the rotations are obtained:
+
+    1. *Estimate.* At each new scan of i's filter on j (confirmed by ``confirm_travel`` of
+       motion), ``theta(Q_i) + theta(X_ij) - theta(Q_j)``, ``Q`` the odometric poses at
+       that scan and ``X_ij`` the heaviest hypothesis among those that map j's target onto
+       i's own within ``tol`` = 6 cm (the target is a landmark both see), if its weight
+       is at least ``dominance`` = 0.8. The true hypothesis misses by 0-2 cm; a
+       tolerance of 25 cm let a wrong hypothesis 17 cm off lock (seed 6, at 6 s).
+    2. *Lock.* ``lock_scans`` = 20 agreeing estimates in a row (2 s) lock ``R_ij``; a
+       locked value follows estimates within ``agree`` = 0.3 rad (odometry drift) and
+       ignores all others, for good (until i or j leaves or joins again). Why: in a
+       regular formation the anonymous detections are symmetric under a rotation by
+       2 pi k / n about the target, so a hypothesis ``X_ij`` rotated so explains both
+       scans, and the odometry too (the rotation is fixed in F_i, where the target is
+       still); the landmark check cannot rule it out. Only the transient, before the
+       formation is regular, tells them apart. Measured (seed 0): the multi-EKF's
+       dominant hypothesis flips between the truth and the rotation by 2 pi/3 at
+       0.99 / 0.01 weights, because respawned hypotheses merge into the symmetric one
+       (weights summed); the former rule (a disagreeing estimate replaces the lock after
+       600 in a row) turned pair 1->3 by -2.1 rad at 113 s and broke the ring.
+    3. *Cycles.* Robot i's row is :func:`~.phase_frames.consensus` over its locks and
+       those of the teammates it hears: for each j the value most paths agree on, the
+       direct edge (i's lock and j's inverted, half a vote each when they disagree) and
+       every ``R_ik + R_kj``; ties go to i's own lock, and i's lock is corrected when
+       strictly more votes disagree. Why: a filter may never hold the true hypothesis
+       (seed 0, old rules: robot 3 did not see the joining robot 4, its filter held only
+       symmetric hypotheses, and both 3->4 and 4->3 locked wrong by 2 pi/3 at 228 s,
+       while the paths through robots 1 and 2 were right). Three robots with one pair
+       locked wrong both ways cannot be corrected (one vote against one).
+       The locks are exchanged with the broadcast state; the value taken is the
+       teammate's current lock (they change only by drift, so a delay does not matter).
+
+    Before any path reaches j, i leaves j off its ring. Measured with these rules
+    (laser, both tracks' and locks' rules as above, compiled filters): ``noncooperating``
+    700 s seeds 0-2 and 200 s seeds 3-7 pass every window of issue 9 (worst: radius
+    0.82%, gaps 0.51%, speed 3.8%; rho RMS <= 3.5 mm after the first fix); every pair's
+    rotation of seed 0 stays within 0.05 rad of the truth for all 700 s.
 """
 
 from __future__ import annotations
