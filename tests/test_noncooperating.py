@@ -83,6 +83,14 @@ def test_bad_identification_parameters():
         TargetParams(gate=0.0)
     with pytest.raises(ConfigError, match="min_hits"):
         TargetParams(min_hits=0)
+    with pytest.raises(ConfigError, match="outlier_views"):
+        TargetParams(outlier_views=0)
+    from encircle_core.localization.phase_frames import FrameParams
+
+    with pytest.raises(ConfigError, match="phase frames tol"):
+        FrameParams(tol=-1.0)
+    with pytest.raises(ConfigError, match="lock_scans"):
+        FrameParams(lock_scans=0)
 
 
 @pytest.fixture(scope="module")
@@ -219,3 +227,22 @@ def test_noncooperating_encircles_through_the_join():
         assert w["consecutive_distance_max_rel_err"] < 0.05, w
         assert w["angular_speed_max_rel_err"] < 0.10, w
     assert run.metrics["localization"]["whole_run"]["rho_rms_err"] < 0.05
+
+
+def test_a_burst_of_outlying_views_does_not_move_the_target():
+    """Views of the target's marker seen almost edge-on come 4-7 cm off (a few scans in a
+    row): fewer than outlier_views of them are dropped, even after the target was unseen
+    for 50 scans; a persistent offset is taken (the moving-candidate test above)."""
+    prm = TargetParams()
+    tr = TargetTracker(prm, OFF)
+    _feed(tr, 30, own=[[0.9, 0.0]])
+    _feed(tr, 50, start=30)                                   # unseen
+    _feed(tr, prm.outlier_views - 1, start=80, own=[[0.95, 0.0]])
+    np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=2e-3)
+    _feed(tr, 5, start=80 + prm.outlier_views, own=[[0.9, 0.0]])
+    np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=2e-3)
+    loose = TargetTracker(TargetParams(q=0.01, chi2_gate=1e6), OFF)   # no gate: it jumps
+    _feed(loose, 30, own=[[0.9, 0.0]])
+    _feed(loose, 50, start=30)
+    _feed(loose, 1, start=80, own=[[0.95, 0.0]])
+    assert len(loose.tracks) == 1 and loose.tracks[0].x[0] > 0.94
