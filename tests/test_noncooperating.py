@@ -246,3 +246,20 @@ def test_a_burst_of_outlying_views_does_not_move_the_target():
     _feed(loose, 50, start=30)
     _feed(loose, 1, start=80, own=[[0.95, 0.0]])
     assert len(loose.tracks) == 1 and loose.tracks[0].x[0] > 0.94
+
+
+def test_the_views_tell_a_mover_before_the_lagging_track():
+    """The track's filter lags a mover (its drift is only the odometry's), so stillness is
+    judged on a running mean of the own views too: a locked candidate moving 3 mm per scan
+    is let go after 17 scans, 25 with the filtered track alone (views_gain ~ 0)."""
+    def unlocked_after(gain):
+        tr = TargetTracker(TargetParams(views_gain=gain), OFF)
+        _feed(tr, 25, own=[[0.5, 0.4]])
+        for s in range(25, 80):
+            tr.update(s, 1, ME, np.array([[0.5 + 0.003 * (s - 24), 0.4]]), {})
+            if tr.target() is None:
+                return s - 24
+        return None
+
+    assert unlocked_after(0.2) <= 18
+    assert unlocked_after(1e-9) >= 24

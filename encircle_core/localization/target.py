@@ -44,8 +44,11 @@ How the target is identified (per robot i, at each of its scans)
        away, and it is kept for ``keep_locked_scans`` scans without views, e.g. hidden
        behind teammates).
     4. Choice: a track is *eligible* when it has stayed put (within ``still_slack +
-       max_drift * age`` [m] of where it was first seen: a still or slow target, not a
-       teammate circling at several cm/s; a locked track that moves is unlocked, so a
+       max_drift * age`` [m] of where it was first seen, both the track and a running
+       mean of i's own views with gain ``views_gain``, as the track lags a mover: a
+       still or slow target, not a teammate circling at several cm/s; measured, seed 0:
+       judged on the track alone, the joining robot 4 locked for one scan on a teammate,
+       rho 0.49 m off, which alone made rho's RMS error 3.5 mm instead of 0.8 mm; a locked track that moves is unlocked, so a
        robot that joins and locks on a teammate not yet localized lets it go as soon as
        it has moved) and was seen in ``min_hits`` scans by at least
        ``min_support`` distinct robots (i and its teammates) within the last
@@ -114,10 +117,10 @@ The common phase reference (:mod:`encircle_core.localization.phase_frames`)
        teammate's current lock (they change only by drift, so a delay does not matter).
 
     Before any path reaches j, i leaves j off its ring. Measured with these rules
-    (laser, both tracks' and locks' rules as above, compiled filters): ``noncooperating``
-    700 s seeds 0-2 and 200 s seeds 3-7 pass every window of issue 9 (worst: radius
-    0.82%, gaps 0.51%, speed 3.8%; rho RMS <= 3.5 mm after the first fix); every pair's
-    rotation of seed 0 stays within 0.05 rad of the truth for all 700 s.
+    (laser, compiled filters): ``noncooperating`` 700 s seeds 0-2 and 200 s seeds 3-7
+    pass every window of issue 9 (worst: radius 0.59%, gaps 0.59%, speed 2.9%; rho RMS
+    <= 0.9 mm after the first fix, max 1.1 cm); every pair's rotation of seed 0 stays
+    within 0.033 rad of the truth for all 700 s.
 """
 
 from __future__ import annotations
@@ -156,8 +159,12 @@ class TargetParams:
     confirm_travel: float = 0.1
     chi2_gate: float = 11.8
     outlier_views: int = 8
+    views_gain: float = 0.2
 
     def __post_init__(self) -> None:
+        if not (0 < self.views_gain <= 1):
+            raise ConfigError(f"target identification views_gain must be in (0, 1], got "
+                              f"{self.views_gain}")
         if not (np.isfinite(self.confirm_travel) and self.confirm_travel >= 0):
             raise ConfigError(f"target identification confirm_travel must be >= 0, got "
                               f"{self.confirm_travel}")
@@ -187,14 +194,18 @@ class Track:
     x0: NDArray[np.float64] | None = None
     born: int = 0
     outliers: int = 0
+    x_views: NDArray[np.float64] | None = None
 
     def still(self, scan: int, params: TargetParams) -> bool:
         """It has stayed within ``still_slack + max_drift * age`` of where it was first
         seen (the target is still or slow; teammates move at several cm/s)."""
         if self.x0 is None:
             return True
-        return bool(np.hypot(*(self.x - self.x0)) <= params.still_slack
-                    + params.max_drift * (scan - self.born))
+        slack = params.still_slack + params.max_drift * (scan - self.born)
+        moved = np.hypot(*(self.x - self.x0))
+        if self.x_views is not None:
+            moved = max(moved, np.hypot(*(self.x_views - self.x0)))
+        return bool(moved <= slack)
 
     def support(self, scan: int, window: int) -> int:
         """Distinct robots that saw it within the last ``window`` scans."""
@@ -320,6 +331,9 @@ class TargetTracker:
             self.tracks.append(Track(z.copy(), r**2 * np.eye(2), 1, scan, {who: scan},
                                      int(own), z.copy(), scan))
             return
+        if own:
+            best.x_views = z.copy() if best.x_views is None else \
+                best.x_views + self.params.views_gain * (z - best.x_views)
         if own and best.seen_by.get(who) != scan:
             best.own_hits += 1
         S = best.P + r**2 * np.eye(2)
