@@ -51,8 +51,8 @@ How the target is identified (per robot i, at each of its scans)
        rho 0.49 m off, which alone made rho's RMS error 3.5 mm instead of 0.8 mm; a
        locked track that moves is unlocked, so a robot that joins and locks on a
        teammate not yet localized lets it go as soon as it has moved) and was seen in
-       ``min_hits`` scans by at least ``min_support`` distinct robots (i and its teammates) within the last
-       ``support_scans`` scans. Robot i locks on the eligible track that it sees itself
+       ``min_hits`` scans by at least ``min_support`` distinct robots (i and its
+       teammates) within the last ``support_scans`` scans. Robot i locks on the eligible track that it sees itself
        persistently (``min_hits`` of its own scans) before one known from teammates only
        (a teammate's view is mapped by a hypothesis that may be wrong, which can make a
        persistent phantom), then on the most supporters (seen consistently by several
