@@ -44,26 +44,25 @@ How the target is identified (per robot i, at each of its scans)
        away, and it is kept for ``keep_locked_scans`` scans without views, e.g. hidden
        behind teammates).
     4. Choice: a track is *eligible* when it has stayed put (within ``still_slack +
-       max_drift * age`` [m] of where it was first seen, both the track and a running
-       mean of i's own views with gain ``views_gain``, as the track lags a mover: a
-       still or slow target, not a teammate circling at several cm/s; measured, seed 0:
-       judged on the track alone, the joining robot 4 locked for one scan on a teammate,
-       rho 0.49 m off, which alone made rho's RMS error 3.5 mm instead of 0.8 mm; a
-       locked track that moves is unlocked, so a robot that joins and locks on a
-       teammate not yet localized lets it go as soon as it has moved) and was seen in
-       ``min_hits`` scans by at least ``min_support`` distinct robots (i and its
-       teammates) within the last ``support_scans`` scans. Robot i locks on the eligible track that it sees itself
-       persistently (``min_hits`` of its own scans) before one known from teammates only
-       (a teammate's view is mapped by a hypothesis that may be wrong, which can make a
+       max_drift * age`` [m] of where it was first seen, both the track and a running mean
+       of i's own views with gain ``views_gain``, as the track lags a mover: a still or slow
+       target, not a teammate circling at several cm/s; measured, seed 0: judged on the
+       track alone, the joining robot 4 locked for one scan on a teammate, rho 0.49 m off,
+       which alone made rho's RMS error 3.5 mm instead of 0.8 mm; a locked track that moves
+       is unlocked, so a robot that joins and locks on a teammate not yet localized lets it
+       go as soon as it has moved) and was seen in ``min_hits`` scans by at least
+       ``min_support`` distinct robots (i and its teammates) within the last
+       ``support_scans`` scans. Robot i locks on the eligible track that it sees itself
+       persistently (``min_hits`` of its own scans) before one known from teammates only (a
+       teammate's view is mapped by a hypothesis that may be wrong, which can make a
        persistent phantom), then on the most supporters (seen consistently by several
        robots), then the most own and total hits (laser artefacts come and go), then the
-       nearest (the robots are deployed about their target);
-       it keeps the lock while the track lives (so a robot-like object appearing later
-       does not steal it), and chooses again only when the locked track is dropped.
-       ``min_support`` is 1 by default: at the start the robots see the target but not
-       each other (markers are on their backs), so no teammate's view can confirm it yet,
-       and insisting on two would leave them standing still; the teammates' support then
-       ranks candidates once mutual localization is up.
+       nearest (the robots are deployed about their target); it keeps the lock while the
+       track lives (so a robot-like object appearing later does not steal it), and chooses
+       again only when the locked track is dropped. ``min_support`` is 1 by default: at the
+       start the robots see the target but not each other (markers are on their backs), so
+       no teammate's view can confirm it yet, and insisting on two would leave them standing
+       still; the teammates' support then ranks candidates once mutual localization is up.
 
 Two candidates
     Any silent marker carrier is a candidate: a robot that fell silent (a kidnapped robot
