@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from encircle_core.control.geometry import wrap_angle
 from encircle_core.errors import ConfigError
 
 __all__ = ["FrameParams", "FrameLocks", "consensus", "angle_diff"]
@@ -28,7 +29,7 @@ __all__ = ["FrameParams", "FrameLocks", "consensus", "angle_diff"]
 
 def angle_diff(a: float, b: float) -> float:
     """``a - b`` wrapped to (-pi, pi]."""
-    return float(np.angle(np.exp(1j * (a - b))))
+    return float(wrap_angle(a - b))
 
 
 @dataclass(frozen=True)
