@@ -215,8 +215,8 @@ def test_noncooperating_encircles_through_the_join():
     starts 1.2 m off the circle and rho converges with K_rho = 0.1 /s), gaps within
     5% of 2R sin(pi/n), radius within 5% of R, angular speed within 10% of Omega, and the
     RMS error of rho below 5 cm; every robot's phase frames agree with the truth (the ring
-    of four holds only when the joiner's rotations are right; measured: radius 0.40%,
-    gaps 0.52%, speed 2.0% in the last window)."""
+    of four holds only when the joiner's rotations are right; measured: radius 0.33%,
+    gaps 0.53%, speed 2.3% in the last window)."""
     from encircle_core.sim.simulate import simulate
 
     run = simulate(load_scenario("noncooperating"), seed=6, duration=300.0)

@@ -116,10 +116,10 @@ The common phase reference (:mod:`encircle_core.localization.phase_frames`)
        teammate's current lock (they change only by drift, so a delay does not matter).
 
     Before any path reaches j, i leaves j off its ring. Measured with these rules
-    (laser, compiled filters): ``noncooperating`` 700 s seeds 0-2 and 200 s seeds 3-7
-    pass every window of issue 9 (worst: radius 0.59%, gaps 0.59%, speed 2.9%; rho RMS
-    <= 0.9 mm after the first fix, max 1.1 cm); every pair's rotation of seed 0 stays
-    within 0.033 rad of the truth for all 700 s.
+    (laser, compiled filters): ``noncooperating`` 700 s seeds 0-7 and 200 s seeds 3-15
+    pass every window of issue 9 (seeds 0-2 at 700 s and 3-7 at 200 s, worst: radius
+    1.07%, gaps 0.80%, speed 2.6%; rho RMS <= 0.9 mm after the first fix, max 1.1 cm);
+    every pair's rotation of seed 0 stays within 0.037 rad of the truth for all 700 s.
 """
 
 from __future__ import annotations
