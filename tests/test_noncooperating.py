@@ -263,3 +263,16 @@ def test_the_views_tell_a_mover_before_the_lagging_track():
 
     assert unlocked_after(0.2) <= 18
     assert unlocked_after(1e-9) >= 24
+
+
+def test_angle_diff_wraps_as_wrap_angle():
+    """The scalar wrap of the phase frames agrees with the array one it mirrors."""
+    from encircle_core.control.geometry import wrap_angle
+    from encircle_core.localization.phase_frames import angle_diff
+
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(-30, 30, (2, 2000))
+    edges = [(np.pi, 0.0), (-np.pi, 0.0), (3 * np.pi, 0.0), (0.0, 0.0)]
+    got = [angle_diff(x, y) for x, y in [*zip(a, b, strict=True), *edges]]
+    want = wrap_angle(np.r_[a - b, [x - y for x, y in edges]])
+    np.testing.assert_allclose(got, want, atol=1e-12)

@@ -17,19 +17,24 @@ disagree with it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from encircle_core.control.geometry import wrap_angle
 from encircle_core.errors import ConfigError
 
 __all__ = ["FrameParams", "FrameLocks", "consensus", "angle_diff"]
 
+_TWO_PI = 2.0 * math.pi
+
 
 def angle_diff(a: float, b: float) -> float:
-    """``a - b`` wrapped to (-pi, pi]."""
-    return float(wrap_angle(a - b))
+    """``a - b`` wrapped to (-pi, pi] (scalars, as
+    :func:`~encircle_core.control.geometry.wrap_angle` wraps arrays)."""
+    w = math.fmod(a - b + math.pi, _TWO_PI)
+    w = w + _TWO_PI - math.pi if w < 0 else w - math.pi
+    return math.pi if w == -math.pi else w
 
 
 @dataclass(frozen=True)
@@ -75,6 +80,8 @@ class FrameLocks:
     params: FrameParams
     locked: dict[int, float] = field(default_factory=dict)
     candidate: dict[int, tuple[float, int]] = field(default_factory=dict)
+    version: int = 0
+    """Counts the changes of ``locked`` (what a cached consensus depends on)."""
 
     def offer(self, j: int, value: float) -> None:
         """One scan's estimate of ``R_ij``: it locks after ``lock_scans`` agreeing ones
@@ -84,6 +91,7 @@ class FrameLocks:
             d = angle_diff(value, self.locked[j])
             if abs(d) <= agree:
                 self.locked[j] = self.locked[j] + d
+                self.version += 1
             return
         old = self.candidate.get(j)
         if old is not None and abs(angle_diff(value, old[0])) <= agree:
@@ -92,6 +100,7 @@ class FrameLocks:
             count = 1
         if count >= self.params.lock_scans:
             self.locked[j] = value
+            self.version += 1
             self.candidate.pop(j, None)
         else:
             self.candidate[j] = (value, count)
@@ -102,7 +111,8 @@ class FrameLocks:
 
     def drop(self, j: int) -> None:
         """Teammate j left or joined again (its odometric frame is a new one)."""
-        self.locked.pop(j, None)
+        if self.locked.pop(j, None) is not None:
+            self.version += 1
         self.candidate.pop(j, None)
 
 

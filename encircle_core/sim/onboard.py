@@ -156,6 +156,7 @@ class Agents:
         self.frame_params = FrameParams()
         self.frames: dict[int, FrameLocks] = {}
         self._offered: dict[tuple[int, int], int] = {}
+        self._rotations: tuple[tuple, NDArray[np.float64]] | None = None
         self.lag = lag
         self.rng = rng
         self.bodies = bodies
@@ -381,6 +382,11 @@ class Agents:
         tgt = {i: self.trackers[i].target() if i in self.trackers else None for i in rids}
         for i in rids:
             self._offer_rotations(i, rids, tgt, prm)
+        key = (tuple(rids), tuple(tgt[i] is None for i in rids),
+               tuple(tuple(self.held.get(i, {})) for i in rids),
+               tuple(self.frames[i].version if i in self.frames else -1 for i in rids))
+        if self._rotations is not None and self._rotations[0] == key:
+            return self._rotations[1].copy()  # nothing the consensus reads has changed
         for a, i in enumerate(rids):
             out[a, a] = 0.0
             if tgt[i] is None or i not in self.frames:
@@ -392,6 +398,7 @@ class Agents:
             for b, j in enumerate(rids):
                 if b != a and j in got:
                     out[a, b] = got[j]
+        self._rotations = (key, out.copy())
         return out
 
     def _offer_rotations(self, i: int, rids: list[int],
