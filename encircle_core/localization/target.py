@@ -86,25 +86,25 @@ The common phase reference (:mod:`encircle_core.localization.phase_frames`)
     this is how the rotations are obtained:
 
     1. *Estimate.* At each new scan of i's filter on j (confirmed by ``confirm_travel`` of
-       motion), ``theta(Q_i) + theta(X_ij) - theta(Q_j)``, ``Q`` the odometric poses at
-       that scan and ``X_ij`` the heaviest hypothesis among those that map j's target onto
-       i's own within ``tol`` = 6 cm (the target is a landmark both see), if its weight
-       is at least ``dominance`` = 0.8. The true hypothesis misses by 0-2 cm (seed 0);
-       a tolerance of 25 cm let a wrong hypothesis 17 cm off lock (seed 6 at 6 s, under
-       the rules of the tracks before this version's drift model).
-    2. *Lock.* ``lock_scans`` = 20 agreeing estimates in a row (2 s) lock ``R_ij``; a
-       locked value follows estimates within ``agree`` = 0.3 rad (odometry drift) and
-       ignores all others, for good (until i or j leaves or joins again). Why: in a
-       regular formation the anonymous detections are symmetric under a rotation by
-       2 pi k / n about the target, so a hypothesis ``X_ij`` rotated so explains both
-       scans, and the odometry too (the rotation is fixed in F_i, where the target is
-       still); the landmark check cannot rule it out. Only the transient, before the
-       formation is regular, tells them apart. Measured (seed 0): the multi-EKF's
-       dominant hypothesis flips between the truth and the rotation by 2 pi/3 at
-       0.99 / 0.01 weights (not measured, our reading: hypotheses respawned with weight
-       0.01 every 10 scans merge into the symmetric one, weights summed, and equal
-       likelihoods leave the ratio to chance); the former rule (a disagreeing estimate replaces the lock after
-       600 in a row) turned pair 1->3 by -2.1 rad at 113 s and broke the ring.
+       motion), ``theta(Q_i) + theta(X_ij) - theta(Q_j)``, ``Q`` the odometric poses at that
+       scan and ``X_ij`` the heaviest hypothesis among those that map j's target onto i's
+       own within ``tol`` = 6 cm (the target is a landmark both see), if its weight is at
+       least ``dominance`` = 0.8. The true hypothesis misses by 0-2 cm (seed 0); a tolerance
+       of 25 cm let a wrong hypothesis 17 cm off lock (seed 6 at 6 s, with the tracks'
+       earlier flat random walk).
+    2. *Lock.* ``lock_scans`` = 20 agreeing estimates in a row (2 s) lock ``R_ij``; a locked
+       value follows estimates within ``agree`` = 0.3 rad (odometry drift) and ignores all
+       others, for good (until i or j leaves or joins again). Why: in a regular formation
+       the anonymous detections are symmetric under a rotation by 2 pi k / n about the
+       target, so a hypothesis ``X_ij`` rotated so explains both scans, and the odometry too
+       (the rotation is fixed in F_i, where the target is still); the landmark check cannot
+       rule it out. Only the transient, before the formation is regular, tells them apart.
+       Measured (seed 0): the multi-EKF's dominant hypothesis flips between the truth and
+       the rotation by 2 pi/3 at 0.99 / 0.01 weights either way (why, our reading, not
+       measured: hypotheses respawned with weight 0.01 every 10 scans merge into the
+       symmetric one, weights summed, and equal likelihoods leave the ratio to chance); the
+       former rule (a disagreeing estimate replaces the lock after 600 in a row) turned pair
+       1->3 by -2.1 rad at 113 s and broke the ring.
     3. *Cycles.* Robot i's row is :func:`~.phase_frames.consensus` over its locks and
        those of the teammates it hears: for each j the value most paths agree on, the
        direct edge (i's lock and j's inverted, half a vote each when they disagree) and
