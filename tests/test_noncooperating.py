@@ -83,6 +83,14 @@ def test_bad_identification_parameters():
         TargetParams(gate=0.0)
     with pytest.raises(ConfigError, match="min_hits"):
         TargetParams(min_hits=0)
+    with pytest.raises(ConfigError, match="outlier_views"):
+        TargetParams(outlier_views=0)
+    from encircle_core.localization.phase_frames import FrameParams
+
+    with pytest.raises(ConfigError, match="phase frames tol"):
+        FrameParams(tol=-1.0)
+    with pytest.raises(ConfigError, match="lock_scans"):
+        FrameParams(lock_scans=0)
 
 
 @pytest.fixture(scope="module")
@@ -151,3 +159,120 @@ def test_a_moving_candidate_is_not_the_target():
     for s in range(25, 60):
         tr.update(s, 1, ME, np.array([[0.5 + 0.003 * (s - 24), 0.4]]), {})
     assert tr.target() is None
+
+
+def test_a_locked_frame_rotation_ignores_symmetric_hypotheses():
+    """R_ij locks after lock_scans agreeing estimates, follows drift within agree, and an
+    estimate rotated by 2 pi / 3 (a symmetric hypothesis of a regular formation) never
+    replaces it, however long it persists."""
+    from encircle_core.localization.phase_frames import FrameLocks, FrameParams
+
+    locks = FrameLocks(FrameParams(lock_scans=5))
+    for _ in range(4):
+        locks.offer(2, 0.5)
+    assert 2 not in locks.locked
+    locks.offer(2, 0.5)
+    assert locks.locked[2] == pytest.approx(0.5)
+    for _ in range(5000):
+        locks.offer(2, 0.5 + 2 * np.pi / 3)
+    assert locks.locked[2] == pytest.approx(0.5)
+    locks.offer(2, 0.55)                          # drift is followed
+    assert locks.locked[2] == pytest.approx(0.55)
+    locks.offer(3, 1.0)
+    locks.offer(3, 1.0 + 2 * np.pi / 3)           # a candidate that flips starts again
+    assert locks.candidate[3][1] == 1
+
+
+def test_cycle_consensus_corrects_a_wrong_lock():
+    """Robot 3 locked F_4 wrong by -2 pi / 3 (its filter on 4 held only symmetric
+    hypotheses); the paths through 1 and 2 agree on the true value and correct it. With
+    one path against one (three robots) the own lock stays, unless the reverse lock (j's on
+i) sides with the path."""
+    from encircle_core.localization.phase_frames import consensus
+
+    true = {1: 0.0, 2: 0.7, 3: -1.2, 4: 2.0}      # orientations of the frames F_k
+    rel = {(a, b): true[b] - true[a] for a in true for b in true if a != b}
+    locks = {k: {j: rel[(k, j)] for j in true if j != k} for k in true}
+    locks[3][4] = rel[(3, 4)] - 2 * np.pi / 3
+    locks[4][3] = rel[(4, 3)] + 2 * np.pi / 3
+    got = consensus(3, locks, 0.3)
+    for j in (1, 2, 4):
+        assert abs(np.angle(np.exp(1j * (got[j] - rel[(3, j)])))) < 1e-9
+    assert abs(np.angle(np.exp(1j * (locks[3][4] - rel[(3, 4)])))) < 1e-9
+    few = {k: {j: rel[(k, j)] for j in (1, 2, 3) if j != k} for k in (1, 2, 3)}
+    few[3][1] = rel[(3, 1)] + 2 * np.pi / 3
+    few[1][3] = rel[(1, 3)] - 2 * np.pi / 3
+    assert consensus(3, few, 0.3)[1] == pytest.approx(rel[(3, 1)] + 2 * np.pi / 3)
+    few[1][3] = rel[(1, 3)]                       # the two directions disagree: half a
+    assert consensus(3, few, 0.3)[1] == pytest.approx(rel[(3, 1)])  # vote each
+    assert few[3][1] == pytest.approx(rel[(3, 1)])
+
+
+@pytest.mark.slow
+def test_noncooperating_encircles_through_the_join():
+    """issue 9's checks on the silent target across the join at 200 s (300 s, seed 6):
+    over the last 30 s before the join and at the end (n = 4, 70 s after it; the joiner
+    starts 1.2 m off the circle and rho converges with K_rho = 0.1 /s), gaps within
+    5% of 2R sin(pi/n), radius within 5% of R, angular speed within 10% of Omega, and the
+    RMS error of rho below 5 cm; every robot's phase frames agree with the truth (the ring
+    of four holds only when the joiner's rotations are right; measured: radius 0.33%,
+    gaps 0.53%, speed 2.3% in the last window)."""
+    from encircle_core.sim.simulate import simulate
+
+    run = simulate(load_scenario("noncooperating"), seed=6, duration=300.0)
+    ws = run.metrics["windows"]
+    assert [w["n"] for w in ws] == [3, 4]
+    for w in ws:
+        assert w["target_distance_max_rel_err"] < 0.05, w
+        assert w["consecutive_distance_max_rel_err"] < 0.05, w
+        assert w["angular_speed_max_rel_err"] < 0.10, w
+    assert run.metrics["localization"]["whole_run"]["rho_rms_err"] < 0.05
+
+
+def test_a_burst_of_outlying_views_does_not_move_the_target():
+    """Views of the target's marker seen almost edge-on come 4-7 cm off (a few scans in a
+    row): fewer than outlier_views of them are dropped, even after the target was unseen
+    for 50 scans; a persistent offset is taken (the moving-candidate test above)."""
+    prm = TargetParams()
+    tr = TargetTracker(prm, OFF)
+    _feed(tr, 30, own=[[0.9, 0.0]])
+    _feed(tr, 50, start=30)                                   # unseen
+    _feed(tr, prm.outlier_views - 1, start=80, own=[[0.95, 0.0]])
+    np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=2e-3)
+    _feed(tr, 5, start=80 + prm.outlier_views, own=[[0.9, 0.0]])
+    np.testing.assert_allclose(tr.target(), [0.9, 0.0], atol=2e-3)
+    loose = TargetTracker(TargetParams(q=0.01, chi2_gate=1e6), OFF)   # no gate: it jumps
+    _feed(loose, 30, own=[[0.9, 0.0]])
+    _feed(loose, 50, start=30)
+    _feed(loose, 1, start=80, own=[[0.95, 0.0]])
+    assert len(loose.tracks) == 1 and loose.tracks[0].x[0] > 0.94
+
+
+def test_the_views_tell_a_mover_before_the_lagging_track():
+    """The track's filter lags a mover (its drift is only the odometry's), so stillness is
+    judged on a running mean of the own views too: a locked candidate moving 3 mm per scan
+    is let go after 17 scans, 25 with the filtered track alone (views_gain ~ 0)."""
+    def unlocked_after(gain):
+        tr = TargetTracker(TargetParams(views_gain=gain), OFF)
+        _feed(tr, 25, own=[[0.5, 0.4]])
+        for s in range(25, 80):
+            tr.update(s, 1, ME, np.array([[0.5 + 0.003 * (s - 24), 0.4]]), {})
+            if tr.target() is None:
+                return s - 24
+        return None
+
+    assert unlocked_after(0.2) <= 18
+    assert unlocked_after(1e-9) >= 24
+
+
+def test_angle_diff_wraps_as_wrap_angle():
+    """The scalar wrap of the phase frames agrees with the array one it mirrors."""
+    from encircle_core.control.geometry import wrap_angle
+    from encircle_core.localization.phase_frames import angle_diff
+
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(-30, 30, (2, 2000))
+    edges = [(np.pi, 0.0), (-np.pi, 0.0), (3 * np.pi, 0.0), (0.0, 0.0)]
+    got = [angle_diff(x, y) for x, y in [*zip(a, b, strict=True), *edges]]
+    want = wrap_angle(np.r_[a - b, [x - y for x, y in edges]])
+    np.testing.assert_allclose(got, want, atol=1e-12)
