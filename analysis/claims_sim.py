@@ -28,6 +28,8 @@ import sympy as sp
 from proofs.registry import Claim, Result, mutant
 
 DURATION = 420.0
+#: the claims that use the paper-fig4 runs (ideal and the shared laser run) run in one worker
+GROUP = "paper-fig4-420s"
 WINDOWS = ((0.0, 200.0), (200.0, 310.0), (310.0, DURATION))
 
 
@@ -36,7 +38,8 @@ def formation_error(K_phi: float | None = None, localization: str = "ideal"
                     ) -> dict[str, np.ndarray | float]:
     """``t``, ``E(t)``, ``n(t)`` of the ``paper-fig4`` run (``localization``: ideal or
     laser), optionally with another ``K_phi``; cached per process (the claims and their
-    mutants share it)."""
+    mutants share it; the laser run at the scenario's gains is the one the closed-loop
+    claims share, :func:`analysis.closed_loop_sim.laser_run`)."""
     from encircle_core.sim.scenario import load_scenario, scenario_from_dict
     from encircle_core.sim.simulate import simulate
 
@@ -45,9 +48,17 @@ def formation_error(K_phi: float | None = None, localization: str = "ideal"
         data = sc.model_dump()
         data["planner"]["K_phi"] = K_phi
         sc = scenario_from_dict(data)
-    run = simulate(sc, localization=localization, duration=DURATION, seed=0)
+    if localization == "laser" and K_phi is None:
+        from analysis.closed_loop_sim import LASER_DURATION, laser_run
+
+        if LASER_DURATION < DURATION:
+            raise RuntimeError("the shared laser run is shorter than the claims' windows")
+        run = laser_run()
+    else:
+        run = simulate(sc, localization=localization, duration=DURATION, seed=0)
     a = run.arrays
-    t, pose, act, tg = a["t"], a["pose"], a["active"], a["target"]
+    keep = a["t"] <= DURATION + 1e-9
+    t, pose, act, tg = a["t"][keep], a["pose"][keep], a["active"][keep], a["target"][keep]
     ph = np.arctan2(pose[..., 1] - tg[:, None, 1], pose[..., 0] - tg[:, None, 0])
     E = np.full(len(t), np.nan)
     N = act.sum(axis=1)
@@ -228,7 +239,7 @@ CLAIMS = (
           (mutant("rate doubled", rate="2*" + _PLANNER),
            mutant("rate with pi/n", rate="K_phi*(1 - cos(pi/n))")),
           {"n": "n = 4 (join), 3 (kidnap)", "gains": "paper-fig4: K_phi = 0.1, K_p = 1, K_d = 2"},
-          ("prop1",), cost=8.0),
+          ("prop1",), cost=1.0, group=GROUP),
     Claim("closed-loop-local", "Secs. 4 and 6 (the robots' full loop)", "the formation of the "
           "full loop (planner + flatness + DFL + unicycle, saturation, sampling at dt) is "
           "locally exponentially stable at min(sampled slowest planner mode, K_d/2)", _local,
@@ -238,7 +249,7 @@ CLAIMS = (
           {"n": "n = 3, 4, 3 (paper-fig4 windows; ideal and laser loops)",
            "gains": "paper-fig4, dt = 0.05 s; "
            "assumption K_phi dt < 2/m_max (lyapunov-sampled-data)"},
-          ("prop1", "lyapunov-tracker"), cost=8.0),
+          ("prop1", "lyapunov-tracker"), cost=8.0, group=GROUP),
     Claim("sec6-target-speed", "Sec. 6, Fig. 6", "encirclement is satisfactory (radial error "
           "within 10% of R) while the target is at most 1/10 as fast as the robots; it breaks "
           "down at the ratio tol K_p/(K_d Omega) (found by root search in simulation)",
@@ -246,5 +257,5 @@ CLAIMS = (
           (mutant("breakdown without K_d", breakdown="tol*K_p/Omega"),
            mutant("satisfactory up to equal speeds", ratio_ok=1.0)),
           {"n": "n = 4 (paper-fig6)", "gains": "K_phi = 0.1, Omega = 0.1, K_p = 1, K_d = 2"},
-          ("lyapunov-tracker",), cost=10.0),
+          ("lyapunov-tracker",), cost=1.0),
 )

@@ -35,6 +35,9 @@ SCENARIO = "paper-fig4"
 EPS_RHO, EPS_PHI = 0.05, 0.1
 ROA_SECONDS = 20.0
 HORIZON = 200.0
+#: the one laser run the simulator claims share (closed-loop-local needs the kidnap window
+#: up to 420 s; the loop is causal, so its first 200 s are those of a 200 s run)
+LASER_DURATION = 420.0
 
 
 @lru_cache(maxsize=2)
@@ -170,13 +173,14 @@ def run_injected(w_phase: tuple[float, ...], w_pose: tuple[float, ...],
 
 
 @lru_cache(maxsize=1)
-def laser_run(duration: float = HORIZON) -> Any:
-    """``paper-fig4`` with the laser in the loop, seed 0, recorded at every step (cached:
-    both claims and their mutants use it)."""
+def laser_run() -> Any:
+    """``paper-fig4`` with the laser in the loop, seed 0, ``LASER_DURATION`` s, recorded at
+    every step (cached: closed-loop-local, -roa, -iss and their mutants use it; they share
+    a claim group, so one worker runs it once, :class:`proofs.registry.Claim`)."""
     from encircle_core.sim.simulate import simulate
 
     sc = _scenario().replace(record_every=1)
-    return simulate(sc, localization="laser", duration=duration, seed=0)
+    return simulate(sc, localization="laser", duration=LASER_DURATION, seed=0)
 
 
 def _gaps(phi: NDArray[np.float64]) -> NDArray[np.float64]:

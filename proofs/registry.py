@@ -110,6 +110,9 @@ class Claim:
     cost
         Rough relative cost of one check (1 = typical): worker processes start the
         costliest first, which shortens the parallel run; it never changes a result.
+    group
+        Claims of one group run one after the other in one worker process, so that what
+        their checks cache (e.g. one long simulation) is computed once; None: alone.
     """
 
     id: str
@@ -121,6 +124,7 @@ class Claim:
     scope: Mapping[str, str]
     depends_on: tuple[str, ...] = ()
     cost: float = 1.0
+    group: str | None = None
 
     def __post_init__(self) -> None:
         if not self.mutants:
@@ -277,10 +281,10 @@ def _effective(rec: dict[str, Any]) -> str:
     return "open" if rec.get("status") == "crashed" else rec["verdict"]
 
 
-def _run_by_id(args: tuple[str, bool, tuple[str, ...]]) -> dict[str, Any]:
-    cid, mutants, extra = args
-    claim = next(c for c in (all_claims(extra) if extra else all_claims()) if c.id == cid)
-    return run_claim(claim, mutants)
+def _run_by_ids(args: tuple[tuple[str, ...], bool, tuple[str, ...]]) -> list[dict[str, Any]]:
+    cids, mutants, extra = args
+    by_id = {c.id: c for c in (all_claims(extra) if extra else all_claims())}
+    return [run_claim(by_id[cid], mutants) for cid in cids]
 
 
 def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
@@ -323,14 +327,19 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
     records: list[dict[str, Any] | None] = [
         None if cache is None else cache.get(c.id, mutants) for c in claims]
     todo = [i for i, r in enumerate(records) if r is None]
-    if len(todo) > 1 and (workers is None or workers > 1):
+    tasks: dict[str, list[int]] = {}  # one task per group (or lone claim), in registry order
+    for i in todo:
+        tasks.setdefault(claims[i].group or f"\0{claims[i].id}", []).append(i)
+    if len(tasks) > 1 and (workers is None or workers > 1):
         from concurrent.futures import ProcessPoolExecutor
 
-        order = sorted(todo, key=lambda i: -claims[i].cost)  # costliest first
+        order = sorted(tasks.values(), key=lambda t: -sum(claims[i].cost for i in t))
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            done = list(pool.map(_run_by_id, [(claims[i].id, mutants, extra) for i in order]))
-        for i, rec in zip(order, done, strict=True):
-            records[i] = rec
+            done = list(pool.map(_run_by_ids, [(tuple(claims[i].id for i in task), mutants,
+                                                 extra) for task in order]))
+        for task, recs in zip(order, done, strict=True):
+            for i, rec in zip(task, recs, strict=True):
+                records[i] = rec
     else:
         for i in todo:
             records[i] = run_claim(claims[i], mutants)
