@@ -258,7 +258,9 @@ def test_evidence_is_folded_and_claims_table_leads(built: Path) -> None:
     # 20,000 px of one-number-per-line JSON)
     head = page.split("<figure>")[0]
     visible = re.sub(r"<[^>]+>", "", _outside(head, "details", "style"))
-    assert len(visible) < 20_000, len(visible)
+    # a row of the claims table is about 300-400 visible characters; unfolded evidence
+    # would add thousands per claim
+    assert len(visible) < 450 * len(_claims(built)), len(visible)
 
 
 def test_ordering_counterexamples_have_phase_figures(built: Path) -> None:
