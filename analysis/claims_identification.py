@@ -50,6 +50,7 @@ def identification(extra_candidates: int, T: float) -> dict[str, Any]:
     and return, per robot, the error of its target estimate and, per pair, the error of
     the phase difference in its frame (NaN: no estimate)."""
     from encircle_core.control.geometry import wrap_angle
+    from encircle_core.localization.se2 import inverse, transform
     from encircle_core.sim.scenario import load_scenario, scenario_from_dict
     from encircle_core.sim.simulate import run_strategy
     from encircle_core.sim.strategies import World, make_localization
@@ -69,21 +70,17 @@ def identification(extra_candidates: int, T: float) -> dict[str, Any]:
     on = np.flatnonzero(a["active"][-1])
     pose, tg = a["pose"][-1], np.r_[a["target"][-1], 0.0]
     belief = loc.believe(World(pose.copy(), a["active"][-1].copy(), tg), on)
-    est = belief.pose
-    # the target in each robot's body frame: estimated and true
-    c, s = np.cos(est[:, 2]), np.sin(est[:, 2])
-    est_body = np.stack([-c * est[:, 0] - s * est[:, 1], s * est[:, 0] - c * est[:, 1]], -1)
-    d = tg[:2] - pose[on, :2]
-    ct, st = np.cos(pose[on, 2]), np.sin(pose[on, 2])
-    true_body = np.stack([ct * d[:, 0] + st * d[:, 1], -st * d[:, 0] + ct * d[:, 1]], -1)
+    # the target in each robot's body frame: estimated (the target is the origin of the
+    # robot's target frame) and true
+    est_body = transform(inverse(belief.pose), np.zeros(2))
+    true_body = transform(inverse(pose[on]), tg[:2])
     pos_err = np.linalg.norm(est_body - true_body, axis=1)
     rot = loc.phase_rotations(on)
-    phi = np.arctan2(-d[:, 1], -d[:, 0])
+    phi = np.arctan2(pose[on, 1] - tg[1], pose[on, 0] - tg[0])
     phase_err = wrap_angle(belief.polar[None, :, 2] + rot - belief.polar[:, None, 2]
                            - (phi[None, :] - phi[:, None]))
     return {"robots": [ids[k] for k in on], "position_error_m": pos_err.tolist(),
-            "phase_difference_error_rad": np.where(np.isfinite(phase_err), phase_err,
-                                                   np.nan).tolist(),
+            "phase_difference_error_rad": phase_err.tolist(),
             "candidates": [[0.0, 0.0], *[list(p) for p in DECOYS[:extra_candidates]]]}
 
 

@@ -40,6 +40,7 @@ def formation_error(K_phi: float | None = None, localization: str = "ideal"
     laser), optionally with another ``K_phi``; cached per process (the claims and their
     mutants share it; the laser run at the scenario's gains is the one the closed-loop
     claims share, :func:`analysis.closed_loop_sim.laser_run`)."""
+    from analysis.closed_loop_sim import phase_gaps
     from encircle_core.sim.scenario import load_scenario, scenario_from_dict
     from encircle_core.sim.simulate import simulate
 
@@ -67,8 +68,7 @@ def formation_error(K_phi: float | None = None, localization: str = "ideal"
             idx = np.flatnonzero(act[k])
             if len(idx) < 2:
                 continue
-            p = np.sort(np.mod(ph[k, idx], 2 * np.pi))
-            d = np.diff(np.concatenate([p, [p[0] + 2 * np.pi]]))
+            d = phase_gaps(ph[k, idx])
             E[k] = np.max(np.abs(d - 2 * np.pi / len(idx))) / (2 * np.pi / len(idx))
     return {"t": t, "E": E, "n": N, "dt": float(sc.dt), "K_phi": float(sc.planner.K_phi),
             "Kd": float(sc.tracker.Kd), "Kp": float(sc.tracker.Kp)}

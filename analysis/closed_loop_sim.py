@@ -183,7 +183,8 @@ def laser_run() -> Any:
     return simulate(sc, localization="laser", duration=LASER_DURATION, seed=0)
 
 
-def _gaps(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+def phase_gaps(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The gaps between consecutive phases about the target (sorted, cyclic; sum 2 pi)."""
     p = np.sort(np.mod(phi, 2 * np.pi))
     return np.diff(np.concatenate([p, [p[0] + 2 * np.pi]]))
 
@@ -191,7 +192,7 @@ def _gaps(phi: NDArray[np.float64]) -> NDArray[np.float64]:
 def _ring_error(phi: NDArray[np.float64]) -> NDArray[np.float64]:
     """``e_phi,i`` of each robot (in the given order) on the ring of ``phi``."""
     order = np.argsort(np.mod(phi, 2 * np.pi))
-    g = _gaps(phi)
+    g = phase_gaps(phi)
     e = np.empty(len(phi))
     e[order] = 0.5 * (g - np.roll(g, 1))
     return e
@@ -244,8 +245,8 @@ def loop_measurements(run: Any, t0: float, t1: float) -> dict[str, NDArray[Any]]
         out["e_phi"][r, idx] = np.abs(e)
         out["saturated"][r, idx] = xi + np.abs(om) * half >= vmax * (1 - 1e-9)
         true_phi = np.arctan2(y[:, 1], y[:, 0])
-        out["eps_true"][r] = np.max(np.abs(_gaps(true_phi) - 2 * np.pi / n))
-        dref = _gaps(phi) - 2 * np.pi / n
+        out["eps_true"][r] = np.max(np.abs(phase_gaps(true_phi) - 2 * np.pi / n))
+        dref = phase_gaps(phi) - 2 * np.pi / n
         out["delta_ref"][r, :n] = dref
         out["eps_ref"][r] = np.max(np.abs(dref))
         out["n"][r] = n

@@ -319,7 +319,6 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
         if unknown:
             raise KeyError(f"unknown claim id(s): {', '.join(sorted(unknown))}")
         claims = [c for c in claims if c.id in wanted]
-    import copy
     import multiprocessing
 
     if multiprocessing.current_process().daemon:
@@ -345,7 +344,7 @@ def run_claims(ids: Iterable[str] | None = None, *, mutants: bool = False,
             records[i] = run_claim(claims[i], mutants)
     if cache is not None:
         for i in todo:
-            cache.put(copy.deepcopy(records[i]), mutants)  # stored before capping
+            cache.put(records[i], mutants)  # stored (as plain JSON) before capping
     return cap_verdicts(records)
 
 
