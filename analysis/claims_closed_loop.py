@@ -59,10 +59,11 @@ from analysis.closed_loop_sim import (
     HORIZON,
     _scenario,
     boundary_states,
-    laser_run,
+    laser_measurements,
     loop_measurements,
     quad,
     tracker_trial,
+    window,
 )
 from proofs import closed_loop as cl
 from proofs.registry import Claim, Result, mutant
@@ -264,8 +265,9 @@ def iss_bound(me: dict[str, np.ndarray], a: Mapping[str, Any], W_ph: float,
 def _measured(kind: str) -> dict[str, np.ndarray]:
     """The ISS window's measurements of the injected or the laser run (cached: the
     mutants re-use them)."""
-    return loop_measurements(_injected() if kind == "injected" else laser_run(), T_START,
-                             HORIZON)
+    if kind == "injected":
+        return loop_measurements(_injected(), T_START, HORIZON)
+    return window(laser_measurements(), T_START, HORIZON)
 
 
 GAIN_NS = tuple(range(2, 13))
@@ -370,7 +372,7 @@ CLAIMS = (
 def _roa_laser(P: np.ndarray, c: float) -> dict[str, Any]:
     """The controller's tracking error in the laser loop against ``S_c``: from the first
     time every robot's reference is in the class and its error in ``S_c``, to 200 s."""
-    me = loop_measurements(laser_run(), 0.0, HORIZON)
+    me = laser_measurements()
     V = quad(P, me["z_ctrl"])
     inside = (np.nanmax(me["rho_err"], 1) <= EPS_RHO) & (np.nanmax(me["e_phi"], 1) <= EPS_PHI) \
         & (np.nanmax(V, 1) <= c) & (me["n"] >= 2)

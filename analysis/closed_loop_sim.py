@@ -183,6 +183,20 @@ def laser_run() -> Any:
     return simulate(sc, localization="laser", duration=LASER_DURATION, seed=0)
 
 
+@lru_cache(maxsize=1)
+def laser_measurements() -> dict[str, NDArray[Any]]:
+    """:func:`loop_measurements` of :func:`laser_run` over ``[0, HORIZON)`` (cached: the
+    region-of-attraction and ISS claims read windows of it, :func:`window`)."""
+    return loop_measurements(laser_run(), 0.0, HORIZON)
+
+
+def window(me: dict[str, NDArray[Any]], t0: float, t1: float) -> dict[str, NDArray[Any]]:
+    """The steps of measurements ``me`` with ``t0 <= t < t1`` (each step is measured on its
+    own, so this equals :func:`loop_measurements` over that window)."""
+    keep = (me["t"] >= t0) & (me["t"] < t1)
+    return {k: v[keep] for k, v in me.items()}
+
+
 def phase_gaps(phi: NDArray[np.float64]) -> NDArray[np.float64]:
     """The gaps between consecutive phases about the target (sorted, cyclic; sum 2 pi)."""
     p = np.sort(np.mod(phi, 2 * np.pi))

@@ -5,10 +5,11 @@ with ``"all n"``, :mod:`proofs.registry`). A check that computes the statement f
 n = 3, 4, ..., 10 and concludes "proved" has only sampled its domain. Reading the code
 cannot be left to trust, so :func:`concrete_team_sizes` watches the check run.
 
-How. The check runs under a profiling hook (:func:`sys.setprofile`, which sees every call
-and return of a Python function). For every frame of code in the :mod:`proofs` package,
-at its call and at its return (when loop variables hold their last value), the hook
-reads the locals named in :data:`SIZE_NAMES` and records each that is a concrete integer:
+How. The check runs under a trace hook (:func:`sys.settrace`, which sees every call of a
+Python function; a frame it returns a local tracer for also reports its return, and its
+line events are switched off). For every frame of code in the :mod:`proofs` package, at
+its call and at its return (when loop variables hold their last value), the hook reads
+the locals named in :data:`SIZE_NAMES` and records each that is a concrete integer:
 a Python ``int``, a numpy integer, or a sympy ``Integer``. A symbolic ``n`` (a sympy
 ``Symbol``) is what a general-n argument carries and is not recorded; neither are the
 mode index ``m`` nor other integers, which a symbolic argument may well use.
@@ -28,7 +29,7 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Callable
-from types import FrameType
+from types import CodeType, FrameType
 from typing import Any
 
 import numpy as np
@@ -63,30 +64,45 @@ def concrete_team_sizes(fn: Callable[..., Any], *args: Any,
     """
     seen: dict[str, set[int]] = {}
     prefixes = (_ROOT, *(os.path.abspath(r) + os.sep for r in roots))
+    watched: dict[CodeType, tuple[str, ...]] = {}  # per code object: the size names it has
 
-    def hook(frame: FrameType, event: str, _arg: Any) -> None:
-        if event not in ("call", "return"):
-            return
-        code = frame.f_code
-        path = code.co_filename
-        if not path.startswith(prefixes) or path == _SELF:
-            return
-        names = [v for v in SIZE_NAMES if v in code.co_varnames or v in code.co_cellvars]
-        if not names:
-            return
+    def names_of(code: CodeType) -> tuple[str, ...]:
+        names = watched.get(code)
+        if names is None:
+            path = code.co_filename
+            names = () if not path.startswith(prefixes) or path == _SELF else tuple(
+                v for v in SIZE_NAMES if v in code.co_varnames or v in code.co_cellvars)
+            watched[code] = names
+        return names
+
+    def record(frame: FrameType, names: tuple[str, ...]) -> None:
         loc = frame.f_locals
         for name in names:
             k = _concrete(loc.get(name))
             if k is not None:
-                where = f"{os.path.basename(path)}:{code.co_name}"
+                code = frame.f_code
+                where = f"{os.path.basename(code.co_filename)}:{code.co_name}"
                 seen.setdefault(where, set()).add(k)
 
-    old = sys.getprofile()
-    sys.setprofile(hook)
+    def on_return(frame: FrameType, event: str, _arg: Any) -> Any:
+        if event == "return":
+            record(frame, watched[frame.f_code])
+        return on_return
+
+    def on_call(frame: FrameType, event: str, _arg: Any) -> Any:
+        names = names_of(frame.f_code)
+        if not names:
+            return None  # no tracing inside this frame
+        record(frame, names)
+        frame.f_trace_lines = False  # only its return is wanted
+        return on_return
+
+    old = sys.gettrace()
+    sys.settrace(on_call)
     try:
         result = fn(*args, **kwargs)
     finally:
-        sys.setprofile(old)
+        sys.settrace(old)
     return result, {k: sorted(v) for k, v in sorted(seen.items())}
 
 

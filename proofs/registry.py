@@ -22,9 +22,11 @@ re-runs on its own. Dependencies must be registered claims and the graph acyclic
 
 Scope. ``scope = {"n": ..., "gains": ...}`` says for which team sizes and gains the verdict
 is meant; a ``proved`` claim's ``scope["n"]`` must start with ``"all n"``, and its check may
-not enumerate team sizes: the original statement's check runs under
-:func:`proofs.enumeration.concrete_team_sizes`, and a ``proved`` verdict whose check held
-a concrete n is lowered to ``confirmed``, the record saying where (``enumerated_n``).
+not enumerate team sizes: when the original statement's check concludes ``proved``, it is
+run again, from cleared caches, under :func:`proofs.enumeration.concrete_team_sizes`
+(``audited: true`` in the record); a ``proved`` verdict whose audited run held a concrete
+n is lowered to ``confirmed``, the record saying where (``enumerated_n``). Other verdicts
+cannot be lowered by the audit, so their checks run untraced (tracing slows a check 2-4x).
 """
 
 from __future__ import annotations
@@ -235,7 +237,17 @@ def run_claim(claim: Claim, mutants: bool = False) -> dict[str, Any]:
                               "asserted": dict(claim.asserted),
                               "scope": dict(claim.scope),
                               "depends_on": list(claim.depends_on)}
-    record.update(_run_check(claim, claim.asserted, audit=True))
+    first = _run_check(claim, claim.asserted)
+    if first["verdict"] == "proved":
+        # Only a proved verdict can be lowered by the audit, and tracing slows a check
+        # 2-4x: so the audit re-runs just these checks, from cleared caches (a helper that
+        # an earlier claim cached is recomputed and seen). The audited run's record stands.
+        from proofs.enumeration import clear_caches
+
+        clear_caches()
+        first = _run_check(claim, claim.asserted, audit=True)
+        first["audited"] = True
+    record.update(first)
     if mutants:
         rows = []
         for m in claim.mutants:

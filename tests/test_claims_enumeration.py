@@ -78,3 +78,25 @@ def test_no_proved_claim_enumerates_n():
             proved.append(c.id)
             assert sizes == {}, (c.id, sizes)
     assert len(proved) >= 10, proved
+
+
+@pytest.mark.parametrize("verdict", ["proved", "confirmed"])
+def test_only_a_proved_verdict_is_rerun_under_the_audit(verdict):
+    """Tracing slows a check 2-4x and can lower only "proved": a proved check runs a second
+    time, traced, and that run's record stands; any other verdict runs once, untraced."""
+    import sys
+
+    traced = []
+
+    def check(a):
+        traced.append(sys.gettrace() is not None)
+        return Result(a["v"], ("planted",), {"run": len(traced)})
+
+    claim = Claim("planted-audit", "test", "a statement", check, {"v": verdict},
+                  (mutant("open", v="open"),), {"n": "all n >= 1", "gains": "none"})
+    rec = run_claim(claim)
+    assert rec["verdict"] == verdict
+    if verdict == "proved":
+        assert traced == [False, True] and rec["audited"] and rec["evidence"]["run"] == 2
+    else:
+        assert traced == [False] and "audited" not in rec

@@ -50,11 +50,11 @@ def test_l2gain_monte_carlo_below_bound(records):
 
 
 def test_alln_family_is_proved_exactly(records):
-    r = records["lyapunov-all-n-proof"]
-    assert r["verdict"] == "proved"
+    assert records["lyapunov-all-n-proof"]["verdict"] == "proved"
     for v in (1, 2, 3):
-        proof = r["evidence"][f"v{v}"]["proof"]
-        assert proof["covers_sqrt2"] and all(p["M_pd"] and p["Q_pd"] for p in proof["pieces"])
+        proof = records[f"lyapunov-v{v}"]["evidence"]["all_n"]["exact_proof"]
+        assert proof["ok"] and proof["covers_sqrt2"]
+        assert all(p["M_pd"] and p["Q_pd"] for p in proof["pieces"])
 
 
 @pytest.mark.parametrize("version", [1, 2, 3])

@@ -61,7 +61,13 @@ def _version_certificates(version: int) -> tuple[dict[str, Any], list[float], bo
                           "numpy": rd, "blocks": rb, "seconds": round(red.seconds, 3)}
     ok &= bool(rd["ok"] and rb["ok"])
     ratios.append(red.ratio)
+    from proofs.lyapunov import exact as exact_family
+
     fam = alln.family(version, g)
+    # the family's LMIs proved for every mode sigma of its cover, in exact arithmetic
+    # (Bernstein), not only on the sampled team sizes below
+    family_proof = exact_family.prove_family(fam)
+    ok &= bool(family_proof["ok"])
     inst = {}
     for n in (3, 7, 1000, 10**5):
         c = alln.instantiate(fam, n, dense=False)
@@ -72,7 +78,8 @@ def _version_certificates(version: int) -> tuple[dict[str, Any], list[float], bo
         ratios.append(c.ratio)
     ev["all_n"] = {"pieces": [{"sigma": [p.lo, p.hi], "rate": "c*sigma^2" if p.quadratic
                                else "c", "c": p.c} for p in fam.pieces],
-                   "family_seconds": round(fam.seconds, 3), "instances": inst}
+                   "family_seconds": round(fam.seconds, 3), "instances": inst,
+                   "exact_proof": family_proof}
     if version == 2:
         from proofs.lyapunov import ring
 
@@ -103,10 +110,9 @@ def _alln_proof(a: Mapping[str, Any]) -> Result:
     res = {v: symbolic.prove_rate(v, a[f"rate_v{3 if v == 3 else 12}"], dom)
            for v in (1, 2, 3)}
     for v, r in res.items():
-        # also, at the default gains: the sharper SOS family of proofs.lyapunov.alln, proved
-        # exactly (Bernstein) - evidence of how close a fixed-gain certificate gets
-        ev[f"v{v}"] = {**r, "proof": _fixed_gain_family_proof(v),
-                       "proof_scope": f"the SOS family at the default gains {GAINS}"}
+        ev[f"v{v}"] = r
+    # (the sharper SOS family at the default gains, proved exactly for every mode, is the
+    # evidence of lyapunov-v1..v3: how close a fixed-gain certificate gets)
     # no team size is instantiated here (a proved check may not enumerate n,
     # proofs/enumeration.py); tests/test_lyapunov_claims.py compares alpha(m_1(n)) with the
     # exact spectral rate at n = 3, 50, 10^4
@@ -122,13 +128,6 @@ def _alln_proof(a: Mapping[str, Any]) -> Result:
                           counterexample=cx)
         return Result("refuted", methods, ev, counterexample=cx)
     return Result("open", methods, ev)
-
-
-@lru_cache(maxsize=3)
-def _fixed_gain_family_proof(version: int) -> dict[str, Any]:
-    from proofs.lyapunov import alln, exact
-
-    return exact.prove_family(alln.family(version, _gains()))
 
 
 def _v1_threshold(expr: str, n: int) -> float:
