@@ -345,7 +345,7 @@ CLAIMS = (
            "gains": "paper-fig4: K_p = 1, K_d = 2, xi_min = 0.005 m/s, b = 0.089 m, wheels "
                     "0.3 m/s, dt = 0.05 s; references with |rho^r - R| <= 0.05 m, |e_phi| <= "
                     "0.1 rad (R = 0.5 m, K_rho = K_phi = 0.1, Omega = 0.06)"},
-          ("lyapunov-tracker",), cost=4.0, group=GROUP),
+          ("lyapunov-tracker",), cost=1.2, group=GROUP),
     Claim("closed-loop-iss", "Secs. 4 and 6 (localization error in the loop)",
           "the formation error of the full loop is input-to-state stable in the localization "
           "errors: after the transient, max_i |d_i - 2 pi/n| <= gamma W_phase + 2 asin(E / "
@@ -365,7 +365,7 @@ CLAIMS = (
                 "n = 2..12",
            "gains": "paper-fig4: K_phi = 0.1, dt = 0.05 (K_phi dt < 2/m_max), K_p = 1, "
                     "K_d = 2; the tracker inside the closed-loop-roa set"},
-          ("closed-loop-roa",), cost=3.0, group=GROUP),
+          ("closed-loop-roa",), cost=2.1, group=GROUP),
 )
 
 

@@ -239,7 +239,7 @@ CLAIMS = (
           (mutant("rate doubled", rate="2*" + _PLANNER),
            mutant("rate with pi/n", rate="K_phi*(1 - cos(pi/n))")),
           {"n": "n = 4 (join), 3 (kidnap)", "gains": "paper-fig4: K_phi = 0.1, K_p = 1, K_d = 2"},
-          ("prop1",), cost=1.0, group=GROUP),
+          ("prop1",), cost=0.7, group=GROUP),
     Claim("closed-loop-local", "Secs. 4 and 6 (the robots' full loop)", "the formation of the "
           "full loop (planner + flatness + DFL + unicycle, saturation, sampling at dt) is "
           "locally exponentially stable at min(sampled slowest planner mode, K_d/2)", _local,
@@ -249,7 +249,7 @@ CLAIMS = (
           {"n": "n = 3, 4, 3 (paper-fig4 windows; ideal and laser loops)",
            "gains": "paper-fig4, dt = 0.05 s; "
            "assumption K_phi dt < 2/m_max (lyapunov-sampled-data)"},
-          ("prop1", "lyapunov-tracker"), cost=8.0, group=GROUP),
+          ("prop1", "lyapunov-tracker"), cost=6.5, group=GROUP),
     Claim("sec6-target-speed", "Sec. 6, Fig. 6", "encirclement is satisfactory (radial error "
           "within 10% of R) while the target is at most 1/10 as fast as the robots; it breaks "
           "down at the ratio tol K_p/(K_d Omega) (found by root search in simulation)",
@@ -257,5 +257,5 @@ CLAIMS = (
           (mutant("breakdown without K_d", breakdown="tol*K_p/Omega"),
            mutant("satisfactory up to equal speeds", ratio_ok=1.0)),
           {"n": "n = 4 (paper-fig6)", "gains": "K_phi = 0.1, Omega = 0.1, K_p = 1, K_d = 2"},
-          ("lyapunov-tracker",), cost=1.0),
+          ("lyapunov-tracker",), cost=0.1),
 )

@@ -110,8 +110,9 @@ class Claim:
     depends_on
         Ids of the claims the check rests on.
     cost
-        Rough relative cost of one check (1 = typical): worker processes start the
-        costliest first, which shortens the parallel run; it never changes a result.
+        Rough seconds of one run of the check (with the audit's re-run of a proved one)
+        on a 2-core machine, as measured: worker processes start the costliest groups
+        and claims first, which shortens the parallel run; it never changes a result.
     group
         Claims of one group run one after the other in one worker process, so that what
         their checks cache (e.g. one long simulation) is computed once; None: alone.
@@ -125,7 +126,7 @@ class Claim:
     mutants: tuple[Mutant, ...]
     scope: Mapping[str, str]
     depends_on: tuple[str, ...] = ()
-    cost: float = 1.0
+    cost: float = 0.2
     group: str | None = None
 
     def __post_init__(self) -> None:

@@ -14,7 +14,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import chi2
 
 from encircle_core.sensing.detector import DetectorParams, detect
 from encircle_core.sensing.laser import LaserParams, add_noise, true_ranges
@@ -146,6 +145,8 @@ def nees_test(errors: ArrayLike, covs: ArrayLike, confidence: float = 0.95) -> N
     nees = np.einsum("ki,ki->k", e, np.linalg.solve(c, e[..., None])[..., 0])
     mean = float(nees.mean())
     alpha = 1.0 - confidence
+    from scipy.stats import chi2  # here: importing scipy.stats costs 0.4 s at start-up
+
     lo = float(chi2.ppf(alpha / 2, 2 * n) / n)
     hi = float(chi2.ppf(1 - alpha / 2, 2 * n) / n)
     return NeesResult(mean, lo, hi, n, lo <= mean <= hi)

@@ -341,15 +341,15 @@ CLAIMS = (
     Claim("lyapunov-v1", _SRC % "1", "Version 1 error dynamics e' = K_phi (C-I) e admit "
           "Lyapunov certificates with decay rate within 1% of the spectral rate (full and "
           "symmetry-reduced) and within 5% (all-n family)", lambda a: _version_check(1, a), _WITHIN,
-          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",), cost=4.0),
+          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",), cost=0.3),
     Claim("lyapunov-v2", _SRC % "2", "Version 2 error dynamics e' = (K_phi (C-I) + f D) e "
           "admit Lyapunov certificates within 1% of the spectral rate (full, reduced) and 5% "
           "(all-n family)", lambda a: _version_check(2, a), _WITHIN, _CERT_MUTANTS, _CERT_SCOPE,
-          ("dft-block-reduction",), cost=3.0),
+          ("dft-block-reduction",), cost=0.3),
     Claim("lyapunov-v3", _SRC % "3", "Version 3 error dynamics on (e_Omega, e_phi) admit "
           "Lyapunov certificates within 1% of the spectral rate (full, reduced) and 5% (all-n "
           "family; 3.8% below at n = 3)", lambda a: _version_check(3, a), _WITHIN,
-          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",), cost=4.0),
+          _CERT_MUTANTS, _CERT_SCOPE, ("dft-block-reduction",), cost=1.2),
     Claim("lyapunov-all-n-proof", "Appendix, proofs of Propositions 1-3 (every n)",
           "For every n >= 2 and all gains K_phi, K_Omega, s > 0 the error decays at least at "
           "alpha(m_1), m_1 = 1 - cos(2 pi/n), with the explicit per-mode certificates of "
@@ -365,20 +365,20 @@ CLAIMS = (
            mutant("gain domain K_Omega >= 0", K_Omega="nonnegative")),
           {"n": "all n >= 2 (mode parameter m symbolic)",
            "gains": "K_phi > 0, K_Omega > 0, s > 0 (symbolic)"},
-          ("dft-block-reduction", "prop1")),
+          ("dft-block-reduction", "prop1"), cost=1.0),
     Claim("lyapunov-sampled-data", "Sec. 4, Eqs. (3)-(6) as implemented (Euler at h)",
           "Propositions 1-3 (exponential convergence) hold for the sampled planner",
           _sampled_check, {"a_max_v1": "2/m_max"},
           (mutant("Version 1 threshold 4/m_max", a_max_v1="4/m_max"),
            mutant("Version 1 threshold 1 (m_max = 2 for all n)", a_max_v1="1")),
-          {"n": "n = 5, 6", "gains": "h = 0.1 s, s = 10, K_Omega = 0.25, K_phi swept"}),
+          {"n": "n = 5, 6", "gains": "h = 0.1 s, s = 10, K_Omega = 0.25, K_phi swept"}, cost=1.0),
     Claim("lyapunov-l2gain", "Sec. 4 (broadcast reference phases)", "The L2 gain from "
           "noise on the broadcast phases to the phase error is bounded (bounded-real "
           "lemma), and simulation never exceeds the bound", _l2_check,
           {"bound_factor": 1.0, "v1_gain_n6": "1"},
           (mutant("bound halved", bound_factor=0.5), mutant("Version 1 gain 1/2",
                                                             v1_gain_n6="1/2")),
-          {"n": "n = 6", "gains": "K_phi = 1, Omega = 0.06, s = 10, K_Omega = 0.25"}),
+          {"n": "n = 6", "gains": "K_phi = 1, Omega = 0.06, s = 10, K_Omega = 0.25"}, cost=0.9),
     Claim("lyapunov-tracker", "Sec. 4 (DFL tracker, Oriolo et al. 2002)", "The DFL "
           "tracking error and the cascade planner -> tracker converge exponentially, with "
           "composed certificates", _tracker_check, {"rate": "K_d/2", "within": 0.01},
@@ -389,5 +389,5 @@ CLAIMS = (
           _control_check, {"c2d": "euler", "above_exact": 1.01},
           (mutant("zero-order-hold c2d", c2d="zoh"),
            mutant("lyap indefinite already below the exact rate", above_exact=0.99)),
-          {"n": "n = 5", "gains": "K_phi = 1, Omega = 0.06, s = 10, K_Omega = 0.25"}),
+          {"n": "n = 5", "gains": "K_phi = 1, Omega = 0.06, s = 10, K_Omega = 0.25"}, cost=0.7),
 )

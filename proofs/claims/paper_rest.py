@@ -345,5 +345,5 @@ CLAIMS = (
           (mutant("no initial velocity error", e_dot0="0"),
            mutant("peak factor 1", peak_factor="1"),
            mutant("speed mismatch counted twice", e_dot0="4*v*Abs(sin(dth/2))")),
-          {"n": _ONE, "gains": "K_p = 1, K_d = 2"}, ("dfl",)),
+          {"n": _ONE, "gains": "K_p = 1, K_d = 2"}, ("dfl",), cost=0.6),
 )

@@ -380,12 +380,12 @@ CLAIMS = (
           "exponentially for any R, Omega, initial phases", lambda a: _prop12(1, a),
           {"limit": "Omega", "rate": _RATE, "K_phi": "positive"},
           (mutant("limit rate 2 Omega", limit="2*Omega"), *_RATE_MUTANTS),
-          {"n": ALL_N, "gains": _G}, ("eq2-radius", "circulant-spectra")),
+          {"n": ALL_N, "gains": _G}, ("eq2-radius", "circulant-spectra"), cost=0.8),
     Claim("prop2", "Sec. 4, Prop. 2", "(2),(4): rho^r -> R, phi^r -> bar phi^r, phi^r' -> "
           "2pi/(ns) exponentially for any R, s, initial phases", lambda a: _prop12(2, a),
           {"limit": "2*pi/(n*s)", "rate": _RATE, "K_phi": "positive"},
           (mutant("limit rate 2 pi/s (n dropped)", limit="2*pi/s"), *_RATE_MUTANTS),
-          {"n": ALL_N, "gains": "K_phi > 0, s > 0"}, ("eq2-radius", "circulant-spectra")),
+          {"n": ALL_N, "gains": "K_phi > 0, s > 0"}, ("eq2-radius", "circulant-spectra"), cost=1.8),
     Claim("prop3", "Sec. 4, Prop. 3", "(2),(5-6): rho^r -> R, phi^r -> bar phi^r, "
           "phi^r' -> mean xi exponentially for any R and initial phases", _prop3,
           {"limit": "xi_bar", "K_phi": "positive", "K_Omega": "positive",

@@ -208,5 +208,5 @@ CLAIMS = (
           (mutant("distance 2R sin(2 pi/n)", distance="2*R*sin(2*pi/n)"),
            mutant("distance R sin(pi/n)", distance="R*sin(pi/n)"),
            mutant("angular speed 2 Omega", angular_speed="2*Omega")),
-          {"n": "all n >= 2 (symbolic)", "gains": "any R > 0, Omega != 0"}, ("prop1",)),
+          {"n": "all n >= 2 (symbolic)", "gains": "any R > 0, Omega != 0"}, ("prop1",), cost=0.6),
 )

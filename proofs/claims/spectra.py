@@ -312,7 +312,7 @@ CLAIMS = (
           (mutant("D block transposed", block_D="[[0, -sin(theta)], [sin(theta), 0]]"),
            mutant("C - I block with cos(2 theta)",
                   **{"block_C-I": "[[cos(2*theta) - 1, 0], [0, cos(2*theta) - 1]]"})),
-          {"n": ALL_N, "gains": "none"}, ("circulant-spectra",)),
+          {"n": ALL_N, "gains": "none"}, ("circulant-spectra",), cost=1.5),
     Claim("footnote3-laplacian", "Appendix, footnote 3",
           "C - I is the Laplacian of the undirected ring with weights 1/2 (read: C - I = -L)",
           _footnote3, {"sign": "-1", "weight": "1/2", "n_domain": "all"},
