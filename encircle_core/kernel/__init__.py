@@ -4,8 +4,9 @@ numpy reference implementation by the tests: the control period
 (:mod:`~encircle_core.kernel.ring`) and the ideal-localization loop
 (:mod:`~encircle_core.kernel.ideal_loop`), and the on-board localizer's filter bank and
 registration (:mod:`~encircle_core.kernel.localization`). The first call compiles them
-(about 20 s of CPU on a fresh clone, cached in ``__pycache__`` afterwards;
-:mod:`~encircle_core.kernel.cache` drops that cache when the sources change)."""
+(about 35 s of CPU on a fresh clone, measured; cached in ``__pycache__`` afterwards;
+:mod:`~encircle_core.kernel.cache` drops that cache when the sources change);
+:mod:`~encircle_core.kernel.warmup` compiles them ahead, and ``make`` runs it."""
 
 from pathlib import Path
 
