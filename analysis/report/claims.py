@@ -205,9 +205,10 @@ def build(ctx: Context) -> SectionResult:
     def held(r: dict[str, Any]) -> list[int]:
         return sorted({k for v in r["enumerated_n"].values() for k in v})
 
-    md.append(f"**No proof by samples:** every check ran under an audit that records any "
-              f"concrete team size n its code held (`proofs/enumeration.py`); a `proved` "
-              f"verdict whose check held one is lowered to `confirmed`. {len(proved)} claims "
+    md.append(f"**No proof by samples:** every check that concluded `proved` ran again, "
+              f"from cleared caches, under an audit that records any concrete team size n "
+              f"its code held (`proofs/enumeration.py`); a `proved` verdict whose check held "
+              f"one is lowered to `confirmed`. {len(proved)} claims "
               "are proved with no concrete n; "
               + ("lowered: " + ", ".join(f"{code_span(r['id'])} (held n = {held(r)})"
                                          for r in enumerated)
