@@ -86,3 +86,19 @@ def test_hearing_rewires_the_ring():
     assert nb.succ[0] == 2 and nb.gap_ahead[0] == pytest.approx(2.0)
     alone = heard_neighbours(ph, np.zeros((4, 4), bool))
     assert np.all(alone.phase_error == 0) and np.allclose(alone.delta, 2 * np.pi)
+
+
+@given(st.integers(1, 9), st.integers(0, 2**32 - 1))
+def test_heard_neighbours_of_per_robot_views_equals_one_call_per_robot(n, seed):
+    """Phases as each robot holds them (rows, e.g. rotated into its frame; ties and zeros
+    included), in one call, against one call per robot keeping that robot's neighbours."""
+    rng = np.random.default_rng(seed)
+    P = rng.choice([0.0, 1.0, 2.5, -3.0, 7.0], size=(n, n)) + \
+        rng.integers(0, 2, (n, n)) * rng.normal(0, 3, (n, n))
+    hears = rng.random((n, n)) < 0.7
+    got = heard_neighbours(P, hears)
+    for a in range(n):
+        one = heard_neighbours(P[a], hears[a][None, :].repeat(n, 0))
+        assert got.succ[a] == one.succ[a] and got.pred[a] == one.pred[a]
+        assert got.gap_ahead[a] == one.gap_ahead[a]
+        assert got.gap_behind[a] == one.gap_behind[a]

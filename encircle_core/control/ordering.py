@@ -93,7 +93,9 @@ def heard_neighbours(phases: ArrayLike, hears: ArrayLike) -> RingNeighbours:
     Parameters
     ----------
     phases
-        ``(n,)`` phases.
+        ``(n,)`` phases; or ``(n, n)``, row i the phases as robot i holds them (its own
+        at ``[i, i]``; e.g. the others' rotated into its frame), which equals calling
+        this once per robot with row i and keeping robot i's neighbours.
     hears
         ``(n, n)`` boolean, ``hears[i, j]``: robot i holds robot j's phase. The diagonal is
         ignored. A robot that hears nobody is alone on its ring (n = 1 above).
@@ -110,7 +112,10 @@ def heard_neighbours(phases: ArrayLike, hears: ArrayLike) -> RingNeighbours:
     np.fill_diagonal(hears, False)
     idx = np.arange(n)
     later = idx[None, :] > idx[:, None]
-    diff = phi[None, :] - phi[:, None]  # phi_j - phi_i
+    if phi.ndim == 1:
+        diff = phi[None, :] - phi[:, None]  # phi_j - phi_i
+    else:  # as robot i holds them
+        diff = phi - np.diagonal(phi)[:, None]
     ahead = np.where((diff > 0) | ((diff == 0) & later), diff, diff + TWO_PI)
     behind = np.where((diff < 0) | ((diff == 0) & ~later), -diff, TWO_PI - diff)
     ahead = np.where(hears, ahead, np.inf)

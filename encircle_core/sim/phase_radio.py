@@ -120,14 +120,8 @@ class PhaseRadio:
         heard &= np.isfinite(P)
         D = np.where(np.isfinite(D), D, own_dphi[:, None])
         D[diag, diag] = own_dphi
-        succ, pred = np.empty(n, dtype=np.intp), np.empty(n, dtype=np.intp)
-        ahead, behind = np.empty(n), np.empty(n)
-        for a in range(n):
-            nb = heard_neighbours(np.where(heard[a], P[a], 0.0), heard[a][None, :]
-                                  .repeat(n, 0))
-            succ[a], pred[a] = nb.succ[a], nb.pred[a]
-            ahead[a], behind[a] = nb.gap_ahead[a], nb.gap_behind[a]
-        return (RingNeighbours(succ, pred, ahead, behind), (D[diag, succ], D[diag, pred]))
+        nb = heard_neighbours(np.where(heard, P, 0.0), heard)  # row a: robot a's view
+        return nb, (D[diag, nb.succ], D[diag, nb.pred])
 
     def sent_rates(self, k: int, idx: NDArray[np.int64], dphi: NDArray[np.float64]) -> None:
         """The rates ``dphi (n,)`` computed at step ``k`` go with the phases of step k+1."""
