@@ -107,9 +107,14 @@ class DominanceLog:
         """
         w = np.asarray(poses, dtype=float).reshape(-1, 3)
         row = {c: k for k, c in enumerate(carriers)}
-        self._steps.append({pair: (np.asarray(q, dtype=float),
-                                   relative_pose(w[row[pair[0]]], w[row[pair[1]]]))
-                            for pair, q in dominants.items()})
+        pairs = list(dominants)
+        if not pairs:
+            self._steps.append({})
+            return
+        ij = np.array([(row[i], row[j]) for i, j in pairs])
+        truth = relative_pose(w[ij[:, 0]], w[ij[:, 1]])  # every pair at once
+        self._steps.append({pair: (np.asarray(dominants[pair], dtype=float), truth[k])
+                            for k, pair in enumerate(pairs)})
 
     def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64], list[Pair]]:
         """``(est, truth, pairs)`` as :func:`true_hypothesis_fraction` takes them."""
