@@ -129,19 +129,55 @@ def test_robots_lock_on_the_target_and_know_their_distance(silent_run):
     assert np.all(np.isfinite(a["ref"][k][:, on]))
 
 
-def test_without_confirmation_a_wrong_registration_hides_the_target():
-    """With confirm_travel = 0, robots 1 and 2 (standing, both seeing only the target,
-    which each takes for the other's marker when they register) explain their views of
-    the target away and never lock within 12 s; with the default they lock within 3 s
-    (test above)."""
-    from encircle_core.localization.target import TargetParams
+def _silent(localization: dict, duration: float = 12.0):
+    """``noncooperating`` (seed 0) with the scenario's ``localization`` section set."""
+    from encircle_core.sim.scenario import scenario_from_dict
 
-    sc = load_scenario("noncooperating").replace(duration=12.0)
+    data = load_scenario("noncooperating").model_dump(exclude_none=True)
+    data["localization"] = localization
+    data["duration"] = duration
+    sc = scenario_from_dict(data)
     rng = np.random.default_rng(0)
     loc = make_localization("laser", sc, [r.id for r in sc.robots], rng)
-    loc.agents.target_params = TargetParams(confirm_travel=0.0)
-    first = _run_loop(sc, loc, rng).metrics["localization"]["first_estimate_time"]
+    return loc, _run_loop(sc, loc, rng)
+
+
+def test_without_confirmation_a_wrong_registration_hides_the_target():
+    """With confirm_travel = 0 (set in the scenario file), robots 1 and 2 (standing, both
+    seeing only the target, which each takes for the other's marker when they register)
+    explain their views of the target away and never lock within 12 s; with the default
+    they lock within 3 s (test above)."""
+    loc, run = _silent({"identification": {"confirm_travel": 0}})
+    assert loc.agents.target_params.confirm_travel == 0.0
+    first = run.metrics["localization"]["first_estimate_time"]
     assert first["1"] is None and first["2"] is None and first["3"] is not None
+
+
+def test_the_scenario_sets_the_phase_frames(silent_run):
+    """``localization.frames.lock_scans`` from the scenario file: with the default (20)
+    every robot has locked its teammates' frames within 12 s; asking for more agreeing
+    scans than 12 s hold (200 at 10 Hz) leaves every frame unlocked."""
+    default, _ = silent_run
+    assert all(len(f.locked) == 2 for f in default.agents.frames.values())
+    loc, _ = _silent({"frames": {"lock_scans": 200}})
+    assert loc.agents.frame_params.lock_scans == 200
+    assert loc.agents.frames and not any(f.locked for f in loc.agents.frames.values())
+
+
+@pytest.mark.parametrize(("section", "needle"), [
+    ({"frames": {"lock_scans": 0}}, "localization.frames.lock_scans"),
+    ({"frames": {"dominance": 1.5}}, "localization.frames.dominance"),
+    ({"identification": {"views_gain": 0}}, "localization.identification.views_gain"),
+    ({"identification": {"gat": 0.1}}, "did you mean gate"),
+])
+def test_bad_frames_and_identification_keys_are_one_line(section, needle):
+    from encircle_core.sim.scenario import scenario_from_dict
+
+    data = load_scenario("noncooperating").model_dump(exclude_none=True)
+    data["localization"] = section
+    with pytest.raises(ConfigError, match=needle) as info:
+        scenario_from_dict(data)
+    assert "\n" not in str(info.value)
 
 
 def test_a_moving_candidate_is_not_the_target():

@@ -65,7 +65,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.multi_ekf import MultiEKFParams
+from encircle_core.localization.phase_frames import FrameParams
 from encircle_core.localization.registration import RegistrationParams
+from encircle_core.localization.target import TargetParams
 from encircle_core.sensing.detector import DetectorParams
 from encircle_core.sensing.laser import LaserParams
 from encircle_core.sensing.scene import MarkerParams
@@ -121,6 +123,11 @@ class AgentParams:
     backend
         Localizer implementation (:func:`~encircle_core.localization.bank.advance_filters`):
         ``"compiled"`` or the plain numpy ``"reference"``.
+    target, frames
+        A silent target's identification
+        (:class:`~encircle_core.localization.target.TargetParams`) and the phase frames
+        the robots lock from it (:class:`~encircle_core.localization.phase_frames.
+        FrameParams`); unused while the target cooperates.
     """
 
     laser: LaserParams = field(default_factory=LaserParams)
@@ -136,6 +143,8 @@ class AgentParams:
     spawn_weight: float = 0.01
     respawn_every: int = 10
     backend: str = "compiled"
+    target: TargetParams = field(default_factory=TargetParams)
+    frames: FrameParams = field(default_factory=FrameParams)
 
 
 class WorldBodies(NamedTuple):

@@ -153,7 +153,7 @@ class Agents:
         self.views: dict[int, dict[int, dict[int, tuple[NDArray[np.float64],
                                                         NDArray[np.float64]]]]] = {}
         self.q_odo: dict[int, dict[int, NDArray[np.float64]]] = {}
-        self.frame_params = FrameParams()
+        self.frame_params = params.frames
         self.frames: dict[int, FrameLocks] = {}
         self._offered: dict[tuple[int, int], int] = {}
         self._rotations: tuple[tuple, NDArray[np.float64]] | None = None

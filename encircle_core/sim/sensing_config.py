@@ -1,4 +1,5 @@
-"""The scenario's sensing sections: ``localization`` (laser, detector, odometry, filter) and
+"""The scenario's sensing sections: ``localization`` (laser, detector, odometry, filter, and
+a silent target's identification and phase frames) and
 ``world`` (extra bodies in the scans), and ``radio``'s loss and delay.
 
 These pydantic models are the schema (validated like the rest of the scenario, one-line
@@ -30,8 +31,8 @@ if TYPE_CHECKING:
     from encircle_core.sim.agent import AgentParams
 
 __all__ = ["LaserConfig", "DetectorConfig", "OdometryConfig", "RegistrationConfig",
-           "FilterConfig", "LocalizationConfig", "ClutterSpec", "FalseFeatureSpec",
-           "WorldConfig", "BurstConfig", "agent_params"]
+           "FilterConfig", "IdentificationConfig", "FramesConfig", "LocalizationConfig",
+           "ClutterSpec", "FalseFeatureSpec", "WorldConfig", "BurstConfig", "agent_params"]
 
 Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
@@ -39,6 +40,7 @@ Prob = Annotated[float, Field(ge=0, lt=1)]
 OpenProb = Annotated[float, Field(gt=0, lt=1)]
 Angle = Annotated[float, Field(gt=0, le=3.141592653589793 / 2)]
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+Count = Annotated[int, Field(ge=1)]
 
 
 class _Model(BaseModel):
@@ -145,6 +147,43 @@ class FilterConfig(_Model):
     backend: Literal["compiled", "reference"] | None = None
 
 
+class IdentificationConfig(_Model):
+    """A silent target's identification
+    (:class:`~encircle_core.localization.target.TargetParams`: lengths in m, counts in
+    scans; its module notes say what each does)."""
+
+    explain_radius: Pos | None = None
+    gate: Pos | None = None
+    q: Pos | None = None
+    q_rel_xy: Pos | None = None
+    q_rel_theta: Pos | None = None
+    q_theta_per_m: Pos | None = None
+    r: Pos | None = None
+    r_teammate: Pos | None = None
+    min_hits: Count | None = None
+    min_support: Count | None = None
+    support_scans: Count | None = None
+    forget_scans: Count | None = None
+    keep_locked_scans: Count | None = None
+    still_slack: Pos | None = None
+    max_drift: Pos | None = None
+    confirm_travel: NonNeg | None = None
+    chi2_gate: Pos | None = None
+    outlier_views: Count | None = None
+    views_gain: Annotated[float, Field(gt=0, le=1)] | None = None
+
+
+class FramesConfig(_Model):
+    """The phase frames locked about a silent target
+    (:class:`~encircle_core.localization.phase_frames.FrameParams`: ``tol`` [m], ``agree``
+    [rad], ``lock_scans`` [scans], ``dominance`` a filter weight)."""
+
+    tol: Pos | None = None
+    agree: Pos | None = None
+    lock_scans: Count | None = None
+    dominance: Annotated[float, Field(ge=0, le=1)] | None = None
+
+
 class LocalizationConfig(_Model):
     """The on-board sensing stack of the laser loop (every key optional)."""
 
@@ -152,6 +191,8 @@ class LocalizationConfig(_Model):
     detector: DetectorConfig = Field(default_factory=DetectorConfig)
     odometry: OdometryConfig = Field(default_factory=OdometryConfig)
     filter: FilterConfig = Field(default_factory=FilterConfig)
+    identification: IdentificationConfig = Field(default_factory=IdentificationConfig)
+    frames: FramesConfig = Field(default_factory=FramesConfig)
 
 
 class ClutterSpec(_Model):
@@ -208,4 +249,6 @@ def agent_params(cfg: LocalizationConfig | None) -> AgentParams:
     return replace(base, laser=replace(base.laser, **laser),
                    detector=replace(base.detector, **cfg.detector.given()),
                    registration=replace(base.registration, **cfg.filter.registration.given()),
-                   ekf=replace(base.ekf, **f), **odo, **own)
+                   ekf=replace(base.ekf, **f),
+                   target=replace(base.target, **cfg.identification.given()),
+                   frames=replace(base.frames, **cfg.frames.given()), **odo, **own)

@@ -150,7 +150,6 @@ class LaserLocalization:
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
                  rng: np.random.Generator) -> None:
         # the sensing stack, on demand
-        from encircle_core.localization.target import TargetParams
         from encircle_core.sim.agent import TARGET, world_bodies
         from encircle_core.sim.onboard import Agents
         from encircle_core.sim.phase_radio import radio_channel
@@ -164,7 +163,7 @@ class LaserLocalization:
         self.cooperating = scenario.target.cooperating
         lag = 0 if channel is None else -(-channel.params.delay_steps // self.scan_every)
         self.agents = Agents(params, rng, world_bodies(scenario), channel, stations,
-                             target=None if self.cooperating else TargetParams(), lag=lag)
+                             target=None if self.cooperating else params.target, lag=lag)
         self.target_id = TARGET
         self.start_heading = np.array([r.pose[2] for r in scenario.robots])
         from encircle_core.localization.dominance import DominanceLog
