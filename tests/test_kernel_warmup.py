@@ -1,18 +1,24 @@
-"""`python -m encircle_core.kernel.warmup` runs every common compiled path and leaves the
-kernels in numba's on-disk cache."""
+"""`python -m encircle_core.kernel.warmup` (run by make's setup) compiles every common
+kernel into numba's on-disk cache: run here in a fresh process with an empty cache folder
+of its own (``NUMBA_CACHE_DIR``), which it must fill with the kernels the loops call."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
-import encircle_core.kernel as kernel
-from encircle_core.kernel.warmup import PATHS, warm_up
+from encircle_core.kernel.warmup import PATHS
 
 
-def test_warm_up_runs_each_path_and_fills_the_cache() -> None:
-    took = warm_up(0.2)
-    assert list(took) == [f"{name}/{mode}" for name, mode in PATHS]
-    assert all(t >= 0 for t in took.values())
-    cache = Path(kernel.__file__).parent / "__pycache__"
-    stems = {p.name.split(".")[0] for p in cache.glob("*.nbi")}
-    assert {"ideal_loop", "localization", "control", "ring"} <= stems, stems
+def test_warm_up_compiles_the_kernels_into_an_empty_cache(tmp_path: Path) -> None:
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    res = subprocess.run([sys.executable, "-m", "encircle_core.kernel.warmup"], env=env,
+                         capture_output=True, text=True, check=True)
+    line = res.stdout.strip()
+    assert line.startswith("numba kernels ready:")
+    assert all(f"{name}/{mode}" in line for name, mode in PATHS)
+    cached = {p.name.split(".")[0] for p in tmp_path.rglob("*.nbi")}
+    # the ideal loop, the control period, the radio ring, the filter bank and the scan
+    assert {"ideal_loop", "control", "ring", "localization", "compiled"} <= cached, cached

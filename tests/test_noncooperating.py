@@ -89,6 +89,10 @@ def test_bad_identification_parameters():
 
     with pytest.raises(ConfigError, match="phase frames tol"):
         FrameParams(tol=-1.0)
+    with pytest.raises(ConfigError, match="phase frames agree"):
+        FrameParams(agree=float("nan"))
+    with pytest.raises(ConfigError, match="target identification q "):
+        TargetParams(q=float("inf"))
     with pytest.raises(ConfigError, match="lock_scans"):
         FrameParams(lock_scans=0)
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from encircle_core.errors import ConfigError
+from encircle_core.errors import ConfigError, require_positive
 
 __all__ = ["FrameParams", "FrameLocks", "consensus", "angle_diff"]
 
@@ -61,10 +61,7 @@ class FrameParams:
     dominance: float = 0.8
 
     def __post_init__(self) -> None:
-        for key in ("tol", "agree"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"phase frames {key} must be positive, got {v}")
+        require_positive("phase frames", self, ("tol", "agree"))
         if not (isinstance(self.lock_scans, int | np.integer) and self.lock_scans >= 1):
             raise ConfigError(f"phase frames lock_scans must be an integer >= 1, got "
                               f"{self.lock_scans}")

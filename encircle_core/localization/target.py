@@ -131,7 +131,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from encircle_core.errors import ConfigError
+from encircle_core.errors import ConfigError, require_positive
 from encircle_core.localization.registration import marker_predictions
 from encircle_core.localization.se2 import compose, inverse, transform
 
@@ -169,11 +169,9 @@ class TargetParams:
         if not (np.isfinite(self.confirm_travel) and self.confirm_travel >= 0):
             raise ConfigError(f"target identification confirm_travel must be >= 0, got "
                               f"{self.confirm_travel}")
-        for key in ("explain_radius", "gate", "q", "r", "r_teammate", "still_slack",
-                    "max_drift", "chi2_gate", "q_rel_xy", "q_rel_theta", "q_theta_per_m"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"target identification {key} must be positive, got {v}")
+        require_positive("target identification", self, (
+            "explain_radius", "gate", "q", "r", "r_teammate", "still_slack", "max_drift",
+            "chi2_gate", "q_rel_xy", "q_rel_theta", "q_theta_per_m"))
         for key in ("min_hits", "min_support", "support_scans", "forget_scans",
                     "keep_locked_scans", "outlier_views"):
             v = getattr(self, key)
