@@ -5,12 +5,20 @@ VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
 
-.PHONY: test report report-check readme-figure notebooks lint clean-venv
+help:
+	@echo "make test          install everything (.venv), ruff, the test suite"
+	@echo "make report        regenerate reports/ (make report-check: in headless Chromium)"
+	@echo "make docs          the documentation site, offline, into docs/_build/html"
+	@echo "make docs-check    build it and check it in headless Chromium"
+	@echo "make notebooks     JupyterLab on notebooks/"
+	@echo "make readme-figure the README's picture;  make lint: ruff;  make clean-venv"
+
+.PHONY: help test report report-check docs docs-check readme-figure notebooks lint clean-venv
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dev]'
+	$(BIN)/python -m pip install --quiet -e '.[all,test,dev]'
 	$(BIN)/python -m encircle_core.kernel.warmup
 	@touch $(STAMP)
 
@@ -24,6 +32,15 @@ report: $(STAMP)
 # reports/ in headless Chromium: no broken image or link, no console error (needs chromium)
 report-check: $(STAMP)
 	$(BIN)/python -m analysis.report.browser_check reports
+
+# the documentation site (Sphinx; docs/site), offline, into docs/_build/html: executes the
+# notebooks in quick mode (cached in docs/_build/.notebooks until they or the code change)
+docs: $(STAMP)
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m sphinx -b html -q docs/site docs/_build/html
+
+# the site in headless Chromium: no broken link or image, no console error, nothing remote
+docs-check: docs
+	$(BIN)/python -m analysis.report.browser_check docs/_build/html
 
 # the README's picture, regenerated from a simulation
 readme-figure: $(STAMP)

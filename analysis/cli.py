@@ -33,8 +33,24 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+class _Version(argparse.Action):
+    """``encircle --version``: the package metadata's version, read only when asked."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 **kwargs: object) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="print the installed encircle version and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: object) -> None:
+        from encircle_core.version import package_version
+
+        print(f"encircle {package_version()}")
+        parser.exit(0)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="encircle", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         try:
@@ -53,8 +69,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from analysis.extras import MissingExtraError, extra_for_module, require_extras
+
     try:
+        require_extras(args.command, args)
         return int(args.func(args) or 0)
+    except MissingExtraError as exc:  # the line names the command and the extra
+        print(exc, file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as exc:  # an import an extra would bring: name the extra
+        if (missing := extra_for_module(args.command, exc.name or "")) is None:
+            raise
+        print(missing, file=sys.stderr)
+        return 2
     except ConfigError as exc:  # one line per problem
         for line in str(exc).splitlines() or ["no message"]:
             print(f"encircle {args.command}: error: {line}", file=sys.stderr)

@@ -33,6 +33,8 @@ _EXPORTS: dict[str, str] = {
 }
 
 __all__ = sorted(_EXPORTS)
+# ec.__version__, read from the package metadata on first use (encircle_core/version.py)
+_EXPORTS["__version__"] = "encircle_core.version"
 
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
