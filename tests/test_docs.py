@@ -43,6 +43,10 @@ def test_schema_page_shows_types_defaults_and_bounds() -> None:
     radio = text.split(".. _schema-radioconfig:", 1)[1].split("\n.. _schema-")[0]
     assert "``loss``\n     - number\n     - ``0.0``\n     - >= 0, < 1" in radio
     assert ":ref:`BurstConfig <schema-burstconfig>` or null" in radio
+    target = text.split(".. _schema-targetconfig:", 1)[1].split("\n.. _schema-")[0]
+    assert "``position``\n     - list of number\n     - ``[0.0, 0.0]``" in target  # a factory
+    top = text.split(".. _schema-scenario:", 1)[1].split("\n.. _schema-")[0]
+    assert "``radio``\n     - :ref:`RadioConfig <schema-radioconfig>`\n     - its section's" in top
 
 
 def test_cli_page_covers_every_command_with_its_help_as_plain_text() -> None:
@@ -66,7 +70,9 @@ def test_api_page_documents_every_public_name_by_its_kind() -> None:
         assert any(line.endswith(f":: encircle_core.{name}") for line in lines), name
     assert ".. autoclass:: encircle_core.Scenario" in lines
     assert ".. autofunction:: encircle_core.simulate" in lines
-    assert ".. autodata:: encircle_core.GAIN_NAMES" in lines
+    assert ".. py:data:: encircle_core.LOCALIZATION_MODES" in lines
+    gains = lines.index(".. py:data:: encircle_core.GAIN_NAMES")
+    assert "Gains by their scenario names" in lines[gains + 2]  # its #: comment
 
 
 def test_math_renders_as_mathml_and_a_refused_formula_stays_visible() -> None:
@@ -137,6 +143,9 @@ def test_site_has_every_page_and_the_executed_notebook(small_site: Path) -> None
     assert "encircle_core.simulate" in (small_site / "api.html").read_text()
     assert "paper-fig4-trajectories.png" in (small_site / "readme.html").read_text()
     assert "with_gains" in (small_site / "api.html").read_text()
+    schema = (small_site / "schema.html").read_text()  # rendered as tables, not as text
+    assert schema.count("<table") > 10 and "list-table" not in schema
+    assert '<a class="reference internal" href="#schema-radioconfig">' in schema
 
 
 def test_site_pages_load_nothing_from_the_network(small_site: Path) -> None:

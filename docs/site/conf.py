@@ -25,6 +25,7 @@ extensions = [
     "sphinxarg.ext",
     "scenario_schema",
     "front_door",
+    "readme_links",
     "mathml_math",
     "executed_notebooks",
 ]
@@ -33,7 +34,9 @@ root_doc = "index"
 
 # MyST: headings get anchors, so the pages' "#section" links resolve
 myst_heading_anchors = 3
-suppress_warnings = ["myst.header"]  # the included README starts below its top heading
+# the included README starts below its top heading; myst asks every domain to resolve a
+# link, and sphinx-argparse's cannot answer (it warns for each one)
+suppress_warnings = ["myst.header", "myst.domains"]
 
 # notebooks: executed beforehand (quick mode), rendered as they are, no widget scripts
 nb_execution_mode = "off"

@@ -1,13 +1,14 @@
 """The ``encircle`` parser for the command-line page (sphinx-argparse), with the reST
-markup characters of its help texts escaped: they are plain text (``|e(t)|`` in
-``certify``'s epilog is a norm, not a substitution)."""
+characters of its help texts that would start markup by accident escaped (``|e(t)|`` in
+``certify``'s epilog is a norm, not a substitution; ``*.py`` no emphasis); the help texts'
+backquotes stay code."""
 
 from __future__ import annotations
 
 import argparse
 import re
 
-_MARKUP = re.compile(r"([\\*`|])")
+_MARKUP = re.compile(r"([\\*|])")
 
 
 def _escape(text: str | None) -> str | None:

@@ -14,19 +14,33 @@ from sphinx.application import Sphinx
 from sphinx.util.docutils import SphinxDirective
 
 
+def data_doc(package: Any, name: str) -> list[str]:
+    """The ``#:`` comment above a datum in the module that defines it (the package's lazy
+    ``_EXPORTS`` say which), or nothing."""
+    from sphinx.pycode import ModuleAnalyzer
+
+    source = getattr(package, "_EXPORTS", {}).get(name)
+    if source is None:
+        return []
+    return list(ModuleAnalyzer.for_module(source).find_attr_docs().get(("", name), []))
+
+
 def entries_rst(package: str) -> list[str]:
-    """One autodoc directive per public name: a class, a function or a datum."""
+    """One autodoc directive per public name: a class, a function or a datum (with its
+    value when short)."""
     module = importlib.import_module(package)
     lines: list[str] = []
     for name in module.__all__:
         obj = getattr(module, name)
         if inspect.isclass(obj):
-            kind, options = "autoclass", ["   :members:"]
+            lines += [f".. autoclass:: {package}.{name}", "   :members:", ""]
         elif callable(obj):
-            kind, options = "autofunction", []
+            lines += [f".. autofunction:: {package}.{name}", ""]
         else:
-            kind, options = "autodata", ["   :no-value:"]
-        lines += [f".. {kind}:: {package}.{name}", *options, ""]
+            value = repr(obj)
+            lines += [f".. py:data:: {package}.{name}",
+                      *([f"   :value: {value}"] if len(value) <= 60 else []), "",
+                      *(f"   {line}" for line in data_doc(module, name)), ""]
     return lines
 
 

@@ -5,6 +5,7 @@ schema, docs/architecture.md, "Configuration: one layer"; nothing is copied by h
 from __future__ import annotations
 
 import json
+import typing
 from typing import Any
 
 from docutils import nodes
@@ -51,10 +52,42 @@ def constraints_text(prop: dict[str, Any]) -> str:
 
 
 def _cell(text: str) -> str:
-    return text.replace("\n", " ").strip() or "-"
+    return text.replace("\n", " ").strip()
 
 
-def model_rst(name: str, model: dict[str, Any]) -> list[str]:
+def model_classes(root: type) -> dict[str, type]:
+    """The pydantic models reachable from ``root`` through its fields, by class name (the
+    schema's titles)."""
+    from pydantic import BaseModel
+
+    def inner(annotation: Any) -> list[Any]:
+        return [annotation, *(t for a in typing.get_args(annotation) for t in inner(a))]
+
+    out: dict[str, type] = {}
+    todo = [root]
+    while todo:
+        cls = todo.pop()
+        if cls.__name__ not in out:
+            out[cls.__name__] = cls
+            todo += [t for f in cls.model_fields.values() for t in inner(f.annotation)
+                     if isinstance(t, type) and issubclass(t, BaseModel)]
+    return out
+
+
+def _default(cls: type | None, key: str, prop: dict[str, Any]) -> str:
+    """The default as the loader fills it in: the schema's, else the field's factory."""
+    if "default" in prop:
+        return f"``{json.dumps(prop['default'])}``"
+    field = getattr(cls, "model_fields", {}).get(key)
+    if field is None:
+        return ""
+    value = field.get_default(call_default_factory=True)
+    if hasattr(value, "model_dump"):
+        return "its section's defaults"
+    return f"``{json.dumps(value)}``"
+
+
+def model_rst(name: str, model: dict[str, Any], cls: type | None = None) -> list[str]:
     """One model as a titled reST list-table (key, type, default, constraints)."""
     required = set(model.get("required", []))
     lines = [f".. _{_anchor(name)}:", "", name, "-" * len(name), ""]
@@ -63,8 +96,7 @@ def model_rst(name: str, model: dict[str, Any]) -> list[str]:
     lines += [".. list-table::", "   :header-rows: 1", "   :widths: 18 34 16 32", "",
               "   * - key", "     - type", "     - default", "     - constraints"]
     for key, prop in model.get("properties", {}).items():
-        default = "required" if key in required else (
-            f"``{json.dumps(prop['default'])}``" if "default" in prop else "computed")
+        default = "required" if key in required else _default(cls, key, prop)
         lines += [f"   * - ``{key}``", f"     - {_cell(type_text(prop))}",
                   f"     - {_cell(default)}", f"     - {_cell(constraints_text(prop))}"]
     return lines + [""]
@@ -76,9 +108,10 @@ def schema_rst() -> str:
 
     schema = Scenario.model_json_schema()
     defs = schema.pop("$defs", {})
+    classes = model_classes(Scenario)
     lines: list[str] = []
     for name, model in [(schema.get("title", "Scenario"), schema), *sorted(defs.items())]:
-        lines += model_rst(name, model)
+        lines += model_rst(name, model, classes.get(name))
     return "\n".join(lines)
 
 
