@@ -36,7 +36,7 @@ report-check: $(STAMP)
 # the documentation site (Sphinx; docs/site), offline, into docs/_build/html: executes the
 # notebooks in quick mode (cached in docs/_build/.notebooks until they or the code change)
 docs: $(STAMP)
-	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m sphinx -b html -q docs/site docs/_build/html
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m sphinx -b html -q -W --keep-going docs/site docs/_build/html
 
 # the site in headless Chromium: no broken link or image, no console error, nothing remote
 docs-check: docs
