@@ -128,6 +128,9 @@ for mode in ("ideal", "laser"):
     assert (pose == pose).all(), mode  # no NaN for the robots active from the start
     print(mode, "ok", pose.shape)
 code = main(["simulate", "paper-fig4", "--duration", "3", "--out", "run"])
+open("gains.json", "w").write('{"gains": {"K_phi": 0.2}}')  # as `encircle design` writes
+code += main(["simulate", "paper-fig4", "--duration", "3", "--localization", "ideal",
+              "--gains", "gains.json", "--out", "run-gains"])
 leaked = sorted({m.partition(".")[0] for m in set(sys.modules) - PRELOADED} & BLOCKED)
 print("exit", code, "leaked", leaked)
 """
@@ -136,22 +139,27 @@ print("exit", code, "leaked", leaked)
     assert "ideal ok" in res.stdout and "laser ok" in res.stdout
     assert "exit 0 leaked []" in res.stdout
     assert (tmp_path / "run" / "run.npz").is_file() and (tmp_path / "run" / "run.json").is_file()
+    ran = json.loads((tmp_path / "run-gains" / "run.json").read_text())
+    assert ran["scenario"]["planner"]["K_phi"] == 0.2
 
 
-@pytest.mark.parametrize(("argv", "extra"), [
-    (["plot", "somewhere"], "plot"),
-    (["verify", "--json", "claims.json"], "verify"),
-    (["simulate", "paper-fig4", "--duration", "3", "--plot", "--out", "run"], "plot"),
+@pytest.mark.parametrize(("argv", "needs"), [
+    (["plot", "somewhere"], "the 'plot' extra: pip install \"encircle[plot]\""),
+    (["verify", "--json", "claims.json"],
+     "the 'verify' extra: pip install \"encircle[verify]\""),
+    (["simulate", "paper-fig4", "--duration", "3", "--plot", "--out", "run"],
+     "the 'plot' extra: pip install \"encircle[plot]\""),
     (["certify", "--version", "1", "--n", "3", "--default-gains", "--out", "P.npz"],
-     "verify"),
+     "the 'verify' extra: pip install \"encircle[verify]\""),
+    (["campaign", "--fault", "kidnap", "--seeds", "1", "--executor", "dask", "--out", "c"],
+     "the 'plot' and 'dask' extras: pip install \"encircle[plot,dask]\""),
 ])
 def test_command_without_its_extra_names_the_extra_in_one_line(
-        argv: list[str], extra: str, tmp_path: Path) -> None:
+        argv: list[str], needs: str, tmp_path: Path) -> None:
     code = f"from analysis.cli import main\nsys.exit(main({argv!r}))\n"
     res = run_runtime_only(code, tmp_path)
     assert res.returncode == 2, res.stderr[-3000:]
-    assert res.stderr == (f"encircle {argv[0]} needs the '{extra}' extra: "
-                          f"pip install \"encircle[{extra}]\"\n")
+    assert res.stderr == f"encircle {argv[0]} needs {needs}\n"
     assert list(tmp_path.iterdir()) == []  # refused before anything was written
 
 
