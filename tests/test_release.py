@@ -245,4 +245,8 @@ def test_wheel_carries_the_builtin_scenarios_and_the_license(tmp_path: Path) -> 
     text = zipfile.ZipFile(wheel).read(meta).decode()
     assert "License-Expression: BSD-3-Clause" in text
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
-    assert 'Provides-Extra: verify' in text and "Requires-Dist: numba" in text
+    requires = [Requirement(line.removeprefix("Requires-Dist: "))
+                for line in text.splitlines() if line.startswith("Requires-Dist: ")]
+    plain = {canonicalize_name(r.name) for r in requires if r.marker is None}
+    assert plain == {"numpy", "scipy", "pyyaml", "pydantic", "numba"}  # pip install encircle
+    assert "Provides-Extra: verify" in text and "Provides-Extra: docs" in text
