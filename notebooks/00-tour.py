@@ -30,20 +30,26 @@
 # computation (sympy, exact arithmetic, SDP certificates, simulation); the verdict is what
 # the computation concludes: `proved` (every n, machine-checked), `confirmed` (every case
 # tried), `conditional` (true exactly under a stated condition), `refuted` (false as
-# stated, with a counterexample you can re-run), `open`. In quick mode only a handful of
-# fast claims run here; the full table is `encircle verify`.
+# stated, with a counterexample you can re-run), `open`. Every claim of `encircle verify` is
+# listed, the simulator's included; in full mode all of them run (records of unchanged code
+# come from the same cache as `encircle verify`), in quick mode only a handful of fast
+# claims, and the table names every claim it did not run as not run.
 
 # %%
 from IPython.display import HTML, Image, display
 
 from analysis.notebook_support import figure_png, html_table, quick_mode
-from analysis.notebook_support.tour import claim_rows, run_tour_claims, verdict_counts
+from analysis.notebook_support.tour import claim_rows, not_run, run_tour_claims, verdict_counts
 
 QUICK = quick_mode()
 records = run_tour_claims(QUICK)
 counts = verdict_counts(records)
-display(HTML(html_table(["verdict", "claims"], counts.items(),
-                        caption="verdicts of the claims run in this notebook")))
+skipped = not_run(records)
+display(HTML(html_table(["verdict", "claims"], [*counts.items(), ("not run", len(skipped))],
+                        caption=f"verdicts of the {len(records) - len(skipped)} of "
+                                f"{len(records)} claims run in this notebook")))
+if skipped:
+    print(f"not run here ({len(skipped)}): {', '.join(skipped)}")
 
 # %%
 import matplotlib.pyplot as plt  # noqa: E402

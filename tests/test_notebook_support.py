@@ -55,24 +55,30 @@ def test_figures_render_to_png() -> None:
 
 
 def test_tour_runs_the_quick_claims_and_lists_the_others() -> None:
+    from analysis.commands.verify import SIM_CLAIMS
     from analysis.notebook_support.tour import (
         QUICK_CLAIMS,
         claim_rows,
+        not_run,
         run_tour_claims,
         verdict_counts,
     )
     from proofs.registry import all_claims
 
     records = run_tour_claims(quick=True)
-    assert [r["id"] for r in records] == [c.id for c in all_claims()]
+    every = [c.id for c in all_claims(SIM_CLAIMS)]
+    assert [r["id"] for r in records] == every  # the simulator's claims listed too
+    assert len(every) > len(all_claims())
     ran = [r for r in records if r["verdict"] is not None]
     assert {r["id"] for r in ran} == set(QUICK_CLAIMS)
+    assert set(not_run(records)) == set(every) - set(QUICK_CLAIMS)
     counts = verdict_counts(records)
     assert sum(counts.values()) == len(QUICK_CLAIMS)
     assert counts["refuted"] >= 1 and counts["proved"] >= 1 and counts["conditional"] >= 1
     rows = {r[0]: r for r in claim_rows(records)}
     assert rows["sec4-init-typo"][3] == "refuted"
     assert rows["kinematics-polar"][3] == "not run (quick mode)"
+    assert rows["closed-loop-local"][3] == "not run (quick mode)"
     assert rows["order-v2"][4].startswith("K_phi >= 1/s")
 
 

@@ -1,10 +1,13 @@
 """``encircle simulate SCENARIO [--out DIR] [--localization laser|ideal] [--seed N]
-[--duration S] [--gains FILE.json] [--plot]``."""
+[--duration S] [--gains FILE.json] [--plot] [--check] [--tolerance T]
+[--allow-unstable-dt]``."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import Any
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,40 +25,90 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="apply the gains of a file written by `encircle design`")
     p.add_argument("--plot", action="store_true",
                    help="also write the trajectory and Fig. 5 plots into DIR")
+    p.add_argument("--check", action="store_true",
+                   help="exit with status 1 when a steady-state window fails its tolerance")
+    p.add_argument("--tolerance", default=None, metavar="T",
+                   help="relative tolerance of every quantity (e.g. 0.03), or per quantity: "
+                        "target_distance=..,consecutive_distance=..,angular_speed=.. "
+                        "(default: 2%% ideal; 5%%, 5%%, 10%% laser)")
+    p.add_argument("--allow-unstable-dt", action="store_true",
+                   help="run a dt outside the sampled-data stability bound (a warning "
+                        "instead of a refusal)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from analysis.dt_bound import unstable_dt_message
     from encircle_core.errors import ConfigError
+    from encircle_core.sim.metrics_verdict import parse_tolerances
     from encircle_core.sim.scenario import load_scenario
     from encircle_core.sim.simulate import simulate
 
+    problems = []
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
-        raise ConfigError(f"--duration must be a positive number of seconds, "
-                          f"not {args.duration}")
+        problems.append(f"--duration must be a positive number of seconds, not {args.duration}")
     if args.seed is not None and args.seed < 0:
-        raise ConfigError(f"--seed must be a non-negative integer, not {args.seed}")
+        problems.append(f"--seed must be a non-negative integer, not {args.seed}")
+    tolerances = None
+    if args.tolerance is not None:
+        try:
+            tolerances = parse_tolerances(args.tolerance)
+        except ConfigError as exc:
+            problems.extend(f"--{line}" for line in str(exc).splitlines())
+    if problems:
+        raise ConfigError("\n".join(problems))
     scenario = load_scenario(args.scenario)
     if args.gains is not None:
         from analysis.design.gainsfile import load_gains
 
         scenario = scenario.with_gains(**load_gains(args.gains))
+    unstable = unstable_dt_message(scenario)
+    if unstable is not None and not args.allow_unstable_dt:
+        raise ConfigError(f"{unstable}; lower dt, or pass --allow-unstable-dt to run it anyway")
+    if unstable is not None:
+        _warn(unstable)
+    if scenario.reference_only and args.localization == "laser":
+        _note("reference_only: the robots ride their references, which need no sensing; "
+              "the run is the ideal one")
     result = simulate(scenario, localization=args.localization, seed=args.seed,
                       duration=args.duration)
+    if tolerances is not None:
+        result.judge(tolerances)
     out = args.out or f"runs/{scenario.name}"
     npz, js = result.save(out)
     print(f"wrote {npz}")
     print(f"wrote {js}")
-    for w in result.metrics["windows"]:
-        parts = [f"t {w['start']:.0f}-{w['end']:.0f} s", f"n={w['n']}",
-                 f"|rho-R|/R<={w['target_distance_max_rel_err']:.2%}"]
-        if "consecutive_distance_max_rel_err" in w:
-            parts.append(f"gap err<={w['consecutive_distance_max_rel_err']:.2%}")
-        parts.append(f"speed err<={w['angular_speed_max_rel_err']:.2%}")
-        print("  " + ", ".join(parts))
+    for w in result.verdict["windows"]:
+        print("  " + window_line(w))
+    for text in result.verdict["warnings"]:
+        _warn(text)
+    print("PASS" if result.verdict["pass"] else "FAIL",
+          f"({result.localization} tolerances:",
+          ", ".join(f"{q} {t * 100:g}%" for q, t in result.verdict["tolerances"].items()) + ")")
     if args.plot:
         from analysis.plots import plot_run
 
         for path in plot_run(out):
             print(f"wrote {path}")
-    return 0
+    return 1 if args.check and not result.verdict["pass"] else 0
+
+
+_SHORT = {"target_distance": "|rho-R|/R", "consecutive_distance": "gap err",
+          "angular_speed": "speed err"}
+
+
+def window_line(w: dict[str, Any]) -> str:
+    """``PASS t 170-200 s, n=3, |rho-R|/R<=0.31% (5%), ...``: one window's verdict."""
+    parts = [f"t {w['start']:.0f}-{w['end']:.0f} s", f"n={w['n']}"]
+    for q, v in w["quantities"].items():
+        err = "n/a" if v["max_rel_err"] is None else f"{v['max_rel_err']:.2%}"
+        parts.append(f"{_SHORT[q]}<={err} ({v['tolerance'] * 100:g}%)")
+    return ("PASS " if w["pass"] else "FAIL ") + ", ".join(parts)
+
+
+def _warn(text: str) -> None:
+    print(f"encircle simulate: warning: {text}", file=sys.stderr)
+
+
+def _note(text: str) -> None:
+    print(f"encircle simulate: note: {text}", file=sys.stderr)

@@ -41,6 +41,10 @@ class Run:
     metrics
         Steady-state metrics (:func:`encircle_core.sim.metrics.run_metrics`) and, with the
         laser, localization metrics.
+    verdict
+        Whether each steady-state window reaches the paper's steady state within its
+        tolerance, and why a formation did not form
+        (:func:`encircle_core.sim.metrics_verdict.run_verdict`).
     """
 
     scenario: Scenario
@@ -51,6 +55,15 @@ class Run:
     arrays: dict[str, NDArray[Any]]
     events: list[dict[str, Any]] = field(default_factory=list)
     metrics: dict[str, Any] = field(default_factory=dict)
+    verdict: dict[str, Any] = field(default_factory=dict)
+
+    def judge(self, tolerances: dict[str, float] | None = None) -> dict[str, Any]:
+        """Set and return :attr:`verdict` with ``tolerances`` (relative, by quantity)
+        replacing the localization mode's defaults."""
+        from encircle_core.sim.metrics_verdict import run_verdict
+
+        self.verdict = run_verdict(self, tolerances)
+        return self.verdict
 
     def save(self, out_dir: str | Path) -> tuple[Path, Path]:
         """Write ``out_dir/run.npz`` and ``out_dir/run.json`` atomically; return the paths."""
@@ -78,6 +91,7 @@ def load_run(run_dir: str | Path) -> Run:
         ids = [int(i) for i in info["robot_ids"]]
         forcing = np.array([scenario.planner.xi.get(i, 0.0) for i in ids], dtype=float)
         return Run(scenario, int(info["seed"]), str(info["localization"]), ids, forcing,
-                   arrays, list(info.get("events", [])), dict(info.get("metrics", {})))
+                   arrays, list(info.get("events", [])), dict(info.get("metrics", {})),
+                   dict(info.get("verdict", {})))
     except KeyError as exc:
         raise ConfigError(f"{d}/run.json lacks the key {exc.args[0]!r}") from None

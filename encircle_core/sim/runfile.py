@@ -15,8 +15,40 @@ if TYPE_CHECKING:
     from encircle_core.sim.run import Run
 
 
+#: The unit of every ``run.npz`` array (of each component, for the last axis of
+#: ``pose``, ``est_polar``, ``ref`` and ``cmd``); ``run.json`` carries it as ``units``.
+ARRAY_UNITS = {
+    "t": "s",
+    "pose": "m, m, rad",
+    "active": "bool",
+    "target": "m, m",
+    "est_polar": "m, rad, rad",
+    "ref": "m, rad",
+    "cmd": "m/s, rad/s",
+    "Omega_r": "rad/s",
+    "hypotheses": "count",
+}
+
+
+def array_units(arrays: dict[str, NDArray[Any]]) -> dict[str, str]:
+    """``{array: unit}`` for every array of a run.
+
+    Raises
+    ------
+    KeyError
+        Naming the arrays :data:`ARRAY_UNITS` has no unit for (a new array needs one).
+    """
+    missing = sorted(set(arrays) - set(ARRAY_UNITS))
+    if missing:
+        raise KeyError(f"no unit for the run array(s) {', '.join(missing)}: add them to "
+                       "encircle_core.sim.runfile.ARRAY_UNITS")
+    return {k: ARRAY_UNITS[k] for k in arrays}
+
+
 def run_json(run: Run) -> dict[str, Any]:
-    """The facts of a run: scenario as run, seed, localization, robot ids, events, metrics."""
+    """The facts of a run: scenario as run, seed, localization, robot ids, events, metrics,
+    the verdict (:func:`encircle_core.sim.metrics_verdict.run_verdict`) and the arrays'
+    shapes and units."""
     return {
         "scenario": run.scenario.model_dump(mode="json"),
         "seed": run.seed,
@@ -25,7 +57,9 @@ def run_json(run: Run) -> dict[str, Any]:
         "duration": float(run.arrays["t"][-1]),
         "events": run.events,
         "metrics": run.metrics,
+        "verdict": run.verdict,
         "arrays": {k: list(v.shape) for k, v in run.arrays.items()},
+        "units": array_units(run.arrays),
     }
 
 

@@ -63,6 +63,8 @@ def simulate(
         localizer (:mod:`encircle_core.sim.agent`); it stands still until it has an
         estimate (``est_polar`` NaN until then). ``"ideal"``: each robot knows its true
         (rho, gamma, phi) about the target. See :mod:`encircle_core.sim.strategies`.
+        A ``reference_only`` scenario runs ideal in every mode: its robots ride their
+        references, which need no sensing (``run.localization`` says ``"ideal"``).
     seed
         Overrides the scenario's seed (the source of every random number of the run).
     duration
@@ -101,6 +103,8 @@ def simulate(
     rng = np.random.default_rng(seed)
     T = scenario.duration if duration is None else float(duration)
     scenario = scenario.replace(duration=T, seed=seed)
+    if scenario.reference_only:
+        localization = "ideal"
     if localization == "ideal" and engine != "numpy":
         why = compiled_supports(scenario)
         if why is None:
@@ -135,6 +139,7 @@ def _run_compiled(scenario: Scenario) -> Run:
     forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
     run = Run(scenario, scenario.seed, "ideal", ids, forcing, arrays, events)
     run.metrics = run_metrics(run)
+    run.judge()
     return run
 
 
@@ -270,7 +275,12 @@ def run_strategy(scenario: Scenario, localization: Localization,
     """Run the loop with a strategy the caller made (:func:`make_localization`) and keeps,
     to inspect its on-board state afterwards; ``rng`` must be the generator the strategy
     was made with (the run's single source of randomness). :func:`simulate` is this with
-    ``np.random.default_rng(seed)``."""
+    ``np.random.default_rng(seed)``. A ``reference_only`` scenario needs no sensing, so a
+    strategy other than ``ideal`` is refused for it (ConfigError)."""
+    if scenario.reference_only and localization.mode != "ideal":
+        raise ConfigError(f"reference_only: the robots ride their references, which need no "
+                          f"sensing; {localization.mode} localization has nothing to do "
+                          "(use the ideal strategy)")
     return _run_loop(scenario, localization, rng)
 
 
@@ -342,4 +352,5 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -
     run = Run(scenario, scenario.seed, loc.mode, st.ids, st.forcing, rec.out, st.happened)
     run.metrics = run_metrics(run)
     run.metrics.update(loc.metrics(run))
+    run.judge()
     return run
