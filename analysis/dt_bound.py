@@ -1,7 +1,7 @@
 """The largest control period ``dt`` at which a scenario's sampled loop is stable.
 
-Two maps are stepped at ``dt`` by explicit Euler (docs/architecture.md, "Sampled-data
-bound"): the phase exosystems, whose error on ``1'e = 0`` steps by ``I + dt A`` with ``A``
+Two maps are stepped at ``dt`` by explicit Euler (docs/architecture.md, "Run files",
+sampled-data bound): the phase exosystems, whose error on ``1'e = 0`` steps by ``I + dt A`` with ``A``
 the Appendix error dynamics of the ring (:mod:`proofs.lyapunov.sampled`), and the DFL
 tracker, whose error ``(e, e')`` steps by ``F = I + dt A_t``, ``A_t = [[0, 1], [-K_p,
 -K_d]]`` to first order (:func:`proofs.closed_loop.tracker_matrices`). An eigenvalue

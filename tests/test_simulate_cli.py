@@ -118,3 +118,10 @@ def test_a_dt_outside_the_sampled_data_bound_is_refused_unless_allowed(tmp_path,
                  "--allow-unstable-dt", "--check"]) == 1
     err = capsys.readouterr().err
     assert "warning: dt = 5 s is outside the sampled-data stability bound" in err
+
+
+def test_every_builtin_scenario_passes_check_in_the_ideal_loop(tmp_path, capsys):
+    for name in builtin_names():
+        assert main(["simulate", name, "--localization", "ideal", "--check", "--out",
+                     str(tmp_path / name)]) == 0, name
+        assert capsys.readouterr().out.splitlines()[-1].startswith("PASS"), name

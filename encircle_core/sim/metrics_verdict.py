@@ -19,7 +19,8 @@ from encircle_core.sim.metrics import formation_series
 if TYPE_CHECKING:
     from encircle_core.sim.run import Run
 
-__all__ = ["QUANTITIES", "TOLERANCES", "parse_tolerances", "run_verdict", "tolerances_for"]
+__all__ = ["QUANTITIES", "TOLERANCES", "formation_warnings", "judge_window", "never_fixed",
+           "parse_tolerances", "run_verdict", "tolerances_for", "worst_robot"]
 
 #: The judged quantities: window key prefix -> (what it is, unit of the expected value).
 QUANTITIES = {
