@@ -1,16 +1,18 @@
 """The largest control period ``dt`` at which a scenario's sampled loop is stable.
 
 Two maps are stepped at ``dt`` by explicit Euler (docs/architecture.md, "Run files",
-sampled-data bound): the phase exosystems, whose error on ``1'e = 0`` steps by ``I + dt A`` with ``A``
-the Appendix error dynamics of the ring (:mod:`proofs.lyapunov.sampled`), and the DFL
-tracker, whose error ``(e, e')`` steps by ``F = I + dt A_t``, ``A_t = [[0, 1], [-K_p,
--K_d]]`` to first order (:func:`proofs.closed_loop.tracker_matrices`). An eigenvalue
-``lambda`` of ``A`` becomes ``1 + dt lambda``, inside the unit circle iff ``dt < -2 Re
-lambda / |lambda|^2``; the bound is the smallest of these over every eigenvalue of the
-ring of every team size the run can have (2 up to the robots active at once, each robot
-becoming ready on its own with the laser) and of the tracker (not in the loop with
-``reference_only``). Robots with their own ``K_phi`` are bounded as a team running
-theirs (the homogeneous ring; a mixed ring is not computed).
+sampled-data bound): the phase exosystems, whose error on ``1'e = 0`` steps by
+``I + dt A`` with ``A`` the Appendix error dynamics of the ring
+(:mod:`proofs.lyapunov.sampled`), and the DFL tracker, whose error ``(e, e')`` steps by
+``F = I + dt A_t``, ``A_t = [[0, 1], [-K_p, -K_d]]`` to first order
+(:func:`proofs.closed_loop.tracker_matrices`). An eigenvalue ``lambda`` of ``A`` becomes
+``1 + dt lambda``, inside the unit circle iff ``dt < -2 Re lambda / |lambda|^2``; the
+bound is the smallest of these over every eigenvalue of the ring of every team size the
+run can have (2 up to the robots active at once, each robot becoming ready on its own with
+the laser) and of the tracker (not in the loop with ``reference_only``). Robots with their
+own ``K_phi`` are bounded as a team running theirs (the homogeneous ring; a mixed ring is
+not computed). The bound is necessary, not sufficient (the tracker's nonlinearity and
+wheel saturation are not in it); the run's verdict judges the rest.
 """
 
 from __future__ import annotations
