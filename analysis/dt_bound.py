@@ -56,9 +56,22 @@ def max_team_size(scenario: Scenario) -> int:
     return best
 
 
+def block_eigenvalues(blocks: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """The eigenvalues of a stack of 1 x 1 or 2 x 2 real blocks, from trace and
+    determinant (``numpy.linalg.eigvals`` costs about 4 us a block, which made the bound
+    of a 3000-robot team take 11 s)."""
+    if blocks.shape[1] == 1:
+        return blocks[:, 0, 0].astype(complex)
+    half = 0.5 * (blocks[:, 0, 0] + blocks[:, 1, 1])
+    det = blocks[:, 0, 0] * blocks[:, 1, 1] - blocks[:, 0, 1] * blocks[:, 1, 0]
+    root = np.sqrt((half**2 - det).astype(complex))
+    return np.concatenate([half + root, half - root])
+
+
 def ring_eigenvalues(version: int, n: int, gains: ring.Gains) -> NDArray[np.complex128]:
-    """The eigenvalues of the Appendix error dynamics on ``1'e = 0`` for ``n`` robots."""
-    return np.linalg.eigvals(ring.mode_blocks(version, n, gains)).ravel()
+    """The eigenvalues of the Appendix error dynamics on ``1'e = 0`` for ``n`` robots
+    (those of :func:`proofs.lyapunov.ring.mode_blocks`)."""
+    return block_eigenvalues(ring.mode_blocks(version, n, gains))
 
 
 def tracker_eigenvalues(Kp: float, Kd: float) -> NDArray[np.complex128]:

@@ -7,6 +7,7 @@ import pytest
 
 import encircle_core as ec
 from analysis.dt_bound import (
+    block_eigenvalues,
     dt_bound,
     euler_dt_max,
     max_team_size,
@@ -17,6 +18,13 @@ from analysis.dt_bound import (
 from analysis.studies.spectra import spectrum_map
 from proofs.closed_loop import tracker_matrices
 from proofs.lyapunov import ring, sampled
+
+
+@pytest.mark.parametrize("version", [1, 2, 3])
+def test_block_eigenvalues_are_numpys(version):
+    blocks = ring.mode_blocks(version, 9, ring.Gains(K_phi=0.3, s=2.0, K_Omega=0.4))
+    ours = np.sort_complex(block_eigenvalues(blocks))
+    assert np.allclose(ours, np.sort_complex(np.linalg.eigvals(blocks).ravel()))
 
 
 @pytest.mark.parametrize("n", range(2, 10))
