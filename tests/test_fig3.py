@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from analysis.cli import main
+from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import load_scenario
 from encircle_core.sim.simulate import run_strategy, simulate
 from encircle_core.sim.strategies import make_localization
@@ -48,9 +49,9 @@ def test_a_laser_strategy_is_refused_for_reference_only_in_one_line():
     sc = load_scenario("paper-fig3")
     rng = np.random.default_rng(0)
     loc = make_localization("laser", sc, [r.id for r in sc.robots], rng)
-    with pytest.raises(Exception, match="reference_only") as exc:
+    with pytest.raises(ConfigError, match="reference_only") as exc:
         run_strategy(sc, loc, rng)
-    assert "\n" not in str(exc.value) and type(exc.value).__name__ == "ConfigError"
+    assert "\n" not in str(exc.value)
 
 
 def test_simulate_paper_fig3_with_the_defaults_draws_fig3(tmp_path, capsys):
