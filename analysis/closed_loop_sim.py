@@ -88,9 +88,9 @@ def tracker_trial(z0: np.ndarray, seconds: float = ROA_SECONDS, *, v_max: float 
     from encircle_core.control.unicycle import RobotParams, unicycle_step
 
     sc = _scenario()
-    gains = sc.planner.gains()
-    tr = sc.tracker.gains() if Kd is None else TrackerGains(sc.tracker.Kp, Kd, sc.tracker.xi_min)
-    rp = sc.robot.params()
+    gains = sc.planner.gains
+    tr = sc.tracker.gains if Kd is None else TrackerGains(sc.tracker.Kp, Kd, sc.tracker.xi_min)
+    rp = sc.robot.params
     robot = rp if v_max is None else RobotParams(rp.wheel_base, v_max, rp.body_diameter)
     n, h = len(z0), sc.dt
     steps = int(round(seconds / h))

@@ -18,7 +18,9 @@ from encircle_core.lazy import lazy_exports
 #: Public name -> the module that defines it.
 _EXPORTS: dict[str, str] = {
     "ConfigError": "encircle_core.errors",
+    "SimulationError": "encircle_core.errors",
     "GAIN_NAMES": "encircle_core.sim.scenario",
+    "PARAMETER_NAMES": "encircle_core.sim.scenario",
     "Scenario": "encircle_core.sim.scenario",
     "builtin_names": "encircle_core.sim.builtin",
     "load_scenario": "encircle_core.sim.scenario",

@@ -1,6 +1,8 @@
-"""Errors that mean "bad input", reported to the user as one line with exit status 2."""
+"""Errors by kind (docs/architecture.md, "Errors by kind"): :class:`ConfigError` is bad
+input (one line per problem, exit status 2 in the CLI); :class:`SimulationError` a run that
+cannot go on (exit status 1)."""
 
-__all__ = ["ConfigError", "require_positive"]
+__all__ = ["ConfigError", "SimulationError", "require_positive"]
 
 
 class ConfigError(ValueError):

@@ -1,5 +1,8 @@
 """The Python front door: with_gains validates, a Run round-trips through its files, the
-scenario of a run is the one run, and steady-state windows never straddle an event."""
+scenario of a run is the one run, and steady-state windows never straddle an event; its
+edges: names and paths for simulate, one-line errors for arguments of a wrong type,
+SimulationError, planner parameters in with_gains, partial replace, short reprs, "did you
+mean" for scenario names, gains as data."""
 
 from __future__ import annotations
 
@@ -9,6 +12,7 @@ import numpy as np
 import pytest
 
 import encircle_core as ec
+from encircle_core.sim.builtin import builtin_text
 from encircle_core.sim.metrics import steady_windows
 
 
@@ -119,7 +123,7 @@ def test_robots_may_run_their_own_planner_gains(fig4: ec.Scenario) -> None:
 
 
 def test_per_robot_gains_are_checked_like_the_team_gains(fig4: ec.Scenario) -> None:
-    g = fig4.planner.gains()
+    g = fig4.planner.gains
     with pytest.raises(ec.ConfigError, match="positive"):
         g.per_robot(K_phi=np.array([0.1, -0.2]))
     with pytest.raises(ec.ConfigError, match="cannot be set per robot"):
@@ -143,3 +147,121 @@ def test_a_robot_can_be_put_back_elsewhere(fig4: ec.Scenario) -> None:
                         "joins on the target")):
         with pytest.raises(ec.ConfigError, match=words):
             fig4.replace(events=bad)
+
+
+def test_simulate_takes_a_scenario_name_or_path(fig4: ec.Scenario, tmp_path: Path) -> None:
+    by_name = ec.simulate("paper-fig4", duration=10.0, localization="ideal", seed=1)
+    path = tmp_path / "fig4.yaml"
+    path.write_text(builtin_text("paper-fig4"))
+    by_path = ec.simulate(path, duration=10.0, localization="ideal", seed=1)
+    by_object = ec.simulate(fig4, duration=10.0, localization="ideal", seed=1)
+    for run in (by_name, by_path):
+        assert run.scenario == by_object.scenario
+        np.testing.assert_array_equal(run.arrays["pose"], by_object.arrays["pose"])
+
+
+@pytest.mark.parametrize("kwargs, lines", [
+    ({"seed": "a"}, ["seed must be a non-negative integer, not 'a'"]),
+    ({"seed": 1.5}, ["seed must be a non-negative integer, not 1.5"]),
+    ({"seed": True}, ["seed must be a non-negative integer, not True"]),
+    ({"seed": -1}, ["seed must be a non-negative integer, not -1"]),
+    ({"duration": "10"}, ["duration must be a positive finite number of seconds, not '10'"]),
+    ({"duration": float("inf")},
+     ["duration must be a positive finite number of seconds, not inf"]),
+    ({"localization": 3}, ["unknown localization 3 (choose from ideal, laser)"]),
+    ({"localization": ["ideal"], "seed": "x", "duration": 0},
+     ["unknown localization ['ideal'] (choose from ideal, laser)",
+      "seed must be a non-negative integer, not 'x'",
+      "duration must be a positive finite number of seconds, not 0"]),
+])
+def test_simulate_arguments_of_a_wrong_type_are_config_errors(fig4: ec.Scenario,
+                                                              kwargs: dict,
+                                                              lines: list[str]) -> None:
+    with pytest.raises(ec.ConfigError) as info:
+        ec.simulate(fig4, **kwargs)
+    assert str(info.value).splitlines() == lines
+
+
+def test_simulate_accepts_numpy_integers_and_floats(fig4: ec.Scenario) -> None:
+    run = ec.simulate(fig4, seed=np.int64(4), duration=np.float64(5.0), localization="ideal")
+    assert run.seed == 4 and run.scenario.seed == 4 and run.scenario.duration == 5.0
+    assert type(run.seed) is int
+
+
+def test_simulate_refuses_what_is_not_a_scenario() -> None:
+    with pytest.raises(ec.ConfigError, match="not int"):
+        ec.simulate(3)
+    with pytest.raises(ec.ConfigError, match=r"did you mean paper-fig4\?"):
+        ec.simulate("paper_fig4")
+
+
+def test_simulation_error_is_exported_and_raised_when_a_robot_reaches_the_target() -> None:
+    assert issubclass(ec.SimulationError, RuntimeError)
+    assert not issubclass(ec.SimulationError, ec.ConfigError)
+    sc = ec.load_scenario("paper-fig3").replace(planner={"R": 1e-10, "K_rho": 10.0},
+                                                duration=5.0)
+    with pytest.raises(ec.SimulationError, match="reached the target"):
+        ec.simulate(sc, localization="ideal")
+
+
+def test_with_gains_sets_planner_parameters_too(fig4: ec.Scenario) -> None:
+    sc = fig4.with_gains(R=0.7, K_phi=0.2, Kp=1.5)
+    assert (sc.planner.R, sc.planner.K_phi, sc.tracker.Kp) == (0.7, 0.2, 1.5)
+    assert sc.planner.Omega == fig4.planner.Omega and sc.tracker.Kd == fig4.tracker.Kd
+    assert set(ec.PARAMETER_NAMES) == set(ec.GAIN_NAMES) | {"R"}
+
+
+def test_with_gains_reports_every_bad_name_and_value(fig4: ec.Scenario) -> None:
+    with pytest.raises(ec.ConfigError) as info:
+        fig4.with_gains(R=-1.0, K_roh=0.2, Kp=0.0)
+    lines = str(info.value).splitlines()
+    assert len(lines) == 3
+    assert lines[0].startswith("unknown gain 'K_roh' (did you mean K_rho?)")
+    assert lines[1] == "paper-fig4: planner.R: Input should be greater than 0 (got -1.0)"
+    assert lines[2] == "paper-fig4: tracker.Kp: Input should be greater than 0 (got 0.0)"
+
+
+def test_replace_merges_a_partial_section(fig4: ec.Scenario) -> None:
+    sc = fig4.replace(planner={"R": 0.7}, radio={"loss": 0.1})
+    assert sc.planner.R == 0.7
+    assert sc.planner.model_dump(exclude={"R"}) == fig4.planner.model_dump(exclude={"R"})
+    assert sc.radio.loss == 0.1 and sc.radio.range == fig4.radio.range
+    v2 = fig4.replace(planner={"version": 2, "s": 20.0, "Omega": None})  # None removes
+    assert (v2.planner.version, v2.planner.s, v2.planner.Omega) == (2, 20.0, None)
+    assert fig4.replace(tracker={"Kp": None}).tracker.Kp == 1.0  # None: the default
+    three = fig4.replace(robots=fig4.model_dump()["robots"][:3], events=[])
+    assert [r.id for r in three.robots] == [1, 2, 3] and three.events == []  # lists replace
+    with pytest.raises(ec.ConfigError, match=r"planner.Omega does not apply to Version 2"):
+        fig4.replace(planner={"version": 2, "s": 20.0})
+    with pytest.raises(ec.ConfigError, match=r"unknown key 'planner.K_roh' \(did you mean"):
+        fig4.replace(planner={"K_roh": 0.2})
+    with pytest.raises(ec.ConfigError, match="missing key 'planner.R'"):
+        fig4.replace(planner={"R": None})
+
+
+def test_planner_and_tracker_gains_are_data(fig4: ec.Scenario) -> None:
+    g, t, r = fig4.planner.gains, fig4.tracker.gains, fig4.robot.params
+    assert (g.R, g.K_phi, g.Omega) == (0.5, 0.1, 0.06)
+    assert (t.Kp, t.Kd) == (1.0, 2.0) and r.body_diameter == 0.13
+
+
+def test_run_and_scenario_print_short(fig4: ec.Scenario) -> None:
+    text = repr(fig4)
+    assert text == str(fig4) and "\n" not in text and len(text) < 160
+    assert "'paper-fig4'" in text and "4 robots" in text and "700 s" in text
+    run = ec.simulate(fig4, duration=40.0, localization="ideal", seed=2)
+    lines = repr(run).splitlines()
+    assert len(lines) == 2 and all(len(line) < 300 for line in lines), lines
+    assert "'paper-fig4'" in lines[0] and "40 s" in lines[0] and "'ideal'" in lines[0]
+    assert "seed 2" in lines[0] and f"pose {run.arrays['pose'].shape}" in lines[1]
+    assert "nan" not in repr(run).lower()  # no array values
+
+
+@pytest.mark.parametrize("name, hint", [("paper_fig4", "did you mean paper-fig4?"),
+                                        ("paper-fig", "did you mean paper-fig"),
+                                        ("paper-fig4.yaml", "did you mean the built-in "
+                                                            "'paper-fig4'?")])
+def test_unknown_scenario_names_suggest_the_nearest(name: str, hint: str) -> None:
+    with pytest.raises(ec.ConfigError) as info:
+        ec.load_scenario(name)
+    assert hint in str(info.value) and "\n" not in str(info.value)

@@ -56,7 +56,7 @@ def test_robot_on_the_circle_with_zero_reference_speed():
     sc = scenario(poses)
     phases = polar_of_pose(np.array(poses))[:, 2]
     rates = planner_rates(np.full(2, R), ring_neighbours(phases), np.zeros(2), np.zeros(2),
-                          sc.planner.gains())
+                          sc.planner.gains)
     ref = flat_map(np.full(2, R), rates.drho, rates.ddrho, phases, rates.dphi, rates.ddphi)
     assert abs(ref.v[0]) < 1e-12 and ref.v[1] > 0.05  # the case is what it claims
     rho_err, gap_err, rate_err = final_formation(simulate(sc, localization="ideal"))

@@ -50,7 +50,9 @@ CASES = {
     "robots on each other": (variant(robots__1__pose=[1.2, 0.41, 0.0]), "on each other"),
     "event for an unknown robot": (variant(events__1__robot=9), "robot 9"),
     "missing key": ({k: v for k, v in BASE.items() if k != "planner"}, "missing key"),
-    "NaN in a pose": (variant(robots__0__pose=[float("nan"), 0.0, 0.0]), "robots.0.pose"),
+    "NaN in a pose": (variant(robots__0__pose=[float("nan"), 0.0, 0.0]),
+                      "robots[id=1].pose"),
+    "event after the duration": (variant(events__2__time=900.0), "after the scenario's"),
     "bool for a number": (variant(duration=True), "duration"),
 }
 
@@ -117,11 +119,13 @@ def test_real_process_prints_no_traceback(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     lines = proc.stderr.splitlines()
-    # R <= 0, K_rho and K_phi missing, then the scenario's own missing keys
+    # R <= 0, K_rho and K_phi missing, then the scenario's own missing keys, then the
+    # cross-field check that still applies (Version 1 by default, no Omega)
     assert lines == [f"encircle simulate: error: {bad}: {p}" for p in (
         "planner.R: Input should be greater than 0 (got -1)",
         "missing key 'duration'", "missing key 'name'", "missing key 'planner.K_phi'",
-        "missing key 'planner.K_rho'", "missing key 'robots'")], lines
+        "missing key 'planner.K_rho'", "missing key 'robots'",
+        "Version 1 needs planner.Omega")], lines
 
 
 def problems(data):
@@ -153,7 +157,7 @@ def test_typo_of_a_key_with_a_default_is_suggested_too():
     data["radio"]["rnage"] = 2.0
     data["robots"][0]["activ"] = True
     assert problems(data) == ["unknown key 'radio.rnage' (did you mean range?)",
-                              "unknown key 'robots.0.activ' (did you mean active?)"]
+                              "unknown key 'robots[id=1].activ' (did you mean active?)"]
 
 
 def test_unknown_key_far_from_any_gets_no_suggestion():
@@ -172,7 +176,7 @@ def test_every_problem_is_reported_one_line_each():
         "duration: Input should be greater than 0 (got -1)",
         "unknown key 'planner.K_hpi' (did you mean K_phi?)",
         "tracker.Kp: Input should be a finite number (got nan)",
-        "robots.1.pose: Input should be a valid list (got 'here')"], lines
+        "robots[id=2].pose: Input should be a valid list (got 'here')"], lines
 
 
 def test_renamed_robots_does_not_dump_the_robot_list():

@@ -111,7 +111,7 @@ def plot_pole_map(scenario: Scenario, gain_sets: Mapping[str, Mapping[str, float
         sc = scenario.with_gains(**gains)
         tr = sc.tracker
         for j, n in enumerate(team_sizes(sc)):
-            poles = pole_map(sc.planner.gains(), n, tr.Kp, tr.Kd)
+            poles = pole_map(sc.planner.gains, n, tr.Kp, tr.Kd)
             ax.plot(poles["planner"].real, poles["planner"].imag, markers[j % 7],
                     color=f"C{k}", mfc="none", label=f"{label}: planner n={n}")
         ax.plot(poles["radius"].real, poles["radius"].imag, "+", color=f"C{k}", ms=9,

@@ -160,7 +160,7 @@ def _planner_with_noise(scenario: Scenario, n: int, noise: NDArray[np.float64], 
     """Step the implemented phase planner from the splay state with the broadcast noise
     ``noise`` ``(blocks, n)`` (each block held ``hold`` steps); ``(||z||^2, ||w||^2)``
     integrated over the run (``z`` the true phase error)."""
-    gains = scenario.planner.gains()
+    gains = scenario.planner.gains
     dt = scenario.dt
     phi = 2 * np.pi * np.arange(n) / n
     Om = np.zeros(n)

@@ -266,8 +266,8 @@ def run_ideal_compiled(scenario: Scenario,
     col = {rid: k for k, rid in enumerate(ids)}
     N = len(ids)
     forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids], dtype=float)
-    prm = pack_params(scenario.planner.gains(), scenario.tracker.gains(),
-                      scenario.robot.params(), dt)
+    prm = pack_params(scenario.planner.gains, scenario.tracker.gains,
+                      scenario.robot.params, dt)
     due = event_steps(scenario, steps)
     happened = [{"time": round(k * dt, 9), "kind": ev.kind, "robot": ev.robot,
                  "scheduled": ev.time} for k, ev in due]

@@ -6,6 +6,7 @@ them without building the scenario schema. :mod:`encircle_core.sim.scenario` par
 
 from __future__ import annotations
 
+import difflib
 from importlib import resources
 
 from encircle_core.errors import ConfigError
@@ -20,9 +21,18 @@ def builtin_names() -> list[str]:
 
 
 def builtin_text(name: str) -> str:
-    """The YAML text of a built-in scenario."""
-    if name not in builtin_names():
-        raise ConfigError(f"unknown scenario {name!r} (built-in: {', '.join(builtin_names())};"
+    """The YAML text of a built-in scenario.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name, with the nearest built-in one ("did you mean").
+    """
+    names = builtin_names()
+    if name not in names:
+        close = difflib.get_close_matches(name, names, n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]}? " if close else ""
+        raise ConfigError(f"unknown scenario {name!r} ({hint}built-in: {', '.join(names)};"
                           " or give a YAML file)")
     return (resources.files("encircle_core.sim") / "scenarios" / f"{name}.yaml").read_text()
 

@@ -52,6 +52,16 @@ class Run:
     events: list[dict[str, Any]] = field(default_factory=list)
     metrics: dict[str, Any] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        """Two lines: what was run, and the arrays' shapes (not their values)."""
+        sc = self.scenario
+        shapes = ", ".join(f"{k} {v.shape}" for k, v in self.arrays.items())
+        ids = f" {self.ids}" if len(self.ids) <= 10 else ""
+        return (f"Run({sc.name!r}: {len(self.ids)} robots{ids}, {sc.duration:g} s, "
+                f"localization {self.localization!r}, seed {self.seed}, {len(self.events)} "
+                f"events, {len(self.metrics.get('windows', []))} steady windows)\n"
+                f"  arrays: {shapes}")
+
     def save(self, out_dir: str | Path) -> tuple[Path, Path]:
         """Write ``out_dir/run.npz`` and ``out_dir/run.json`` atomically; return the paths."""
         return runfile.save_run(self, out_dir)

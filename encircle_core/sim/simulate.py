@@ -11,6 +11,7 @@ starts at its first belief (with ideal localization, at its join). See docs/arch
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,6 +29,7 @@ from encircle_core.sim.metrics import run_metrics
 from encircle_core.sim.phase_radio import PhaseRadio
 from encircle_core.sim.radio_ideal import radio_neighbours
 from encircle_core.sim.run import Run
+from encircle_core.sim.run_arguments import check_run_arguments
 from encircle_core.sim.runfile import empty_arrays
 from encircle_core.sim.scenario import Event, Scenario
 from encircle_core.sim.strategies import (
@@ -47,7 +49,7 @@ ENGINES = ("auto", "compiled", "numpy")
 
 
 def simulate(
-    scenario: Scenario,
+    scenario: Scenario | str | os.PathLike[str],
     *,
     localization: str = "laser",
     seed: int | None = None,
@@ -58,6 +60,8 @@ def simulate(
 
     Parameters
     ----------
+    scenario
+        A :class:`Scenario`, or a built-in name or YAML path (:func:`load_scenario`).
     localization
         ``"laser"`` (the default): each robot estimates it with its laser, detector and mutual
         localizer (:mod:`encircle_core.sim.agent`); it stands still until it has an
@@ -66,7 +70,8 @@ def simulate(
     seed
         Overrides the scenario's seed (the source of every random number of the run).
     duration
-        Overrides the scenario's duration (s).
+        Overrides the scenario's duration (s). A run shorter than the scenario ends before
+        its later events, which do not happen (``run.events`` lists those that did).
     engine
         Ideal localization can run as one numba function
         (:func:`encircle_core.kernel.run_ideal_compiled`), which agrees with this module's
@@ -83,23 +88,17 @@ def simulate(
     Raises
     ------
     ConfigError
-        For an unknown localization mode or engine, an engine that does not apply, a
-        non-positive duration or a negative seed.
+        For an unknown or invalid scenario, an unknown localization mode or engine, an
+        engine that does not apply, a duration that is not a positive number of seconds or
+        a seed that is not a non-negative integer (one line per problem,
+        :func:`encircle_core.sim.run_arguments.check_run_arguments`).
     SimulationError
         When a robot reaches the target's position (the run cannot go on).
     """
-    if engine not in ENGINES:
-        raise ConfigError(f"unknown engine {engine!r} (choose from {', '.join(ENGINES)})")
-    if localization not in LOCALIZATION_MODES:
-        raise ConfigError(f"unknown localization {localization!r} "
-                          f"(choose from {', '.join(LOCALIZATION_MODES)})")
-    if duration is not None and not (np.isfinite(duration) and duration > 0):
-        raise ConfigError(f"duration must be a positive number of seconds, not {duration!r}")
-    seed = scenario.seed if seed is None else seed
-    if seed < 0:
-        raise ConfigError(f"seed must be a non-negative integer, not {seed}")
+    scenario, seed, T = check_run_arguments(scenario, localization=localization, seed=seed,
+                                            duration=duration, engine=engine,
+                                            modes=LOCALIZATION_MODES, engines=ENGINES)
     rng = np.random.default_rng(seed)
-    T = scenario.duration if duration is None else float(duration)
     scenario = scenario.replace(duration=T, seed=seed)
     if localization == "ideal" and engine != "numpy":
         why = compiled_supports(scenario)
@@ -241,7 +240,7 @@ def _start_exosystems(st: _Loop, cols: NDArray[np.int64], polar: NDArray[np.floa
     rates = planner_rates(rho_r[ring], nb, Om[ring], st.forcing[ring], gains)
     ref = flat_map(rho_r[ring], rates.drho, rates.ddrho, phi_r[ring], rates.dphi, rates.ddphi)
     pick = np.isin(ring, cols)
-    xi[ring[pick]] = init_xi(ref.v[pick], st.scenario.tracker.gains())
+    xi[ring[pick]] = init_xi(ref.v[pick], st.scenario.tracker.gains)
 
 
 def _of_robots(gains: PlannerGains, cols: NDArray[np.int64]) -> PlannerGains:
@@ -278,8 +277,8 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -
     dt = scenario.dt
     steps = int(round(scenario.duration / dt))
     team_gains = scenario.robot_gains([r.id for r in scenario.robots])
-    tracker = scenario.tracker.gains()
-    robot = scenario.robot.params()
+    tracker = scenario.tracker.gains
+    robot = scenario.robot.params
     st = _Loop.start(scenario)
     N = len(st.ids)
     rec = _Recorder.empty(steps, scenario.record_every, dt, N)
