@@ -8,8 +8,10 @@ its consequences (docs/architecture.md, "Configuration"). Each returns one line 
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
+from collections import Counter
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -43,6 +45,7 @@ class Reader:
         self.data, self.bad, self.root = data, bad, root
         self.inside_bad = {loc[:i] for loc in bad for i in range(len(loc))}
         self.names = PathNames(data)
+        self._each: dict[tuple[Any, ...], list[Any] | None] = {}
 
     def __call__(self, *path: Any) -> Any:
         if path in self.inside_bad:  # an error inside the value
@@ -64,8 +67,17 @@ class Reader:
         return len(value)
 
     def each(self, path: tuple[Any, ...], key: str) -> list[Any]:
-        """``key`` of every item of the list at ``path``; :class:`Skip` when one is invalid."""
-        return [self(*path, k, key) for k in range(self.count(*path))]
+        """``key`` of every item of the list at ``path``; :class:`Skip` when one is invalid
+        (remembered: several checks read the robots' ids)."""
+        if (path, key) not in self._each:
+            try:
+                self._each[path, key] = [self(*path, k, key) for k in range(self.count(*path))]
+            except Skip:
+                self._each[path, key] = None
+        found = self._each[path, key]
+        if found is None:
+            raise Skip
+        return found
 
     def _walk(self, path: Sequence[Any]) -> Any:
         node: Any = self.data
@@ -80,7 +92,7 @@ class Reader:
             if not isinstance(node, dict) or part not in fields:
                 raise Skip
             field = fields[part]
-            model = element_model(field.annotation)
+            model = _field_model(model, part)
             if part in node:
                 node = node[part]
             elif field.is_required():
@@ -90,6 +102,12 @@ class Reader:
                 if isinstance(node, BaseModel):
                     node = node.model_dump(mode="python")
         return node
+
+
+@functools.cache
+def _field_model(model: type[BaseModel], name: str) -> Any:
+    """The pydantic model of ``model``'s field ``name`` (None for a plain value)."""
+    return element_model(model.model_fields[name].annotation)
 
 
 def _guarded(check: Callable[..., list[str]], *args: Any) -> list[str]:
@@ -201,9 +219,9 @@ def _robot_own_gains(read: Reader, k: int) -> list[str]:
 
 
 def _duplicate_ids(read: Reader) -> list[str]:
-    ids = [rid for rid in _guarded_each(read, ("robots",), "id") if rid is not None]
-    return [f"robot id {rid} is used twice" for rid in sorted({i for i in ids
-                                                                if ids.count(i) > 1})]
+    uses = Counter(rid for rid in _guarded_each(read, ("robots",), "id") if rid is not None)
+    return [f"robot id {rid} is used twice" for rid in sorted(r for r, n in uses.items()
+                                                               if n > 1)]
 
 
 def _guarded_each(read: Reader, path: tuple[Any, ...], key: str) -> list[Any]:
