@@ -21,7 +21,7 @@ Filters under delay and loss
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,7 +40,7 @@ from encircle_core.sim.agent import NO_BODIES, TARGET, AgentParams, WorldBodies,
 if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
 
-__all__ = ["Localizer", "Agents", "fold"]
+__all__ = ["Localizer", "Agents", "SensorTap", "fold"]
 
 _ZERO = np.zeros(3)
 
@@ -53,6 +53,20 @@ def fold(increments: list[NDArray[np.float64]]) -> NDArray[np.float64]:
     for u in increments[1:]:
         out = compose(out, u)
     return out
+
+
+class SensorTap(Protocol):
+    """Sees what the carriers' sensors read, in the order the loop reads it (the ROS 2
+    bag export records scans and odometry through it); it must not draw random numbers."""
+
+    def odometry(self, carriers: list[int], readings: NDArray[np.float64]) -> None:
+        """``(C, 3)`` odometry readings of ``carriers`` over one control step."""
+
+    def scans(self, carriers: list[int], ranges: NDArray[np.float64]) -> None:
+        """``(C, B)`` ranges of the scan every carrier just took."""
+
+    def left(self, rid: int) -> None:
+        """Robot ``rid`` was removed from the world."""
 
 
 class _State(NamedTuple):
@@ -170,6 +184,7 @@ class Agents:
         self.states: dict[int, dict[int, _State]] = {}
         self.held: dict[int, dict[int, _State]] = {}
         self._scans = -1
+        self.tap: SensorTap | None = None
 
     def join(self, rid: int) -> None:
         """Robot ``rid`` starts (again) with no filters and no history."""
@@ -181,6 +196,8 @@ class Agents:
 
     def leave(self, rid: int) -> None:
         """Robot ``rid`` is removed from the world."""
+        if self.tap is not None:
+            self.tap.left(rid)
         for d in (self.localizers, self.partial, self.scans, self.last_scan, self.states,
                   self.held, self.trackers, self.views, self.q_odo, self.frames):
             d.pop(rid, None)
@@ -200,8 +217,14 @@ class Agents:
         true_increments
             ``(C, 3)`` true increments (end pose in the start frame).
         """
-        u = noisy_increments(true_increments, self.params, self.rng)
-        for c, uc in zip(carriers, u, strict=True):
+        self.read_odometry(carriers, noisy_increments(true_increments, self.params, self.rng))
+
+    def read_odometry(self, carriers: list[int], readings: NDArray[np.float64]) -> None:
+        """Accumulate the odometry ``readings (C, 3)`` of one control step (what
+        :meth:`odometry` draws, or a recorded robot's own)."""
+        if self.tap is not None:
+            self.tap.odometry(carriers, readings)
+        for c, uc in zip(carriers, readings, strict=True):
             self.partial[c] = compose(self.partial.get(c, np.zeros(3)), uc)
 
     def _scene(self, scanners: NDArray[np.float64]) -> Scene:
@@ -219,13 +242,23 @@ class Agents:
                  ) -> None:
         """Every carrier scans (``silent (S, 3)``: marker carriers that do not scan)."""
         prm = self.params
-        self._scans += 1
-        m = self._scans
         p = np.asarray(poses, dtype=float).reshape(-1, 3)
         markers = p if silent is None else np.vstack([p, silent])
         compiled = prm.backend == "compiled"  # same draws from the generator either way
         ranges = (scan_compiled if compiled else scan)(p, self._scene(markers), prm.laser,
                                                        self.rng)
+        self.read_scans(carriers, ranges)
+
+    def read_scans(self, carriers: list[int], ranges: ArrayLike) -> None:
+        """Every carrier's scan ``ranges (C, B)`` (what :meth:`scan_all` casts, or a
+        recorded robot's own): detect, and keep the detections with the odometry
+        accumulated since the carrier's previous scan."""
+        prm = self.params
+        if self.tap is not None:
+            self.tap.scans(carriers, ranges)
+        self._scans += 1
+        m = self._scans
+        compiled = prm.backend == "compiled"
         dets = (detect_compiled if compiled else detect)(ranges, prm.laser, prm.detector)
         for c, det in zip(carriers, dets, strict=True):
             hist = self.scans.setdefault(c, {})
