@@ -27,8 +27,7 @@ def storage_file(bag: str | os.PathLike) -> Path:
 
 
 def write_bag(out: str | os.PathLike, fmt: str,
-              messages: Iterable[tuple[str, str, int, Any]],
-              custom_data: dict[str, str] | None = None) -> Path:
+              messages: Iterable[tuple[str, str, int, Any]]) -> Path:
     """Write ``messages`` (``(topic, message type, stamp in ns, message)``, in time order)
     into the rosbag2 folder ``out`` (storage ``fmt``, one of :data:`FORMATS`).
 
@@ -56,8 +55,6 @@ def write_bag(out: str | os.PathLike, fmt: str,
         plugin = StoragePlugin.MCAP if fmt == "mcap" else StoragePlugin.SQLITE3
         store = typestore()
         with Writer(staged, version=9, storage_plugin=plugin) as writer:
-            for key, value in (custom_data or {}).items():
-                writer.set_custom_data(key, value)
             connections: dict[str, Any] = {}
             for topic, msgtype, t_ns, msg in messages:
                 conn = connections.get(topic)

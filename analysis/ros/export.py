@@ -25,10 +25,11 @@ from analysis.ros.record import SensorRecord, replay
 from encircle_core.sim.agent import TARGET
 from encircle_core.sim.run import Run, load_run
 
-__all__ = ["SCENARIO_KEY", "Exported", "export_run", "run_messages", "step_ns"]
+__all__ = ["SCENARIO_TOPIC", "Exported", "export_run", "run_messages", "step_ns"]
 
-SCENARIO_KEY = "encircle.scenario"
-"""The bag's ``custom_data`` key holding the scenario as run (JSON)."""
+SCENARIO_TOPIC = "/encircle/scenario"
+"""One ``std_msgs/msg/String`` at the first stamp: the scenario as run, as JSON (a topic,
+not the bag's metadata, so that a bare ``.mcap`` or ``.db3`` file still carries it)."""
 
 
 class Exported(NamedTuple):
@@ -47,8 +48,8 @@ def step_ns(run: Run) -> int:
 def export_run(run_dir: str | os.PathLike, out: str | os.PathLike, fmt: str = "mcap"
                ) -> Exported:
     """Write the run in ``run_dir`` as the ROS 2 bag ``out`` (format ``mcap`` or
-    ``sqlite3``); the scenario as run goes into the bag's ``custom_data``
-    (:data:`SCENARIO_KEY`), so that :mod:`analysis.ros.localize` uses its parameters.
+    ``sqlite3``); the scenario as run goes on :data:`SCENARIO_TOPIC`, so that
+    :mod:`analysis.ros.localize` uses its parameters.
 
     Raises
     ------
@@ -65,9 +66,7 @@ def export_run(run_dir: str | os.PathLike, out: str | os.PathLike, fmt: str = "m
             counts[item[0]] = counts.get(item[0], 0) + 1
             yield item
 
-    custom = {SCENARIO_KEY: json.dumps(run.scenario.model_dump(mode="json"),
-                                       allow_nan=False)}
-    path = write_bag(out, fmt, counted(), custom)
+    path = write_bag(out, fmt, counted())
     return Exported(path, counts)
 
 
@@ -81,7 +80,9 @@ def run_messages(run: Run, record: SensorRecord | None
     notes say which)."""
     a, ids = run.arrays, list(run.ids)
     every, dt_ns = run.scenario.record_every, step_ns(run)
-    per_step: dict[int, list[tuple[str, str, int, Any]]] = {}
+    text = json.dumps(run.scenario.model_dump(mode="json"), allow_nan=False)
+    per_step: dict[int, list[tuple[str, str, int, Any]]] = {
+        0: [(SCENARIO_TOPIC, msg.STRING, 0, msg.text(text))]}
     for s in range(len(a["t"])):
         k = s * every
         per_step.setdefault(k, []).extend(_sample(a, s, ids, k * dt_ns))

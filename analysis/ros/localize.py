@@ -71,13 +71,16 @@ def read_recording(bag: str | os.PathLike) -> Recording:
         of another layout, a carrier with scans and no odometry (or the reverse), no
         target topics, scans of different geometries.
     """
-    from analysis.ros.export import SCENARIO_KEY
+    from analysis.ros.export import SCENARIO_TOPIC
 
     reader = open_bag(bag)
     try:
         problems: list[str] = []
         wanted = []
+        scenario = None
         for conn in reader.connections:
+            if conn.topic == SCENARIO_TOPIC and conn.msgtype == msg.STRING:
+                scenario = _scenario(reader, conn)
             if conn.msgtype not in (msg.SCAN, msg.ODOM):
                 continue
             m = _TOPIC.match(conn.topic)
@@ -104,7 +107,6 @@ def read_recording(bag: str | os.PathLike) -> Recording:
                 p = data.pose.pose
                 odom.setdefault(c, {})[t_ns] = np.array(
                     [p.position.x, p.position.y, msg.yaw_of_quaternion(p.orientation)])
-        custom = getattr(getattr(reader.storage, "metadata", None), "custom", None) or {}
     finally:
         reader.close()
     name = f"{str(bag)!r}"
@@ -114,19 +116,37 @@ def read_recording(bag: str | os.PathLike) -> Recording:
     elif TARGET not in scans:
         problems.append(f"{name} has no /target/scan: the target must cooperate (scan and "
                         "publish its odometry on /target/odom)")
-    for c in sorted(set(scans) | set(odom)):
-        topic = msg.robot_topic(None if c == TARGET else c, "")
+    for c in sorted(set(scans) | set(odom)) if scans else ():
+        who = "the target" if c == TARGET else f"robot {c}"
         if c not in odom:
-            problems.append(f"{name} has scans and no odometry for {topic}")
+            problems.append(f"{name} has scans and no odometry of {who}")
         elif c not in scans:
-            problems.append(f"{name} has odometry and no scans for {topic}")
+            problems.append(f"{name} has odometry and no scans of {who}")
     if len(geometries) > 1:
         problems.append(f"{name}'s scans differ in geometry (beams, angles, ranges): "
                         f"{len(geometries)} kinds")
     if problems:
         raise ConfigError("\n".join(problems))
-    scenario = json.loads(custom[SCENARIO_KEY]) if SCENARIO_KEY in custom else None
     return Recording(odom, scans, geometries.pop(), scenario)
+
+
+def _scenario(reader: Any, conn: Any) -> dict[str, Any] | None:
+    """The scenario on ``conn`` (its first message; None without one).
+
+    Raises
+    ------
+    ConfigError
+        When that message is not a scenario's JSON object.
+    """
+    for _, _, raw in reader.messages(connections=[conn]):
+        try:
+            data = json.loads(msg.typestore().deserialize_cdr(raw, conn.msgtype).data)
+        except ValueError:
+            data = None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{conn.topic} holds no scenario (a JSON object)")
+        return data
+    return None
 
 
 def _params(rec: Recording) -> AgentParams:

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 __all__ = ["typestore", "stamp_ns", "robot_frame", "robot_topic", "yaw_of_quaternion",
            "laser_scan", "odometry", "twist", "target_estimate", "reference",
-           "transforms", "SCAN", "ODOM", "TWIST", "ESTIMATE", "REFERENCE", "TF"]
+           "transforms", "text", "STRING", "SCAN", "ODOM", "TWIST", "ESTIMATE", "REFERENCE", "TF"]
 
 SCAN = "sensor_msgs/msg/LaserScan"
 ODOM = "nav_msgs/msg/Odometry"
@@ -25,6 +25,7 @@ TWIST = "geometry_msgs/msg/Twist"
 ESTIMATE = "geometry_msgs/msg/PoseWithCovarianceStamped"
 REFERENCE = "geometry_msgs/msg/PoseStamped"
 TF = "tf2_msgs/msg/TFMessage"
+STRING = "std_msgs/msg/String"
 
 
 @cache
@@ -56,6 +57,11 @@ def robot_frame(rid: int | None, which: str = "base_link") -> str:
 def robot_topic(rid: int | None, name: str) -> str:
     """``/robot_<id>/<name>``, or ``/target/<name>`` for the target (``rid`` None)."""
     return f"/target/{name}" if rid is None else f"/robot_{rid}/{name}"
+
+
+def text(data: str) -> Any:
+    """A ``String``."""
+    return _t(STRING)(data=data)
 
 
 def _header(t_ns: int, frame: str) -> Any:

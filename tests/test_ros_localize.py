@@ -1,0 +1,119 @@
+"""`encircle localize`: the detector and mutual localizer run offline on an exported
+laser run's scans and odometry reproduce that run's estimates.
+
+Not bit for bit: the bag's ranges are float32 (a LaserScan's type), about 1.2e-7 m of
+rounding at the 2 m range limit, and the detector's marker centres average such ranges;
+the estimates agree to 1e-6 (m and rad; measured 1.5e-8 on this run), with the same steps
+with and without an estimate and the same hypothesis counts (the same discrete
+decisions). Odometry round-trips through float64 poses and quaternions (1e-16)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Reader
+
+import encircle_core as ec
+from analysis.cli import main
+from analysis.ros import messages as msg
+from analysis.ros.bagfile import write_bag
+from encircle_core.control.geometry import wrap_angle
+
+TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def laser_bag(tmp_path_factory):
+    """A 20 s paper-fig4 laser run (before any event) and its bag."""
+    root = tmp_path_factory.mktemp("ros-localize")
+    ec.simulate(ec.load_scenario("paper-fig4"), duration=20.0, seed=0).save(root / "run")
+    assert main(["export", str(root / "run"), "--out", str(root / "bag")]) == 0
+    return root, ec.load_run(root / "run")
+
+
+def _at_run_steps(root, run, name):
+    with np.load(root / name / "estimates.npz") as z:
+        t, ids, est, hyp = z["t"], list(z["ids"]), z["est_polar"], z["hypotheses"]
+    assert ids == [1, 2, 3]  # robot 4 never took part
+    rows = np.searchsorted(np.round(t * 1e9), np.round(run.arrays["t"] * 1e9))
+    assert np.allclose(t[rows], run.arrays["t"], rtol=0, atol=1e-9)
+    cols = [run.ids.index(i) for i in ids]
+    return est[rows], hyp[rows], run.arrays["est_polar"][:, cols], \
+        run.arrays["hypotheses"][:, cols]
+
+
+def _max_error(a, b):
+    err = np.abs(a - b)
+    err[..., 1:] = np.abs(wrap_angle(a[..., 1:] - b[..., 1:]))
+    return float(np.nanmax(err))
+
+
+def test_localize_reproduces_the_runs_estimates(laser_bag, capsys):
+    root, run = laser_bag
+    bare = root / "bag" / "bag.mcap"  # the storage file alone also carries the scenario
+    assert main(["localize", str(bare), "--out", str(root / "est")]) == 0
+    assert "robot 2:" in capsys.readouterr().out
+    est, hyp, want, want_hyp = _at_run_steps(root, run, "est")
+    assert np.array_equal(np.isnan(est), np.isnan(want))
+    assert np.isnan(want).any() and np.isfinite(want).sum() > 500  # robot 2 waits 0.5 s
+    assert _max_error(est, want) <= TOL
+    assert np.array_equal(hyp, want_hyp)
+    info = json.loads((root / "est" / "estimates.json").read_text())
+    assert info["parameters"] == "the bag's scenario" and "ideal" in info["radio"]
+
+
+def _copy(bag, out, keep):
+    store = msg.typestore()
+    with Reader(bag) as reader:
+        items = [(c.topic, c.msgtype, t, store.deserialize_cdr(d, c.msgtype))
+                 for c, t, d in reader.messages() if keep(c.topic)]
+    write_bag(out, "mcap", items)
+
+
+def test_a_bag_without_a_scenario_localizes_with_the_scans_geometry(laser_bag):
+    root, run = laser_bag
+    _copy(root / "bag", root / "users", lambda topic: topic != "/encircle/scenario")
+    assert main(["localize", str(root / "users"), "--out", str(root / "est-users")]) == 0
+    est, hyp, want, want_hyp = _at_run_steps(root, run, "est-users")
+    # the beam angles now come from the float32 angle_min / angle_max: a few 1e-8 rad
+    assert np.array_equal(np.isnan(est), np.isnan(want))
+    assert _max_error(est, want) <= TOL
+    info = json.loads((root / "est-users" / "estimates.json").read_text())
+    assert info["parameters"] == "defaults, laser from scans"
+
+
+def test_bad_bags_are_one_line_each_and_nothing_is_written(laser_bag, tmp_path, capsys):
+    root, _ = laser_bag
+    no_scans = tmp_path / "no-scans"
+    _copy(root / "bag", no_scans, lambda topic: not topic.endswith("/scan"))
+    odd = tmp_path / "odd"
+    _copy(root / "bag", odd, lambda topic: topic in ("/robot_1/scan", "/robot_1/odom",
+                                                     "/target/scan", "/target/odom"))
+    with Reader(root / "bag") as reader:  # a LaserScan on a topic of another layout
+        conn = next(c for c in reader.connections if c.topic == "/robot_2/scan")
+        t, raw = next((t, d) for c, t, d in reader.messages(connections=[conn]))
+    scan = msg.typestore().deserialize_cdr(raw, conn.msgtype)
+    store = msg.typestore()
+    with Reader(odd) as reader:
+        items = [(c.topic, c.msgtype, tt, store.deserialize_cdr(d, c.msgtype))
+                 for c, tt, d in reader.messages()]
+    write_bag(odd, "mcap", [("/laser/scan", msg.SCAN, t, scan)] + items)
+    silent = tmp_path / "silent"
+    _copy(root / "bag", silent, lambda topic: not topic.startswith("/target/"))
+    cases = [
+        (no_scans, ["has no scans"]),
+        (odd, ["unknown topic layout: sensor_msgs/msg/LaserScan on '/laser/scan'"]),
+        (silent, ["has no /target/scan"]),
+        (tmp_path / "missing", ["does not exist"]),
+        (root / "run" / "run.json", ["is not a readable ROS 2 bag"]),
+    ]
+    for bag, words in cases:
+        capsys.readouterr()
+        assert main(["localize", str(bag), "--out", str(tmp_path / "out")]) == 2, bag
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == len(words), err
+        for line, w in zip(err, words, strict=True):
+            assert line.startswith("encircle localize: error: ") and w in line, err
+    assert not (tmp_path / "out").exists()
