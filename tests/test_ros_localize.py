@@ -3,7 +3,7 @@ laser run's scans and odometry reproduce that run's estimates.
 
 Not bit for bit: the bag's ranges are float32 (a LaserScan's type), about 1.2e-7 m of
 rounding at the 2 m range limit, and the detector's marker centres average such ranges;
-the estimates agree to 1e-6 (m and rad; measured 1.5e-8 on this run), with the same steps
+the estimates agree to 1e-6 (m and rad; measured 4.1e-8 on this run), with the same steps
 with and without an estimate and the same hypothesis counts (the same discrete
 decisions). Odometry round-trips through float64 poses and quaternions (1e-16)."""
 
@@ -20,15 +20,21 @@ from analysis.cli import main
 from analysis.ros import messages as msg
 from analysis.ros.bagfile import write_bag
 from encircle_core.control.geometry import wrap_angle
+from encircle_core.sim.scenario import scenario_from_dict
 
 TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
 def laser_bag(tmp_path_factory):
-    """A 20 s paper-fig4 laser run (before any event) and its bag."""
+    """15 s of paper-fig4 with the laser, robot 4 joining at 6 s and robot 2 kidnapped at
+    10 s, and its bag."""
     root = tmp_path_factory.mktemp("ros-localize")
-    ec.simulate(ec.load_scenario("paper-fig4"), duration=20.0, seed=0).save(root / "run")
+    data = ec.load_scenario("paper-fig4").model_dump(mode="json")
+    data["events"] = [{"time": 6.0, "kind": "join", "robot": 4},
+                      {"time": 10.0, "kind": "kidnap", "robot": 2}]
+    scenario = scenario_from_dict(data | {"duration": 15.0})
+    ec.simulate(scenario, seed=1).save(root / "run")
     assert main(["export", str(root / "run"), "--out", str(root / "bag")]) == 0
     return root, ec.load_run(root / "run")
 
@@ -36,7 +42,7 @@ def laser_bag(tmp_path_factory):
 def _at_run_steps(root, run, name):
     with np.load(root / name / "estimates.npz") as z:
         t, ids, est, hyp = z["t"], list(z["ids"]), z["est_polar"], z["hypotheses"]
-    assert ids == [1, 2, 3]  # robot 4 never took part
+    assert ids == [1, 2, 3, 4]
     rows = np.searchsorted(np.round(t * 1e9), np.round(run.arrays["t"] * 1e9))
     assert np.allclose(t[rows], run.arrays["t"], rtol=0, atol=1e-9)
     cols = [run.ids.index(i) for i in ids]
@@ -57,9 +63,11 @@ def test_localize_reproduces_the_runs_estimates(laser_bag, capsys):
     assert "robot 2:" in capsys.readouterr().out
     est, hyp, want, want_hyp = _at_run_steps(root, run, "est")
     assert np.array_equal(np.isnan(est), np.isnan(want))
-    assert np.isnan(want).any() and np.isfinite(want).sum() > 500  # robot 2 waits 0.5 s
+    have = np.isfinite(want[..., 0])
+    assert have[:, 3].any() and not have[:60, 3].any()  # robot 4 from its join at 6 s
+    assert have[:100, 1].any() and not have[100:, 1].any()  # robot 2 until 10 s
     assert _max_error(est, want) <= TOL
-    assert np.array_equal(hyp, want_hyp)
+    assert np.array_equal(hyp, want_hyp, equal_nan=True)
     info = json.loads((root / "est" / "estimates.json").read_text())
     assert info["parameters"] == "the bag's scenario" and "ideal" in info["radio"]
 
