@@ -193,24 +193,33 @@ def test_export_bad_input_is_one_line_and_writes_nothing(exported, tmp_path, cap
             assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], (argv, err)
+    # every problem at once, before any re-run
+    assert main(["export", str(tmp_path / "missing"), "--out", str(tmp_path / "file")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "holds no run" in err[0] and "is not a ROS 2 bag" in err[1]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
     assert (tmp_path / "file").read_text() == "not a bag"
 
 
-def test_export_replaces_an_earlier_bag_whole(exported, tmp_path):
-    root, _ = exported
+@pytest.fixture(scope="module")
+def ideal_run(tmp_path_factory):
+    """5 s of paper-fig4 with ideal localization, saved."""
+    root = tmp_path_factory.mktemp("ros-ideal")
+    ec.simulate(ec.load_scenario("paper-fig4"), duration=5.0, localization="ideal",
+                engine="numpy").save(root / "run")
+    return root / "run"
+
+
+def test_export_replaces_an_earlier_bag_whole(ideal_run, tmp_path):
     for fmt in ("sqlite3", "mcap"):
-        assert main(["export", str(root / "run"), "--out", str(tmp_path / "b"),
+        assert main(["export", str(ideal_run), "--out", str(tmp_path / "b"),
                      "--format", fmt]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b"]  # no temporary left
     assert sorted(p.name for p in (tmp_path / "b").iterdir()) == ["b.mcap", "metadata.yaml"]
 
 
-def test_ideal_run_exports_without_sensor_topics(tmp_path):
-    run = ec.simulate(ec.load_scenario("paper-fig4"), duration=5.0, localization="ideal",
-                      engine="numpy")
-    run.save(tmp_path / "run")
-    assert main(["export", str(tmp_path / "run"), "--out", str(tmp_path / "bag")]) == 0
+def test_ideal_run_exports_without_sensor_topics(ideal_run, tmp_path):
+    assert main(["export", str(ideal_run), "--out", str(tmp_path / "bag")]) == 0
     topics = set(_read(tmp_path / "bag"))
     assert "/tf" in topics and "/robot_1/target_estimate" in topics
     assert not any(t.endswith(("/scan", "/odom")) for t in topics)

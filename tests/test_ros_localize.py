@@ -73,16 +73,17 @@ def test_localize_reproduces_the_runs_estimates(laser_bag, capsys):
 
 
 def _copy(bag, out, keep):
+    """Copy the messages of ``bag`` for which ``keep(topic, stamp)`` into ``out``."""
     store = msg.typestore()
     with Reader(bag) as reader:
         items = [(c.topic, c.msgtype, t, store.deserialize_cdr(d, c.msgtype))
-                 for c, t, d in reader.messages() if keep(c.topic)]
+                 for c, t, d in reader.messages() if keep(c.topic, t)]
     write_bag(out, "mcap", items)
 
 
 def test_a_bag_without_a_scenario_localizes_with_the_scans_geometry(laser_bag):
     root, run = laser_bag
-    _copy(root / "bag", root / "users", lambda topic: topic != "/encircle/scenario")
+    _copy(root / "bag", root / "users", lambda topic, _: topic != "/encircle/scenario")
     assert main(["localize", str(root / "users"), "--out", str(root / "est-users")]) == 0
     est, hyp, want, want_hyp = _at_run_steps(root, run, "est-users")
     # the beam angles now come from the float32 angle_min / angle_max: a few 1e-8 rad
@@ -95,9 +96,9 @@ def test_a_bag_without_a_scenario_localizes_with_the_scans_geometry(laser_bag):
 def test_bad_bags_are_one_line_each_and_nothing_is_written(laser_bag, tmp_path, capsys):
     root, _ = laser_bag
     no_scans = tmp_path / "no-scans"
-    _copy(root / "bag", no_scans, lambda topic: not topic.endswith("/scan"))
+    _copy(root / "bag", no_scans, lambda topic, _: not topic.endswith("/scan"))
     odd = tmp_path / "odd"
-    _copy(root / "bag", odd, lambda topic: topic in ("/robot_1/scan", "/robot_1/odom",
+    _copy(root / "bag", odd, lambda topic, _: topic in ("/robot_1/scan", "/robot_1/odom",
                                                      "/target/scan", "/target/odom"))
     with Reader(root / "bag") as reader:  # a LaserScan on a topic of another layout
         conn = next(c for c in reader.connections if c.topic == "/robot_2/scan")
@@ -109,11 +110,15 @@ def test_bad_bags_are_one_line_each_and_nothing_is_written(laser_bag, tmp_path, 
                  for c, tt, d in reader.messages()]
     write_bag(odd, "mcap", [("/laser/scan", msg.SCAN, t, scan)] + items)
     silent = tmp_path / "silent"
-    _copy(root / "bag", silent, lambda topic: not topic.startswith("/target/"))
+    _copy(root / "bag", silent, lambda topic, _: not topic.startswith("/target/"))
+    skipping = tmp_path / "skipping"  # robot 3 drops the scans of 1 s to 2 s
+    _copy(root / "bag", skipping, lambda topic, t: topic != "/robot_3/scan"
+          or not 1e9 <= t < 2e9)
     cases = [
         (no_scans, ["has no scans"]),
         (odd, ["unknown topic layout: sensor_msgs/msg/LaserScan on '/laser/scan'"]),
         (silent, ["has no /target/scan"]),
+        (skipping, ["robot 3 skips 10 scans that the others took (first at 1.000 s)"]),
         (tmp_path / "missing", ["does not exist"]),
         (root / "run" / "run.json", ["is not a readable ROS 2 bag"]),
     ]

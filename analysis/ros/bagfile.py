@@ -6,15 +6,51 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from encircle_core.errors import ConfigError
 
-__all__ = ["FORMATS", "write_bag", "open_bag", "storage_file"]
+__all__ = ["FORMATS", "require_rosbags", "target_problems", "load_reporting", "write_bag",
+           "open_bag", "storage_file"]
 
 FORMATS = ("mcap", "sqlite3")
+
+T = TypeVar("T")
+
+
+def require_rosbags() -> None:
+    """Raise a one-line :class:`ConfigError` when ``rosbags`` (the ``ros`` extra) is
+    missing, rather than a traceback."""
+    try:
+        import rosbags  # noqa: F401
+    except ModuleNotFoundError:
+        raise ConfigError("ROS 2 bags need the rosbags package (pip install "
+                          "'encircle[ros]')") from None
+
+
+def target_problems(out: str | os.PathLike, fmt: str) -> list[str]:
+    """What is wrong with writing a bag of format ``fmt`` at ``out`` (empty: nothing)."""
+    out = Path(out)
+    problems = []
+    if fmt not in FORMATS:
+        problems.append(f"unknown bag format {fmt!r} (choose from {', '.join(FORMATS)})")
+    if out.exists() and not (out.is_dir() and (out / "metadata.yaml").is_file()):
+        problems.append(f"{str(out)!r} exists and is not a ROS 2 bag (not replaced)")
+    return problems
+
+
+def load_reporting(load: Callable[[], T], problems: list[str]) -> T:
+    """``load()``, or one :class:`ConfigError` naming every problem at once: its own
+    first, then ``problems`` (found beforehand, e.g. with the output path)."""
+    try:
+        value = load()
+    except ConfigError as exc:
+        raise ConfigError("\n".join([str(exc), *problems])) from None
+    if problems:
+        raise ConfigError("\n".join(problems))
+    return value
 
 
 def storage_file(bag: str | os.PathLike) -> Path:
@@ -39,15 +75,15 @@ def write_bag(out: str | os.PathLike, fmt: str,
     ConfigError
         For an unknown format, or ``out`` an existing file or a folder that is not a bag.
     """
+    require_rosbags()
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     from analysis.ros.messages import typestore
 
-    if fmt not in FORMATS:
-        raise ConfigError(f"unknown bag format {fmt!r} (choose from {', '.join(FORMATS)})")
+    problems = target_problems(out, fmt)
+    if problems:
+        raise ConfigError("\n".join(problems))
     out = Path(out)
-    if out.exists() and not (out.is_dir() and (out / "metadata.yaml").is_file()):
-        raise ConfigError(f"{str(out)!r} exists and is not a ROS 2 bag (not replaced)")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
     try:
@@ -92,6 +128,7 @@ def open_bag(path: str | os.PathLike) -> Any:
     ConfigError
         When ``path`` is missing or not a readable bag.
     """
+    require_rosbags()
     from rosbags.rosbag2 import Reader
 
     p = Path(path)

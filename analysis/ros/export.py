@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from analysis.ros import messages as msg
-from analysis.ros.bagfile import write_bag
+from analysis.ros.bagfile import load_reporting, require_rosbags, target_problems, write_bag
 from analysis.ros.record import SensorRecord, replay
 from encircle_core.sim.agent import TARGET
 from encircle_core.sim.run import Run, load_run
@@ -57,7 +57,9 @@ def export_run(run_dir: str | os.PathLike, out: str | os.PathLike, fmt: str = "m
         For a missing or unreadable run, a laser run that no longer replays, a bad
         ``out`` or ``fmt``.
     """
-    run = load_run(run_dir)
+    require_rosbags()
+    # the output checked before a re-run that may take a while
+    run = load_reporting(lambda: load_run(run_dir), target_problems(out, fmt))
     record = replay(run, str(run_dir)) if run.localization == "laser" else None
     counts: dict[str, int] = {}
 

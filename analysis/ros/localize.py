@@ -7,9 +7,10 @@ The bag's layout: ``/robot_<id>/scan`` (``LaserScan``) and ``/robot_<id>/odom``
 (``Odometry``, the robot's pose in its odometric frame) per robot, ``/target/scan`` and
 ``/target/odom`` for the target, which must cooperate (scan and publish its odometry).
 The control steps are the stamps of the odometry; a robot takes part from its first
-odometry message and leaves at a step without one. The localizer's parameters are the
-scenario's when the bag carries one (``encircle export`` writes it), else the defaults
-with the laser's geometry read from the scans.
+odometry message and leaves at a step without one. As in the loop, the carriers scan
+together, at stamps where each has its odometry (a bag that breaks this is refused).
+The localizer's parameters are the scenario's when the bag carries one (``encircle
+export`` writes it), else the defaults with the laser's geometry read from the scans.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from analysis.ros import messages as msg
-from analysis.ros.bagfile import open_bag
+from analysis.ros.bagfile import load_reporting, open_bag
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.errors import ConfigError
 from encircle_core.io import write_atomic, write_json_atomic
@@ -125,9 +126,31 @@ def read_recording(bag: str | os.PathLike) -> Recording:
     if len(geometries) > 1:
         problems.append(f"{name}'s scans differ in geometry (beams, angles, ranges): "
                         f"{len(geometries)} kinds")
+    if not problems:
+        problems = _out_of_step(odom, scans)
     if problems:
         raise ConfigError("\n".join(problems))
     return Recording(odom, scans, geometries.pop(), scenario)
+
+
+def _out_of_step(odom: dict[int, dict[int, NDArray[np.float64]]],
+                 scans: dict[int, dict[int, NDArray[np.float64]]]) -> list[str]:
+    """What breaks the loop's model of time (module notes): a scan without the carrier's
+    odometry at its stamp, or a carrier present (odometry) that skips a scan the others
+    took (the carriers scan together)."""
+    out = []
+    scan_stamps = {t for per in scans.values() for t in per}
+    for c in sorted(odom):
+        who = "the target" if c == TARGET else f"robot {c}"
+        lone = [t for t in scans[c] if t not in odom[c]]
+        if lone:
+            out.append(f"{who} has {len(lone)} scans at stamps without its odometry "
+                       f"(first at {lone[0] / 1e9:.3f} s): localize needs both there")
+        skipped = [t for t in odom[c] if t in scan_stamps and t not in scans[c]]
+        if skipped:
+            out.append(f"{who} skips {len(skipped)} scans that the others took (first at "
+                       f"{skipped[0] / 1e9:.3f} s): the carriers must scan together")
+    return out
 
 
 def _scenario(reader: Any, conn: Any) -> dict[str, Any] | None:
@@ -226,9 +249,9 @@ def localize_bag(bag: str | os.PathLike, out_dir: str | os.PathLike
     ``est_polar``, ``hypotheses`` as in ``run.npz``) and ``out_dir/estimates.json`` (the
     bag, the parameters' source, the radio assumed)."""
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"output folder {str(out)!r} exists and is not a directory")
-    rec = read_recording(bag)
+    problems = [f"output folder {str(out)!r} exists and is not a directory"] \
+        if out.exists() and not out.is_dir() else []
+    rec = load_reporting(lambda: read_recording(bag), problems)
     est = localize(rec)
     npz = write_atomic(out / "estimates.npz", lambda fh: np.savez_compressed(
         fh, t=est.t, ids=np.array(est.ids), est_polar=est.est_polar,
