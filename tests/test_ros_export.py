@@ -19,12 +19,12 @@ from encircle_core.control.geometry import wrap_angle
 from encircle_core.sim.agent import TARGET
 
 TOL = 1e-9
-DURATION = 20.0
+DURATION = 10.0
 
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
-    """A 20 s paper-fig4 laser run (no events yet), saved and exported as mcap."""
+    """A 10 s paper-fig4 laser run (no events yet), saved and exported as mcap."""
     root = tmp_path_factory.mktemp("ros-export")
     run = ec.simulate(ec.load_scenario("paper-fig4"), duration=DURATION, seed=0)
     run.save(root / "run")

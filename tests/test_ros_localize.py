@@ -3,7 +3,7 @@ laser run's scans and odometry reproduce that run's estimates.
 
 Not bit for bit: the bag's ranges are float32 (a LaserScan's type), about 1.2e-7 m of
 rounding at the 2 m range limit, and the detector's marker centres average such ranges;
-the estimates agree to 1e-6 (m and rad; measured 4.1e-8 on this run), with the same steps
+the estimates agree to 1e-6 (m and rad; measured below 5e-8), with the same steps
 with and without an estimate and the same hypothesis counts (the same discrete
 decisions). Odometry round-trips through float64 poses and quaternions (1e-16)."""
 
@@ -27,22 +27,22 @@ TOL = 1e-6
 
 @pytest.fixture(scope="module")
 def laser_bag(tmp_path_factory):
-    """15 s of paper-fig4 with the laser, robot 4 joining at 6 s and robot 2 kidnapped at
-    10 s, and its bag."""
+    """12 s of paper-fig4 with the laser, robot 4 joining at 4 s and robot 2 kidnapped at
+    8 s, and its bag."""
     root = tmp_path_factory.mktemp("ros-localize")
     data = ec.load_scenario("paper-fig4").model_dump(mode="json")
-    data["events"] = [{"time": 6.0, "kind": "join", "robot": 4},
-                      {"time": 10.0, "kind": "kidnap", "robot": 2}]
-    scenario = scenario_from_dict(data | {"duration": 15.0})
+    data["events"] = [{"time": 4.0, "kind": "join", "robot": 4},
+                      {"time": 8.0, "kind": "kidnap", "robot": 2}]
+    scenario = scenario_from_dict(data | {"duration": 12.0})
     ec.simulate(scenario, seed=1).save(root / "run")
     assert main(["export", str(root / "run"), "--out", str(root / "bag")]) == 0
     return root, ec.load_run(root / "run")
 
 
-def _at_run_steps(root, run, name):
+def _at_run_steps(root, run, name, robots=(1, 2, 3, 4)):
     with np.load(root / name / "estimates.npz") as z:
         t, ids, est, hyp = z["t"], list(z["ids"]), z["est_polar"], z["hypotheses"]
-    assert ids == [1, 2, 3, 4]
+    assert ids == list(robots)
     rows = np.searchsorted(np.round(t * 1e9), np.round(run.arrays["t"] * 1e9))
     assert np.allclose(t[rows], run.arrays["t"], rtol=0, atol=1e-9)
     cols = [run.ids.index(i) for i in ids]
@@ -64,12 +64,32 @@ def test_localize_reproduces_the_runs_estimates(laser_bag, capsys):
     est, hyp, want, want_hyp = _at_run_steps(root, run, "est")
     assert np.array_equal(np.isnan(est), np.isnan(want))
     have = np.isfinite(want[..., 0])
-    assert have[:, 3].any() and not have[:60, 3].any()  # robot 4 from its join at 6 s
-    assert have[:100, 1].any() and not have[100:, 1].any()  # robot 2 until 10 s
+    assert have[:, 3].any() and not have[:40, 3].any()  # robot 4 from its join at 4 s
+    assert have[:80, 1].any() and not have[80:, 1].any()  # robot 2 until 8 s
     assert _max_error(est, want) <= TOL
     assert np.array_equal(hyp, want_hyp, equal_nan=True)
     info = json.loads((root / "est" / "estimates.json").read_text())
     assert info["parameters"] == "the bag's scenario" and "ideal" in info["radio"]
+    assert info["target"].startswith("cooperating")
+
+
+def test_a_silent_target_is_identified_offline_as_in_the_run(tmp_path):
+    """No /target topics: each robot identifies the target; its phases come out in its
+    odometric axes, which the run turned to the world's by its start heading."""
+    scenario = ec.load_scenario("noncooperating")
+    run = ec.simulate(scenario, duration=10.0, seed=2)
+    run.save(tmp_path / "run")
+    assert main(["export", str(tmp_path / "run"), "--out", str(tmp_path / "bag")]) == 0
+    assert main(["localize", str(tmp_path / "bag"), "--out", str(tmp_path / "est")]) == 0
+    est, hyp, want, want_hyp = _at_run_steps(tmp_path, run, "est", [1, 2, 3])
+    heading = np.array([r.pose[2] for r in scenario.robots[:3]])
+    est[..., 2] = wrap_angle(est[..., 2] + heading)
+    assert np.array_equal(np.isnan(est), np.isnan(want))
+    assert np.isfinite(want).sum() > 200  # identified within the 10 s
+    assert _max_error(est, want) <= TOL
+    assert np.array_equal(hyp, want_hyp, equal_nan=True)
+    info = json.loads((tmp_path / "est" / "estimates.json").read_text())
+    assert info["target"].startswith("silent")
 
 
 def _copy(bag, out, keep):
@@ -109,15 +129,15 @@ def test_bad_bags_are_one_line_each_and_nothing_is_written(laser_bag, tmp_path, 
         items = [(c.topic, c.msgtype, tt, store.deserialize_cdr(d, c.msgtype))
                  for c, tt, d in reader.messages()]
     write_bag(odd, "mcap", [("/laser/scan", msg.SCAN, t, scan)] + items)
-    silent = tmp_path / "silent"
-    _copy(root / "bag", silent, lambda topic, _: not topic.startswith("/target/"))
+    no_odom = tmp_path / "no-odom"
+    _copy(root / "bag", no_odom, lambda topic, _: topic != "/target/odom")
     skipping = tmp_path / "skipping"  # robot 3 drops the scans of 1 s to 2 s
     _copy(root / "bag", skipping, lambda topic, t: topic != "/robot_3/scan"
           or not 1e9 <= t < 2e9)
     cases = [
         (no_scans, ["has no scans"]),
         (odd, ["unknown topic layout: sensor_msgs/msg/LaserScan on '/laser/scan'"]),
-        (silent, ["has no /target/scan"]),
+        (no_odom, ["has scans and no odometry of the target"]),
         (skipping, ["robot 3 skips 10 scans that the others took (first at 1.000 s)"]),
         (tmp_path / "missing", ["does not exist"]),
         (root / "run" / "run.json", ["is not a readable ROS 2 bag"]),

@@ -4,8 +4,11 @@ the laser loop runs), with the ideal radio: every carrier holds every other's ne
 step it is sent.
 
 The bag's layout: ``/robot_<id>/scan`` (``LaserScan``) and ``/robot_<id>/odom``
-(``Odometry``, the robot's pose in its odometric frame) per robot, ``/target/scan`` and
-``/target/odom`` for the target, which must cooperate (scan and publish its odometry).
+(``Odometry``, the robot's pose in its odometric frame) per robot, and ``/target/scan``
+and ``/target/odom`` for a cooperating target. Without them the target is silent: each
+robot identifies it (:mod:`encircle_core.localization.target`) and its estimate is in its
+own odometric axes (its body at its first odometry message), centred on the target;
+``run.npz`` turns those to the world's axes, which a bag of real robots does not know.
 The control steps are the stamps of the odometry; a robot takes part from its first
 odometry message and leaves at a step without one. As in the loop, the carriers scan
 together, at stamps where each has its odometry (a bag that breaks this is refused).
@@ -51,7 +54,8 @@ class Recording(NamedTuple):
 
 
 class Estimates(NamedTuple):
-    """Every robot's estimate of its polar state about the target at every control step."""
+    """Every robot's estimate of its polar state about the target at every control step
+    (phases in the target's axes, or in the robot's odometric axes for a silent target)."""
 
     t: NDArray[np.float64]
     """``(T,)`` stamps [s]."""
@@ -60,6 +64,8 @@ class Estimates(NamedTuple):
     """``(T, N, 3)`` ``(rho, gamma, phi)``, NaN where the robot has none or is absent."""
     hypotheses: NDArray[np.float64]
     """``(T, N)`` hypotheses its filters hold (NaN while absent)."""
+    cooperating: bool
+    """Whether the target scanned and talked (else the phases are odometric)."""
 
 
 def read_recording(bag: str | os.PathLike) -> Recording:
@@ -114,9 +120,6 @@ def read_recording(bag: str | os.PathLike) -> Recording:
     if not scans:
         problems.append(f"{name} has no scans (sensor_msgs/msg/LaserScan on "
                         "/robot_<id>/scan): nothing to localize from")
-    elif TARGET not in scans:
-        problems.append(f"{name} has no /target/scan: the target must cooperate (scan and "
-                        "publish its odometry on /target/odom)")
     for c in sorted(set(scans) | set(odom)) if scans else ():
         who = "the target" if c == TARGET else f"robot {c}"
         if c not in odom:
@@ -210,7 +213,10 @@ def localize(rec: Recording) -> Estimates:
     col = {rid: a for a, rid in enumerate(ids)}
     est = np.full((len(stamps), len(ids), 3), np.nan)
     hyp = np.full((len(stamps), len(ids)), np.nan)
-    agents = Agents(params, np.random.default_rng(0))  # no ray casting, no noise to draw
+    cooperating = TARGET in rec.odom
+    agents = Agents(params, np.random.default_rng(0),  # no ray casting, no noise to draw
+                    target=None if cooperating else params.target)
+    where = agents.pose_in_target_frame if cooperating else agents.pose_about_silent_target
     present: dict[int, NDArray[np.float64]] = {}
     for k, t_ns in enumerate(stamps):
         now = [c for c in ids + [TARGET] if t_ns in rec.odom.get(c, {})]
@@ -234,13 +240,15 @@ def localize(rec: Recording) -> Estimates:
         agents.exchange(k, now, now, hears)
         if scanning:
             agents.localize()
+        if not cooperating:
+            agents.identify(bool(scanning))
         robots = [c for c in now if c != TARGET]
         for rid in robots:
-            q = agents.pose_in_target_frame(rid)
+            q = where(rid)
             if q is not None:
                 est[k, col[rid]] = polar_of_pose(q)
         hyp[k, [col[r] for r in robots]] = agents.hypothesis_counts(robots)
-    return Estimates(np.array(stamps, dtype=np.int64) / 1e9, ids, est, hyp)
+    return Estimates(np.array(stamps, dtype=np.int64) / 1e9, ids, est, hyp, cooperating)
 
 
 def localize_bag(bag: str | os.PathLike, out_dir: str | os.PathLike
@@ -260,6 +268,8 @@ def localize_bag(bag: str | os.PathLike, out_dir: str | os.PathLike
         "bag": str(bag), "ids": est.ids, "steps": len(est.t),
         "parameters": "the bag's scenario" if rec.scenario else "defaults, laser from scans",
         "radio": "ideal: every carrier holds every other's news in the step it is sent",
+        "target": "cooperating: phases in the target's axes" if est.cooperating else
+        "silent: phases in each robot's odometric axes (its body at its first odometry)",
         "arrays": {"t": [len(est.t)], "est_polar": list(est.est_polar.shape),
                    "hypotheses": list(est.hypotheses.shape)},
     }
