@@ -188,8 +188,11 @@ def test_export_bad_input_is_one_line_and_writes_nothing(exported, tmp_path, cap
     ]
     for argv, words in cases:
         capsys.readouterr()
-        with pytest.raises(SystemExit) if "--format" in argv and "bag" in argv else \
-                _no_raise():
+        if "--format" in argv:  # argparse's own refusal of a choice: exit 2, one line
+            with pytest.raises(SystemExit) as stop:
+                main(argv)
+            assert stop.value.code == 2
+        else:
             assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], (argv, err)
@@ -223,11 +226,3 @@ def test_ideal_run_exports_without_sensor_topics(ideal_run, tmp_path):
     topics = set(_read(tmp_path / "bag"))
     assert "/tf" in topics and "/robot_1/target_estimate" in topics
     assert not any(t.endswith(("/scan", "/odom")) for t in topics)
-
-
-class _no_raise:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False

@@ -75,8 +75,11 @@ def read_recording(bag: str | os.PathLike) -> Recording:
     ------
     ConfigError
         One line per problem: an unreadable bag, no scans, scans or odometry on topics
-        of another layout, a carrier with scans and no odometry (or the reverse), no
-        target topics, scans of different geometries.
+        of another layout, a carrier with scans and no odometry (or the reverse), scans
+        of different geometries, carriers out of step (:func:`_out_of_step`).
+
+    Messages are taken at their header stamps (the sensor's time), not at the time the
+    bag recorded them.
     """
     from analysis.ros.export import SCENARIO_TOPIC
 
@@ -101,10 +104,11 @@ def read_recording(bag: str | os.PathLike) -> Recording:
         scans: dict[int, dict[int, NDArray[np.float64]]] = {}
         geometries: set[tuple[int, float, float, float, float, float]] = set()
         store = msg.typestore()
-        for conn, t_ns, raw in reader.messages(connections=wanted) if wanted else ():
+        for conn, _, raw in reader.messages(connections=wanted) if wanted else ():
             m = _TOPIC.match(conn.topic)
             c = TARGET if m.group(2) else int(m.group(1))
             data = store.deserialize_cdr(raw, conn.msgtype)
+            t_ns = data.header.stamp.sec * 10**9 + data.header.stamp.nanosec
             if conn.msgtype == msg.SCAN:
                 r = np.asarray(data.ranges, dtype=np.float32).astype(np.float64)
                 scans.setdefault(c, {})[t_ns] = r
