@@ -32,6 +32,8 @@ COMMAND_EXTRAS: dict[str, tuple[str, ...]] = {
     "bench": ("verify",),
     "design": ("design",),
     "report": ("notebooks",),
+    "export": ("ros",),
+    "localize": ("ros",),
 }
 _NAME = re.compile(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)\s*(?:\[([^\]]*)\])?")
 _EXTRA_MARKER = re.compile(r"""extra\s*==\s*['"]([^'"]+)['"]""")
