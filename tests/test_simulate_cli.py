@@ -108,7 +108,7 @@ def test_bad_options_are_refused_one_line_each(tmp_path, capsys):
 
 
 def test_a_dt_outside_the_sampled_data_bound_is_refused_unless_allowed(tmp_path, capsys):
-    path = _fig4_with(tmp_path, dt=5.0, duration=100.0)
+    path = _fig4_with(tmp_path, dt=5.0)
     out = tmp_path / "r"
     assert main(["simulate", path, "--localization", "ideal", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
