@@ -116,8 +116,8 @@ def test_a_fault_needing_an_unknown_key_is_refused_in_one_line(base):
                        {**data, "radio": {**data["radio"], "jam": level}}, rng, 0.1))
     with pytest.raises(ConfigError) as info:
         check_supported(fake, base)
-    assert str(info.value) == ("fault radio-jam needs scenario key radio.jam, which this "
-                               "simulator does not support")
+    assert str(info.value) == ("fault radio-jam sets scenario key radio.jam in each run, "
+                               "which this simulator does not know")
     for fault in FAULTS.values():
         check_supported(fault, base)  # every listed fault is supported
 

@@ -1,14 +1,19 @@
 """The fault registry: what each campaign fault does to a scenario, its magnitude (meaning,
 unit, default), and the scenario keys it needs.
 
-Every fault is applied to the campaign's base scenario (events stripped, start poses
-jittered per seed by :func:`jitter_start`) by ``apply(data, rng, level) -> Injection``,
+Every fault is applied to the campaign's base scenario (start poses jittered per seed by
+:func:`jitter_start`; the built-in default is stripped of its events, a scenario the user
+names keeps them) by ``apply(data, rng, level) -> Injection``,
 drawing what it randomizes from the run's generator. Faults with a time strike early
 (``EARLY`` = 30-45% of the run, so 60-90 s into the default 200 s campaign run) to leave
 the formation time to recover. Faults that change the world or the sensors act from the
 start (fault time 0; the recovery time is then the settling time).
 
-Faults that need a scenario key the installed simulator does not know (``needs``) are
+A fault's events are added to the scenario's own (:func:`add_events`); the robots it
+kidnaps are drawn from those active at the start that no scenario event moves, so the two
+never conflict.
+
+Faults that set a scenario key the installed simulator does not know (``needs``) are
 refused in one line by :func:`check_supported`, which asks the scenario validator itself,
 so they work as soon as the key exists.
 """
@@ -16,6 +21,7 @@ so they work as soon as the key exists.
 from __future__ import annotations
 
 import copy
+import difflib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -55,7 +61,8 @@ class Fault:
     apply
         ``apply(data, rng, level) -> Injection``.
     needs
-        Dotted scenario keys the fault sets (checked by :func:`check_supported`).
+        Dotted scenario keys the fault sets in each run (checked by
+        :func:`check_supported`).
     laser_only
         It acts on the on-board sensing, so ``--localization ideal`` is refused.
     tol
@@ -76,6 +83,19 @@ class Fault:
 def active_at_start(data: dict[str, Any]) -> list[dict[str, Any]]:
     """The robot entries active at t = 0."""
     return [r for r in data["robots"] if r.get("active", True)]
+
+
+def untouched(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """The robots active at t = 0 that no event of the scenario names (the ones a fault
+    may remove without conflicting with the scenario's own events)."""
+    named = {int(e["robot"]) for e in data.get("events", [])}
+    return [r for r in active_at_start(data) if int(r["id"]) not in named]
+
+
+def add_events(data: dict[str, Any], events: list[dict[str, Any]]) -> dict[str, Any]:
+    """``data`` with ``events`` added to its own, all in time order (stable)."""
+    data["events"] = sorted([*data.get("events", []), *events], key=lambda e: e["time"])
+    return data
 
 
 def strip_events(data: dict[str, Any]) -> dict[str, Any]:
@@ -122,13 +142,14 @@ def _target_xy(data: dict[str, Any]) -> tuple[float, float]:
 
 
 def _kidnap(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injection:
-    robots = active_at_start(data)
+    robots, left = untouched(data), len(active_at_start(data)) - 1
     k = int(round(level))
-    if k != level or not 1 <= k < len(robots):
-        raise ConfigError(f"fault 'kidnap' removes 1 to {len(robots) - 1} robots, not {level}")
+    if k != level or not 1 <= k <= min(len(robots), left):
+        raise ConfigError(f"fault 'kidnap' removes 1 to {min(len(robots), left)} robots "
+                          f"(active from the start, named by no scenario event), not {level}")
     victims = sorted(int(robots[i]["id"]) for i in rng.choice(len(robots), k, replace=False))
     t = _early(data, rng)
-    data["events"] = [{"time": t, "kind": "kidnap", "robot": v} for v in victims]
+    add_events(data, [{"time": t, "kind": "kidnap", "robot": v} for v in victims])
     return Injection(data, t, victims[0])
 
 
@@ -140,7 +161,7 @@ def _join(data: dict[str, Any], rng: np.random.Generator, level: float) -> Injec
     pose = _free_spot(data, rng, 0.9 * level, 1.1 * level, _target_xy(data))
     t = _early(data, rng)
     data["robots"].append({"id": new_id, "pose": pose, "active": False})
-    data["events"] = [{"time": t, "kind": "join", "robot": new_id}]
+    add_events(data, [{"time": t, "kind": "join", "robot": new_id}])
     return Injection(data, t, new_id)
 
 
@@ -157,15 +178,16 @@ def _kidnap_relocate(data: dict[str, Any], rng: np.random.Generator,
     """
     if not level > 0:
         raise ConfigError(f"fault 'kidnap-relocate' needs a positive time away, not {level}")
-    robots = active_at_start(data)
-    if len(robots) < 2:
-        raise ConfigError("fault 'kidnap-relocate' needs at least 2 robots")
+    robots = untouched(data)
+    if len(active_at_start(data)) < 2 or not robots:
+        raise ConfigError("fault 'kidnap-relocate' takes a robot away from a team of at least "
+                          "2, one active from the start that no scenario event names")
     victim = int(robots[int(rng.integers(len(robots)))]["id"])
     t = _early(data, rng)
     pose = _free_spot(data, rng, 1.35, 1.65, _target_xy(data))
-    data["events"] = [{"time": t, "kind": "kidnap", "robot": victim},
+    add_events(data, [{"time": t, "kind": "kidnap", "robot": victim},
                       {"time": round(t + level, 2), "kind": "join", "robot": victim,
-                       "pose": pose}]
+                       "pose": pose}])
     return Injection(data, t, victim)
 
 
@@ -321,9 +343,11 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
 
 
 def get_fault(name: str) -> Fault:
-    """The fault ``name`` (ConfigError naming the known ones otherwise)."""
+    """The fault ``name`` (ConfigError otherwise: the nearest known name, or all of them)."""
     if name not in FAULTS:
-        raise ConfigError(f"unknown fault {name!r} (choose from {', '.join(FAULTS)})")
+        close = difflib.get_close_matches(name.lower(), FAULTS, n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]}?" if close else f"choose from {', '.join(FAULTS)}"
+        raise ConfigError(f"unknown fault {name!r} ({hint})")
     return FAULTS[name]
 
 
@@ -332,7 +356,7 @@ def check_supported(fault: Fault, base: dict[str, Any]) -> None:
 
     The fault is applied at its default level to a copy of ``base`` and validated; an
     "unknown key" problem on one of ``fault.needs`` (or a parent of it) means the
-    simulator does not support it.
+    simulator does not know the key the fault would set in each run.
     """
     if not fault.needs:
         return
@@ -345,7 +369,7 @@ def check_supported(fault: Fault, base: dict[str, Any]) -> None:
             parts = key.split(".")
             if any(f"unknown key '{'.'.join(parts[:i])}'" in text
                    for i in range(1, len(parts) + 1)):
-                raise ConfigError(f"fault {fault.name} needs scenario key "
-                                  f"{key.replace('.0.', '[].')}, which this simulator "
-                                  "does not support") from None
+                raise ConfigError(f"fault {fault.name} sets scenario key "
+                                  f"{key.replace('.0.', '[].')} in each run, which this "
+                                  "simulator does not know") from None
         raise

@@ -67,11 +67,18 @@ def one_run(task: Task) -> tuple[dict[str, Any], float]:
     return row, time.perf_counter() - t0
 
 
-def campaign_base(scenario: Scenario, duration: float | None = None) -> dict[str, Any]:
+def campaign_base(scenario: Scenario, duration: float | None = None, *,
+                  keep_events: bool = False) -> dict[str, Any]:
     """The base mapping of a campaign: ``scenario`` without its events (and the robots
-    that only joined by them), ``duration`` s long (default :data:`DEFAULT_DURATION`)."""
-    data = strip_events(scenario.model_dump(mode="json", exclude_none=True))
-    data["duration"] = DEFAULT_DURATION if duration is None else float(duration)
+    that only joined by them), ``duration`` s long (default :data:`DEFAULT_DURATION`);
+    with ``keep_events``, the scenario as it is (the fault's events are then added to its
+    own) and its own duration unless ``duration`` is given."""
+    data = scenario.model_dump(mode="json", exclude_none=True)
+    if not keep_events:
+        data = strip_events(data)
+        data["duration"] = DEFAULT_DURATION if duration is None else float(duration)
+    elif duration is not None:
+        data["duration"] = float(duration)
     return data
 
 
@@ -113,14 +120,30 @@ def plan(base: dict[str, Any], fault: str, seeds: Iterable[int], *,
 
 
 def run_campaign(tasks: list[Task], *, executor: str = "processes", workers: int | None = None,
-                 scheduler: str | None = None, progress: bool = False
-                 ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Run ``tasks``; returns the rows in task order and the timings (wall-clock)."""
+                 scheduler: str | None = None, progress: bool = False,
+                 store: Any = None) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Run ``tasks``; returns the rows in task order and the timings (wall-clock).
+
+    With ``store`` (a :class:`~analysis.campaign.resume.SeedStore`) the runs it already
+    holds are taken from it, not run again, and each new result is saved to it as it
+    arrives; the timings list the tasks run now (``computed``, by task index).
+    """
     t0 = time.perf_counter()
-    results, info = map_tasks(one_run, tasks, executor=executor, workers=workers,
-                              scheduler=scheduler, progress=progress,
-                              desc=f"campaign {tasks[0].fault}" if tasks else "campaign")
-    rows = [r for r, _ in results]
+    done = {} if store is None else store.done()
+    todo = [k for k in range(len(tasks)) if k not in done]
+    results: dict[int, tuple[dict[str, Any], float]] = dict(done)
+    info: dict[str, Any] = {"executor": executor}
+    if todo:
+        def arrived(j: int, result: tuple[dict[str, Any], float]) -> None:
+            results[todo[j]] = result
+            if store is not None:
+                store.save(todo[j], result)
+
+        _, info = map_tasks(one_run, [tasks[k] for k in todo], executor=executor,
+                            workers=workers, scheduler=scheduler, progress=progress,
+                            desc=f"campaign {tasks[0].fault}", on_result=arrived)
+    rows = [results[k][0] for k in range(len(tasks))]
     timings = {**info, "wall_seconds": time.perf_counter() - t0,
-               "run_seconds": [sec for _, sec in results]}
+               "run_seconds": [results[k][1] for k in range(len(tasks))],
+               "computed": todo, "resumed": len(done)}
     return rows, timings
