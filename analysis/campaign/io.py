@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,24 @@ UNITS = {"R": "m", "K_rho": "1/s", "K_phi": "1/s", "Omega": "rad/s", "s": "s",
          "body_diameter": "m", "loss": "probability", "delay": "s"}
 """Units of the scenario keys a sweep may name (by their last part)."""
 QUANTILES = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)
+Z95 = 1.959963984540054
+"""The standard normal's 97.5% quantile (two-sided 95%)."""
+
+
+def wilson_interval(successes: int, runs: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (95% by default).
+
+    Unlike the normal approximation p +- z sqrt(p (1 - p) / n) it stays inside [0, 1] and
+    does not collapse to a point at 0 or n successes (100 of 100 gives 0.963-1), which is
+    where a campaign's rates sit.
+    """
+    if runs < 1 or not 0 <= successes <= runs:
+        raise ValueError(f"need 0 <= successes <= runs and runs >= 1, not {successes}/{runs}")
+    p, n = successes / runs, runs
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def fmt(value: Any) -> str:
@@ -70,8 +89,9 @@ def _round(x: float) -> float:
 
 def summarize(rows: Sequence[dict[str, Any]], fault: Fault, meta: dict[str, Any]
               ) -> dict[str, Any]:
-    """Per (level, swept value): runs, successes, success rate, recovery-time quantiles of
-    the successful runs, and the worst final errors; with the fault's definitions."""
+    """Per (level, swept value): runs, successes, success rate with its Wilson 95%
+    interval, recovery-time quantiles of the successful runs, the worst final errors and
+    the seeds that failed; with the fault's definitions."""
     groups: dict[tuple[Any, Any], list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault((r["level"], r["sweep_value"]), []).append(r)
@@ -82,11 +102,13 @@ def summarize(rows: Sequence[dict[str, Any]], fault: Fault, meta: dict[str, Any]
         out.append({
             "level": level, "sweep_value": value, "runs": len(rs), "successes": ok,
             "success_rate": _round(ok / len(rs)),
+            "success_rate_wilson95": [_round(x) for x in wilson_interval(ok, len(rs))],
             "recovery_time_quantiles_s": (
                 {f"q{int(q * 100)}": _round(float(np.quantile(rec, q))) for q in QUANTILES}
                 if len(rec) else None),
             "worst_final_err_rel": {k: _round(max(r[k] for r in rs))
-                                    for k in ("radius_err", "spacing_err", "phase_err")}})
+                                    for k in ("radius_err", "spacing_err", "phase_err")},
+            "failed_seeds": [r["seed"] for r in rs if not r["success"]]})
     return {"fault": {"name": fault.name, "description": fault.description,
                       "magnitude": fault.magnitude, "unit": fault.unit,
                       "default": fault.default},

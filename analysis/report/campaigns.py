@@ -1,5 +1,6 @@
 """Report section: fault campaigns (:mod:`analysis.campaign`). Per fault, the success rate
-and the distribution of recovery times at its default magnitude; the target-speed
+with its Wilson 95% interval and the recovery-time quantiles at its default magnitude,
+every failed seed with the one command that re-runs it; the target-speed
 breakdown curve (success rate against the ratio of target to robot speed); and the faults
 this simulator cannot run yet, each with its one-line reason.
 
@@ -104,9 +105,10 @@ def build(ctx: Context) -> SectionResult:
         rows_by_fault[name] = rows
         g = summary["levels"][0]
         q = g["recovery_time_quantiles_s"] or {}
+        lo, hi = g["success_rate_wilson95"]
         stats.append((name, f"{f.default:g} {f.unit}", f.magnitude, g["runs"],
-                      g["success_rate"], q.get("q0"), q.get("q50"), q.get("q90"),
-                      q.get("q100"), max(g["worst_final_err_rel"].values())))
+                      g["success_rate"], f"{lo:.3f}-{hi:.3f}", q.get("q0"), q.get("q50"),
+                      q.get("q90"), q.get("q100"), max(g["worst_final_err_rel"].values())))
     _, curve = _campaign(base, "target-speed", size, size.curve_seeds,
                                   size.curve_localization, list(size.curve_levels), ctx)
     rec_png = _recovery_figure(ctx, rows_by_fault)
@@ -123,8 +125,12 @@ def build(ctx: Context) -> SectionResult:
           "fault's tolerance (2%; 10% for target-speed) of R, 2R sin(pi/n) and 2 pi/n over "
           "the last 10 s; its recovery time runs from the fault (or from t = 0 for faults "
           "present from the start) to the start of that final in-band stretch.",
-          table(("fault", "default", "magnitude", "runs", "success rate", "recovery min [s]",
-                 "median [s]", "q90 [s]", "max [s]", "worst final error [rel]"), stats),
+          table(("fault", "default", "magnitude", "runs", "success rate",
+                 "Wilson 95% interval", "recovery min [s]", "median [s]", "q90 [s]",
+                 "max [s]", "worst final error [rel]"), stats),
+          _below_sentence(stats),
+          "### Failed seeds",
+          failed_seeds(rows_by_fault, size),
           image(ctx, rec_png, "recovery times per fault"),
           "### Target-speed breakdown",
           table(("target speed / robot speed", "runs", "success rate", "median recovery [s]",
@@ -138,6 +144,34 @@ def build(ctx: Context) -> SectionResult:
         md += ["### Faults not run", "\n".join(f"- `{n}`: {why}." for n, why in unsupported)]
     figs = [ctx.rel(rec_png), ctx.rel(curve_png)]
     return SectionResult("\n\n".join(md), figs, missing)
+
+
+def rerun_command(fault: str, seed: int, size: Size) -> str:
+    """The ``encircle campaign`` line that re-runs one seed of this report's campaign of
+    ``fault`` (its row of ``results.csv`` comes out the same)."""
+    return (f"encircle campaign --fault {fault} --first-seed {seed} --seeds 1 "
+            f"--localization {size.localization} --duration {size.duration:g} "
+            f"--out runs/{fault}-seed{seed}")
+
+
+def failed_seeds(rows_by_fault: dict[str, list[dict[str, Any]]], size: Size) -> str:
+    """One Markdown bullet per failed run: fault, seed, its final errors, the command."""
+    lines = []
+    for name, rows in rows_by_fault.items():
+        for r in rows:
+            if not r["success"]:
+                errs = ", ".join(f"{k.removesuffix('_err')} {100 * r[k]:.2g}%"
+                                 for k in ("radius_err", "spacing_err", "phase_err"))
+                lines.append(f"- `{name}` seed {r['seed']} (final errors: {errs}): "
+                             f"`{rerun_command(name, r['seed'], size)}`")
+    return "\n".join(lines) if lines else "Every run of every fault succeeded."
+
+
+def _below_sentence(stats: list[tuple]) -> str:
+    low = [f"{s[0]} ({100 * s[4]:.0f}%)" for s in stats if s[4] < 0.95]
+    return (f"Below 95% success at the default magnitude: {', '.join(low)}; the fault's "
+            "`--list-faults` description states what was measured about its limit."
+            if low else "Every fault succeeded in at least 95% of its runs.")
 
 
 def _breakdown_sentence(curve: dict[str, Any]) -> str:
