@@ -102,10 +102,10 @@ def measure(scenario: Scenario, *, localization: str = "laser", seed: int = 0,
     Returns
     -------
     ``wall_s``, ``sim_s``, ``realtime_factor`` (simulated / wall seconds), ``peak_rss_mb``
-    (whole process), ``rss_mb_samples`` (wall s, MB), ``arrays_mb``, ``samples``,
-    ``final_err_rel`` (worst radius, spacing and phase errors over the last ``tail`` s),
-    and ``hypotheses_per_stretch``: the run cut into ``stretches`` equal parts, the most
-    hypotheses any robot held in each (NaN-free: None with ideal localization).
+    (whole process), ``rss_mb_samples`` (wall s, MB), ``arrays_bytes`` (what the run
+    recorded), ``samples``, ``final_err_rel`` (worst radius, spacing and phase errors over
+    the last ``tail`` s), and ``hypotheses_per_stretch``: the run cut into ``stretches``
+    equal parts, the most hypotheses any robot held in each (None with ideal localization).
     """
     before = peak_rss_bytes()
     t0 = time.perf_counter()
@@ -127,7 +127,7 @@ def measure(scenario: Scenario, *, localization: str = "laser", seed: int = 0,
             "peak_rss_before_mb": round(before / 2**20, 1),
             "rss_mb_samples": [(round(t, 1), round(b / 2**20, 1))
                                for t, b in sampler.samples],
-            "arrays_mb": round(sum(v.nbytes for v in a.values()) / 2**20, 2),
+            "arrays_bytes": int(sum(v.nbytes for v in a.values())),
             "samples": int(len(a["t"])),
             "final_err_rel": {k: float(err[k][last].max())
                               for k in ("radius", "spacing", "phase")},
