@@ -58,17 +58,36 @@ def mode(ctx: Context) -> str:
     return "full" if ctx.full else "default"
 
 
-def _campaign(base: dict[str, Any], fault: str, size: Size, seeds: int, localization: str,
-              levels: list[float] | None, ctx: Context) -> tuple[list[dict], dict]:
-    from analysis.campaign import FAULTS, plan, run_campaign, summarize
+def _plan(base: dict[str, Any], fault: str, seeds: int, localization: str,
+          levels: list[float] | None, ctx: Context) -> list[Any]:
+    from analysis.campaign import plan
 
     seed0 = int(ctx.rng(f"campaign {fault}").integers(0, 10**6))
-    tasks = plan(base, fault, range(seed0, seed0 + seeds), levels=levels,
-                 localization=localization)
-    rows, _ = run_campaign(tasks, executor=size.executor)
-    meta = {"seeds": seeds, "localization": localization, "duration_s": base["duration"],
-            "tol": tasks[0].tol, "hold_s": tasks[0].hold, "sweep_key": None}
-    return rows, summarize(rows, FAULTS[fault], meta)
+    return plan(base, fault, range(seed0, seed0 + seeds), levels=levels,
+                localization=localization)
+
+
+def _run_all(jobs: list[list[Any]], executor: str) -> list[list[dict[str, Any]]]:
+    """Every campaign's tasks in one map (one cluster, no core idle between campaigns);
+    the rows split back per campaign (a row depends on its task alone)."""
+    from analysis.campaign import run_campaign
+
+    flat = [t for tasks in jobs for t in tasks]
+    rows, _ = run_campaign(flat, executor=executor) if flat else ([], {})
+    out, at = [], 0
+    for tasks in jobs:
+        out.append(rows[at:at + len(tasks)])
+        at += len(tasks)
+    return out
+
+
+def _summary(rows: list[dict[str, Any]], tasks: list[Any], seeds: int) -> dict[str, Any]:
+    from analysis.campaign import FAULTS, summarize
+
+    t = tasks[0]
+    meta = {"seeds": seeds, "localization": t.localization, "duration_s": t.base["duration"],
+            "tol": t.tol, "hold_s": t.hold, "sweep_key": None}
+    return summarize(rows, FAULTS[t.fault], meta)
 
 
 def build(ctx: Context) -> SectionResult:
@@ -93,15 +112,22 @@ def build(ctx: Context) -> SectionResult:
     base = campaign_base(load_scenario("paper-fig4"), size.duration)
     names = list(FAULTS) if size.faults is None else list(size.faults)
     rows_by_fault, stats, missing, unsupported = {}, [], [], []
+    jobs: dict[str, list[Any]] = {}
     for name in names:
-        f = FAULTS[name]
         try:
-            check_supported(f, base)
+            check_supported(FAULTS[name], base)
         except ConfigError as exc:
             unsupported.append((name, str(exc)))
             missing.append(f"campaign {name}")
             continue
-        rows, summary = _campaign(base, name, size, size.seeds, size.localization, None, ctx)
+        jobs[name] = _plan(base, name, size.seeds, size.localization, None, ctx)
+    curve_tasks = _plan(base, "target-speed", size.curve_seeds, size.curve_localization,
+                        list(size.curve_levels), ctx)
+    *fault_rows, curve_rows = _run_all([*jobs.values(), curve_tasks], size.executor)
+    curve = _summary(curve_rows, curve_tasks, size.curve_seeds)
+    for (name, tasks), rows in zip(jobs.items(), fault_rows, strict=True):
+        f = FAULTS[name]
+        summary = _summary(rows, tasks, size.seeds)
         rows_by_fault[name] = rows
         g = summary["levels"][0]
         q = g["recovery_time_quantiles_s"] or {}
@@ -109,8 +135,6 @@ def build(ctx: Context) -> SectionResult:
         stats.append((name, f"{f.default:g} {f.unit}", f.magnitude, g["runs"],
                       g["success_rate"], f"{lo:.3f}-{hi:.3f}", q.get("q0"), q.get("q50"),
                       q.get("q90"), q.get("q100"), max(g["worst_final_err_rel"].values())))
-    _, curve = _campaign(base, "target-speed", size, size.curve_seeds,
-                                  size.curve_localization, list(size.curve_levels), ctx)
     rec_png = _recovery_figure(ctx, rows_by_fault)
     curve_png = _curve_figure(ctx, curve)
     md = [f"## {TITLE}",
