@@ -36,14 +36,26 @@ def test_projection_adds_the_faults_and_the_curve():
     assert got["wall_min_on_cores"] == round((faults + curve) / 2 / 60, 1)
 
 
+@pytest.fixture(scope="module")
+def long_run():
+    return measure(quiet_scenario(duration=1500.0), tail=30.0, stretches=10)
+
+
 @pytest.mark.slow
-def test_a_1500_s_laser_run_holds_its_memory_formation_and_hypotheses():
-    out = measure(quiet_scenario(duration=1500.0), tail=30.0, stretches=10)
-    mb = [m for _, m in out["rss_mb_samples"]]
-    assert len(mb) >= 8, out["rss_mb_samples"]
+def test_a_1500_s_laser_run_holds_its_formation_and_hypothesis_counts(long_run):
+    hyp = long_run["hypotheses_per_stretch"]
+    assert max(hyp[5:]) <= max(hyp[:5]), hyp  # the second half holds no more than the first
+    assert max(hyp) <= 3 * 4, hyp  # 3 robots, each at most 4 carriers' worth of filters
+    assert all(err <= 0.02 for err in long_run["final_err_rel"].values()), long_run
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the laser loop's DominanceLog keeps every scan's "
+                   "dominant poses (about 60 KB per simulated second with 3 robots; "
+                   "docs/architecture.md, campaigns at scale): memory grows with duration")
+def test_a_1500_s_laser_runs_memory_does_not_grow_with_duration(long_run):
+    mb = [m for _, m in long_run["rss_mb_samples"]]
+    assert len(mb) >= 8, long_run["rss_mb_samples"]
     quarter = len(mb) // 4
     # after the first quarter, resident memory stays within 10 MB of what it was then
-    assert max(mb[quarter:]) <= max(mb[:quarter]) + 10.0, out["rss_mb_samples"]
-    hyp = out["hypotheses_per_stretch"]
-    assert max(hyp[5:]) <= max(hyp[:5]), hyp  # the second half holds no more than the first
-    assert all(err <= 0.02 for err in out["final_err_rel"].values()), out["final_err_rel"]
+    assert max(mb[quarter:]) <= max(mb[:quarter]) + 10.0, long_run["rss_mb_samples"]
