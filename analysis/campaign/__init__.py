@@ -5,7 +5,10 @@
 - :mod:`~analysis.campaign.sweep`: ``--levels`` / ``--sweep`` values;
 - :mod:`~analysis.campaign.runner`: one run, the campaign's tasks;
 - :mod:`~analysis.campaign.executors`: local processes or Dask;
-- :mod:`~analysis.campaign.io` and :mod:`~analysis.campaign.plot`: the files it writes.
+- :mod:`~analysis.campaign.io` and :mod:`~analysis.campaign.plot`: the files it writes;
+- :mod:`~analysis.campaign.resume`: each run's result on disk as it arrives, ``--resume``;
+- :mod:`~analysis.campaign.costs` and :mod:`~analysis.campaign.endurance`: what runs cost
+  (CPU per fault, the full report's projection) and what a long run holds (memory).
 """
 
 from analysis.campaign.criteria import Outcome, formation_errors, judge
