@@ -67,7 +67,8 @@ def cluster(worker_cmds: list[list[str]]):
             procs.append(start([*cmd, addr, "--nthreads", "1", "--dashboard-address", ":0",
                                 "--death-timeout", "60"]))
         with Client(addr, timeout=60) as client:
-            client.wait_for_workers(len(worker_cmds), timeout=120)
+            if worker_cmds:
+                client.wait_for_workers(len(worker_cmds), timeout=120)
         yield addr
     finally:
         stop(procs)
@@ -158,4 +159,18 @@ def test_a_worker_without_the_package_is_one_line_not_a_hang(tmp_path, capsys):
     assert code == 2 and len(err.strip().splitlines()) == 1, err
     assert "Dask worker tcp://127.0.0.1:" in err
     assert "cannot import the encircle packages" in err and "analysis" in err, err
+    assert not out.exists()
+
+
+def test_a_scheduler_without_workers_is_one_line_after_the_wait(tmp_path, capsys,
+                                                                monkeypatch):
+    from analysis.campaign import executors
+
+    monkeypatch.setattr(executors, "WORKER_TIMEOUT", 3.0)
+    with cluster([]) as addr:
+        out = tmp_path / "x"
+        code = main([*ARGS, "--executor", "dask", "--scheduler", addr, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert f"no Dask worker joined the scheduler at {addr} within 3 s" in err, err
     assert not out.exists()

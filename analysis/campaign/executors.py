@@ -65,9 +65,11 @@ def _worker_probe() -> Callable[[], str]:
     return probe
 
 
-def check_workers(client: Any, where: str, timeout: float = WORKER_TIMEOUT) -> int:
+def check_workers(client: Any, where: str, timeout: float | None = None) -> int:
     """Wait for a worker, then check that every worker imports the same code as this
-    process; returns the number of workers. One-line ConfigError otherwise."""
+    process; returns the number of workers. One-line ConfigError otherwise. ``timeout``
+    [s] bounds each wait (default :data:`WORKER_TIMEOUT`)."""
+    timeout = WORKER_TIMEOUT if timeout is None else timeout
     try:
         client.wait_for_workers(1, timeout=timeout)
     except TimeoutError:
