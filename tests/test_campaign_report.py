@@ -81,3 +81,28 @@ def test_summary_gives_the_interval_and_the_failed_seeds():
     assert g["success_rate"] == 0.8 and g["failed_seeds"] == [2]
     assert g["success_rate_wilson95"] == [round(x, 6) for x in wilson_interval(4, 5)]
     assert g["recovery_time_quantiles_s"]["q50"] == 20.0
+
+
+def test_the_sections_campaigns_run_each_distinct_task_once(monkeypatch):
+    """The curve's level 0.1 repeats seeds of the target-speed campaign: run once, and
+    both get the same row."""
+    import analysis.campaign as campaign
+
+    size = campaigns.SIZES["quick"]
+    base = campaign_base(load_scenario("paper-fig4"), size.duration)
+    fault = campaign.plan(base, "target-speed", range(5, 8), localization="ideal")
+    curve = campaign.plan(base, "target-speed", range(5, 7), levels=[0.1, 0.5],
+                          localization="ideal")
+    seen = []
+    real = campaign.run_campaign
+
+    def counting(tasks, **kw):
+        seen.extend((t.level, t.seed) for t in tasks)
+        return real(tasks, **kw)
+
+    monkeypatch.setattr(campaign, "run_campaign", counting)
+    fault_rows, curve_rows = campaigns._run_all([fault, curve], "processes")
+    assert sorted(seen) == [(0.1, 5), (0.1, 6), (0.1, 7), (0.5, 5), (0.5, 6)]
+    assert curve_rows[:2] == fault_rows[:2]
+    assert [(r["level"], r["seed"]) for r in curve_rows] == [
+        (0.1, 5), (0.1, 6), (0.5, 5), (0.5, 6)]

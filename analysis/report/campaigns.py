@@ -67,18 +67,27 @@ def _plan(base: dict[str, Any], fault: str, seeds: int, localization: str,
                 localization=localization)
 
 
+def _task_key(task: Any) -> tuple:
+    """What a run depends on (the bases here are the one mapping, compared by identity)."""
+    return (id(task.base), task.fault, task.level, task.seed, task.localization, task.tol,
+            task.hold, task.sweep_key, task.sweep_value)
+
+
 def _run_all(jobs: list[list[Any]], executor: str) -> list[list[dict[str, Any]]]:
-    """Every campaign's tasks in one map (one cluster, no core idle between campaigns);
-    the rows split back per campaign (a row depends on its task alone)."""
+    """Every campaign's tasks in one map (one cluster, no core idle between campaigns),
+    each distinct task once (the target-speed curve's default level repeats seeds of the
+    target-speed campaign); the rows split back per campaign (a row depends on its task
+    alone)."""
     from analysis.campaign import run_campaign
 
-    flat = [t for tasks in jobs for t in tasks]
-    rows, _ = run_campaign(flat, executor=executor) if flat else ([], {})
-    out, at = [], 0
+    unique: dict[tuple, Any] = {}
     for tasks in jobs:
-        out.append(rows[at:at + len(tasks)])
-        at += len(tasks)
-    return out
+        for t in tasks:
+            unique.setdefault(_task_key(t), t)
+    keys = list(unique)
+    rows, _ = run_campaign(list(unique.values()), executor=executor) if keys else ([], {})
+    row_of = dict(zip(keys, rows, strict=True))
+    return [[row_of[_task_key(t)] for t in tasks] for tasks in jobs]
 
 
 def _summary(rows: list[dict[str, Any]], tasks: list[Any], seeds: int) -> dict[str, Any]:
