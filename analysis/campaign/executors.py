@@ -75,13 +75,15 @@ def check_workers(client: Any, where: str, timeout: float | None = None) -> int:
     except TimeoutError:
         raise ConfigError(f"no Dask worker joined the scheduler at {where} within "
                           f"{timeout:g} s") from None
-    with ThreadPoolExecutor(1) as pool:
-        fut = pool.submit(client.run, _worker_probe(), on_error="return")
-        try:
-            answers = fut.result(timeout=timeout)
-        except FutureTimeout:
-            raise ConfigError(f"the Dask workers at {where} did not answer an import check "
-                              f"within {timeout:g} s") from None
+    pool = ThreadPoolExecutor(1)  # not a with-block: its exit would wait for a hung call
+    fut = pool.submit(client.run, _worker_probe(), on_error="return")
+    try:
+        answers = fut.result(timeout=timeout)
+    except FutureTimeout:
+        raise ConfigError(f"the Dask workers at {where} did not answer an import check "
+                          f"within {timeout:g} s") from None
+    finally:
+        pool.shutdown(wait=False)
     mine = source_fingerprint()
     for addr, ans in sorted(answers.items()):
         text = ans if isinstance(ans, str) else f"error: {type(ans).__name__}: {ans}"
