@@ -50,9 +50,6 @@ def test_a_1500_s_laser_run_holds_its_formation_and_hypothesis_counts(long_run):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the laser loop's DominanceLog keeps every scan's "
-                   "dominant poses (about 70 KB per simulated second with 3 robots; "
-                   "docs/architecture.md, campaigns at scale): memory grows with duration")
 def test_a_1500_s_laser_runs_memory_does_not_grow_with_duration(long_run):
     mb = [m for _, m in long_run["rss_mb_samples"]]
     assert len(mb) >= 8, long_run["rss_mb_samples"]

@@ -45,13 +45,39 @@ def test_log_takes_the_truth_from_the_world_poses():
     good = relative_pose(world[0], world[2])
     log.record({(1, -1): good, (1, 2): relative_pose(world[0], world[2])}, carriers, world)
     log.record({(1, -1): good}, carriers, world)
-    est, truth, pairs = log.arrays()
-    assert pairs == [(1, -1), (1, 2)] and est.shape == (2, 2, 3)
-    assert np.isnan(est[1, 1]).all()
     out = log.summary()
+    assert [(r["observer"], r["carrier"]) for r in out["pairs"]] == [(1, -1), (1, 2)]
+    assert [r["steps"] for r in out["pairs"]] == [2, 1] and log.steps == 2
     by = {(r["observer"], r["carrier"]): r for r in out["pairs"]}
     assert by[(1, -1)]["fraction"] == 1.0 and by[(1, 2)]["fraction"] == 0.0
     assert out["overall"] == 2 / 3
     only = log.summary(carrier=-1)
     assert [(r["observer"], r["carrier"]) for r in only["pairs"]] == [(1, -1)]
     assert only["overall"] == 1.0
+
+
+def test_log_counts_match_the_fraction_of_the_whole_record():
+    rng = np.random.default_rng(4)
+    steps, carriers = 40, [1, 2, 3, -1]
+    pairs = [(1, 2), (1, -1), (2, 3), (3, -1)]
+    log = DominanceLog()
+    est = np.full((steps, len(pairs), 3), np.nan)
+    truth = np.full_like(est, np.nan)
+    for n in range(steps):
+        world = rng.normal(size=(len(carriers), 3))
+        row = {c: k for k, c in enumerate(carriers)}
+        dominants = {}
+        for p, (i, j) in enumerate(pairs):
+            if rng.random() < 0.2 or n < 3 * p:  # no filter yet, or none at this scan
+                continue
+            t = relative_pose(world[row[i]], world[row[j]])
+            q = t + (rng.normal(scale=0.1, size=3) if rng.random() < 0.3 else 0.0)
+            dominants[(i, j)] = q
+            est[n, p], truth[n, p] = q, t
+        log.record(dominants, carriers, world)
+    expected = true_hypothesis_fraction(est, truth, pairs)
+    got = log.summary()
+    by = {(r["observer"], r["carrier"]): r for r in got["pairs"]}
+    for row in expected["pairs"]:
+        assert by[(row["observer"], row["carrier"])] == row
+    assert got["overall"] == expected["overall"] and got["steps"] == expected["steps"]

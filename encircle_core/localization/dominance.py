@@ -85,11 +85,17 @@ def true_hypothesis_fraction(est: ArrayLike, truth: ArrayLike, pairs: Sequence[P
 
 
 class DominanceLog:
-    """Collects, scan step by scan step, the dominant poses and the truth for
-    :func:`true_hypothesis_fraction`."""
+    """Counts, scan step by scan step, how often each pair's dominant hypothesis is true
+    (:func:`true_dominates` at the log's tolerances), as :func:`true_hypothesis_fraction`
+    would over the whole run; it keeps counts, not poses, so its memory does not grow with
+    the run's duration."""
 
-    def __init__(self) -> None:
-        self._steps: list[dict[Pair, tuple[NDArray[np.float64], NDArray[np.float64]]]] = []
+    def __init__(self, tol_xy: float = 0.05, tol_theta: float = float(np.deg2rad(5.0))) -> None:
+        self.tol_xy = float(tol_xy)
+        self.tol_theta = float(tol_theta)
+        self.steps = 0
+        #: per pair: [scan steps with a filter, of them with the true dominant, first fix]
+        self._counts: dict[Pair, list[int]] = {}
 
     def record(self, dominants: Mapping[Pair, ArrayLike], carriers: Sequence[int],
                poses: ArrayLike) -> None:
@@ -105,33 +111,35 @@ class DominanceLog:
         poses
             ``(C, 3)`` true world poses of the carriers at the scan.
         """
-        w = np.asarray(poses, dtype=float).reshape(-1, 3)
-        row = {c: k for k, c in enumerate(carriers)}
+        step = self.steps
+        self.steps += 1
         pairs = list(dominants)
         if not pairs:
-            self._steps.append({})
             return
+        w = np.asarray(poses, dtype=float).reshape(-1, 3)
+        row = {c: k for k, c in enumerate(carriers)}
         ij = np.array([(row[i], row[j]) for i, j in pairs])
         truth = relative_pose(w[ij[:, 0]], w[ij[:, 1]])  # every pair at once
-        self._steps.append({pair: (np.asarray(dominants[pair], dtype=float), truth[k])
-                            for k, pair in enumerate(pairs)})
+        est = np.array([np.asarray(dominants[p], dtype=float) for p in pairs]).reshape(-1, 3)
+        ok = true_dominates(est, truth, self.tol_xy, self.tol_theta)
+        has = np.all(np.isfinite(est), axis=-1)
+        for k, pair in enumerate(pairs):
+            if not has[k]:
+                continue
+            counts = self._counts.setdefault(pair, [0, 0, step])
+            counts[0] += 1
+            counts[1] += int(ok[k])
 
-    def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64], list[Pair]]:
-        """``(est, truth, pairs)`` as :func:`true_hypothesis_fraction` takes them."""
-        pairs = sorted({p for s in self._steps for p in s})
-        col = {p: k for k, p in enumerate(pairs)}
-        est = np.full((len(self._steps), len(pairs), 3), np.nan)
-        truth = np.full_like(est, np.nan)
-        for n, s in enumerate(self._steps):
-            for p, (q, t) in s.items():
-                est[n, col[p]], truth[n, col[p]] = q, t
-        return est, truth, pairs
-
-    def summary(self, tol_xy: float = 0.05, tol_theta: float = float(np.deg2rad(5.0)),
-                carrier: int | None = None) -> dict[str, object]:
-        """:func:`true_hypothesis_fraction` of everything recorded, or only of the pairs
-        whose carrier is ``carrier`` (e.g. the target's id)."""
-        est, truth, pairs = self.arrays()
-        cols = [k for k, p in enumerate(pairs) if carrier is None or p[1] == carrier]
-        return true_hypothesis_fraction(est[:, cols], truth[:, cols],
-                                        [pairs[k] for k in cols], tol_xy, tol_theta)
+    def summary(self, carrier: int | None = None) -> dict[str, object]:
+        """What :func:`true_hypothesis_fraction` gives for everything recorded, or only for
+        the pairs whose carrier is ``carrier`` (e.g. the target's id)."""
+        rows, total, good = [], 0, 0
+        for (i, j) in sorted(self._counts):
+            if carrier is not None and j != carrier:
+                continue
+            n, g, first = self._counts[(i, j)]
+            total, good = total + n, good + g
+            rows.append({"observer": int(i), "carrier": int(j), "steps": n,
+                         "fraction": g / n, "first_fix_step": first})
+        return {"overall": good / total if total else None, "steps": total,
+                "tol_xy": self.tol_xy, "tol_theta": self.tol_theta, "pairs": rows}
