@@ -37,16 +37,23 @@ from analysis.studies.validation import noise_amplification, planner_gains_of
 from encircle_core.errors import ConfigError
 from encircle_core.sim.metrics import formation_series
 from encircle_core.sim.run import Run
-from encircle_core.sim.scenario import Scenario, scenario_from_dict
+from encircle_core.sim.scenario import GAIN_NAMES, Scenario, scenario_from_dict
 from encircle_core.sim.simulate import simulate
 
-__all__ = ["DEFAULTS", "TuneResult", "scenario_from_sliders",
-           "steady_state_rows", "tune_update", "wheel_speeds"]
+__all__ = ["DEFAULTS", "VERSION_GAINS", "TuneResult", "gains_file_content", "gains_of",
+           "scenario_from_sliders", "slider_values_from_gains", "slider_values_of",
+           "steady_state_rows", "summarize_run", "tune_update", "wheel_speeds"]
 
 #: Default slider values: the gains of ``paper-fig4`` (s and K_Omega for Versions 2-3).
 DEFAULTS: dict[str, float | int] = {
     "version": 1, "n": 3, "R": 0.5, "K_rho": 0.1, "K_phi": 0.1, "Omega": 0.06, "s": 15.0,
-    "K_Omega": 0.002, "Kp": 1.0, "Kd": 2.0, "dt": 0.05}
+    "K_Omega": 0.002, "Kp": 1.0, "Kd": 2.0, "dt": 0.05, "xi_min": 0.005}
+
+#: The gains a scenario of each planner version takes (what a gains file of it holds).
+VERSION_GAINS: dict[int, tuple[str, ...]] = {
+    1: ("K_rho", "K_phi", "Omega", "Kp", "Kd", "xi_min"),
+    2: ("K_rho", "K_phi", "s", "Kp", "Kd", "xi_min"),
+    3: ("K_rho", "K_phi", "K_Omega", "Kp", "Kd", "xi_min")}
 
 
 def _start_poses(n: int, R: float, body: float, seed: int) -> list[list[float]]:
@@ -82,7 +89,8 @@ def _planner(version: int, R: float, K_rho: float, K_phi: float, Omega: float, s
 def scenario_from_sliders(
     version: int = 1, n: int | None = 3, R: float = 0.5, K_rho: float = 0.1,
     K_phi: float = 0.1, Omega: float = 0.06, s: float = 15.0, K_Omega: float = 0.002,
-    Kp: float = 1.0, Kd: float = 2.0, dt: float = 0.05, *, duration: float = 200.0,
+    Kp: float = 1.0, Kd: float = 2.0, dt: float = 0.05, xi_min: float = 0.005, *,
+    duration: float = 200.0,
     seed: int = 0, base: Scenario | None = None,
 ) -> Scenario:
     """A validated scenario from the slider values (module notes).
@@ -95,8 +103,8 @@ def scenario_from_sliders(
         Number of robots of a team built from sliders; must be ``None`` with ``base``.
     R, K_rho, K_phi, Omega, s, K_Omega
         Planner parameters (Eqs. (2)-(6)); those of other versions are not used.
-    Kp, Kd
-        DFL tracker gains.
+    Kp, Kd, xi_min
+        DFL tracker gains and the floor of its speed state (m/s).
     dt
         Control period, s.
     duration
@@ -118,7 +126,7 @@ def scenario_from_sliders(
         ids = [r["id"] for r in data["robots"]]
         xi = data["planner"].get("xi") if data["planner"].get("version") == 3 else None
         data["planner"] = _planner(version, R, K_rho, K_phi, Omega, s, K_Omega, ids, xi)
-        data["tracker"].update(Kp=float(Kp), Kd=float(Kd))
+        data["tracker"].update(Kp=float(Kp), Kd=float(Kd), xi_min=float(xi_min))
         data.update(dt=float(dt), duration=float(duration), seed=int(seed))
         return scenario_from_dict(data, origin=f"{base.name} with sliders")
     if n is None or isinstance(n, bool) or int(n) != n or n < 1:
@@ -133,7 +141,7 @@ def scenario_from_sliders(
         "name": f"sliders-v{version}-n{n}", "description": "built by scenario_from_sliders",
         "duration": float(duration), "dt": float(dt), "seed": int(seed), "record_every": 2,
         "planner": _planner(version, R, K_rho, K_phi, Omega, s, K_Omega, ids, None),
-        "tracker": {"Kp": float(Kp), "Kd": float(Kd)},
+        "tracker": {"Kp": float(Kp), "Kd": float(Kd), "xi_min": float(xi_min)},
         "robot": {"body_diameter": body},
         "radio": {"range": max(3.0, 8.0 * float(R)), "multihop": True},
         "robots": [{"id": i, "pose": p, "active": True} for i, p in zip(ids, poses, strict=True)],
@@ -229,10 +237,27 @@ def tune_update(scenario: Scenario, *, duration: float | None = None, seed: int 
     ConfigError
         For bad input (from the simulation), or a negative noise level.
     """
-    if not (math.isfinite(noise) and noise >= 0):
-        raise ConfigError(f"noise level must be a non-negative number, not {noise!r}")
+    _check_noise(noise)
     run = simulate(scenario, duration=duration, seed=seed, localization=localization,
                    engine=engine)
+    return summarize_run(run, noise=noise)
+
+
+def _check_noise(noise: float) -> None:
+    if not (isinstance(noise, int | float) and math.isfinite(noise) and noise >= 0):
+        raise ConfigError(f"noise level must be a non-negative number, not {noise!r}")
+
+
+def summarize_run(run: Run, *, noise: float = 0.0) -> TuneResult:
+    """What one update shows of a run already simulated (:func:`tune_update` without the
+    simulation; the notebook's laser runs come from a worker process).
+
+    Raises
+    ------
+    ConfigError
+        For a negative noise level.
+    """
+    _check_noise(noise)
     wheels = wheel_speeds(run)
     finite = wheels[np.isfinite(wheels)]
     limit = run.scenario.robot.max_wheel_speed
@@ -247,3 +272,52 @@ def tune_update(scenario: Scenario, *, duration: float | None = None, seed: int 
         result.noise = noise_amplification(run.scenario, n_max, noise,
                                            np.random.default_rng(run.seed))
     return result
+
+
+def gains_of(scenario: Scenario) -> dict[str, float]:
+    """The team's gains of ``scenario``'s planner version (:data:`VERSION_GAINS`), by their
+    scenario names: what a gains file of the tuned scenario holds (``simulate --gains``
+    applies it to a scenario of the same version)."""
+    sections = {"planner": scenario.planner, "tracker": scenario.tracker}
+    return {name: float(getattr(sections[GAIN_NAMES[name]], name))
+            for name in VERSION_GAINS[scenario.planner.version]}
+
+
+def gains_file_content(scenario: Scenario) -> dict[str, Any]:
+    """What "Export gains" writes: ``{"gains": gains_of(scenario), "tuned": {...}}``, the
+    second entry recording the scenario, version, ``R``, ``dt`` and duration tuned (only
+    ``gains`` is applied by ``simulate --gains``; docs/architecture.md)."""
+    return {"gains": gains_of(scenario),
+            "tuned": {"scenario": scenario.name, "version": scenario.planner.version,
+                      "R": float(scenario.planner.R), "dt": float(scenario.dt),
+                      "duration": float(scenario.duration)}}
+
+
+def slider_values_of(scenario: Scenario) -> dict[str, float | int]:
+    """Slider values that rebuild ``scenario``'s version, radius, gains, ``dt`` and
+    duration (a Version 3 scenario keeps its own forcing terms, so ``Omega`` is left out)."""
+    values: dict[str, float | int] = {"version": scenario.planner.version,
+                                      "R": float(scenario.planner.R),
+                                      "dt": float(scenario.dt),
+                                      "duration": float(scenario.duration)}
+    values.update(gains_of(scenario))
+    return values
+
+
+def slider_values_from_gains(gains: dict[str, float], version: int) -> dict[str, float | int]:
+    """Slider values for a gains file's ``gains`` (as
+    :func:`analysis.design.gainsfile.load_gains` returns them), the sliders being at
+    Planner ``version``: a version's own gain selects it (``Omega`` Version 1, ``s``
+    Version 2, ``K_Omega`` Version 3); a file of common gains only keeps ``version``.
+
+    Raises
+    ------
+    ConfigError
+        When the gains belong to two versions at once (one line naming them).
+    """
+    own = {"Omega": 1, "s": 2, "K_Omega": 3}
+    found = sorted(name for name in gains if name in own)
+    if len({own[name] for name in found}) > 1:
+        raise ConfigError(f"the gains {', '.join(found)} belong to different planner "
+                          "versions; keep those of one")
+    return {"version": own[found[0]] if found else int(version), **gains}
