@@ -1,0 +1,205 @@
+"""The tuning notebook served by Voila and moved in headless Chromium: a slider step
+redraws the panel, the laser mode replaces the ideal preview, and nothing is left
+running afterwards. The redraw latencies are printed (``pytest -s``), not asserted."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import jupytext
+import pytest
+
+from analysis.report.browser_check import DevTools, find_chromium
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[1]
+KERNEL = "encircle-voila-python"
+#: Generous bounds for a loaded 2-core machine; the measured figures are printed.
+PAGE_SECONDS, REDRAW_SECONDS, LASER_SECONDS = 300.0, 120.0, 300.0
+
+# In the page: remember the panel's first image, and when it changes.
+WATCH = """
+(() => {
+  const img = () => document.querySelector('.encircle-panel img');
+  window.__enc = {src: img().src, t0: performance.now(), t1: null};
+  if (!window.__encObserver) {
+    window.__encObserver = new MutationObserver(() => {
+      const im = img();
+      if (window.__enc.t1 === null && im && im.src !== window.__enc.src) {
+        window.__enc.t1 = performance.now();
+      }
+    });
+    window.__encObserver.observe(document.body, {subtree: true, childList: true,
+                                                 attributes: true});
+  }
+  return true;
+})()
+"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stop_group(proc: subprocess.Popen) -> None:
+    """End Voila and everything it started (the kernel, the laser worker)."""
+    for sig, wait in ((signal.SIGTERM, 20), (signal.SIGKILL, 10)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+        end = time.monotonic() + wait
+        while time.monotonic() < end:
+            try:
+                os.killpg(proc.pid, 0)
+            except ProcessLookupError:
+                return
+            time.sleep(0.2)
+
+
+@pytest.fixture
+def voila_url(tmp_path: Path):
+    spec = tmp_path / "jupyter" / "kernels" / KERNEL
+    spec.mkdir(parents=True)
+    (spec / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+        "display_name": "encircle voila test", "language": "python"}))
+    nb = jupytext.read(ROOT / "notebooks" / "05-tune-gains.py")
+    nb.metadata["kernelspec"] = {"name": KERNEL, "display_name": "encircle voila test",
+                                 "language": "python"}
+    work = tmp_path / "work"
+    work.mkdir()
+    jupytext.write(nb, work / "tune.ipynb")
+    port = _free_port()
+    env = {**os.environ, "JUPYTER_PATH": str(tmp_path / "jupyter"), "MPLBACKEND": "Agg",
+           "PYTHONPATH": str(ROOT), "JUPYTER_CONFIG_DIR": str(tmp_path / "config")}
+    env.pop("ENCIRCLE_NOTEBOOK_QUICK", None)
+    log = (tmp_path / "voila.log").open("wb")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "voila", "tune.ipynb", "--no-browser", f"--port={port}",
+         "--Voila.ip=127.0.0.1", "--Voila.open_browser=False"],
+        cwd=work, env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+        start_new_session=True)
+    try:
+        yield f"http://127.0.0.1:{port}/", proc
+    finally:
+        _stop_group(proc)
+        log.close()
+    with pytest.raises(ProcessLookupError):
+        os.killpg(proc.pid, 0)  # no stray process: Voila, its kernel, the laser worker
+
+
+class Page:
+    """One Chromium tab on the Voila page."""
+
+    def __init__(self, dt: DevTools, url: str) -> None:
+        self.dt = dt
+        self.target = dt.send("Target.createTarget", {"url": "about:blank"})["targetId"]
+        self.session = dt.send("Target.attachToTarget", {"targetId": self.target,
+                                                         "flatten": True})["sessionId"]
+        dt.send("Page.enable", session=self.session)
+        dt.send("Emulation.setDeviceMetricsOverride", {"width": 1280, "height": 1000,
+                "deviceScaleFactor": 1, "mobile": False}, session=self.session)
+        dt.send("Page.navigate", {"url": url}, session=self.session)
+
+    def js(self, expression: str):
+        res = self.dt.send("Runtime.evaluate", {"expression": expression,
+                                                "returnByValue": True, "awaitPromise": True},
+                           session=self.session)
+        if "exceptionDetails" in res:
+            raise AssertionError(f"page script failed: {res['exceptionDetails']}")
+        return res["result"].get("value")
+
+    def wait(self, expression: str, seconds: float):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            value = self.js(expression)
+            if value:
+                return value
+            time.sleep(0.05)
+        return self.js(expression)
+
+    def key(self, selector: str, key: str, code: int) -> None:
+        """Focus the slider handle under ``selector`` and press ``key`` on it."""
+        assert self.js(f"(() => {{ const h = document.querySelector('{selector} "
+                       f".noUi-handle'); if (!h) return false; h.focus(); return true; }})()")
+        for kind in ("rawKeyDown", "keyUp"):
+            self.dt.send("Input.dispatchKeyEvent", {"type": kind, "key": key, "code": key,
+                         "windowsVirtualKeyCode": code, "nativeVirtualKeyCode": code},
+                         session=self.session)
+
+    def status(self) -> str:
+        return self.js("document.querySelector('.encircle-status').innerText") or ""
+
+    def click(self, text: str) -> None:
+        assert self.js("(() => { const b = Array.from(document.querySelectorAll('button'))"
+                       f".find(b => b.innerText.trim() === '{text}'); if (!b) return false;"
+                       " b.click(); return true; })()")
+
+    def redraw(self, selector: str, key: str, code: int, seconds: float) -> float | None:
+        """Press ``key`` on a slider; the seconds until the panel's image changed."""
+        self.js(WATCH)
+        self.key(selector, key, code)
+        if not self.wait("window.__enc.t1 !== null", seconds):
+            return None
+        return self.js("(window.__enc.t1 - window.__enc.t0) / 1000")
+
+
+def test_voila_redraws_the_panel_on_a_slider_step_and_runs_the_laser(voila_url) -> None:
+    binary = find_chromium()
+    if binary is None:
+        pytest.fail("Chromium not found (Debian package chromium): this check needs it")
+    url, proc = voila_url
+    dt = DevTools(binary, timeout=PAGE_SECONDS)
+    try:
+        page = Page(dt, url)
+        shown = page.wait("document.querySelector('.encircle-panel img') !== null",
+                          PAGE_SECONDS)
+        assert shown, f"the panel never showed (Voila exit status {proc.poll()})"
+        # n to its maximum (10): End on the n slider, one update
+        assert page.redraw(".encircle-n", "End", 35, REDRAW_SECONDS) is not None
+        assert page.wait("document.querySelector('.encircle-panel').innerText"
+                         ".includes('sliders-v1-n10')", REDRAW_SECONDS)
+        latencies = []
+        for _ in range(5):  # R 0.50 -> 0.55 -> ... -> 0.75, each a redraw
+            got = page.redraw(".encircle-R", "ArrowRight", 39, REDRAW_SECONDS)
+            assert got is not None, f"no redraw within {REDRAW_SECONDS:g} s: {page.status()}"
+            latencies.append(got)
+            assert page.wait("document.querySelector('.encircle-status').innerText"
+                             ".startsWith('updated in')", REDRAW_SECONDS)
+        readout = page.js("document.querySelector('.encircle-R .widget-readout').innerText")
+        assert readout.strip() == "0.75"
+        print(f"\nVoila + Chromium, n = 10, 200 s, ideal: redraw after a slider step "
+              f"{', '.join(f'{x:.2f}' for x in latencies)} s (median "
+              f"{statistics.median(latencies):.2f} s); last kernel update: {page.status()}; "
+              f"load average {os.getloadavg()[0]:.1f}")
+        # laser mode: the ideal preview at once, then the laser run replaces it
+        assert page.redraw(".encircle-duration", "Home", 36, REDRAW_SECONDS) is not None
+        page.js(WATCH)
+        page.click("laser")
+        assert page.wait("document.querySelector('.encircle-status').innerText"
+                         ".includes('laser run')", REDRAW_SECONDS), page.status()
+        t0 = time.monotonic()
+        assert page.wait("document.querySelector('.encircle-panel').innerText"
+                         ".includes('laser localization')", LASER_SECONDS), page.status()
+        print(f"laser run (n = 10, 30 s) shown {time.monotonic() - t0:.1f} s after the "
+              f"preview: {page.status()}")
+        assert page.js("document.querySelector('.progress-bar, .widget-progress') !== null")
+    finally:
+        dt.close()
+    assert proc.poll() is None, "Voila stopped during the test"
