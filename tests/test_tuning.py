@@ -105,3 +105,41 @@ def test_slider_defaults_are_the_builder_defaults() -> None:
     sig = inspect.signature(scenario_from_sliders).parameters
     assert DEFAULTS == {k: sig[k].default for k in DEFAULTS}
     assert scenario_from_sliders() == scenario_from_sliders(**DEFAULTS)
+
+
+@pytest.mark.parametrize("version, own", [(1, "Omega"), (2, "s"), (3, "K_Omega")])
+def test_gains_of_a_scenario_are_its_versions_gains_and_rebuild_it(version: int,
+                                                                    own: str) -> None:
+    from analysis.tuning import gains_of, slider_values_of
+
+    sc = scenario_from_sliders(version=version, n=4, K_phi=0.3, s=7.0, K_Omega=0.01,
+                               xi_min=0.004, duration=50.0)
+    gains = gains_of(sc)
+    assert set(gains) == {"K_rho", "K_phi", own, "Kp", "Kd", "xi_min"}
+    assert gains["K_phi"] == 0.3 and gains["xi_min"] == 0.004
+    assert sc.with_gains(**gains) == sc  # what simulate --gains does with the file
+    again = scenario_from_sliders(**slider_values_of(sc), n=4)
+    assert gains_of(again) == gains and (again.dt, again.duration) == (sc.dt, 50.0)
+
+
+def test_an_exported_gains_file_reads_back(tmp_path) -> None:
+    from analysis.design.gainsfile import load_gains, save_gains
+    from analysis.tuning import gains_file_content, gains_of
+
+    sc = scenario_from_sliders(version=2, n=3, s=9.0)
+    content = gains_file_content(sc)
+    save_gains(tmp_path / "g.json", content)
+    assert load_gains(tmp_path / "g.json") == gains_of(sc)
+    assert content["tuned"] == {"scenario": sc.name, "version": 2, "R": 0.5, "dt": 0.05,
+                                "duration": 200.0}
+
+
+def test_gains_file_values_select_the_version_they_belong_to() -> None:
+    from analysis.tuning import slider_values_from_gains
+
+    assert slider_values_from_gains({"K_phi": 0.2}, 3) == {"version": 3, "K_phi": 0.2}
+    assert slider_values_from_gains({"s": 9.0}, 1)["version"] == 2
+    assert slider_values_from_gains({"Omega": 0.1}, 3)["version"] == 1
+    with pytest.raises(ec.ConfigError, match="Omega, s belong to different") as exc:
+        slider_values_from_gains({"Omega": 0.1, "s": 9.0}, 1)
+    assert "\n" not in str(exc.value)

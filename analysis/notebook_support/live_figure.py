@@ -120,8 +120,9 @@ class LiveFigure:
                         for ax in self.axes.flat[:5]] for i in range(n)]
         self._key = None
 
-    def png(self, res: TuneResult, title: str) -> bytes:
-        """The figure of ``res`` as PNG bytes, headed ``title``."""
+    def png(self, res: TuneResult, title: str, redraw_frame: bool = False) -> bytes:
+        """The figure of ``res`` as PNG bytes, headed ``title`` (``redraw_frame``: draw
+        the frame anew even if it could be reused)."""
         a = res.run.arrays
         t, pose = a["t"], a["pose"]
         series = formation_series(t, pose, a["active"], a["target"])
@@ -160,7 +161,7 @@ class LiveFigure:
                                                                   strict=True))]
             eig_limits, eig_title = self._spectrum(res)
             key = (tuple(limits), eig_limits, eig_title, title, len(self._lines))
-            if key != self._key:
+            if redraw_frame or key != self._key:
                 for ax, (xl, yl) in zip(self.axes.flat, [*limits, eig_limits], strict=True):
                     ax.set_xlim(*xl)
                     ax.set_ylim(*yl)
