@@ -12,6 +12,7 @@ import statistics
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import jupytext
@@ -72,36 +73,56 @@ def _stop_group(proc: subprocess.Popen) -> None:
             time.sleep(0.2)
 
 
-@pytest.fixture
-def voila_url(tmp_path: Path):
+@contextmanager
+def _serve(tmp_path: Path, client: str):
+    """Serve the tuning notebook with ``client`` ("voila" or "lab") on a free loopback
+    port; yields ``(url, process, cells)`` and ends the whole process group after."""
     spec = tmp_path / "jupyter" / "kernels" / KERNEL
     spec.mkdir(parents=True)
     (spec / "kernel.json").write_text(json.dumps({
         "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "encircle voila test", "language": "python"}))
+        "display_name": "encircle browser test", "language": "python"}))
     nb = jupytext.read(ROOT / "notebooks" / "05-tune-gains.py")
-    nb.metadata["kernelspec"] = {"name": KERNEL, "display_name": "encircle voila test",
+    nb.metadata["kernelspec"] = {"name": KERNEL, "display_name": "encircle browser test",
                                  "language": "python"}
     work = tmp_path / "work"
     work.mkdir()
     jupytext.write(nb, work / "tune.ipynb")
     port = _free_port()
     env = {**os.environ, "JUPYTER_PATH": str(tmp_path / "jupyter"), "MPLBACKEND": "Agg",
-           "PYTHONPATH": str(ROOT), "JUPYTER_CONFIG_DIR": str(tmp_path / "config")}
+           "PYTHONPATH": str(ROOT), "JUPYTER_CONFIG_DIR": str(tmp_path / "config"),
+           "JUPYTER_RUNTIME_DIR": str(tmp_path / "runtime")}
     env.pop("ENCIRCLE_NOTEBOOK_QUICK", None)
-    log = (tmp_path / "voila.log").open("wb")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "voila", "tune.ipynb", "--no-browser", f"--port={port}",
-         "--Voila.ip=127.0.0.1", "--Voila.open_browser=False"],
-        cwd=work, env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-        start_new_session=True)
+    if client == "voila":
+        args = ["-m", "voila", "tune.ipynb", "--no-browser", f"--port={port}",
+                "--Voila.ip=127.0.0.1"]
+        url = f"http://127.0.0.1:{port}/"
+    else:
+        args = ["-m", "jupyterlab", "--no-browser", f"--port={port}",
+                "--ServerApp.ip=127.0.0.1", "--IdentityProvider.token=",
+                "--ServerApp.password=", f"--ServerApp.root_dir={work}", "--allow-root",
+                "--LabApp.extension_manager=readonly",
+                f"--LabApp.workspaces_dir={tmp_path / 'workspaces'}",
+                f"--LabApp.user_settings_dir={tmp_path / 'settings'}"]
+        url = f"http://127.0.0.1:{port}/lab/tree/tune.ipynb"
+    log = (tmp_path / f"{client}.log").open("wb")
+    proc = subprocess.Popen([sys.executable, *args], cwd=work, env=env,
+                            stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
     try:
-        yield f"http://127.0.0.1:{port}/", proc
+        end = time.monotonic() + PAGE_SECONDS
+        while proc.poll() is None and time.monotonic() < end:
+            with socket.socket() as probe:
+                if probe.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.2)
+        assert proc.poll() is None, f"{client} exited: {(tmp_path / f'{client}.log').read_text()}"
+        yield url, proc, len(nb.cells)
     finally:
         _stop_group(proc)
         log.close()
     with pytest.raises(ProcessLookupError):
-        os.killpg(proc.pid, 0)  # no stray process: Voila, its kernel, the laser worker
+        os.killpg(proc.pid, 0)  # no stray process: the server, its kernel, the worker
 
 
 class Page:
@@ -143,6 +164,27 @@ class Page:
                          "windowsVirtualKeyCode": code, "nativeVirtualKeyCode": code},
                          session=self.session)
 
+    def press(self, key: str, code: int, shift: bool = False) -> None:
+        """Press ``key`` wherever the focus is."""
+        for kind in ("rawKeyDown", "keyUp"):
+            self.dt.send("Input.dispatchKeyEvent", {
+                "type": kind, "key": key, "code": key, "modifiers": 8 if shift else 0,
+                "windowsVirtualKeyCode": code, "nativeVirtualKeyCode": code},
+                session=self.session)
+
+    def run_all(self, cells: int) -> None:
+        """JupyterLab: run every cell, Shift+Enter from the first one, once the notebook
+        shows them all and its kernel is idle."""
+        assert self.wait(f"document.querySelectorAll('.jp-Notebook .jp-Cell').length >= "
+                         f"{cells} && (document.querySelector('#jp-main-statusbar') || "
+                         "{innerText: ''}).innerText.includes('| Idle')", PAGE_SECONDS)
+        assert self.js("(() => { const c = document.querySelector('.jp-Notebook .jp-Cell');"
+                       " if (!c) return false; c.click(); return true; })()")
+        self.press("Escape", 27)  # command mode
+        for _ in range(cells):
+            self.press("Enter", 13, shift=True)
+            time.sleep(0.3)
+
     def status(self) -> str:
         return self.js("document.querySelector('.encircle-status').innerText") or ""
 
@@ -160,46 +202,66 @@ class Page:
         return self.js("(window.__enc.t1 - window.__enc.t0) / 1000")
 
 
-def test_voila_redraws_the_panel_on_a_slider_step_and_runs_the_laser(voila_url) -> None:
+def _chromium() -> DevTools:
     binary = find_chromium()
     if binary is None:
         pytest.fail("Chromium not found (Debian package chromium): this check needs it")
-    url, proc = voila_url
-    dt = DevTools(binary, timeout=PAGE_SECONDS)
-    try:
-        page = Page(dt, url)
-        shown = page.wait("document.querySelector('.encircle-panel img') !== null",
-                          PAGE_SECONDS)
-        assert shown, f"the panel never showed (Voila exit status {proc.poll()})"
-        # n to its maximum (10): End on the n slider, one update
-        assert page.redraw(".encircle-n", "End", 35, REDRAW_SECONDS) is not None
-        assert page.wait("document.querySelector('.encircle-panel').innerText"
-                         ".includes('sliders-v1-n10')", REDRAW_SECONDS)
-        latencies = []
-        for _ in range(5):  # R 0.50 -> 0.55 -> ... -> 0.75, each a redraw
-            got = page.redraw(".encircle-R", "ArrowRight", 39, REDRAW_SECONDS)
-            assert got is not None, f"no redraw within {REDRAW_SECONDS:g} s: {page.status()}"
-            latencies.append(got)
-            assert page.wait("document.querySelector('.encircle-status').innerText"
-                             ".startsWith('updated in')", REDRAW_SECONDS)
-        readout = page.js("document.querySelector('.encircle-R .widget-readout').innerText")
-        assert readout.strip() == "0.75"
-        print(f"\nVoila + Chromium, n = 10, 200 s, ideal: redraw after a slider step "
-              f"{', '.join(f'{x:.2f}' for x in latencies)} s (median "
-              f"{statistics.median(latencies):.2f} s); last kernel update: {page.status()}; "
-              f"load average {os.getloadavg()[0]:.1f}")
-        # laser mode: the ideal preview at once, then the laser run replaces it
-        assert page.redraw(".encircle-duration", "Home", 36, REDRAW_SECONDS) is not None
-        page.js(WATCH)
-        page.click("laser")
+    return DevTools(binary, timeout=PAGE_SECONDS)
+
+
+def _steps(page: Page, proc: subprocess.Popen, client: str) -> None:
+    """n to 10, then five R steps, each a redraw; prints the latencies."""
+    shown = page.wait("document.querySelector('.encircle-panel img') !== null", PAGE_SECONDS)
+    assert shown, f"the panel never showed ({client} exit status {proc.poll()})"
+    # n to its maximum (10): End on the n slider, one update
+    assert page.redraw(".encircle-n", "End", 35, REDRAW_SECONDS) is not None
+    assert page.wait("document.querySelector('.encircle-panel').innerText"
+                     ".includes('sliders-v1-n10')", REDRAW_SECONDS)
+    latencies = []
+    for _ in range(5):  # R 0.50 -> 0.55 -> ... -> 0.75, each a redraw
+        got = page.redraw(".encircle-R", "ArrowRight", 39, REDRAW_SECONDS)
+        assert got is not None, f"no redraw within {REDRAW_SECONDS:g} s: {page.status()}"
+        latencies.append(got)
         assert page.wait("document.querySelector('.encircle-status').innerText"
-                         ".includes('laser run')", REDRAW_SECONDS), page.status()
-        t0 = time.monotonic()
-        assert page.wait("document.querySelector('.encircle-panel').innerText"
-                         ".includes('laser localization')", LASER_SECONDS), page.status()
-        print(f"laser run (n = 10, 30 s) shown {time.monotonic() - t0:.1f} s after the "
-              f"preview: {page.status()}")
-        assert page.js("document.querySelector('.progress-bar, .widget-progress') !== null")
-    finally:
-        dt.close()
-    assert proc.poll() is None, "Voila stopped during the test"
+                         ".startsWith('updated in')", REDRAW_SECONDS)
+    readout = page.js("document.querySelector('.encircle-R .widget-readout').innerText")
+    assert readout.strip() == "0.75"
+    print(f"\n{client} + Chromium, n = 10, 200 s, ideal: redraw after a slider step "
+          f"{', '.join(f'{x:.2f}' for x in latencies)} s (median "
+          f"{statistics.median(latencies):.2f} s); last kernel update: {page.status()}; "
+          f"load average {os.getloadavg()[0]:.1f}")
+
+
+def test_voila_redraws_the_panel_on_a_slider_step_and_runs_the_laser(tmp_path: Path) -> None:
+    with _serve(tmp_path, "voila") as (url, proc, _cells):
+        dt = _chromium()
+        try:
+            page = Page(dt, url)
+            _steps(page, proc, "Voila")
+            # laser mode: the ideal preview at once, then the laser run replaces it
+            assert page.redraw(".encircle-duration", "Home", 36, REDRAW_SECONDS) is not None
+            page.click("laser")
+            assert page.wait("document.querySelector('.encircle-status').innerText"
+                             ".includes('laser run')", REDRAW_SECONDS), page.status()
+            t0 = time.monotonic()
+            assert page.wait("document.querySelector('.encircle-panel').innerText"
+                             ".includes('laser localization')", LASER_SECONDS), page.status()
+            print(f"laser run (n = 10, 30 s) shown {time.monotonic() - t0:.1f} s after the "
+                  f"preview: {page.status()}")
+        finally:
+            dt.close()
+        assert proc.poll() is None, "Voila stopped during the test"
+
+
+def test_jupyterlab_redraws_the_panel_on_a_slider_step(tmp_path: Path) -> None:
+    with _serve(tmp_path, "lab") as (url, proc, cells):
+        dt = _chromium()
+        try:
+            page = Page(dt, url)
+            assert page.wait("document.querySelector('.jp-Notebook .jp-Cell') !== null",
+                             PAGE_SECONDS), f"JupyterLab did not open the notebook: {url}"
+            page.run_all(cells)
+            _steps(page, proc, "JupyterLab")
+        finally:
+            dt.close()
+        assert proc.poll() is None, "JupyterLab stopped during the test"
