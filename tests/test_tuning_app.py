@@ -189,3 +189,43 @@ def test_a_new_move_cancels_the_laser_run_under_way() -> None:
         import os
 
         os.kill(pid, 0)
+
+
+def _gone(pid: int) -> bool:
+    """The process ``pid`` has exited (a zombie waiting to be reaped counts)."""
+    try:
+        state = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+    return "\nState:\tZ" in state
+
+
+def test_the_laser_worker_exits_when_its_parent_is_killed() -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    script = (
+        "import time\n"
+        "from analysis.notebook_support.laser_worker import LaserWorker\n"
+        "from analysis.tuning import scenario_from_sliders\n"
+        "got = []\n"
+        "w = LaserWorker(lambda j, f: got.append(f), lambda j, r: None, lambda j, m: None)\n"
+        "w.submit(scenario_from_sliders(n=3, duration=900.0))\n"
+        "while not got: time.sleep(0.05)\n"
+        "print(w.pid, flush=True)\n"
+        "time.sleep(600)\n")
+    env = {**os.environ, "PYTHONPATH": str(NOTEBOOK.parents[1])}
+    parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
+                              text=True, env=env)
+    try:
+        pid = int(parent.stdout.readline())
+        assert not _gone(pid)  # running its laser run
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=30)
+        assert _wait(lambda: _gone(pid), 30.0), "the worker outlived its parent"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
