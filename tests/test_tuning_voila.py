@@ -185,6 +185,14 @@ class Page:
             self.press("Enter", 13, shift=True)
             time.sleep(0.3)
 
+    def type_into(self, selector: str, text: str) -> None:
+        """Set a text input's value as typing does (its input and change events)."""
+        assert self.js(f"(() => {{ const i = document.querySelector('{selector}'); "
+                       f"if (!i) return false; i.focus(); i.value = {json.dumps(text)}; "
+                       "i.dispatchEvent(new Event('input', {bubbles: true})); "
+                       "i.dispatchEvent(new Event('change', {bubbles: true})); "
+                       "return true; })()")
+
     def status(self) -> str:
         return self.js("document.querySelector('.encircle-status').innerText") or ""
 
@@ -232,12 +240,31 @@ def _steps(page: Page, proc: subprocess.Popen, client: str) -> None:
           f"load average {os.getloadavg()[0]:.1f}")
 
 
+def _gains_files(page: Page, work: Path) -> None:
+    """A refused gains file is one status line; an export is a file load_gains reads."""
+    from analysis.design.gainsfile import load_gains
+
+    (work / "bad.json").write_text('{"gains": {"K_roh": 0.2}}')
+    page.type_into(".encircle-gains-file input", "bad.json")
+    page.click("Start from design")
+    assert page.wait("document.querySelector('.encircle-status').innerText"
+                     ".includes('unknown gain')", REDRAW_SECONDS), page.status()
+    assert page.status().startswith("gains not loaded:") and "\n" not in page.status().strip()
+    assert "Traceback" not in page.js("document.body.innerText")
+    page.type_into(".encircle-gains-file input", "tuned.json")
+    page.click("Export gains")
+    assert page.wait("document.querySelector('.encircle-status').innerText"
+                     ".startsWith('wrote')", REDRAW_SECONDS), page.status()
+    assert load_gains(work / "tuned.json")["Omega"] == 0.06
+
+
 def test_voila_redraws_the_panel_on_a_slider_step_and_runs_the_laser(tmp_path: Path) -> None:
     with _serve(tmp_path, "voila") as (url, proc, _cells):
         dt = _chromium()
         try:
             page = Page(dt, url)
             _steps(page, proc, "Voila")
+            _gains_files(page, tmp_path / "work")
             # laser mode: the ideal preview at once, then the laser run replaces it
             assert page.redraw(".encircle-duration", "Home", 36, REDRAW_SECONDS) is not None
             page.click("laser")

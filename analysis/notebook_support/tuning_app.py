@@ -121,6 +121,7 @@ class TuningApp:
             w.add_class(f"encircle-{name}")
         self.out.add_class("encircle-panel")
         self.status.add_class("encircle-status")
+        self.gains_file.add_class("encircle-gains-file")
         self.widget = widgets.VBox([
             widgets.HBox([widgets.VBox([self.source, self.scenario_file, self.localization,
                                         self.full, self.progress]),
