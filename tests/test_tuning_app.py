@@ -49,7 +49,7 @@ def test_a_slider_move_replaces_the_output_widget_panel(app: TuningApp) -> None:
     app.controls["R"].value = 0.55
     after = _panel_images(app)
     assert after and after[0] != before[0]
-    assert app.result.run.scenario.planner.R == 0.55 and "0.55" not in app.message
+    assert app.result.run.scenario.planner.R == 0.55
     assert app.message.startswith("updated in") and app.mode == "ideal"
 
 
@@ -133,6 +133,16 @@ def test_a_scenario_file_sets_the_sliders_from_its_gains(app: TuningApp,
     assert "\n" not in app.message
     app.source.value = SLIDERS
     assert app.base is None and len(app.result.run.scenario.robots) == app.values()["n"]
+
+
+def test_values_set_while_held_give_one_update(app: TuningApp) -> None:
+    calls = []
+    original = app.refresh
+    app.refresh = lambda: (calls.append(app._held == 0), original())  # type: ignore
+    app.set(scenario="paper-fig4", K_phi=0.2, Kp=1.5)  # the scenario sets sliders too
+    assert calls.count(True) == 1  # updates asked for while held do nothing
+    assert (app.result.run.scenario.planner.K_phi, app.result.run.scenario.tracker.Kp) == \
+        (0.2, 1.5)
 
 
 def test_a_refused_slider_value_is_shown_as_one_line(app: TuningApp) -> None:

@@ -21,6 +21,7 @@ import html
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -135,7 +136,7 @@ class TuningApp:
         self.result: TuneResult | None = None
         self.seconds = float("nan")
         self.base: Scenario | None = None
-        self._held = False
+        self._held = 0
         self._lock = threading.RLock()
         self._figure = LiveFigure()
         self._files = tempfile.TemporaryDirectory(prefix="encircle-tune-")
@@ -156,13 +157,13 @@ class TuningApp:
     # -- values ------------------------------------------------------------------------
 
     @contextmanager
-    def held(self):
-        """Set several values with one update at the end (none while held)."""
-        self._held = True
+    def held(self) -> Iterator[None]:
+        """Set several values with one update at the end (none while held; nests)."""
+        self._held += 1
         try:
             yield
         finally:
-            self._held = False
+            self._held -= 1
 
     def _set(self, name: str, value: Any) -> None:
         if name not in self.controls:
