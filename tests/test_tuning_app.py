@@ -124,15 +124,19 @@ def test_a_scenario_file_sets_the_sliders_from_its_gains(app: TuningApp,
     text = builtin_text("paper-fig4").replace("K_phi: 0.1", "K_phi: 0.3")
     assert "K_phi: 0.3" in text
     (tmp_path / "mine.yaml").write_text(text)
-    app.scenario_file.value = str(tmp_path / "mine.yaml")
+    app.source.value = "paper-fig4"
+    app.controls["K_phi"].value = 0.25
+    app.scenario_file.value = str(tmp_path / "mine.yaml")  # typed: not chosen yet
+    assert app.controls["K_phi"].value == 0.25 and app.base.name == "paper-fig4"
     app.source.value = FILE
-    assert app.controls["K_phi"].value == 0.3 and app.base is not None
+    assert app.controls["K_phi"].value == 0.3 and app.controls["n"].disabled
     assert len(app.result.run.scenario.robots) == 4  # its robots, not the sliders' team
     app.scenario_file.value = str(tmp_path / "missing.yaml")
     assert app.message.startswith("scenario not loaded:") and "missing.yaml" in app.message
     assert "\n" not in app.message
     app.source.value = SLIDERS
     assert app.base is None and len(app.result.run.scenario.robots) == app.values()["n"]
+    assert not app.controls["n"].disabled
 
 
 def test_values_set_while_held_give_one_update(app: TuningApp) -> None:

@@ -148,7 +148,9 @@ class TuningApp:
         for w in (*self.controls.values(), self.localization, self.full):
             w.observe(lambda _change: self.refresh(), "value")
         self.source.observe(lambda _change: self.choose_source(), "value")
-        self.scenario_file.observe(lambda _change: self.choose_source(), "value")
+        self.scenario_file.observe(
+            lambda _change: self.choose_source() if self.source.value == FILE else None,
+            "value")
         self.export_button.on_click(lambda _button: self.export_gains())
         self.design_button.on_click(lambda _button: self.start_from_design())
         if draw:
@@ -239,6 +241,7 @@ class TuningApp:
         choice = self.source.value
         if choice == SLIDERS:
             self.base = None
+            self.controls["n"].disabled = False
             self.refresh()
             return
         name = self.scenario_file.value.strip() if choice == FILE else choice
@@ -251,6 +254,7 @@ class TuningApp:
             self._show_error("scenario not loaded", exc)
             return
         self.base = base
+        self.controls["n"].disabled = True  # the scenario's robots make the team
         with self.held():
             for key, value in slider_values_of(base).items():
                 self._set(key, value)
