@@ -178,9 +178,12 @@ class LaserWorker:
 
     def close(self, timeout: float = 5.0) -> None:
         """Cancel, stop the worker (terminated by its handle if it does not exit within
-        ``timeout`` s) and the listener thread."""
+        ``timeout`` s) and the listener thread, and close the queues."""
         self.cancel()
         self._stop.set()
+        if self._listener is not None:
+            self._listener.join(timeout)
+            self._listener = None
         if self._proc is not None:
             try:
                 self._jobs.put(None)
@@ -191,6 +194,6 @@ class LaserWorker:
                 self._proc.terminate()
                 self._proc.join(timeout)
             self._proc = None
-        if self._listener is not None:
-            self._listener.join(timeout)
-            self._listener = None
+            for q in (self._jobs, self._results):
+                q.close()
+                q.cancel_join_thread()
