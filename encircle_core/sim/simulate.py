@@ -12,6 +12,7 @@ starts at its first belief (with ideal localization, at its join). See docs/arch
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -40,7 +41,13 @@ from encircle_core.sim.strategies import (
     make_localization,
 )
 
-__all__ = ["ENGINES", "LOCALIZATION_MODES", "compiled_supports", "run_strategy", "simulate"]
+#: How the active robots move over one control step: ``(pose (n, 3), v (n,), omega (n,),
+#: dt) -> pose (n, 3)``.
+Motion = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float],
+                  NDArray[np.float64]]
+
+__all__ = ["ENGINES", "LOCALIZATION_MODES", "Motion", "compiled_supports", "run_strategy",
+           "simulate"]
 
 #: ``"auto"``: the compiled kernel where it models the scenario (:func:`compiled_supports`),
 #: else this module's loop; ``"compiled"``: the kernel, refused where it does not apply;
@@ -270,20 +277,23 @@ def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
 
 
 def run_strategy(scenario: Scenario, localization: Localization,
-                 rng: np.random.Generator) -> Run:
+                 rng: np.random.Generator, motion: Motion = unicycle_step) -> Run:
     """Run the loop with a strategy the caller made (:func:`make_localization`) and keeps,
     to inspect its on-board state afterwards; ``rng`` must be the generator the strategy
     was made with (the run's single source of randomness). :func:`simulate` is this with
     ``np.random.default_rng(seed)``. A ``reference_only`` scenario needs no sensing, so a
-    strategy other than ``ideal`` is refused for it (ConfigError)."""
+    strategy other than ``ideal`` is refused for it (ConfigError). ``motion`` moves the
+    active robots over a step, ``(pose (n, 3), v, omega, dt) -> pose``: the unicycle by
+    default, or a peer simulator's robots driven by the commands."""
     if scenario.reference_only and localization.mode != "ideal":
         raise ConfigError(f"reference_only: the robots ride their references, which need no "
                           f"sensing; {localization.mode} localization has nothing to do "
                           "(use the ideal strategy)")
-    return _run_loop(scenario, localization, rng)
+    return _run_loop(scenario, localization, rng, motion)
 
 
-def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -> Run:
+def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator,
+              motion: Motion = unicycle_step) -> Run:
     dt = scenario.dt
     steps = int(round(scenario.duration / dt))
     team_gains = scenario.robot_gains([r.id for r in scenario.robots])
@@ -342,7 +352,7 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator) -
         if k == steps:
             break
         if not scenario.reference_only:
-            st.pose[on] = unicycle_step(st.pose[on], v[on], omega[on], dt)
+            st.pose[on] = motion(st.pose[on], v[on], omega[on], dt)
         if loc.odometric:
             loc.odometry(before, st.world((k + 1) * dt))
         if res is not None:

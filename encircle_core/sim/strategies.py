@@ -192,7 +192,7 @@ class LaserLocalization:
         scanning = k % self.scan_every == 0
         if scanning:
             silent = None if self.cooperating else self._silent_target(world.target)
-            self.agents.scan_all(carriers, poses, silent)
+            self.scan(carriers, poses, silent)
         hears = hearing_matrix(poses[:, :2], self.radio.range, self.radio.multihop)
         self.agents.exchange(k, carriers, carriers, hears)
         if scanning or self.agents.channel is not None:
@@ -206,6 +206,12 @@ class LaserLocalization:
                 self.dominance.record(dom, *self._truth[m])
         if not self.cooperating:
             self.agents.identify(scanning)
+
+    def scan(self, carriers: list[int], poses: NDArray[np.float64],
+             silent: NDArray[np.float64] | None) -> None:
+        """Every carrier scans: our ray caster on the scene (a peer simulator overrides
+        this to feed its own lidar's ranges to ``agents.read_scans``)."""
+        self.agents.scan_all(carriers, poses, silent)
 
     def _silent_target(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
         """The silent target as a marker carrier whose marker is centred on its position
