@@ -91,6 +91,14 @@ def test_estimates_converge_to_irsim_truth(short_run):
     assert np.abs(wrap_angle(est[..., 2] - true[..., 2])).max() < 0.05
 
 
+def test_same_seed_gives_the_same_numbers_as_the_longer_run(short_run):
+    _, _, _, run = short_run
+    again = run_irsim(without_events(ec.load_scenario("paper-fig4")), duration=4.0)
+    for name in ("pose", "est_polar", "cmd"):
+        head = run.arrays[name][:len(again.arrays[name])]
+        np.testing.assert_array_equal(again.arrays[name], head, err_msg=name)
+
+
 def test_scenarios_the_adapter_does_not_model_are_refused_with_every_reason():
     with pytest.raises(ec.ConfigError) as err:
         run_irsim("paper-fig4", duration=1.0)
