@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from encircle_core.errors import ConfigError
+from encircle_core.errors import ConfigError, SimulationError
 from encircle_core.sim.agent import TARGET, AgentParams
 from encircle_core.sim.run import Run
 from encircle_core.sim.scenario import Scenario
@@ -143,7 +143,7 @@ class IrsimWorld:
         poses. ``pose`` is what the loop holds: IR-SIM's own, checked."""
         held = self.poses()[:self.n]
         if pose.shape != held.shape or not np.allclose(pose, held, rtol=0, atol=1e-12):
-            raise ConfigError("the loop's robots are not IR-SIM's (a join or a kidnap?)")
+            raise SimulationError("the loop's robots are not IR-SIM's (a join or a kidnap?)")
         actions = [np.array([[vi], [wi]]) for vi, wi in zip(v, omega, strict=True)]
         self.env.step(actions + [np.zeros((2, 1))], action_id=list(range(self.n + 1)))
         return self.poses()[:self.n]
@@ -179,7 +179,7 @@ class IrsimLocalization(LaserLocalization):
         expected = self.ids + [TARGET]
         if carriers != expected or not np.allclose(poses[:, :2], self.world.poses()[:, :2],
                                                    rtol=0, atol=1e-12):
-            raise ConfigError("the scanning carriers are not IR-SIM's robots and target")
+            raise SimulationError("the scanning carriers are not IR-SIM's robots and target")
         self.agents.read_scans(carriers, self.world.scan())
 
 
