@@ -109,8 +109,11 @@ def test_scenarios_the_adapter_does_not_model_are_refused_with_every_reason():
 
 @pytest.mark.slow
 def test_paper_fig4_without_events_meets_the_two_percent_windows_on_irsim():
+    """Seed 0, the scenario's. The distances hold on every seed tried, the angular speed
+    not on all (docs/architecture.md, "Peer simulator (IR-SIM)")."""
     run = run_irsim(without_events(ec.load_scenario("paper-fig4")), duration=200.0)
     windows = run.verdict["windows"]
     assert len(windows) == 1 and windows[0]["n"] == 3
     errors = {q: v["max_rel_err"] for q, v in windows[0]["quantities"].items()}
     assert run.verdict["pass"], errors
+    assert errors["target_distance"] < 0.01 and errors["consecutive_distance"] < 0.01
