@@ -36,6 +36,10 @@ def main(argv: list[str] | None = None) -> int:
                           for q, v in w["quantities"].items())
         print(f"{'PASS' if w['pass'] else 'FAIL'} window {w['start']:g}-{w['end']:g} s, "
               f"n={w['n']}: {parts}")
+    if not run.verdict["windows"]:
+        print(f"FAIL no steady-state window in {args.duration:g} s")
+    for warning in run.verdict["warnings"]:
+        print(f"warning: {warning}")
     run.save(args.out)
     print(plot_run(run, args.out))
     return 0 if run.verdict["pass"] else 1

@@ -117,3 +117,20 @@ def test_paper_fig4_without_events_meets_the_two_percent_windows_on_irsim():
     errors = {q: v["max_rel_err"] for q, v in windows[0]["quantities"].items()}
     assert run.verdict["pass"], errors
     assert errors["target_distance"] < 0.01 and errors["consecutive_distance"] < 0.01
+
+
+def test_example_writes_the_run_and_its_figures(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "irsim_fig4.py"
+    spec = importlib.util.spec_from_file_location("irsim_fig4", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    code = example.main([str(tmp_path / "out"), "--duration", "3"])
+    assert code == 1  # 3 s: shorter than a steady-state window
+    assert "FAIL no steady-state window in 3 s" in capsys.readouterr().out
+    for name in ("run.npz", "run.json", "trajectories.png", "fig5.png"):
+        assert (tmp_path / "out" / name).is_file(), name
+    assert example.main([str(tmp_path / "bad"), "--duration", "-1"]) == 2
+    assert not (tmp_path / "bad").exists()
