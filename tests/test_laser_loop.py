@@ -160,7 +160,7 @@ localization:
     ("localization: {odometry: {bias: .nan}}", "localization.odometry.bias"),
     ("localization: {lazer: {}}", "localization.lazer"),
     ("localization: {detector: {min_width: 0.2, max_width: 0.1}}", "min_width"),
-    ("world: {clutter: [{position: [1.0]}]}", "world.clutter.0.position"),
+    ("world: {clutter: [{position: [1.0]}]}", "world.clutter[0].position"),
 ])
 def test_bad_localization_values_exit_2_with_one_line(tmp_path, capsys, extra, key):
     path = _fig4_with(tmp_path, "\n" + extra + "\n")
