@@ -23,10 +23,10 @@ Choices (the paper leaves them open):
       number of such objects, the target included, is ``silent_candidates``; the second
       candidate is put at :data:`DECOYS` (0.6 m in front of robot 1, nearer to it than the
       target, and seen by robot 2 too).
-    * Verdict: if the statements hold with the target as the only silent candidate and
-      fail with a second, the claim is ``conditional`` on that (the paper's "only"), with
-      the two-candidate run as the counterexample; ``confirmed`` if they hold with both;
-      ``refuted`` if they fail with the target alone.
+    * Verdict: the paper's own premise is that the target is the *only* silent object, so
+      the claim is ``confirmed`` when the statements hold with the target alone and
+      ``refuted`` when they fail; the run with a second silent candidate is evidence of the
+      premise's limit (``limit``), not a condition the paper left out.
 """
 
 from __future__ import annotations
@@ -113,20 +113,14 @@ def _check(a: Mapping[str, Any]) -> Result:
             "max_position_error_m": asserted["max_position_error_m"],
             "max_phase_difference_error_rad": asserted["max_phase_difference_error_rad"],
             "pairs_without_estimate": asserted["pairs_without_estimate"]})
-    if k - 1 >= len(DECOYS):
-        return Result("confirmed", methods, ev)
-    more = _summary(identification(k, T))
-    ev[f"with_{k + 1}_silent_candidates"] = more
-    if _holds(more, tol_pos, tol_phase):
-        return Result("confirmed", methods, ev)
-    return Result("conditional", methods, ev,
-                  condition=f"at most {k} silent robot-like object(s) in view (the target "
-                            "the only one)",
-                  counterexample={**cx, "silent_candidates": more["candidates"],
-                                  "max_position_error_m": more["max_position_error_m"],
-                                  "max_phase_difference_error_rad":
-                                      more["max_phase_difference_error_rad"],
-                                  "pairs_without_estimate": more["pairs_without_estimate"]})
+    if k - 1 < len(DECOYS):
+        more = _summary(identification(k, T))
+        ev[f"with_{k + 1}_silent_candidates"] = more
+        ev["limit"] = (f"with {k + 1} silent robot-like objects the statements "
+                       f"{'still hold' if _holds(more, tol_pos, tol_phase) else 'fail'}: "
+                       f"max position error {more['max_position_error_m']:.3g} m, "
+                       f"{more['pairs_without_estimate']} pair(s) without an estimate")
+    return Result("confirmed", methods, ev)
 
 
 CLAIMS = (

@@ -26,7 +26,9 @@ def _run_sorted(phi0, gains, xi, t_end, h):
 
 
 def test_single_forcing_reaches_xi_over_n_in_encircle_core() -> None:
-    cx = _record("prop3-single-forcing")["counterexample"]
+    claim = next(c for c in all_claims() if c.id == "prop3-single-forcing")
+    wrong = next(m for m in claim.mutants if m.overrides == {"frequency": "xi_j"})
+    cx = claim.check(claim.statement_of(wrong)).counterexample
     n = cx["n"]
     gains = PlannerGains(version=3, R=0.5, K_rho=1.0, K_phi=1.0, K_Omega=0.5)
     phi0 = 2 * np.pi * np.arange(n) / n + 0.2 * np.sin(np.arange(n))

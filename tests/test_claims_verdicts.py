@@ -22,16 +22,16 @@ EXPECTED = {
     "lemma": "proved", "prop1": "proved", "prop2": "proved", "prop3": "proved",
     "prop3-block-order": "refuted", "prop3-eigen-relation": "conditional",
     "prop3-smallest-eigenvalue": "conditional", "prop2-nhat": "proved",
-    "appendix-circulant-definitions": "refuted", "appendix-identities": "conditional",
+    "appendix-circulant-definitions": "refuted", "appendix-identities": "refuted",
     "circulant-spectra": "proved", "dft-block-reduction": "proved",
-    "footnote3-laplacian": "conditional", "footnote4-laplacian": "conditional",
+    "footnote3-laplacian": "conditional", "footnote4-laplacian": "refuted",
     "order-v1": "proved", "order-v2": "conditional", "order-v3": "refuted",
     "reference-collision-free": "conditional",
     "sec5-sensing": "conditional", "sec5-initial": "conditional",
-    "prop3-single-forcing": "conditional", "fig5-steady-state": "proved",
+    "prop3-single-forcing": "proved", "fig5-steady-state": "proved",
     "sec2-graphs": "conditional", "sec4-locality": "proved", "sec4-ties": "proved",
     "sec5-subnets-merge": "conditional", "sec6-laser-geometry": "conditional",
-    "v3-sampled-limit-cycle": "conditional", "sec4-transient": "conditional",
+    "v3-sampled-limit-cycle": "confirmed", "sec4-transient": "conditional",
 }
 
 

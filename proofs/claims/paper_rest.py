@@ -219,41 +219,45 @@ def _v3_run(n: int, kphi_h: float, h: float, kom: float) -> dict[str, float]:
             "smallest_gap": float(r["smallest_gap"])}
 
 
-def _prose(expr: str) -> str:
-    """A sympy string as the prose of a condition: ``K_Omega*h**2/2`` -> ``K_Omega h^2/2``."""
-    return expr.replace("**", "^").replace("*", " ")
+#: the cases tried: team sizes, K_Omega values and factors on the asserted threshold (3% on
+#: either side of the boundary the statement draws), at one step h
+LIMIT_CYCLE_CASES = {"n": tuple(range(3, 9)), "K_Omega": (0.1, 0.4), "factors": (0.97, 1.03),
+                     "h": 0.5}
 
 
 def _limit_cycle(a: Mapping[str, Any]) -> Result:
-    h, kom = 0.5, 0.1
-    rows = {}
-    wrong = []
-    for n in (5, 6):
-        m_max = 2.0 if n % 2 == 0 else 1.0 + float(np.cos(np.pi / n))
-        thr = float(sp.sympify(a["threshold"], locals={"m_max": m_max, "K_Omega": kom, "h": h}))
-        below, above = _v3_run(n, 0.9 * thr, h, kom), _v3_run(n, 1.1 * thr, h, kom)
-        conv = below["final_max_gap_error"] < 1e-6
-        cyc = 1e-3 < above["final_max_gap_error"] < 2 * np.pi
-        rows[str(n)] = {"threshold_K_phi_h": thr, "at_0.9": below, "at_1.1": above,
-                        "converges_below": conv, "bounded_oscillation_above": cyc}
-        if not (conv and cyc):
-            wrong.append(n)
-    ev = {"h": h, "K_Omega": kom, "xi": 0, "per_n": rows,
+    """Every case of :data:`LIMIT_CYCLE_CASES` must converge just below the asserted threshold
+    and oscillate boundedly just above it; the first case that does not is the
+    counterexample. No general proof of the limit cycle: ``confirmed`` at best."""
+    cases = LIMIT_CYCLE_CASES
+    h, lo, hi = cases["h"], *cases["factors"]
+    rows, wrong = {}, []
+    for kom in cases["K_Omega"]:
+        for n in cases["n"]:
+            m_max = 2.0 if n % 2 == 0 else 1.0 + float(np.cos(np.pi / n))
+            thr = float(sp.sympify(a["threshold"], locals={"m_max": m_max, "K_Omega": kom,
+                                                           "h": h}))
+            below, above = _v3_run(n, lo * thr, h, kom), _v3_run(n, hi * thr, h, kom)
+            conv = below["final_max_gap_error"] < 1e-6
+            cyc = 1e-3 < above["final_max_gap_error"] < 2 * np.pi
+            key = f"n={n}, K_Omega={kom}"
+            rows[key] = {"threshold_K_phi_h": thr, f"at_{lo}": below, f"at_{hi}": above,
+                         "converges_below": conv, "bounded_oscillation_above": cyc}
+            if not (conv and cyc):
+                wrong.append((n, kom, key))
+    ev = {"h": h, "xi": 0, "runs": 2 * len(rows), "per_case": rows,
           "mechanism": "above the Jury bound the fixed-index Euler map is unstable "
                        "(lyapunov-sampled-data); the growing gaps reach 0, the sort re-wires "
                        "the neighbours and the error stays bounded: a limit cycle"}
     if wrong:
-        n = wrong[0]
+        n, kom, key = wrong[0]
+        row = rows[key]
+        side = lo if not row["converges_below"] else hi
         return Result("refuted", ("sorted-planner", "jury"), ev,
                       counterexample={"version": 3, "n": n, "h": h, "K_Omega": kom,
-                                      **rows[str(n)]})
-    n = 6
-    return Result("conditional", ("sorted-planner", "jury"), ev,
-                  condition=f"K_phi h > {_prose(a['threshold'])} (m_max = 2 for even n, "
-                            "1 + cos(pi/n) for odd n); below it the sorted planner converges",
-                  counterexample={"version": 3, "n": n, "h": h, "K_Omega": kom,
-                                  "K_phi_h": 0.9 * rows[str(n)]["threshold_K_phi_h"],
-                                  **rows[str(n)]["at_0.9"]})
+                                      "K_phi_h": side * row["threshold_K_phi_h"],
+                                      **row[f"at_{side}"]})
+    return Result("confirmed", ("sorted-planner", "jury"), ev)
 
 
 # --------------------------------------------------------------------------- sec4-transient
@@ -336,7 +340,8 @@ CLAIMS = (
           {"threshold": "2/m_max + K_Omega*h**2/2"},
           (mutant("threshold 1/m_max", threshold="1/m_max"),
            mutant("threshold 4/m_max", threshold="4/m_max")),
-          {"n": "n = 5, 6", "gains": "h = 0.5 s, K_Omega = 0.1, xi = 0"},
+          {"n": "n = 3..8", "gains": "h = 0.5 s, K_Omega = 0.1 and 0.4, K_phi h at 0.97 and "
+                                      "1.03 times the threshold, xi = 0"},
           ("lyapunov-sampled-data",)),
     Claim("sec4-transient", "Sec. 4", "with rho^r, phi^r initialised at the robot the transient "
           "is extremely fast: |e'(0)| = 2 v^r(0) |sin(dtheta/2)| from the heading mismatch, "

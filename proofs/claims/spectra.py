@@ -41,6 +41,14 @@ def _exceptional_n(rho: sp.Expr) -> list[int]:
     return out
 
 
+def admissible_from() -> int:
+    """The smallest n for which the Appendix's printed rows ``(0 1/2 0..0 1/2)`` are the ring
+    matrices (below it the row's two 1/2 entries coincide or vanish): verdicts on the
+    Appendix's statements are over n >= this bound, computed from :mod:`proofs.circulant`."""
+    return next(n for n in range(1, 8) if all(circ.C_literal(m) == circ.C(m)
+                                              for m in range(n, n + 4)))
+
+
 def _circulant(taps: Mapping[Any, str]) -> sp.Expr:
     return gr.taps({int(k): sp.sympify(v) for k, v in taps.items()})
 
@@ -106,22 +114,28 @@ def _identities(a: Mapping[str, Any]) -> Result:
         if v.has(gr.ONE) or v.has(gr.n_pos):
             exc[k] = []
     ev["holds_only_for_n"] = exc
+    lo = admissible_from()
+    # the admissible n at which every failing identity still holds (finitely many)
+    ns = sorted(set.intersection(*(set(exc[k]) for k in bad)) if all(exc[k] for k in bad)
+                else set())
+    held = [m for m in ns if m >= lo]
+    ev["admissible_n"] = f"n >= {lo} (the printed rows are the ring matrices)"
     name = next(iter(bad))
-    n = next(m for m in range(3, 10) if m not in exc[name])
+    n = next(m for m in range(lo, lo + 10) if m not in exc[name])
     val = bad[name]
     if val.has(gr.P):
         cx_val = (gr.to_matrix(val, n)[:, 0]).tolist()
     else:
         cx_val = str(val.subs(gr.n_pos, n))
     cx = {"n": n, "identity": name, "D_taps": dict(a["D_taps"]), "value": cx_val}
-    if all(exc[k] for k in bad):
-        ns = sorted(set.intersection(*(set(exc[k]) for k in bad)))
-        return Result("conditional", ("sympy", "group-ring", "roots-of-unity"), ev,
-                      condition=f"D has first row (0, 1/2, 0, ..., 0, -1/2) (the sign that "
-                                f"gives Delta = D phi + g), or n in {ns}; with the printed D, "
-                                f"(C - I) g - D b = 2 (C - I) g != 0 otherwise",
+    methods = ("sympy", "group-ring", "roots-of-unity")
+    if held:
+        return Result("conditional", methods, ev,
+                      condition=f"n in {held} (the failing identities {sorted(bad)} hold "
+                                f"there and at no other admissible n; fails at n = {n})",
                       counterexample=cx)
-    return Result("refuted", ("sympy", "group-ring"), ev, counterexample=cx)
+    ev["holds_at_admissible_n"] = "none: false as printed for every admissible n"
+    return Result("refuted", methods, ev, counterexample=cx)
 
 
 def _spectra(a: Mapping[str, Any]) -> Result:
@@ -269,12 +283,17 @@ def _footnote4(a: Mapping[str, Any]) -> Result:
         return Result("proved", ("sympy", "group-ring"), ev)
     M3 = gr.to_matrix(M.subs({K: 1.0, f: 0.5}), 3)
     cx = {"n": 3, "K_phi": 1.0, "f": 0.5, "matrix": M3.tolist(), "M - M^T": (M3 - M3.T).tolist()}
+    # the admissible n are enumerated: only once the symbolic argument has failed
+    lo = admissible_from()
+    admissible = [c for c in need if cases[c] >= lo]
+    ev["admissible_n"] = f"n >= {lo} (the printed rows are the ring matrices)"
     ok = [c for c in need if holds[c]]
-    if ok:
+    if any(holds[c] for c in admissible):
         return Result("conditional", ("sympy", "group-ring"), ev,
-                      condition="n <= 2 (then D = 0); for n >= 3 and f = 1/s > 0 the matrix is "
-                                "not symmetric, so it is no undirected Laplacian",
-                      counterexample=cx)
+                      condition=f"{' or '.join(c for c in admissible if holds[c])} (symmetric "
+                                "there; not symmetric at n = 3)", counterexample=cx)
+    # true only where D = 0 (n <= 2, below the admissible n): false as printed
+    ev["holds_only_for"] = ok or "no n"
     return Result("refuted", ("sympy", "group-ring"), ev, counterexample=cx)
 
 
@@ -293,8 +312,7 @@ CLAIMS = (
           "1'(C-I) = (C-I)1 = 0, 1'b = 0, C-I and D commute, (C-I)g - Db = 0, "
           "ker(C-I) = span{1}", _identities, {"D_taps": _PRINTED_D, "identities": _IDS},
           (mutant("D with the sign that gives Delta", D_taps=_RIGHT_D),
-           mutant("D corrected and 1'g = 0 instead of 1'b = 0", D_taps=_RIGHT_D,
-                  identities=tuple(x if x != "1'b = 0" else "1'g = 0" for x in _IDS))),
+           mutant("printed D, (C-I)g - Db = 0 dropped", identities=_IDS[:-1])),
           {"n": ALL_N, "gains": "none"}, ("circulant-spectra",)),
     Claim("circulant-spectra", "Appendix (implicit)", "closed-form DFT spectra of C - I, D, "
           "K_phi(C-I) + fD and the Version 3 block matrix, for every n", _spectra,
