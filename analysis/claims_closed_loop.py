@@ -306,12 +306,22 @@ def _iss(a: Mapping[str, Any]) -> Result:
                                   "scenario": "paper-fig4, ideal + injected errors, seed 0"},
           "laser_loop": {**las, "scenario": "paper-fig4, laser, seed 0 (cooperating target: "
                                             "no heard-phase error)"}}
+    # the reference channel meets its bound by construction (the injected heard-phase
+    # errors are the extremal input, and the bound's free term starts at the measured
+    # error): its ratio is a tightness figure. The verdict's margin is the true robots'
+    # formation error against the full bound, which nothing makes equal.
+    ev["verdict_ratio"] = {
+        "quantity": "max over [60, 200) s of eps_true / (gamma W_phase + free + 2 asin(E / "
+                    "(R - eps_rho))): the true robots' formation error, tracker included",
+        "injected_ideal_loop": inj["ratio_true_max"], "laser_loop": las["ratio_true_max"],
+        "reference_channel_tightness": {"injected_ideal_loop": inj["ratio_ref_max"],
+                                        "laser_loop": las["ratio_ref_max"]}}
     methods = ("circulant-dft", "l1-impulse-response", "simulation")
     bad = []
     for name, r in (("injected_ideal_loop", inj), ("laser_loop", las)):
         if not all(r["assumptions"].values()):
             bad.append((name, "assumption", r["assumptions"]))
-        if r["ratio_ref_max"] > 1 + 1e-9 or r["ratio_true_max"] > 1 + 1e-9:
+        if r["ratio_ref_max"] > 1 + 1e-9 or r["ratio_true_max"] > 1:
             bad.append((name, "bound exceeded", {"ratio_ref_max": r["ratio_ref_max"],
                                                  "ratio_true_max": r["ratio_true_max"]}))
     if formula["rel_err"] > 1e-9:

@@ -127,6 +127,29 @@ def test_iss_simulation_within_the_bound(iss_record: dict) -> None:
     assert iss_record["evidence"]["laser_loop"]["P_loc_max_m"] > 0  # a real input
 
 
+def test_iss_verdict_rests_on_a_ratio_with_margin(iss_record: dict) -> None:
+    ratio = iss_record["evidence"]["verdict_ratio"]
+    for run in ("injected_ideal_loop", "laser_loop"):
+        assert ratio[run] == iss_record["evidence"][run]["ratio_true_max"]
+        assert ratio[run] < 0.95  # not equal to its bound by construction
+        # the reference channel is tight: the extremal input reaches its bound
+        assert ratio["reference_channel_tightness"][run] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_iss_flips_when_the_tracker_gains_are_planted_too_small(monkeypatch) -> None:
+    from proofs import closed_loop_iss
+
+    good = closed_loop_iss.tracker_gains
+
+    def small(*args, **kwargs):
+        return {k: v / 10 if k in ("G11", "G12") else v for k, v in good(*args, **kwargs).items()}
+
+    monkeypatch.setattr(closed_loop_iss, "tracker_gains", small)
+    rec = run_claim(_claim("closed-loop-iss"))
+    assert rec["verdict"] == "refuted"
+    assert any(f["what"] == "bound exceeded" for f in rec["counterexample"]["failures"])
+
+
 def test_planner_gain_by_modes_matches_matrix_powers() -> None:
     from proofs.closed_loop_iss import planner_gain, planner_impulse_rows
 
