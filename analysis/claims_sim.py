@@ -8,8 +8,9 @@ carry mutants like every other claim.
 
 Choices: the formation error is ``E(t) = max_i |d_i - 2 pi/n| / (2 pi/n)``, ``d_i`` the
 gaps between the true robot phases about the target (robots sorted by phase); the "2%
-band" is ``E <= 0.02`` for the rest of the event window; the measured decay rate is the
-least-squares slope of ``log E`` where ``1e-4 < E < 1e-1``. Runs: ``paper-fig4`` with
+band" is ``E <= 0.02`` for the rest of the event window. ``closed-loop-local`` fits the
+radius, phase and tracker modes each above its noise floor (:mod:`analysis.formation_modes`)
+and takes the slowest as the formation's rate. Runs: ``paper-fig4`` with
 ideal localization for 420 s (the join at 200 s, n = 3 -> 4, and the kidnap at 310 s,
 n = 4 -> 3), seed 0; mutants that break the assumption change ``K_phi``. Target speed:
 ``paper-fig6``'s gains with the target on a straight line at ``ratio R Omega``; "breaks down"
@@ -40,7 +41,6 @@ def formation_error(K_phi: float | None = None, localization: str = "ideal"
     laser), optionally with another ``K_phi``; cached per process (the claims and their
     mutants share it; the laser run at the scenario's gains is the one the closed-loop
     claims share, :func:`analysis.closed_loop_sim.laser_run`)."""
-    from analysis.closed_loop_sim import phase_gaps
     from encircle_core.sim.scenario import load_scenario, scenario_from_dict
     from encircle_core.sim.simulate import simulate
 
@@ -60,23 +60,20 @@ def formation_error(K_phi: float | None = None, localization: str = "ideal"
     a = run.arrays
     keep = a["t"] <= DURATION + 1e-9
     t, pose, act, tg = a["t"][keep], a["pose"][keep], a["active"][keep], a["target"][keep]
-    ph = np.arctan2(pose[..., 1] - tg[:, None, 1], pose[..., 0] - tg[:, None, 0])
-    E = np.full(len(t), np.nan)
-    N = act.sum(axis=1)
+    from analysis.formation_modes import mode_errors
+
     with np.errstate(invalid="ignore"):
-        for k in range(len(t)):
-            idx = np.flatnonzero(act[k])
-            if len(idx) < 2:
-                continue
-            d = phase_gaps(ph[k, idx])
-            E[k] = np.max(np.abs(d - 2 * np.pi / len(idx))) / (2 * np.pi / len(idx))
+        modes = mode_errors(t, pose, act, tg, a["ref"][keep], float(sc.planner.R))
+    E, N = modes["phase"], act.sum(axis=1)
     return {"t": t, "E": E, "n": N, "dt": float(sc.dt), "K_phi": float(sc.planner.K_phi),
-            "Kd": float(sc.tracker.Kd), "Kp": float(sc.tracker.Kp)}
+            "Kd": float(sc.tracker.Kd), "Kp": float(sc.tracker.Kp),
+            "K_rho": float(sc.planner.K_rho), "modes": modes}
 
 
-def _rate(expr: str, n: int, K_phi: float, dt: float, Kp: float, Kd: float) -> float:
+def _rate(expr: str, n: int, K_phi: float, dt: float, Kp: float, Kd: float,
+          K_rho: float = 0.0) -> float:
     loc = {"n": sp.Integer(n), "K_phi": sp.Float(K_phi), "dt": sp.Float(dt),
-           "K_p": sp.Float(Kp), "K_d": sp.Float(Kd)}
+           "K_p": sp.Float(Kp), "K_d": sp.Float(Kd), "K_rho": sp.Float(K_rho)}
     return float(sp.sympify(expr, locals=loc))
 
 
@@ -111,33 +108,44 @@ def _prompt(a: Mapping[str, Any]) -> Result:
                                   **bad})
 
 
-def _decay_rows(run: dict, expr: str) -> list[dict[str, Any]]:
-    """Per event window: the predicted rate and the measured slope of ``log E``."""
+def _decay_rows(run: dict, rates: Mapping[str, str]) -> list[dict[str, Any]]:
+    """Per event window: every mode fitted above its noise floor
+    (:mod:`analysis.formation_modes`), the formation rate (the slowest fitted mode) and the
+    prediction: the least asserted rate among the modes excited in the window."""
+    from analysis.formation_modes import MODES, fit_mode
+
     rows = []
     for t0, t1 in WINDOWS:
-        t, E, n = _window(run, t0, t1)
-        pred = _rate(expr, n, run["K_phi"], run["dt"], run["Kp"], run["Kd"])
-        tail = E[t > t1 - 30.0]
-        floor = float(np.nanmedian(tail)) if np.isfinite(tail).any() else 0.0
-        fit = (E > max(1e-4, 10.0 * floor)) & (E < 1e-1) & np.isfinite(E)
-        if fit.sum() < 20:
-            rows.append({"event_time": t0, "n": n, "predicted": pred, "measured": None,
-                         "noise_floor": floor,
-                         "final_E": float(E[-1]) if np.isfinite(E[-1]) else str(E[-1])})
-            continue
-        slope = -float(np.polyfit(t[fit], np.log(E[fit]), 1)[0])
-        rows.append({"event_time": t0, "n": n, "predicted": pred, "measured": slope,
-                     "ratio": slope / pred, "noise_floor": floor, "fit_points": int(fit.sum()),
-                     "final_E": float(E[-1])})
+        sel = (run["t"] > t0) & (run["t"] < t1)
+        t, n = run["t"][sel], int(np.median(run["n"][sel]))
+        fits = {m: fit_mode(t, run["modes"][m][sel], m, t1) for m in MODES}
+        for m, f in fits.items():
+            if m in rates:
+                f["predicted"] = _rate(rates[m], n, run["K_phi"], run["dt"], run["Kp"],
+                                       run["Kd"], run["K_rho"])
+        excited = [m for m in MODES if fits[m]["rate"] is not None]
+        row: dict[str, Any] = {"event_time": t0, "n": n, "modes": fits, "excited": excited,
+                               "measured": None}
+        asserted = [fits[m]["predicted"] for m in excited if m in rates]
+        if excited and asserted:
+            slowest = min(excited, key=lambda m: fits[m]["rate"])
+            row.update(slowest=slowest, measured=fits[slowest]["rate"],
+                       predicted=min(asserted))
+            row["ratio"] = row["measured"] / row["predicted"]
+        rows.append(row)
     return rows
 
 
 def _local(a: Mapping[str, Any]) -> Result:
     tol = float(a["tolerance"])
     ev: dict[str, Any] = {
-        "prediction": "min(planner mode -log|1 - dt K_phi m_1|/dt, tracker K_d/2): the DFL "
-                      "error decays at the tracker rate, the formation at the slowest "
-                      "sampled planner mode", "scenario": "paper-fig4, seed 0"}
+        "prediction": "min over the modes excited in the window of radius K_rho, phase "
+                      "-log|1 - dt K_phi (1 - cos 2 pi/n)|/dt (the sampled slowest planner "
+                      "mode), tracker K_d/2; measured: the slowest fitted mode",
+        "fit_bands": "radius, phase: one decade from 10 noise floors (median of the window's "
+                     "last 30 s), capped at 0.1; tracker: from 2/3 of its post-event peak to "
+                     "a tenth of it (analysis.formation_modes)",
+        "scenario": "paper-fig4, seed 0"}
 
     def bad_row(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
         return next((r for r in rows if r["measured"] is None or abs(r["ratio"] - 1) > tol),
@@ -145,9 +153,9 @@ def _local(a: Mapping[str, Any]) -> Result:
 
     for mode in ("ideal", "laser"):
         run = formation_error(a["K_phi"], mode)
-        rows = _decay_rows(run, a["rate"])
+        rows = _decay_rows(run, a["rates"])
         ev[f"{mode}_windows"] = rows
-        ev["K_phi"], ev["dt"] = run["K_phi"], run["dt"]
+        ev["K_phi"], ev["K_rho"], ev["dt"] = run["K_phi"], run["K_rho"], run["dt"]
         bad = bad_row(rows)
         if bad is not None:
             return Result("refuted", ("simulation", "closed-form"), ev,
@@ -230,7 +238,8 @@ def _target_speed(a: Mapping[str, Any]) -> Result:
 
 
 _PLANNER = "K_phi*(1 - cos(2*pi/n))"
-_SAMPLED = "Min(-log(Abs(1 - dt*K_phi*(1 - cos(2*pi/n))))/dt, K_d/2)"
+_LOCAL_RATES = {"radius": "K_rho", "phase": "-log(Abs(1 - dt*K_phi*(1 - cos(2*pi/n))))/dt",
+                "tracker": "K_d/2"}
 CLAIMS = (
     Claim("sec6-prompt-recovery", "Sec. 6, Figs. 4-5", "after a join or a kidnap the formation "
           "is promptly reached: the time to the 2% band is the slowest-mode prediction "
@@ -242,9 +251,15 @@ CLAIMS = (
           ("prop1",), cost=0.7, group=GROUP),
     Claim("closed-loop-local", "Secs. 4 and 6 (the robots' full loop)", "the formation of the "
           "full loop (planner + flatness + DFL + unicycle, saturation, sampling at dt) is "
-          "locally exponentially stable at min(sampled slowest planner mode, K_d/2)", _local,
-          {"rate": _SAMPLED, "tolerance": 0.1, "K_phi": None},
-          (mutant("rate of the unsampled mode doubled", rate="2*" + _PLANNER),
+          "locally exponentially stable at min(K_rho, sampled slowest planner mode, K_d/2): "
+          "radius, phase and tracker modes each decay at their rate, the formation at the "
+          "slowest", _local,
+          {"rates": _LOCAL_RATES, "tolerance": 0.05, "K_phi": None},
+          (mutant("radius mode dropped (phase gaps only)",
+                  rates={k: v for k, v in _LOCAL_RATES.items() if k != "radius"}),
+           mutant("radius rate 2 K_rho", rates={**_LOCAL_RATES, "radius": "2*K_rho"}),
+           mutant("phase rate of the unsampled mode doubled",
+                  rates={**_LOCAL_RATES, "phase": "2*" + _PLANNER}),
            mutant("gain outside the sampled domain (K_phi dt = 2.25 > 2/m_max)", K_phi=45.0)),
           {"n": "n = 3, 4, 3 (paper-fig4 windows; ideal and laser loops)",
            "gains": "paper-fig4, dt = 0.05 s; "

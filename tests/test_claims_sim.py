@@ -28,11 +28,32 @@ def test_sim_claims_confirmed_and_mutants_killed(records: dict[str, dict]) -> No
 def test_local_rate_matches_and_breaks_outside_the_sampled_domain(records: dict[str, dict]
                                                                   ) -> None:
     ev = records["closed-loop-local"]["evidence"]
-    assert all(abs(r["ratio"] - 1) < 0.02 for r in ev["ideal_windows"])  # measured/predicted
-    # the full laser loop: above its noise floor, the same rate within 10%
-    assert all(abs(r["ratio"] - 1) < 0.1 and r["fit_points"] >= 20 for r in ev["laser_windows"])
+    # every window of both loops: the slowest fitted mode within 5% of the least rate
+    for loop in ("ideal_windows", "laser_windows"):
+        for r in ev[loop]:
+            assert abs(r["ratio"] - 1) < 0.05, r
+            for m in r["excited"]:
+                assert r["modes"][m]["fit_points"] >= 20 and len(r["modes"][m]["band"]) == 2
+    # n = 3 before the join: the radius mode (K_rho = 0.1), not the phase mode (0.1506)
+    first = ev["ideal_windows"][0]
+    assert first["slowest"] == "radius" and first["predicted"] == pytest.approx(0.1)
+    assert first["modes"]["phase"]["predicted"] == pytest.approx(0.1506, abs=1e-4)
     broken = [m for m in records["closed-loop-local"]["mutants"] if "outside" in m["change"]]
     assert broken and broken[0]["verdict"] == "refuted"
+
+
+def test_local_rate_flips_when_the_radius_mode_is_not_fitted(monkeypatch) -> None:
+    from analysis import formation_modes
+
+    good = formation_modes.fit_mode
+
+    def phase_gaps_only(t, E, mode, t_end):
+        row = good(t, E, mode, t_end)
+        return {**row, "rate": None} if mode == "radius" else row
+
+    monkeypatch.setattr(formation_modes, "fit_mode", phase_gaps_only)
+    claim = next(c for c in CLAIMS if c.id == "closed-loop-local")
+    assert run_claim(claim)["verdict"] == "refuted"
 
 
 def test_recovery_time_near_the_slowest_mode_prediction(records: dict[str, dict]) -> None:
