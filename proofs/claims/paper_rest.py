@@ -341,8 +341,7 @@ CLAIMS = (
           (mutant("threshold 1/m_max", threshold="1/m_max"),
            mutant("threshold 4/m_max", threshold="4/m_max")),
           {"n": "n = 3..8", "gains": "h = 0.5 s, K_Omega = 0.1 and 0.4, K_phi h at 0.97 and "
-                                      "1.03 times the threshold, xi = 0"},
-          ("lyapunov-sampled-data",)),
+                                      "1.03 times the threshold, xi = 0"}),
     Claim("sec4-transient", "Sec. 4", "with rho^r, phi^r initialised at the robot the transient "
           "is extremely fast: |e'(0)| = 2 v^r(0) |sin(dtheta/2)| from the heading mismatch, "
           "peak position error |e'(0)|/e (K_p = 1, K_d = 2)", _transient,
