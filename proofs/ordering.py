@@ -116,6 +116,23 @@ def v2_ratio_threshold(n: int, lo: float = 0.2, hi: float = 5.0, iters: int = 40
     return float(hi)
 
 
+def v2_metzler_threshold(n: int) -> float:
+    """The smallest ``f / K_phi`` at which ``G = K_phi (C - I) + f D`` (the Appendix's C and
+    D, :func:`proofs.reference.ring`) gets a negative off-diagonal entry; ``inf`` if none.
+
+    The entries are affine in ``f``, so the threshold is exact. It is the boundary of the
+    order-kept region: for small t, ``exp(G t) = I + G t + O(t^2)`` has a negative entry
+    exactly when ``G`` does, and a nonnegative ``exp(G t)`` keeps every gap positive.
+    """
+    base, slope = gap_matrix_numeric(n, 1.0, 0.0), gap_matrix_numeric(n, 1.0, 1.0)
+    slope = slope - base
+    off = ~np.eye(n, dtype=bool)
+    falling = off & (slope < 0)
+    if not falling.any():
+        return float("inf")
+    return float(np.min(-base[falling] / slope[falling]))
+
+
 def search_crossing(case_of: Callable[[np.ndarray], Case], dim: int, rng: np.random.Generator,
                     t_end: float = 10.0, starts: int = 3, maxfev: int = 300) -> dict:
     """Minimise the smallest gap over ``[0, t_end]`` over free parameters (Nelder-Mead).

@@ -24,6 +24,7 @@ from analysis.report import (
     claims,
     design,
     lyapunov,
+    mutation,
     notebooks,
     paper_figures,
     sensing,
@@ -45,6 +46,7 @@ SECTIONS: tuple[Section, ...] = (
     Section("campaigns", campaigns.build),
     Section("notebooks", notebooks.build),
     Section("benchmarks", bench.build, exclusive=True),
+    Section("mutation", mutation.build),
 )
 TITLE = "encircle: a machine-checked report on Franchi et al., IFAC 2010"
 # What a folder may hold, besides a previous report's index.md, for us to replace it.

@@ -163,8 +163,12 @@ def _eq2(a: Mapping[str, Any]) -> Result:
     limit, rate = _expr(a["limit"]), _expr(a["rate"])
     # |rho - L| = |q| exp(-rate t) with q free of t: converges to L exactly at that rate
     q = sp.simplify((sol - limit) * sp.exp(rate * kin.t))
-    exact = kin.t not in q.free_symbols
+    # a decay needs a positive rate under the gain domain (K_rho, R > 0): |q| exp(-rate t)
+    # with rate <= 0 is no convergence at all (rho' = K_rho (rho - R) diverges)
+    decays = bool(sp.simplify(rate).is_positive)
+    exact = kin.t not in q.free_symbols and decays
     ev = {"dsolve": str(sol), "(rho - limit) exp(rate t)": str(q),
+          "rate_positive_under_gain_domain": decays,
           "monotone": "rho^r - R = (rho_0 - R) exp(-K_rho t): no overshoot, sign kept",
           "positive": "rho^r is a convex combination of rho_0 > 0 and R > 0",
           "other_robots": "the right-hand side has no other robot's state"}
@@ -227,6 +231,8 @@ CLAIMS = (
           "condition and does not depend on other robots", _eq2,
           {"rhs": "K_rho*(R - rho)", "limit": "R", "rate": "K_rho"},
           (mutant("sign of the right-hand side flipped", rhs="K_rho*(rho - R)"),
+           mutant("diverging: sign flipped, rate -K_rho", rhs="K_rho*(rho - R)",
+                  rate="-K_rho"),
            mutant("limit 2R", limit="2*R"), mutant("rate 2 K_rho", rate="2*K_rho")),
           {"n": "all n (each robot alone)", "gains": "K_rho > 0, R > 0"}, cost=0.3),
     Claim("sec4-init-typo", "Sec. 4", "rho^r, phi^r are initialised at rho^0, gamma^0",

@@ -86,16 +86,45 @@ def _order(a: Mapping[str, Any]) -> Result:
         return Result("proved", methods, ev)
     # a crossing: gains in the domain with a negative tap, exact flow from the boundary
     if not ok_pred and ok_succ and version == 2:
-        case = od.v2_counterexample(n=3, kphi=0.5, s=0.5)
+        ratio = _v2_threshold(taps, ev)
+        if ratio is None:
+            return Result("open", methods, ev)
+        # f / K_phi four times the derived threshold: K_phi = 0.5, s = 1/(4 ratio K_phi)
+        case = od.v2_counterexample(n=3, kphi=0.5, s=float(1 / (4 * ratio * sp.Rational(1, 2))))
+        bound = sp.nsimplify(1 / ratio)
+        cond = f"K_phi >= {bound}/s (i.e. K_phi s >= {bound}), or n <= 2"
     else:
         kphi = -0.5 if a["K_phi"] == "real" else 0.0
         case = Case(version, (0.0, 0.25, 0.5), K_phi=kphi, Omega=0.3, s=0.5)
+        cond = "K_phi >= 0"
     rec = _crossing(case, 10.0)
     if rec["t_cross"] is None:
         return Result("open", methods, ev)
-    cond = ("K_phi >= 1/s (i.e. K_phi s >= 1), or n <= 2" if version == 2
-            else "K_phi >= 0")
     return Result("conditional", methods, ev, condition=cond, counterexample=rec)
+
+
+def _v2_threshold(taps: dict[str, sp.Expr], ev: dict[str, Any]) -> sp.Expr | None:
+    """The ratio ``f / K_phi`` (``f = 1/s``) above which the derived predecessor tap is
+    negative, checked against the gap flow built from the Appendix's C and D (not the
+    derived taps): its Metzler threshold (:func:`proofs.ordering.v2_metzler_threshold`)
+    must equal it, and its kernel ``exp(G t)`` must stay nonnegative just below and turn
+    negative just above (n = 3). None (the verdict stays open) when the derivation and
+    the flow disagree, so a slip in either shows."""
+    r = sp.Symbol("r", positive=True)
+    K = sp.Symbol("K_phi", positive=True)
+    pred = sp.simplify(taps["pred"].subs({Ks: K, ss: 1 / (r * K)}) / K)
+    roots = [x for x in sp.solve(sp.Eq(pred, 0), r) if x.is_positive]
+    flow = od.v2_metzler_threshold(3)
+    ev["v2_threshold_f_over_K_phi"] = {
+        "derived_from_taps": [str(x) for x in roots], "gap_flow_metzler_n3": flow,
+        "kernel_min_below_above": [od.kernel_min(od.gap_matrix_numeric(3, 1.0, x * flow),
+                                                 4.0, 401)[0] for x in (0.95, 1.05)]}
+    if len(roots) != 1 or not np.isfinite(flow) or abs(float(roots[0]) - flow) > 1e-9:
+        return None
+    below, above = ev["v2_threshold_f_over_K_phi"]["kernel_min_below_above"]
+    if below < -1e-12 or above >= -1e-12:
+        return None
+    return roots[0]
 
 
 def _order_v3(a: Mapping[str, Any] | None = None, thresholds: bool = True) -> Result:

@@ -1,0 +1,151 @@
+"""Which claims and which tests a module's mutants must face: computed, never a hand list.
+
+* module -> claims: every claim is run once on the unmutated code, traced
+  (:mod:`analysis.mutate.worker`, caches cleared before each claim), recording the
+  repository files whose functions it calls; a claim faces a module's mutants when it
+  called into that file. numba-compiled code is invisible to the trace, so a claim that
+  enters any module of ``encircle_core/kernel`` faces the mutants of all of them. The
+  baseline (verdicts, seconds, files) is kept in the record cache's folder, keyed by the
+  digest of the code (:func:`proofs.record_cache.code_digest`): any edit re-traces.
+* module -> tests: a test file faces a module's mutants when the module is in the
+  closure of its static imports (every ``import`` anywhere in a file, a package's lazy
+  export table and dotted module names held as strings included).
+"""
+
+from __future__ import annotations
+
+import ast
+import fnmatch
+import re
+from collections.abc import Iterable
+from functools import cache, lru_cache
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+#: the modules the claims rest on (docs/architecture.md, "Mutation testing of the code")
+TARGETS = ("encircle_core/control/*.py", "encircle_core/kernel/control.py",
+           "encircle_core/kernel/ring.py", "encircle_core/sensing/laser.py",
+           "encircle_core/localization/multi_ekf.py",
+           "encircle_core/localization/registration.py", "proofs/kinematics.py",
+           "proofs/dfl.py", "proofs/ordering.py", "proofs/circulant.py",
+           "proofs/closed_loop.py", "proofs/closed_loop_iss.py", "proofs/lyapunov/*.py")
+KERNEL = "encircle_core/kernel/"
+_CACHED_JIT = re.compile(r"@(?:numba\.)?n?jit\([^)]*cache=True")
+
+
+def target_files(root: Path = ROOT) -> list[str]:
+    """The target files (relative paths), package ``__init__`` files excluded."""
+    out = set()
+    for pattern in TARGETS:
+        for path in root.glob(pattern):
+            if path.name != "__init__.py":
+                out.add(path.relative_to(root).as_posix())
+    return sorted(out)
+
+
+def module_name(rel: str) -> str:
+    """``encircle_core/control/dfl.py`` -> ``encircle_core.control.dfl``."""
+    parts = rel[:-3].split("/")
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+@lru_cache(maxsize=1)
+def _module_files(root: Path = ROOT) -> dict[str, str]:
+    out = {}
+    for pkg in ("encircle_core", "proofs", "analysis"):
+        for path in (root / pkg).rglob("*.py"):
+            rel = path.relative_to(root).as_posix()
+            out[module_name(rel)] = rel
+    return out
+
+
+@cache
+def _imports_of(rel: str, root: Path = ROOT) -> frozenset[str]:
+    """Repository modules that ``rel`` imports (statically, or names as a string)."""
+    files = _module_files(root)
+    tree = ast.parse((root / rel).read_text())
+    here = module_name(rel).split(".")
+    is_pkg = rel.endswith("__init__.py")
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here if is_pkg else here[:-1]
+                base = base[: len(base) - (node.level - 1)]
+                mod = ".".join([*base, node.module] if node.module else base)
+            else:
+                mod = node.module or ""
+            names.add(mod)
+            names.update(f"{mod}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and \
+                node.value in files:
+            names.add(node.value)
+    out = set()
+    for name in names:
+        parts = name.split(".")
+        for k in range(1, len(parts) + 1):  # importing a.b.c runs a, a.b and a.b.c
+            prefix = ".".join(parts[:k])
+            if prefix in files:
+                out.add(files[prefix])
+    return frozenset(out)
+
+
+@cache
+def import_closure(rel: str, root: Path = ROOT) -> frozenset[str]:
+    """``rel`` and every repository file reachable through its imports."""
+    seen: set[str] = set()
+    todo = [rel]
+    while todo:
+        cur = todo.pop()
+        if cur in seen:
+            continue
+        seen.add(cur)
+        todo.extend(_imports_of(cur, root) - seen)
+    return frozenset(seen)
+
+
+def tests_for(target: str, root: Path = ROOT, direct_only: bool = False) -> list[str]:
+    """Test files whose import closure holds ``target``; those importing it directly
+    first (they are the likeliest to fail fast), each group by name; with
+    ``direct_only`` (quick mode) only those."""
+    direct, indirect = [], []
+    for path in sorted((root / "tests").glob("test_*.py")):
+        rel = path.relative_to(root).as_posix()
+        if target in _imports_of(rel, root):
+            direct.append(rel)
+        elif not direct_only and target in import_closure(rel, root):
+            indirect.append(rel)
+    return direct + indirect
+
+
+def claims_for(target: str, files_by_claim: dict[str, Iterable[str]]) -> list[str]:
+    """Claims whose traced run called into ``target`` (any kernel module: all of them)."""
+    out = []
+    for cid, files in files_by_claim.items():
+        files = set(files)
+        if target in files or (target.startswith(KERNEL) and
+                               any(f.startswith(KERNEL) for f in files)):
+            out.append(cid)
+    return out
+
+
+def numba_sensitive(target: str, root: Path = ROOT) -> bool:
+    """Whether ``target`` defines numba functions compiled into the on-disk cache.
+
+    numba freezes the globals of a compiled function's own module and keys its cache on
+    that file alone, so a cached kernel would hide a mutant of its module (and of any
+    kernel module it inlines); such mutants run with a fresh, empty numba cache, which
+    also keeps their compilations out of the shared one. Other modules only hand values
+    to the kernels at run time and need none.
+    """
+    return bool(_CACHED_JIT.search((root / target).read_text()))
+
+
+def matches(rel: str, patterns: Iterable[str]) -> bool:
+    """Whether ``rel`` matches one of the glob ``patterns``."""
+    return any(fnmatch.fnmatch(rel, p) for p in patterns)

@@ -1,0 +1,313 @@
+"""Run code mutants against the claims and the tests that rest on their modules.
+
+Per mutant, in a temporary folder: the mutated source and a ``sitecustomize.py`` (the
+hook of :mod:`analysis.mutate.hook`) put first on ``PYTHONPATH``; then two fresh
+processes: the claim worker (:mod:`analysis.mutate.worker`, the claims whose traced
+baseline run called into the module) and pytest on the test files that import it (``-x``:
+the first failure kills). The working tree is never written. A claim kills the mutant
+when its verdict differs from the baseline's, or its check crashes or overruns its
+timeout (five times its traced baseline seconds, at least 10 s); a test kills it when it
+fails (a failing test is re-run once on the unmutated code, and does not count if it
+fails there too). Mutants run on local processes or on Dask
+(:func:`analysis.campaign.executors.map_tasks`); each is independent, so the results do
+not depend on the executor.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from analysis.mutate import mapping
+from analysis.mutate.equivalent import why_equivalent
+from analysis.mutate.hook import MODULE_VAR, SOURCE_VAR
+from analysis.mutate.operators import Site, enumerate_sites, mutate_source
+
+ROOT = mapping.ROOT
+HOOK = Path(__file__).with_name("hook.py")
+#: quick mode: mutants per target file (two in the derivation modules of ``proofs``)
+QUICK_PER_FILE = 1
+QUICK_EXTRA = ("proofs/kinematics.py", "proofs/dfl.py", "proofs/ordering.py",
+               "proofs/circulant.py")
+FULL_PER_FILE = 20
+_FAILED = re.compile(r"^(?:FAILED|ERROR) (\S+)", re.MULTILINE)
+
+
+@dataclass(frozen=True)
+class Options:
+    """What ``encircle mutate`` runs (see :mod:`analysis.commands.mutate`)."""
+
+    quick: bool = False
+    executor: str = "processes"
+    workers: int | None = None
+    files: tuple[str, ...] = ()
+    per_file: int | None = None
+    test_timeout: float | None = None
+
+
+def select_sites(files: Iterable[str], per_file: int, extra: Sequence[str] = ()
+                 ) -> list[tuple[str, Site]]:
+    """``per_file`` mutants of each file (one more in ``extra``), spread evenly over the
+    file in source order, so that every part of a module is sampled."""
+    out = []
+    for rel in files:
+        sites = sorted(enumerate_sites((ROOT / rel).read_text()),
+                       key=lambda s: (s.line, s.col, s.operator, s.variant))
+        k = min(len(sites), per_file + (1 if rel in extra else 0))
+        out.extend((rel, sites[int((j + 0.5) * len(sites) / k)]) for j in range(k))
+    return out
+
+
+def code_key() -> str:
+    """Digest of the code the claims can reach (this package excluded) and of Python."""
+    h = hashlib.sha256(platform.python_version().encode())
+    for pkg in ("encircle_core", "proofs", "analysis"):
+        for path in sorted((ROOT / pkg).rglob("*")):
+            rel = path.relative_to(ROOT).as_posix()
+            if path.is_file() and "__pycache__" not in rel and \
+                    not rel.startswith("analysis/mutate/"):
+                h.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _env(extra: dict[str, str] | None = None, pythonpath: Sequence[str] = ()) -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop(MODULE_VAR, None)
+    env.pop(SOURCE_VAR, None)
+    env["PYTHONPATH"] = os.pathsep.join([*pythonpath, str(ROOT)])
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    env.update(extra or {})
+    return env
+
+
+def _run(cmd: list[str], env: dict[str, str], timeout: float) -> tuple[int | None, str]:
+    """Run ``cmd`` in its own session; on timeout kill the whole group: ``(None, out)``."""
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+        return proc.returncode, out
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, _ = proc.communicate()
+        return None, out
+
+
+def _claims(ids: list[str], timeout: float, hard: float, env: dict[str, str], tmp: Path,
+            trace: bool = False) -> tuple[dict[str, Any] | None, str]:
+    spec, out = tmp / f"spec-{os.getpid()}-{len(ids)}.json", tmp / "claims-out.json"
+    out.unlink(missing_ok=True)
+    spec.write_text(json.dumps({"claims": ids, "timeout": timeout, "trace": trace}))
+    rc, text = _run([sys.executable, "-m", "analysis.mutate.worker", str(spec), str(out)],
+                    env, hard)
+    if rc == 0 and out.is_file():
+        return json.loads(out.read_text()), text
+    return None, text
+
+
+def baseline(workers: int = 1, root: Path | None = None) -> dict[str, Any]:
+    """Every claim on the unmutated code, traced: ``{id: {"verdict", "status", "seconds",
+    "files"}}``; cached under the record cache's folder for this code."""
+    from analysis.campaign.executors import map_tasks
+    from analysis.commands.verify import SIM_CLAIMS
+    from proofs.record_cache import default_root
+    from proofs.registry import all_claims
+
+    path = (root or default_root()) / "mutate" / f"baseline-{code_key()[:20]}.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    claims = all_claims(SIM_CLAIMS)
+    chunks: list[list[str]] = [[] for _ in range(max(1, workers))]
+    cost = [0.0] * len(chunks)
+    groups: dict[str, list[Any]] = {}
+    for c in claims:
+        groups.setdefault(c.group or c.id, []).append(c)
+    for group in sorted(groups.values(), key=lambda g: -sum(c.cost for c in g)):
+        k = cost.index(min(cost))
+        chunks[k].extend(c.id for c in group)
+        cost[k] += sum(c.cost for c in group)
+    results, _ = map_tasks(_baseline_chunk, [c for c in chunks if c], workers=workers)
+    merged: dict[str, Any] = {}
+    for part in results:
+        merged.update(part)
+    order = [c.id for c in claims]
+    merged = {cid: merged[cid] for cid in order}
+    from encircle_core.io import write_json_atomic
+
+    write_json_atomic(path, merged)
+    return merged
+
+
+def _baseline_chunk(ids: list[str]) -> dict[str, Any]:
+    with tempfile.TemporaryDirectory(prefix="encircle-mutate-") as tmp:
+        res, text = _claims(ids, 600.0, 3600.0, _env(), Path(tmp), trace=True)
+    if res is None:
+        raise RuntimeError("the baseline claim run failed:\n" + text[-2000:])
+    return res
+
+
+def _tests(files: list[str], env: dict[str, str], timeout: float) -> tuple[list[str], bool]:
+    """Failing node ids of pytest on ``files`` (``-x``) and whether it timed out."""
+    if not files:
+        return [], False
+    rc, text = _run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                     "-m", "not slow", "-rfE", "--no-header", *files], env, timeout)
+    if rc is None:
+        return [], True
+    if rc in (0, 5):
+        return [], False
+    failed = sorted(set(_FAILED.findall(text)))
+    return failed or [f"pytest exit status {rc}"], False
+
+
+def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one mutant (``task``: file, site, claims with their baseline, test files,
+    timeouts) and return its record (without the baseline re-check of failing tests)."""
+    start = time.perf_counter()
+    rel, site = task["file"], Site(**task["site"])
+    source = mutate_source((ROOT / rel).read_text(), site.index, site.operator, site.variant)
+    module = mapping.module_name(rel)
+    rec: dict[str, Any] = {"file": rel, "line": site.line, "operator": site.operator,
+                           "original": site.original, "replacement": site.replacement,
+                           "killed_by_claims": [], "killed_by_tests": [],
+                           "equivalent": None, "claims_run": list(task["claims"]),
+                           "tests_run": list(task["tests"])}
+    with tempfile.TemporaryDirectory(prefix="encircle-mutant-") as tmpdir:
+        tmp = Path(tmpdir)
+        shutil.copy(HOOK, tmp / "sitecustomize.py")
+        src = tmp / f"mutant_{module.replace('.', '_')}.py"
+        src.write_text(source)
+        extra = {MODULE_VAR: module, SOURCE_VAR: str(src),
+                 "ENCIRCLE_CACHE": str(tmp / "record-cache")}
+        if task["numba"]:
+            extra["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
+        env = _env(extra, [str(tmp)])
+        base = task["baseline"]
+        ids = list(task["claims"])
+        if ids:
+            per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) for cid in ids}
+            hard = sum(per_claim.values()) + (120.0 if task["numba"] else 30.0)
+            res, text = _claims(ids, max(per_claim.values()), hard, env, tmp)
+            if res is None:
+                rec["killed_by_claims"] = ids
+                rec["claims_note"] = "the claim worker died or overran: " + \
+                    " ".join(text.split()[-30:])
+            else:
+                rec["killed_by_claims"] = [
+                    cid for cid in ids if res[cid]["status"] != "ok"
+                    or res[cid]["verdict"] != base[cid]["verdict"]]
+                rec["claim_outcomes"] = {cid: f"{base[cid]['verdict']} -> " + (
+                    res[cid]["verdict"] if res[cid]["status"] == "ok" else res[cid]["status"])
+                    for cid in rec["killed_by_claims"]}
+        failed, timed_out = _tests(list(task["tests"]), env, task["test_timeout"])
+        rec["killed_by_tests"] = failed
+        if timed_out:
+            rec["tests_timed_out"] = True
+    rec["seconds"] = round(time.perf_counter() - start, 1)
+    return rec
+
+
+def _passes_unmutated(nodeid: str) -> bool:
+    rc, _ = _run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                  "--no-header", nodeid], _env(), 900.0)
+    return rc == 0
+
+
+def plan(options: Options) -> list[tuple[str, Site]]:
+    """The mutants an ``encircle mutate`` run applies."""
+    files = mapping.target_files()
+    if options.files:
+        files = [f for f in files if mapping.matches(f, options.files)]
+    per_file = options.per_file or (QUICK_PER_FILE if options.quick else FULL_PER_FILE)
+    return select_sites(files, per_file, QUICK_EXTRA if options.quick else ())
+
+
+def run(options: Options, progress: bool = False) -> dict[str, Any]:
+    """The whole mutation run: the ``mutation.json`` document (docs/architecture.md,
+    "Mutation testing of the code")."""
+    from analysis.campaign.executors import default_workers, map_tasks
+
+    start = time.perf_counter()
+    workers = options.workers or default_workers()
+    chosen = plan(options)
+    base = baseline(workers)
+    files_by_claim = {cid: r.get("files", []) for cid, r in base.items()}
+    test_timeout = options.test_timeout or (90.0 if options.quick else 600.0)
+    tasks, records = [], []
+    for rel, site in chosen:
+        why = why_equivalent(rel, site.operator, site.original, site.replacement)
+        task = {"file": rel, "site": site.as_dict(),
+                "claims": mapping.claims_for(rel, files_by_claim),
+                "tests": mapping.tests_for(rel, direct_only=options.quick),
+                "numba": mapping.numba_sensitive(rel), "test_timeout": test_timeout}
+        task["baseline"] = {cid: base[cid] for cid in task["claims"]}
+        tasks.append((task, why))
+    results, where = map_tasks(run_mutant, [t for t, _ in tasks], executor=options.executor,
+                               workers=workers, progress=progress, desc="mutants")
+    verdict_of: dict[str, bool] = {}
+    broken: set[str] = set()
+    for (_task, why), rec in zip(tasks, results, strict=True):
+        kept = []
+        for nodeid in rec["killed_by_tests"]:
+            if "::" in nodeid or nodeid.endswith(".py"):
+                if nodeid not in verdict_of:
+                    verdict_of[nodeid] = _passes_unmutated(nodeid)
+                if not verdict_of[nodeid]:
+                    broken.add(nodeid)
+                    continue
+            kept.append(nodeid)
+        rec["killed_by_tests"] = kept
+        rec["equivalent"] = why
+        records.append(rec)
+    doc = document(records)
+    doc["run"] = {"quick": options.quick, **where, "seconds": round(time.perf_counter() - start, 1),
+                  "tests_failing_unmutated": sorted(broken),
+                  "baseline_claims": len(base)}
+    return doc
+
+
+def document(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """``{"mutants", "score_claims", "score_all", "per_module", "survivors"}`` from the
+    mutant records; scores over non-equivalent mutants (None when there are none)."""
+    per: dict[str, dict[str, int]] = {}
+    survivors = []
+    for r in records:
+        m = per.setdefault(r["file"], {"mutants": 0, "equivalent": 0, "killed_by_claims": 0,
+                                       "killed": 0})
+        m["mutants"] += 1
+        if r["equivalent"]:
+            m["equivalent"] += 1
+            continue
+        m["killed_by_claims"] += bool(r["killed_by_claims"])
+        killed = bool(r["killed_by_claims"] or r["killed_by_tests"])
+        m["killed"] += killed
+        if not killed:
+            survivors.append({k: r[k] for k in ("file", "line", "operator", "original",
+                                                "replacement")})
+
+    def score(num: int, den: int) -> float | None:
+        return round(num / den, 4) if den else None
+
+    for m in per.values():
+        live = m["mutants"] - m["equivalent"]
+        m["score_claims"] = score(m["killed_by_claims"], live)
+        m["score_all"] = score(m["killed"], live)
+    live = sum(m["mutants"] - m["equivalent"] for m in per.values())
+    return {"mutants": records,
+            "score_claims": score(sum(m["killed_by_claims"] for m in per.values()), live),
+            "score_all": score(sum(m["killed"] for m in per.values()), live),
+            "per_module": dict(sorted(per.items())), "survivors": survivors}

@@ -1,0 +1,60 @@
+"""Verdicts recomputed from the code: a code mutant planted in the module a claim rests on
+changes the claim's verdict (run as ``encircle mutate`` runs it, in a fresh process)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from analysis.mutate.mapping import ROOT
+from analysis.mutate.operators import find_site
+from analysis.mutate.runner import run_mutant
+from proofs.registry import _run_check, all_claims
+
+
+def _planted(rel: str, claim_id: str, operator: str, original: str, replacement: str,
+             line_contains: str, nth: int | None = None) -> dict[str, Any]:
+    claim = next(c for c in all_claims() if c.id == claim_id)
+    base = _run_check(claim, claim.asserted)
+    site = find_site((ROOT / rel).read_text(), operator, original, replacement,
+                     line_contains, nth)
+    task = {"file": rel, "site": site.as_dict(), "claims": [claim_id], "tests": [],
+            "numba": False, "test_timeout": 60.0,
+            "baseline": {claim_id: {"verdict": base["verdict"], "seconds": 20.0}}}
+    return run_mutant(task)
+
+
+def test_order_v2_sees_the_half_dropped_from_the_gap_flow_k_term() -> None:
+    # the slip of the issue: phi_i' = f (a + b)/2 + K (a - b) makes the threshold K s >= 1/2;
+    # the condition is now derived from the taps and held against the Appendix's C and D
+    rec = _planted("proofs/ordering.py", "order-v2", "constant", "2", "1",
+                   "return f * (d_ahead + d_behind) / 2 + K * (d_ahead - d_behind) / 2", nth=1)
+    assert rec["replacement"] == "1" and rec["killed_by_claims"] == ["order-v2"]
+    assert rec["claim_outcomes"] == {"order-v2": "conditional -> open"}
+
+
+def test_order_v2_condition_and_counterexample_come_from_the_gap_flow() -> None:
+    claim = next(c for c in all_claims() if c.id == "order-v2")
+    rec = _run_check(claim, claim.asserted)
+    th = rec["evidence"]["v2_threshold_f_over_K_phi"]
+    assert th["derived_from_taps"] == ["1"] and th["gap_flow_metzler_n3"] == 1.0
+    below, above = th["kernel_min_below_above"]
+    assert below >= 0.0 > above
+    assert rec["condition"].startswith("K_phi >= 1/s")
+    gains = rec["counterexample"]["gains"]
+    assert gains["K_phi"] * gains["s"] < 1.0 and rec["counterexample"]["t_cross"] > 0
+
+
+def test_eq2_radius_refutes_a_diverging_flow_stated_with_a_negative_rate() -> None:
+    claim = next(c for c in all_claims() if c.id == "eq2-radius")
+    diverging = {**claim.asserted, "rhs": "K_rho*(rho - R)", "rate": "-K_rho"}
+    rec = _run_check(claim, diverging)
+    assert rec["verdict"] == "refuted"
+    assert rec["evidence"]["rate_positive_under_gain_domain"] is False
+    assert rec["counterexample"]["rho_r(t)"] > 50 * rec["counterexample"]["rho_0"]
+
+
+def test_eq2_radius_verdict_follows_its_check_code() -> None:
+    rec = _planted("proofs/claims/kinematics.py", "eq2-radius", "arithmetic",
+                   "(sol - limit) * sp.exp(rate * kin.t)",
+                   "(sol - limit) / sp.exp(rate * kin.t)", "q = sp.simplify")
+    assert rec["claim_outcomes"] == {"eq2-radius": "proved -> refuted"}
