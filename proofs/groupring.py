@@ -48,6 +48,20 @@ def vector(entries: dict[str, sp.Expr]) -> sp.Expr:
     return sp.Add(*[sp.sympify(v) * basis[k] for k, v in entries.items()])
 
 
+def neighbour_operators() -> tuple[sp.Expr, sp.Expr]:
+    """``phi_bar - phi`` and ``Delta`` as circulants, derived from the gaps (Sec. 4).
+
+    The gap ahead of robot i is ``a_i = phi_{i+1} - phi_i`` (``a = (P - 1) Phi``), the gap
+    behind ``b_i = phi_i - phi_{i-1}`` (``b = (1 - P^{-1}) Phi``); the planner's neighbour
+    terms are ``phi_bar_i - phi_i = (a_i - b_i)/2`` and ``Delta_i = (a_i + b_i)/2`` (the
+    constant wrap terms, the Appendix's b and g, aside). Returns ``(E, Dl)`` with
+    ``e = E Phi`` and ``Delta = Dl Phi``: the Appendix's ``C - 1`` and ``D``, obtained here
+    without them.
+    """
+    ahead, behind = P - 1, 1 - 1 / P
+    return sp.expand(HALF * (ahead - behind)), sp.expand(HALF * (ahead + behind))
+
+
 C = taps({1: HALF, -1: HALF})  # Appendix C
 D = taps({1: HALF, -1: -HALF})  # D with Delta = D phi + g (the paper prints -D)
 B_VEC = vector({"e1": -sp.pi, "en": sp.pi})  # Appendix b

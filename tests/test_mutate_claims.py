@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from analysis.commands.verify import SIM_CLAIMS
 from analysis.mutate.mapping import ROOT
 from analysis.mutate.operators import find_site
 from analysis.mutate.runner import run_mutant
@@ -13,7 +14,7 @@ from proofs.registry import _run_check, all_claims
 
 def _planted(rel: str, claim_id: str, operator: str, original: str, replacement: str,
              line_contains: str, nth: int | None = None) -> dict[str, Any]:
-    claim = next(c for c in all_claims() if c.id == claim_id)
+    claim = next(c for c in all_claims(SIM_CLAIMS) if c.id == claim_id)
     base = _run_check(claim, claim.asserted)
     site = find_site((ROOT / rel).read_text(), operator, original, replacement,
                      line_contains, nth)
@@ -58,3 +59,17 @@ def test_eq2_radius_verdict_follows_its_check_code() -> None:
                    "(sol - limit) * sp.exp(rate * kin.t)",
                    "(sol - limit) / sp.exp(rate * kin.t)", "q = sp.simplify")
     assert rec["claim_outcomes"] == {"eq2-radius": "proved -> refuted"}
+
+
+def test_sec4_locality_code_sees_the_version_2_term_of_the_planner_changed() -> None:
+    # Delta/s -> Delta*s in encircle_core's Eq. (4): no claim simulated Version 2 before
+    rec = _planted("encircle_core/control/exosystems.py", "sec4-locality-code", "arithmetic",
+                   "nb.delta / gains.s", "nb.delta * gains.s", "return nb.delta / gains.s")
+    assert rec["claim_outcomes"] == {"sec4-locality-code": "confirmed -> refuted"}
+
+
+def test_sec4_locality_derives_its_operators_from_the_gaps() -> None:
+    claim = next(c for c in all_claims() if c.id == "sec4-locality")
+    rec = _run_check(claim, claim.asserted)
+    assert rec["verdict"] == "proved"
+    assert rec["evidence"]["derived_from_gaps"]["equal_to_appendix_C_minus_1_and_D"] is True

@@ -3,11 +3,12 @@ mutation testing of the code the claims rest on.
 
 Applies the operators of :mod:`analysis.mutate.operators` to the target modules
 (:data:`analysis.mutate.mapping.TARGETS`), one mutant at a time in fresh processes; each
-faces the claims whose traced run called into its module and the tests that import it.
+faces the claims that can reach its module and the tests that import it.
 Writes ``DIR/mutation.json`` (docs/architecture.md, "Contracts") atomically and prints
 the scores per module and the survivors. ``--only GLOB`` restricts the target files and
 ``--per-file K`` sets how many mutants each contributes (default 20; 1 with ``--quick``,
-2 in the derivation modules of ``proofs``).
+2 in the derivation modules of ``proofs``); ``--claims ID ...`` lets only those claims
+face the mutants. Bad arguments: one line each, exit status 2, nothing written.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="only target files matching these globs (paths from the repository)")
     p.add_argument("--per-file", type=int, default=None, metavar="K",
                    help="mutants per target file")
+    p.add_argument("--claims", metavar="ID", nargs="+",
+                   help="only these claims face the mutants (default: every claim)")
     p.set_defaults(func=run)
 
 
@@ -50,6 +53,13 @@ def _validate(args: argparse.Namespace) -> list[str]:
         problems.append(f"--workers must be >= 1, not {args.workers}")
     if args.per_file is not None and args.per_file < 1:
         problems.append(f"--per-file must be >= 1, not {args.per_file}")
+    if args.claims:
+        from analysis.commands.verify import SIM_CLAIMS
+        from proofs.registry import all_claims
+
+        unknown = sorted(set(args.claims) - {c.id for c in all_claims(SIM_CLAIMS)})
+        if unknown:
+            problems.append(f"--claims: unknown claim id(s) {', '.join(unknown)}")
     if args.only and not any(mapping.matches(f, args.only) for f in mapping.target_files()):
         problems.append(f"--only {' '.join(args.only)} matches no target file (targets: "
                         f"{', '.join(mapping.TARGETS)})")
@@ -84,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     if problems:
         raise ConfigError("\n".join(problems))
     options = Options(quick=args.quick, executor=args.executor, workers=args.workers,
-                      files=tuple(args.only or ()), per_file=args.per_file)
+                      files=tuple(args.only or ()), per_file=args.per_file,
+                      claims=tuple(args.claims or ()))
     doc = run_mutants(options, progress=True)
     path = write_json_atomic(Path(args.out) / "mutation.json", doc)
     print(format_scores(doc))

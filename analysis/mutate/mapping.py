@@ -1,15 +1,16 @@
 """Which claims and which tests a module's mutants must face: computed, never a hand list.
 
-* module -> claims: every claim is run once on the unmutated code, traced
-  (:mod:`analysis.mutate.worker`, caches cleared before each claim), recording the
-  repository files whose functions it calls; a claim faces a module's mutants when it
-  called into that file. numba-compiled code is invisible to the trace, so a claim that
-  enters any module of ``encircle_core/kernel`` faces the mutants of all of them. The
-  baseline (verdicts, seconds, files) is kept in the record cache's folder, keyed by the
-  digest of the code (:func:`proofs.record_cache.code_digest`): any edit re-traces.
-* module -> tests: a test file faces a module's mutants when the module is in the
-  closure of its static imports (every ``import`` anywhere in a file, a package's lazy
-  export table and dotted module names held as strings included).
+Both maps are static import closures (every ``import`` anywhere in a file, a package's
+lazy export table and dotted module names held as strings included):
+
+* module -> claims: a claim faces a module's mutants when the module is in the closure
+  of the module that defines its check (claims of one module share the map). numba code
+  inlines across the kernel's files, so a claim reaching any module of
+  ``encircle_core/kernel`` faces the mutants of all of them. (A per-claim call trace was
+  tried first: under it the claims took several times their untraced CPU, minutes in
+  all, for a map that differs only inside claim modules.)
+* module -> tests: a test file faces a module's mutants when the module is in its
+  closure; those importing it directly come first.
 """
 
 from __future__ import annotations
@@ -123,8 +124,15 @@ def tests_for(target: str, root: Path = ROOT, direct_only: bool = False) -> list
     return direct + indirect
 
 
+def claim_files(claims: Iterable[object], root: Path = ROOT) -> dict[str, list[str]]:
+    """``{claim id: the files its check can reach}``: the import closure of the module
+    that defines the check."""
+    files = _module_files(root)
+    return {c.id: sorted(import_closure(files[c.check.__module__], root)) for c in claims}
+
+
 def claims_for(target: str, files_by_claim: dict[str, Iterable[str]]) -> list[str]:
-    """Claims whose traced run called into ``target`` (any kernel module: all of them)."""
+    """Claims that can reach ``target`` (any kernel module: all of them)."""
     out = []
     for cid, files in files_by_claim.items():
         files = set(files)

@@ -2,11 +2,11 @@
 
 Per mutant, in a temporary folder: the mutated source and a ``sitecustomize.py`` (the
 hook of :mod:`analysis.mutate.hook`) put first on ``PYTHONPATH``; then two fresh
-processes: the claim worker (:mod:`analysis.mutate.worker`, the claims whose traced
-baseline run called into the module) and pytest on the test files that import it (``-x``:
+processes: the claim worker (:mod:`analysis.mutate.worker`, the claims that can reach
+the module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import it (``-x``:
 the first failure kills). The working tree is never written. A claim kills the mutant
 when its verdict differs from the baseline's, or its check crashes or overruns its
-timeout (five times its traced baseline seconds, at least 10 s); a test kills it when it
+timeout (five times its baseline seconds plus 5 s, at least 10 s); a test kills it when it
 fails (a failing test is re-run once on the unmutated code, and does not count if it
 fails there too). Mutants run on local processes or on Dask
 (:func:`analysis.campaign.executors.map_tasks`); each is independent, so the results do
@@ -56,6 +56,7 @@ class Options:
     files: tuple[str, ...] = ()
     per_file: int | None = None
     test_timeout: float | None = None
+    claims: tuple[str, ...] = ()
 
 
 def select_sites(files: Iterable[str], per_file: int, extra: Sequence[str] = ()
@@ -107,11 +108,11 @@ def _run(cmd: list[str], env: dict[str, str], timeout: float) -> tuple[int | Non
         return None, out
 
 
-def _claims(ids: list[str], timeout: float, hard: float, env: dict[str, str], tmp: Path,
-            trace: bool = False) -> tuple[dict[str, Any] | None, str]:
-    spec, out = tmp / f"spec-{os.getpid()}-{len(ids)}.json", tmp / "claims-out.json"
+def _claims(timeouts: dict[str, float], hard: float, env: dict[str, str], tmp: Path
+            ) -> tuple[dict[str, Any] | None, str]:
+    spec, out = tmp / "claims-spec.json", tmp / "claims-out.json"
     out.unlink(missing_ok=True)
-    spec.write_text(json.dumps({"claims": ids, "timeout": timeout, "trace": trace}))
+    spec.write_text(json.dumps({"claims": list(timeouts), "timeouts": timeouts}))
     rc, text = _run([sys.executable, "-m", "analysis.mutate.worker", str(spec), str(out)],
                     env, hard)
     if rc == 0 and out.is_file():
@@ -119,18 +120,26 @@ def _claims(ids: list[str], timeout: float, hard: float, env: dict[str, str], tm
     return None, text
 
 
-def baseline(workers: int = 1, root: Path | None = None) -> dict[str, Any]:
-    """Every claim on the unmutated code, traced: ``{id: {"verdict", "status", "seconds",
-    "files"}}``; cached under the record cache's folder for this code."""
+def baseline(workers: int = 1, root: Path | None = None, only: Sequence[str] = ()
+             ) -> dict[str, Any]:
+    """Every claim (or those in ``only``) on the unmutated code, each check once as a
+    mutant's will run: ``{id: {"verdict", "status", "seconds"}}``; cached under the record
+    cache's folder for this code. An unknown id in ``only`` raises ``KeyError``."""
     from analysis.campaign.executors import map_tasks
     from analysis.commands.verify import SIM_CLAIMS
     from proofs.record_cache import default_root
     from proofs.registry import all_claims
 
-    path = (root or default_root()) / "mutate" / f"baseline-{code_key()[:20]}.json"
+    claims = all_claims(SIM_CLAIMS)
+    unknown = set(only) - {c.id for c in claims}
+    if unknown:
+        raise KeyError(f"unknown claim id(s): {', '.join(sorted(unknown))}")
+    if only:
+        claims = [c for c in claims if c.id in set(only)]
+    key = hashlib.sha256((code_key() + "\0" + " ".join(sorted(only))).encode()).hexdigest()
+    path = (root or default_root()) / "mutate" / f"baseline-{key[:20]}.json"
     if path.is_file():
         return json.loads(path.read_text())
-    claims = all_claims(SIM_CLAIMS)
     chunks: list[list[str]] = [[] for _ in range(max(1, workers))]
     cost = [0.0] * len(chunks)
     groups: dict[str, list[Any]] = {}
@@ -154,7 +163,7 @@ def baseline(workers: int = 1, root: Path | None = None) -> dict[str, Any]:
 
 def _baseline_chunk(ids: list[str]) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="encircle-mutate-") as tmp:
-        res, text = _claims(ids, 600.0, 3600.0, _env(), Path(tmp), trace=True)
+        res, text = _claims(dict.fromkeys(ids, 600.0), 3600.0, _env(), Path(tmp))
     if res is None:
         raise RuntimeError("the baseline claim run failed:\n" + text[-2000:])
     return res
@@ -201,7 +210,7 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
         if ids:
             per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) for cid in ids}
             hard = sum(per_claim.values()) + (120.0 if task["numba"] else 30.0)
-            res, text = _claims(ids, max(per_claim.values()), hard, env, tmp)
+            res, text = _claims(per_claim, hard, env, tmp)
             if res is None:
                 rec["killed_by_claims"] = ids
                 rec["claims_note"] = "the claim worker died or overran: " + \
@@ -244,8 +253,11 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
     start = time.perf_counter()
     workers = options.workers or default_workers()
     chosen = plan(options)
-    base = baseline(workers)
-    files_by_claim = {cid: r.get("files", []) for cid, r in base.items()}
+    base = baseline(workers, only=options.claims)
+    from analysis.commands.verify import SIM_CLAIMS
+    from proofs.registry import all_claims
+
+    files_by_claim = mapping.claim_files(c for c in all_claims(SIM_CLAIMS) if c.id in base)
     test_timeout = options.test_timeout or (90.0 if options.quick else 600.0)
     tasks, records = [], []
     for rel, site in chosen:

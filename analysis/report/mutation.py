@@ -55,8 +55,8 @@ def build(ctx: Context) -> SectionResult:
     text = [head,
             f"{len(doc['mutants'])} code mutants ({'quick' if run.get('quick') else 'full'} "
             f"run, {run.get('executor', '?')} x {run.get('workers', '?')}, "
-            f"{fmt(run.get('seconds', float('nan')), 3)} s): each faces the claims whose "
-            "traced run called into its module (*verify*) and, with them, the tests that "
+            f"{fmt(run.get('seconds', float('nan')), 3)} s): each faces the claims that can "
+            "reach its module (*verify*) and, with them, the tests that "
             "import it (*all*); scores over non-equivalent mutants. The file: "
             "[mutation.json](mutation.json).\n",
             table(("module", "mutants", "equivalent", "verify", "all"), rows), "\n"]

@@ -65,8 +65,9 @@ def _graphs(a: Mapping[str, Any]) -> Result:
 # ------------------------------------------------------------------------- sec4-locality
 def _locality(a: Mapping[str, Any]) -> Result:
     K, KO, f = sp.symbols("K_phi K_Omega f", positive=True)
-    ops = {1: {"phi'": K * (gr.C - 1)}, 2: {"phi'": K * (gr.C - 1) + f * gr.D},
-           3: {"phi'": K * (gr.C - 1), "Omega'": KO * (gr.C - 1)}}
+    E, Dl = gr.neighbour_operators()  # from the gaps ahead and behind, not from C and D
+    ops = {1: {"phi'": K * E}, 2: {"phi'": K * E + f * Dl},
+           3: {"phi'": K * E, "Omega'": KO * E}}
     support: dict[str, list[int]] = {}
     for v in a["versions"]:
         for name, op in ops[v].items():
@@ -75,6 +76,9 @@ def _locality(a: Mapping[str, Any]) -> Result:
     allowed = set(a["support"])
     bad = {k: s for k, s in support.items() if not set(s) <= allowed}
     ev = {"support_of_phase_operators": support,
+          "derived_from_gaps": {"phi_bar - phi": str(E), "Delta": str(Dl),
+                                "equal_to_appendix_C_minus_1_and_D":
+                                    sp.expand(E - (gr.C - 1)) == 0 and sp.expand(Dl - gr.D) == 0},
           "own_state": "Version 3 also uses the robot's own Omega_i^r and xi_i",
           "meaning": "(P^k phi)_i = phi_{i+k}: exponent -1 = predecessor, +1 = successor"}
     if not bad:

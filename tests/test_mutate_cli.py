@@ -1,0 +1,43 @@
+"""``encircle mutate``: bad input is refused in one line per problem; a small run writes
+``mutation.json`` in the documented form."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from analysis.cli import main
+
+
+def test_bad_arguments_are_one_line_each_exit_2_nothing_written(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "m"
+    rc = main(["mutate", "--executor", "threads", "--workers", "0", "--per-file", "0",
+               "--only", "nowhere/*.py", "--claims", "no-such-claim", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and not out.exists()
+    assert len(err) == 5 and all(line.startswith("encircle mutate: error: ") for line in err)
+    for word in ("threads", "--workers", "--per-file", "nowhere", "no-such-claim"):
+        assert any(word in line for line in err), word
+    assert main(["mutate"]) == 2
+    assert "--out DIR is required" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_small_run_writes_the_documented_file(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    rc = main(["mutate", "--quick", "--only", "proofs/ordering.py", "--per-file", "1",
+               "--claims", "order-v2", "order-v1", "--workers", "1", "--out", str(tmp_path)])
+    assert rc == 0
+    doc = json.loads((tmp_path / "mutation.json").read_text())
+    assert {"mutants", "score_claims", "score_all", "per_module", "survivors"} <= set(doc)
+    (m,) = doc["mutants"]
+    assert {"file", "line", "operator", "original", "replacement", "killed_by_claims",
+            "killed_by_tests", "equivalent"} <= set(m)
+    assert m["file"] == "proofs/ordering.py" and set(m["claims_run"]) == {"order-v1",
+                                                                          "order-v2"}
+    killed = bool(m["killed_by_claims"] or m["killed_by_tests"])
+    assert doc["score_all"] == (1.0 if killed else 0.0)
+    assert "proofs/ordering.py" in capsys.readouterr().out
