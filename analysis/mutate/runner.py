@@ -6,7 +6,8 @@ processes: the claim worker (:mod:`analysis.mutate.worker`, the claims that can 
 the module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import it (``-x``:
 the first failure kills). The working tree is never written. A claim kills the mutant
 when its verdict differs from the baseline's, or its check crashes or overruns its
-timeout (five times its baseline seconds plus 5 s, at least 10 s); a test kills it when it
+timeout (five times its baseline seconds plus 5 s, at least 10 s; plus 180 s when the
+kernels recompile); a test kills it when it
 fails (a failing test is re-run once on the unmutated code, and does not count if it
 fails there too). Mutants run on local processes or on Dask
 (:func:`analysis.campaign.executors.map_tasks`); each is independent, so the results do
@@ -43,6 +44,8 @@ QUICK_PER_FILE = 1
 QUICK_EXTRA = ("proofs/kinematics.py", "proofs/dfl.py", "proofs/ordering.py",
                "proofs/circulant.py")
 FULL_PER_FILE = 20
+#: seconds a claim may take on top of its timeout when the kernels recompile
+NUMBA_COMPILE_ALLOWANCE = 180.0
 _FAILED = re.compile(r"^(?:FAILED|ERROR) (\S+)", re.MULTILINE)
 
 
@@ -208,8 +211,12 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
         base = task["baseline"]
         ids = list(task["claims"])
         if ids:
-            per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) for cid in ids}
-            hard = sum(per_claim.values()) + (120.0 if task["numba"] else 30.0)
+            # a fresh numba cache recompiles the kernels (about 35 s) in whichever claim
+            # first runs one: each may take that long on top
+            compile_s = NUMBA_COMPILE_ALLOWANCE if task["numba"] else 0.0
+            per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) + compile_s
+                         for cid in ids}
+            hard = sum(per_claim.values()) + 30.0
             res, text = _claims(per_claim, hard, env, tmp)
             if res is None:
                 rec["killed_by_claims"] = ids
