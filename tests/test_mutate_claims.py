@@ -73,3 +73,18 @@ def test_sec4_locality_derives_its_operators_from_the_gaps() -> None:
     rec = _run_check(claim, claim.asserted)
     assert rec["verdict"] == "proved"
     assert rec["evidence"]["derived_from_gaps"]["equal_to_appendix_C_minus_1_and_D"] is True
+
+
+def test_sec5_subnets_merge_derives_its_exceptional_team_size() -> None:
+    claim = next(c for c in all_claims() if c.id == "sec5-subnets-merge")
+    rec = _run_check(claim, claim.asserted)
+    assert rec["verdict"] == "conditional" and rec["condition"].startswith("n >= 3")
+    assert rec["counterexample"]["n"] == 2
+    assert rec["counterexample"]["angle_between_target_and_neighbour"] == 0.0
+
+
+def test_sec5_subnets_merge_verdict_follows_its_occlusion_geometry() -> None:
+    # Cauchy-Schwarz with the wrong sign finds no occluded team size: n = 2 would be proved
+    rec = _planted("proofs/claims/paper_rest.py", "sec5-subnets-merge", "sign",
+                   "dot**2 - p.dot(p) * norm2", "dot ** 2 + p.dot(p) * norm2", "eq = ")
+    assert rec["claim_outcomes"] == {"sec5-subnets-merge": "conditional -> proved"}

@@ -1,16 +1,23 @@
 """Mutants argued equivalent: the code computes the same thing, so no check can kill them.
 
-Keyed by ``(file, operator, original, replacement)`` (the texts of
-:class:`analysis.mutate.operators.Site`, which do not move with line numbers); the value
-says why. A mutant listed here is left out of the scores and keeps its reason in
+Keyed by ``(file, source line, operator, original, replacement)`` (the line stripped and
+the texts of :class:`analysis.mutate.operators.Site`, which do not move with line
+numbers); the value says why. A mutant listed here is left out of the scores and keeps its reason in
 ``DIR/mutation.json`` (``equivalent``).
 """
 
 from __future__ import annotations
 
-EQUIVALENT: dict[tuple[str, str, str, str], str] = {}
+EQUIVALENT: dict[tuple[str, str, str, str, str], str] = {
+    ("proofs/ordering.py", "best = (0.0, 0, 0)", "constant", "0.0", "1.0"):
+        "v3_counterexample_equal_xi starts its running minimum at 1.0 instead of 0.0; F(0) = I "
+        "has minimum 0 < 1, so the first step sets it to (0, i, j) and every later step is "
+        "the original's; only when F(t) never turns negative does the column j differ, and "
+        "then no initial order crosses and the claim finds no crossing either way",
+}
 
 
-def why_equivalent(file: str, operator: str, original: str, replacement: str) -> str | None:
+def why_equivalent(file: str, line: str, operator: str, original: str, replacement: str
+                   ) -> str | None:
     """The recorded argument that this mutant is equivalent, or None."""
-    return EQUIVALENT.get((file, operator, original, replacement))
+    return EQUIVALENT.get((file, line.strip(), operator, original, replacement))

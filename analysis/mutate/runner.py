@@ -46,7 +46,7 @@ QUICK_EXTRA = ("proofs/kinematics.py", "proofs/dfl.py", "proofs/ordering.py",
 FULL_PER_FILE = 20
 #: seconds a claim may take on top of its timeout when the kernels recompile
 NUMBA_COMPILE_ALLOWANCE = 180.0
-_FAILED = re.compile(r"^(?:FAILED|ERROR) (\S+)", re.MULTILINE)
+_FAILED = re.compile(r"^(?:FAILED|ERROR) (.+?)(?: - .*)?$", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -203,8 +203,10 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
         shutil.copy(HOOK, tmp / "sitecustomize.py")
         src = tmp / f"mutant_{module.replace('.', '_')}.py"
         src.write_text(source)
+        # caches and example databases of the mutant's processes stay in its folder
         extra = {MODULE_VAR: module, SOURCE_VAR: str(src),
-                 "ENCIRCLE_CACHE": str(tmp / "record-cache")}
+                 "ENCIRCLE_CACHE": str(tmp / "record-cache"),
+                 "HYPOTHESIS_STORAGE_DIRECTORY": str(tmp / "hypothesis")}
         if task["numba"]:
             extra["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
         env = _env(extra, [str(tmp)])
@@ -268,7 +270,8 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
     test_timeout = options.test_timeout or (90.0 if options.quick else 600.0)
     tasks, records = [], []
     for rel, site in chosen:
-        why = why_equivalent(rel, site.operator, site.original, site.replacement)
+        line = (ROOT / rel).read_text().splitlines()[site.line - 1]
+        why = why_equivalent(rel, line, site.operator, site.original, site.replacement)
         task = {"file": rel, "site": site.as_dict(),
                 "claims": mapping.claims_for(rel, files_by_claim),
                 "tests": mapping.tests_for(rel, direct_only=options.quick),

@@ -141,14 +141,16 @@ def _merge(a: Mapping[str, Any]) -> Result:
     need_odd = sp.simplify(radius.subs(n, 2 * k + 1) - 2 * R * sp.sin(sp.pi / (2 * k + 2)))
     ok_even = need_even == 0 or need_even.is_nonnegative
     ok_odd = ok_even and _sin_arg_dominates(radius, n, R, k)
-    n_min = 3 if a["n_domain"] == "n >= 3" else 2
+    occluded = _occluded_team_sizes(n, R)
+    n_min = int(sp.sympify(a["n_domain"], locals={"n": n}).rhs)
     ev = {"pigeonhole_2pi/n - pi/n_B (n_B = n_A + u)": str(pigeon),
           "worst_switch_gap": "2 pi/n for n even (interleaved equal subnets), 2 pi/(n+1) odd",
           "radius_minus_worst_chord_even_n=2k": str(need_even),
           "radius_minus_bound_odd_n=2k+1": str(need_odd),
-          "n=2": "two single robots at phases 0 and pi: each is behind the target as seen by "
-                 "the other (distance 2R, same bearing as the target): they never detect each "
-                 "other (sec5-sensing), so the subnets never merge",
+          "occlusion": "at the splay state a robot sees its ring neighbour pi/2 - pi/n away "
+                       "from the target's bearing (acos of sin(pi/n)); at 0 the neighbour is "
+                       "behind the target (distance 2R sin(pi/n) > R) and never detected "
+                       f"(sec5-sensing): team sizes {sorted(occluded)}",
           "drift": "Version 1 subnets rotate at the same Omega: relative phases are frozen"}
     methods = ("sympy", "pigeonhole")
     pig_ok = sp.simplify(pigeon).is_nonnegative
@@ -161,13 +163,41 @@ def _merge(a: Mapping[str, Any]) -> Result:
               "why": "interleaved regular subnets at the steady state: every robot's nearest "
                      "robot of the other subnet is beyond the radius, forever"}
         return Result("refuted", methods, ev, counterexample=cx)
-    if n_min >= 3:
+    bad = sorted(m for m in occluded if m >= n_min)
+    if not bad:
         return Result("proved", methods, ev)
-    cx = {"n": 2, "R": 0.5, "phases": [0.0, float(np.pi)], "distance": 1.0,
-          "bearing_of_target": "pi/2", "bearing_of_other_robot": "pi/2 (behind the target)"}
-    return Result("conditional", methods, ev, condition="n >= 3 (and the sector of Sec. 5 with "
-                  "radius >= 2R sin(pi/n); Version 1 subnets keep their relative phases)",
-                  counterexample=cx)
+    m = bad[0]
+    phases = [float(2 * np.pi * j / m) for j in range(m)]
+    cx = {"n": m, "R": 0.5, "phases": phases,
+          "distance": float(2 * 0.5 * np.sin(np.pi / m)),
+          "angle_between_target_and_neighbour": float(np.pi / 2 - np.pi / m),
+          "why": "the neighbour is behind the target, on the same bearing"}
+    return Result("conditional", methods, ev, condition=f"n >= {max(occluded) + 1} (and the "
+                  "sector of Sec. 5 with radius >= 2R sin(pi/n); Version 1 subnets keep their "
+                  "relative phases)", counterexample=cx)
+
+
+def _occluded_team_sizes(n: sp.Symbol, R: sp.Symbol) -> set[int]:
+    """Team sizes whose splay state hides each robot's ring neighbour behind the target.
+
+    Robot at ``p = (R, 0)``, its neighbour at ``q = R (cos x, sin x)``, ``x = 2 pi/n``: the
+    bearings of the target (``-p``) and of the neighbour (``q - p``) coincide where
+    ``(-p).(q - p) > 0`` and ``((-p).(q - p))^2 = |p|^2 |q - p|^2`` (Cauchy-Schwarz with
+    equality), ``q != p``; solved for x in ``(0, 2 pi]``, then ``n = 2 pi/x``.
+    """
+    x = sp.Symbol("x", real=True)
+    p = sp.Matrix([R, 0])
+    q = R * sp.Matrix([sp.cos(x), sp.sin(x)])
+    dot, norm2 = sp.expand((-p).dot(q - p)), sp.expand((q - p).dot(q - p))
+    eq = sp.simplify((dot**2 - p.dot(p) * norm2) / R**4)
+    roots = sp.solveset(eq, x, sp.Interval.Lopen(0, 2 * sp.pi))
+    out = set()
+    for r in roots:
+        if sp.simplify(norm2.subs(x, r)).is_positive and sp.simplify(dot.subs(x, r)).is_positive:
+            size = sp.simplify(2 * sp.pi / r)
+            if size.is_integer:
+                out.add(int(size))
+    return out
 
 
 def _sin_arg_dominates(radius: sp.Expr, n: sp.Symbol, R: sp.Symbol, k: sp.Symbol) -> bool:

@@ -1,0 +1,29 @@
+"""Behaviours no check pinned until a mutation run showed a slip surviving there."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from proofs import ordering as od
+
+
+def test_free_variables_give_increasing_phases_from_zero_below_two_pi(
+        rng: np.random.Generator) -> None:
+    # proofs/ordering.py, _phases_from_z: the first phase 0.0 -> 1.0 survived every check
+    for _ in range(20):
+        z = rng.normal(0.0, 2.0, int(rng.integers(2, 9)))
+        phases = np.asarray(od.phases_from_free(z))
+        assert phases[0] == 0.0
+        assert np.all(np.diff(phases) > 0) and phases[-1] < 2 * np.pi
+        gaps = np.diff(np.append(phases, 2 * np.pi))
+        np.testing.assert_allclose(gaps / gaps.sum(), np.exp(z) / np.exp(z).sum())
+
+
+def test_recorded_equivalent_mutants_still_name_a_mutant_of_the_code() -> None:
+    from analysis.mutate.equivalent import EQUIVALENT
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site
+
+    for (file, line, operator, original, replacement), why in EQUIVALENT.items():
+        site = find_site((ROOT / file).read_text(), operator, original, replacement, line)
+        assert site.line > 0 and len(why) > 40
