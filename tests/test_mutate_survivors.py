@@ -27,3 +27,19 @@ def test_recorded_equivalent_mutants_still_name_a_mutant_of_the_code() -> None:
     for (file, line, operator, original, replacement), why in EQUIVALENT.items():
         site = find_site((ROOT / file).read_text(), operator, original, replacement, line)
         assert site.line > 0 and len(why) > 40
+
+
+def test_the_surviving_slip_is_now_killed_by_that_test() -> None:
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site
+    from analysis.mutate.runner import run_mutant
+
+    rel = "proofs/ordering.py"
+    site = find_site((ROOT / rel).read_text(), "constant", "0.0", "1.0",
+                     "return np.concatenate([[0.0], np.cumsum(d[:-1])])")
+    rec = run_mutant({"file": rel, "site": site.as_dict(), "claims": [], "baseline": {},
+                      "tests": ["tests/test_mutate_survivors.py"], "numba": False,
+                      "test_timeout": 300.0})
+    assert rec["killed_by_tests"] == ["tests/test_mutate_survivors.py::"
+                                      "test_free_variables_give_increasing_phases_from_zero_"
+                                      "below_two_pi"]
