@@ -88,3 +88,20 @@ def test_sec5_subnets_merge_verdict_follows_its_occlusion_geometry() -> None:
     rec = _planted("proofs/claims/paper_rest.py", "sec5-subnets-merge", "sign",
                    "dot**2 - p.dot(p) * norm2", "dot ** 2 + p.dot(p) * norm2", "eq = ")
     assert rec["claim_outcomes"] == {"sec5-subnets-merge": "conditional -> proved"}
+
+
+def test_prop3_derives_its_mode_blocks_from_the_checked_error_dynamics() -> None:
+    claim = next(c for c in all_claims() if c.id == "prop3")
+    rec = _run_check(claim, claim.asserted)
+    assert rec["verdict"] == "proved"
+    ev = rec["evidence"]
+    assert set(ev["steps_all_n"].values()) == {"0"}
+    assert ev["mode_block(e_Omega,e_phi)"] == "[[0, K_Omega], [-m_k, -K_phi*m_k]]"
+    assert ev["critical_mode_jordan"]["geometric"] == 1
+
+
+def test_prop3_verdict_follows_the_omega_rate_of_eq_5() -> None:
+    # e_Omega' = K_Omega e_phi was never checked: the mode block was a literal matrix
+    rec = _planted("proofs/claims/propositions.py", "prop3", "arithmetic", "KO * e_phi",
+                   "KO / e_phi", "\"e_Omega'\": KO * e_phi")
+    assert rec["claim_outcomes"] == {"prop3": "proved -> open"}

@@ -204,19 +204,26 @@ def _prop3(a: Mapping[str, Any]) -> Result:
     K = gr.gain_symbol("K_phi", a["K_phi"])
     KO = gr.gain_symbol("K_Omega", a["K_Omega"])
     r = _v3_rates(K, KO)
-    steps = {"e_phi' - ((C-I) e_Omega + K_phi (C-I) e_phi)":
-             str(gr.reduce(r["e_phi'"] - (gr.C - 1) * r["e_Omega"]
-                           - K * (gr.C - 1) * r["e_phi"])),
-             "1'e_phi": str(gr.ones_dot(r["e_phi"])),
-             "1'e_Omega - 1'Omega^r": str(gr.ones_dot(r["e_Omega"] - gr.Omega_v))}
+    # the error dynamics as a block of circulants, (e_Omega, e_phi)' = block (e_Omega, e_phi),
+    # each row checked against the rates of Eqs. (5)-(6) in the group ring
+    block = ((sp.Integer(0), KO), (gr.C - 1, K * (gr.C - 1)))
+    state = (r["e_Omega"], r["e_phi"])
+    steps = {f"{name}' - block row": str(gr.reduce(rate - sum(c * x for c, x in
+                                                              zip(row, state, strict=True))))
+             for name, rate, row in (("e_Omega", r["e_Omega'"], block[0]),
+                                     ("e_phi", r["e_phi'"], block[1]))}
+    steps["1'e_phi"] = str(gr.ones_dot(r["e_phi"]))
+    steps["1'e_Omega - 1'Omega^r"] = str(gr.ones_dot(r["e_Omega"] - gr.Omega_v))
     proof_ok = all(v == "0" for v in steps.values())
     mu = gr.mode_eigenvalue(gr.C - 1, m_, n_)
     mpos = sp.Symbol("m_k", positive=True)  # -mu on the modes m != 0 mod n
-    A_m = sp.Matrix([[0, KO], [-mpos, -K * mpos]])  # the Lemma with B = C - I -> mu = -m_k
+    # the block on mode m: every circulant by its eigenvalue there (the Lemma's B = C - I)
+    A_mode = sp.Matrix([[gr.mode_eigenvalue(c, m_, n_) for c in row] for row in block])
+    A_m = sp.simplify(A_mode.subs(sp.cos(2 * sp.pi * m_ / n_), 1 - mpos))
     cp = sp.expand((lam * sp.eye(2) - A_m).det())
     c1, c0 = cp.coeff(lam, 1), cp.coeff(lam, 0)
     hurwitz = (c1.is_positive is True) and (c0.is_positive is True)
-    A0 = sp.Matrix([[0, sp.Symbol("K_Omega", positive=True)], [0, 0]])
+    A0 = sp.simplify(A_mode.subs(m_, 0))  # the critical mode m = 0
     _, J = A0.jordan_form()
     jordan = {"algebraic": 2, "geometric": int(2 - A0.rank()),
               "blocks": str(J.tolist())}
