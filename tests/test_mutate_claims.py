@@ -105,3 +105,10 @@ def test_prop3_verdict_follows_the_omega_rate_of_eq_5() -> None:
     rec = _planted("proofs/claims/propositions.py", "prop3", "arithmetic", "KO * e_phi",
                    "KO / e_phi", "\"e_Omega'\": KO * e_phi")
     assert rec["claim_outcomes"] == {"prop3": "proved -> open"}
+
+
+def test_sec4_transient_is_conditional_only_while_the_singular_transient_reproduces() -> None:
+    # the robot's velocity y' = y_d' - e' with the sign slipped never vanishes: no blow-up
+    rec = _planted("proofs/dfl.py", "sec4-transient", "sign", "np.array([c, 0.0]) - de",
+                   "np.array([c, 0.0]) + de", "yv = ")
+    assert rec["claim_outcomes"] == {"sec4-transient": "conditional -> open"}

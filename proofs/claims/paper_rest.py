@@ -318,7 +318,14 @@ def _transient(a: Mapping[str, Any]) -> Result:
     if ok_de0 and ok_peak:
         from proofs.dfl import reversal_singularity
 
+        # the condition is needed only if the singular transient is real: the peak turn
+        # rate must blow up as the lateral offset shrinks (each tenfold step > 5x)
         sing = reversal_singularity()
+        peaks = [sing["peaks"][k]["max_abs_omega"]
+                 for k in sorted(sing["peaks"], key=float, reverse=True)]
+        ev["reversal_peak_omega_by_shrinking_offset"] = peaks
+        if not all(b > 5 * x for x, b in zip(peaks, peaks[1:], strict=False)):
+            return Result("open", ("sympy",), ev)
         return Result("conditional", ("sympy",), ev, counterexample=sing,
                       condition="xi(t) != 0 along the transient (the DFL law is exact only "
                                 "there, see dfl): a reversed initial heading with xi(0) = v^r(0) "
