@@ -14,6 +14,11 @@ EQUIVALENT: dict[tuple[str, str, str, str, str], str] = {
         "has minimum 0 < 1, so the first step sets it to (0, i, j) and every later step is "
         "the original's; only when F(t) never turns negative does the column j differ, and "
         "then no initial order crosses and the claim finds no crossing either way",
+    ("encircle_core/control/flatness.py",
+     "return FlatReference(gamma, v, omega, wrap_angle(phi + np.pi - gamma))",
+     "arithmetic", "phi + np.pi", "phi - np.pi"):
+        "theta^r = phi + pi - gamma and phi - pi - gamma differ by 2 pi, and wrap_angle "
+        "maps both to the same angle in (-pi, pi] (up to the rounding of one addition)",
 }
 
 
