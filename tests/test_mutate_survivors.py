@@ -43,3 +43,24 @@ def test_the_surviving_slip_is_now_killed_by_that_test() -> None:
     assert rec["killed_by_tests"] == ["tests/test_mutate_survivors.py::"
                                       "test_free_variables_give_increasing_phases_from_zero_"
                                       "below_two_pi"]
+
+
+def test_the_printed_polar_model_is_the_statement_kinematics_polar_checks() -> None:
+    # proofs/kinematics.py, polar_model_paper: gamma' = sin(gamma)/rho + omega survived
+    import sympy as sp
+
+    from proofs import kinematics as kin
+    from proofs.registry import all_claims
+
+    claim = next(c for c in all_claims() if c.id == "kinematics-polar")
+    names = {"v": kin.v, "gamma": kin.gamma, "rho": kin.rho, "omega": kin.omega}
+    for key, expr in kin.polar_model_paper().items():
+        asserted = sp.sympify(claim.asserted[key], locals=names)
+        assert sp.simplify(expr - asserted) == 0, key
+
+
+def test_the_flatness_map_satisfies_the_polar_model_and_the_heading() -> None:
+    # proofs/kinematics.py, check_flat_map: a slip in the Cartesian velocity survived
+    from proofs import kinematics as kin
+
+    assert set(kin.check_flat_map().values()) == {"0"}
