@@ -33,11 +33,14 @@ def test_a_small_run_writes_the_documented_file(tmp_path: Path,
     assert rc == 0
     doc = json.loads((tmp_path / "mutation.json").read_text())
     assert {"mutants", "score_claims", "score_all", "per_module", "survivors"} <= set(doc)
-    (m,) = doc["mutants"]
-    assert {"file", "line", "operator", "original", "replacement", "killed_by_claims",
-            "killed_by_tests", "equivalent"} <= set(m)
-    assert m["file"] == "proofs/ordering.py" and set(m["claims_run"]) == {"order-v1",
-                                                                          "order-v2"}
-    killed = bool(m["killed_by_claims"] or m["killed_by_tests"])
-    assert doc["score_all"] == (1.0 if killed else 0.0)
+    assert len(doc["mutants"]) == 2  # --quick: one more in the derivation modules
+    for m in doc["mutants"]:
+        assert {"file", "line", "operator", "original", "replacement", "killed_by_claims",
+                "killed_by_tests", "equivalent"} <= set(m)
+        assert m["file"] == "proofs/ordering.py"
+        assert set(m["claims_run"]) == {"order-v1", "order-v2"}
+    live = [m for m in doc["mutants"] if not m["equivalent"]]
+    killed = [m for m in live if m["killed_by_claims"] or m["killed_by_tests"]]
+    assert doc["score_all"] == (round(len(killed) / len(live), 4) if live else None)
+    assert len(doc["survivors"]) == len(live) - len(killed)
     assert "proofs/ordering.py" in capsys.readouterr().out
