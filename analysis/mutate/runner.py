@@ -2,16 +2,15 @@
 
 Per mutant, in a temporary folder: the mutated source and a ``sitecustomize.py`` (the
 hook of :mod:`analysis.mutate.hook`) put first on ``PYTHONPATH``; then two fresh
-processes: the claim worker (:mod:`analysis.mutate.worker`, the claims that can reach
-the module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import it (``-x``:
-the first failure kills). The working tree is never written. A claim kills the mutant
-when its verdict differs from the baseline's, or its check crashes or overruns its
-timeout (five times its baseline seconds plus 5 s, at least 10 s; plus 180 s when the
-kernels recompile); a test kills it when it
-fails (a failing test is re-run once on the unmutated code, and does not count if it
-fails there too). Mutants run on local processes or on Dask
-(:func:`analysis.campaign.executors.map_tasks`); each is independent, so the results do
-not depend on the executor.
+processes: the claim worker (:mod:`analysis.mutate.worker`, the claims that can reach the
+module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import it
+(``-x``: the first failure kills). The working tree is never written. A claim kills the
+mutant when its verdict differs from the baseline's, or its check crashes or overruns
+its timeout (five times its baseline seconds plus 5 s, at least 10 s; 180 s more when
+the kernels recompile); a test kills it when it fails (a failing test is re-run once on
+the unmutated code, and does not count if it fails there too). Mutants run on local
+processes or on Dask (:func:`analysis.campaign.executors.map_tasks`); each is
+independent, so the records do not depend on the executor (timeouts are wall-clock).
 """
 
 from __future__ import annotations
