@@ -34,6 +34,7 @@ COMMAND_EXTRAS: dict[str, tuple[str, ...]] = {
     "report": ("notebooks",),
     "export": ("ros",),
     "localize": ("ros",),
+    "mutate": ("verify",),
 }
 _NAME = re.compile(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)\s*(?:\[([^\]]*)\])?")
 _EXTRA_MARKER = re.compile(r"""extra\s*==\s*['"]([^'"]+)['"]""")
