@@ -1,7 +1,7 @@
 """The common phase reference with a silent target: the orientation of each teammate's
 odometric frame in a robot's own, locked while it is distinguishable and checked around
-cycles (the choices and the measurements are in :mod:`encircle_core.localization.target`,
-"The common phase reference").
+cycles (the choices and the measurements are in ``docs/architecture.md``, "A silent
+target").
 
 Robot i's estimate of the orientation ``R_ij`` of F_j in F_i comes from its multi-EKF on
 j (:meth:`~encircle_core.sim.onboard.Agents.frame_rotations` offers one per scan of that
