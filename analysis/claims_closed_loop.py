@@ -1,4 +1,4 @@
-"""The closed loop certified (issue 10, item 3): ``closed-loop-roa`` and ``closed-loop-iss``.
+"""The closed loop certified: ``closed-loop-roa`` and ``closed-loop-iss``.
 
 Both claims are about ``paper-fig4``'s gains (Version 1; K_p = 1, K_d = 2, xi_min = 0.005,
 wheel base 0.089 m, wheels at 0.3 m/s, dt = 0.05 s). The mathematics is in

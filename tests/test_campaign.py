@@ -39,7 +39,7 @@ def task(base, fault, seed, level=None, **kw):
                 kw.pop("tol", f.tol), **kw)
 
 
-def test_registry_lists_every_fault_of_the_issue():
+def test_registry_lists_every_supported_fault():
     assert set(FAULTS) == set(SUPPORTED) | set(LASER_ONLY)
     assert all(FAULTS[f].laser_only for f in LASER_ONLY)
     for f in FAULTS.values():

@@ -250,7 +250,7 @@ i) sides with the path."""
 
 @pytest.mark.slow
 def test_noncooperating_encircles_through_the_join():
-    """issue 9's checks on the silent target across the join at 200 s (300 s, seed 6):
+    """The encirclement checks on the silent target across the join at 200 s (300 s, seed 6):
     over the last 30 s before the join and at the end (n = 4, 70 s after it; the joiner
     starts 1.2 m off the circle and rho converges with K_rho = 0.1 /s), gaps within
     5% of 2R sin(pi/n), radius within 5% of R, angular speed within 10% of Omega, and the

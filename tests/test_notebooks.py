@@ -14,7 +14,7 @@ FOLDER = Path(__file__).resolve().parents[1] / "notebooks"
 NOTEBOOKS = sorted(FOLDER.glob("*.py"))
 KERNEL = "encircle-test-python"
 
-#: The notebook suite (issue 8, item 3). The test below fails when a file is added or
+#: The notebook suite. The test below fails when a file is added or
 #: removed without this set changing with it.
 EXPECTED = {"00-tour", "01-derivations", "02-spectra", "03-certificates", "04-validation",
             "05-tune-gains", "06-gain-design"}

@@ -70,7 +70,7 @@ def _referenced(built: Path) -> tuple[set[str], set[str]]:
 def test_figures_referenced_exist_as_valid_pngs(built: Path) -> None:
     md, page = _referenced(built)
     assert md == page
-    assert len(md) >= 15  # issue 8: at least 15 figures
+    assert len(md) >= 15  # the report shows at least 15 figures
     on_disk = {p.relative_to(built).as_posix() for p in (built / "figures").glob("*.png")}
     assert on_disk == md, "figures written but not shown, or shown but not written"
     for rel in md:
@@ -203,7 +203,7 @@ def test_bench_section_reports_a_failing_group(tmp_path: Path,
     assert "| `x-rate` | 2 | ops/s | 1 | 2x |" in res.markdown
 
 
-# ----------------------------------------------------------------- issue 8: a readable report
+# ------------------------------------------------------------------------- a readable report
 def _outside(page: str, *tags: str) -> str:
     """``page`` with the elements ``tags`` (and their content) removed."""
     for tag in tags:
@@ -254,7 +254,7 @@ def test_evidence_is_folded_and_claims_table_leads(built: Path) -> None:
     assert "<pre>" not in _outside(page, "details")
     for rec in _claims(built):
         assert f'<details id="evidence-{rec["id"]}">' in page, rec["id"]
-    # before the first figure: the claims section, its evidence folded (issue 8: it was
+    # before the first figure: the claims section, its evidence folded (unfolded, it was
     # 20,000 px of one-number-per-line JSON)
     head = page.split("<figure>")[0]
     visible = re.sub(r"<[^>]+>", "", _outside(head, "details", "style"))

@@ -1,5 +1,5 @@
 """Claims ``lyapunov-*``: Lyapunov certificates for Props. 1-3 (Appendix), the sampled-data
-planner, the noise gain, the DFL tracker and the python-control cross-checks (issue 4).
+planner, the noise gain, the DFL tracker and the python-control cross-checks.
 Every verdict is computed from the certificates and their independent re-checks, against
 the asserted tolerance, rate, threshold or method (mutation-tested)."""
 

@@ -1,4 +1,4 @@
-"""The rest of the paper, verdicted: Secs. 2, 4, 5 and 6 side statements (issue 10, item 4).
+"""The rest of the paper, verdicted: Secs. 2, 4, 5 and 6 side statements.
 
 Choices the paper leaves open, stated here:
 

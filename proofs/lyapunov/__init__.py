@@ -1,5 +1,5 @@
 """Lyapunov certificates for the planner (Appendix error dynamics), the DFL tracker, the
-sampled-data planner and its noise gain (issue 4). Independent of ``encircle_core``.
+sampled-data planner and its noise gain. Independent of ``encircle_core``.
 
 Modules: :mod:`.ring` (circulants, Fourier basis, ``A``), :mod:`.sdp` (full and
 symmetry-reduced SDPs), :mod:`.alln` (one polynomial family for every ``n``),
