@@ -8,7 +8,7 @@ from a different library (LLVM's libm instead of numpy's loops), a few units in 
 place apart. ``exp(-K_rho h)`` of the exact radius flow is computed once by numpy and passed
 in, so Eq. (2) is bit for bit the reference.
 
-Gains travel as one float array, ``prm`` (see :func:`pack_params`), so that every version
+Gains travel as one float array, ``params`` (see :func:`pack_params`), so that every version
 of the planner is one compiled function.
 """
 
@@ -36,18 +36,18 @@ def pack_params(gains: PlannerGains, tracker: TrackerGains, robot: RobotParams,
                 h: float) -> NDArray[np.float64]:
     """The gains, limits and period as the kernel's parameter array.
 
-    Unused gains of the other planner versions are NaN. ``prm[P_DECAY]`` is
+    Unused gains of the other planner versions are NaN. ``params[P_DECAY]`` is
     ``exp(-K_rho h)`` computed by numpy, as :func:`~encircle_core.control.exosystems.
     radius_step` computes it.
     """
     def opt(x: float | None) -> float:
         return np.nan if x is None else float(x)
 
-    prm = np.empty(N_PARAMS)
-    prm[:] = (gains.version, gains.R, gains.K_rho, gains.K_phi, opt(gains.Omega), opt(gains.s),
-              opt(gains.K_Omega), tracker.Kp, tracker.Kd, tracker.xi_min, robot.wheel_base,
-              robot.max_wheel_speed, h, float(np.exp(-gains.K_rho * h)))
-    return prm
+    params = np.empty(N_PARAMS)
+    params[:] = (gains.version, gains.R, gains.K_rho, gains.K_phi, opt(gains.Omega),
+                 opt(gains.s), opt(gains.K_Omega), tracker.Kp, tracker.Kd, tracker.xi_min,
+                 robot.wheel_base, robot.max_wheel_speed, h, float(np.exp(-gains.K_rho * h)))
+    return params
 
 
 @njit(cache=True)
@@ -67,26 +67,26 @@ def wrap_2pi(a: float) -> float:
 
 
 @njit(cache=True)
-def planner_rates(rho_r, Om, forcing, succ, pred, gap_ahead, gap_behind, prm,
+def planner_rates(rho_r, Om, forcing, succ, pred, gap_ahead, gap_behind, params,
                   drho, ddrho, dphi, ddphi, dOm):
     """Eqs. (2)-(6) and their derivatives for every robot of the ring, into the last five
     arrays (as :func:`encircle_core.control.exosystems.planner_rates`, each robot's
     neighbours' rates taken from this call's own rates)."""
     m = rho_r.shape[0]
-    version = int(prm[P_VERSION])
-    R, K_rho, K_phi = prm[P_R], prm[P_KRHO], prm[P_KPHI]
+    version = int(params[P_VERSION])
+    R, K_rho, K_phi = params[P_R], params[P_KRHO], params[P_KPHI]
     for i in range(m):
         e = 0.5 * (gap_ahead[i] - gap_behind[i])
         if version == 1:
-            dphi[i] = prm[P_OMEGA] + K_phi * e
+            dphi[i] = params[P_OMEGA] + K_phi * e
             dOm[i] = 0.0
         elif version == 2:
             delta = 0.5 * (gap_ahead[i] + gap_behind[i])
-            dphi[i] = delta / prm[P_S] + K_phi * e
+            dphi[i] = delta / params[P_S] + K_phi * e
             dOm[i] = 0.0
         else:
             dphi[i] = Om[i] + K_phi * e + forcing[i]
-            dOm[i] = prm[P_KOMEGA] * e
+            dOm[i] = params[P_KOMEGA] * e
         d = K_rho * (R - rho_r[i])
         drho[i] = d
         ddrho[i] = -K_rho * d
@@ -95,7 +95,7 @@ def planner_rates(rho_r, Om, forcing, succ, pred, gap_ahead, gap_behind, prm,
         d_pred = dphi[pred[i]]
         dd = K_phi * (0.5 * (d_succ + d_pred) - dphi[i])
         if version == 2:
-            dd = dd + 0.5 * (d_succ - d_pred) / prm[P_S]
+            dd = dd + 0.5 * (d_succ - d_pred) / params[P_S]
         elif version == 3:
             dd = dd + dOm[i]
         ddphi[i] = dd
@@ -124,7 +124,7 @@ def flat_gamma_omega(rho, drho, ddrho, dphi, ddphi):
 
 
 @njit(cache=True)
-def dfl_saturated(rho, drho, ddrho, phi, dphi, ddphi, x, y, ct, st, xi, prm):
+def dfl_saturated(rho, drho, ddrho, phi, dphi, ddphi, x, y, ct, st, xi, params):
     """Cartesian reference, DFL law and wheel saturation for one robot at ``(x, y)`` with
     heading cosine and sine ``ct, st``.
 
@@ -136,16 +136,16 @@ def dfl_saturated(rho, drho, ddrho, phi, dphi, ddphi, x, y, ct, st, xi, prm):
     a = rho * dphi
     b1 = ddrho - a * dphi
     b2 = 2.0 * drho * dphi + rho * ddphi
-    Kp, Kd, xi_min = prm[P_KP], prm[P_KD], prm[P_XIMIN]
+    Kp, Kd, xi_min = params[P_KP], params[P_KD], params[P_XIMIN]
     u1 = (b1 * c - b2 * s) + Kp * (rho * c - x) + Kd * ((drho * c - a * s) - xi * ct)
     u2 = (b1 * s + b2 * c) + Kp * (rho * s - y) + Kd * ((drho * s + a * c) - xi * st)
     acc = u1 * ct + u2 * st
     omega = (u2 * ct - u1 * st) / max(xi, xi_min)
-    peak = abs(xi) + abs(omega) * (0.5 * prm[P_WHEELBASE])
-    scale = min(1.0, prm[P_MAXWHEEL] / max(peak, 1e-300))
+    peak = abs(xi) + abs(omega) * (0.5 * params[P_WHEELBASE])
+    scale = min(1.0, params[P_MAXWHEEL] / max(peak, 1e-300))
     v = xi * scale
     omega = omega * scale
-    return v, omega, max(v + prm[P_H] * acc, xi_min)
+    return v, omega, max(v + params[P_H] * acc, xi_min)
 
 
 @njit(cache=True)

@@ -65,7 +65,7 @@ def target_at(t, wp, home):
 
 
 @njit(cache=True)
-def _ring_rates(idx, pose, rho_r, phi_r, Om, forcing, prm, radio_range, multihop):
+def _ring_rates(idx, pose, rho_r, phi_r, Om, forcing, params, radio_range, multihop):
     """Ring and planner rates of the robots ``idx``; returns the rates' five arrays."""
     m = idx.shape[0]
     x = np.empty(m)
@@ -73,7 +73,7 @@ def _ring_rates(idx, pose, rho_r, phi_r, Om, forcing, prm, radio_range, multihop
     ph = np.empty(m)
     rho = np.empty(m)
     om = np.empty(m)
-    fo = np.empty(m)
+    ring_forcing = np.empty(m)
     for k in range(m):
         c = idx[k]
         x[k] = pose[c, 0]
@@ -81,20 +81,21 @@ def _ring_rates(idx, pose, rho_r, phi_r, Om, forcing, prm, radio_range, multihop
         ph[k] = phi_r[c]
         rho[k] = rho_r[c]
         om[k] = Om[c]
-        fo[k] = forcing[c]
+        ring_forcing[k] = forcing[c]
     succ = np.empty(m, dtype=np.int64)
     pred = np.empty(m, dtype=np.int64)
-    ga = np.empty(m)
-    gb = np.empty(m)
-    radio_ring(x, y, ph, radio_range, multihop, succ, pred, ga, gb)
+    gap_ahead = np.empty(m)
+    gap_behind = np.empty(m)
+    radio_ring(x, y, ph, radio_range, multihop, succ, pred, gap_ahead, gap_behind)
     drho, ddrho, dphi, ddphi, dOm = (np.empty(m), np.empty(m), np.empty(m), np.empty(m),
                                      np.empty(m))
-    planner_rates(rho, om, fo, succ, pred, ga, gb, prm, drho, ddrho, dphi, ddphi, dOm)
+    planner_rates(rho, om, ring_forcing, succ, pred, gap_ahead, gap_behind, params, drho, ddrho,
+                  dphi, ddphi, dOm)
     return drho, ddrho, dphi, ddphi, dOm
 
 
 @njit(cache=True)
-def _join(cols, init_pose, pose, active, rho_r, phi_r, Om, xi, forcing, prm, tx, ty,
+def _join(cols, init_pose, pose, active, rho_r, phi_r, Om, xi, forcing, params, tx, ty,
           radio_range, multihop):
     """Robots ``cols`` start: at their initial pose, exosystems at their polar state,
     ``Omega^r = 0``, xi at the reference speed on the ring of all active robots."""
@@ -108,26 +109,26 @@ def _join(cols, init_pose, pose, active, rho_r, phi_r, Om, xi, forcing, prm, tx,
         phi_r[c] = np.arctan2(pose[c, 1] - ty, pose[c, 0] - tx)
         Om[c] = 0.0
     ring = np.flatnonzero(active)
-    drho, _, dphi, _, _ = _ring_rates(ring, pose, rho_r, phi_r, Om, forcing, prm, radio_range,
+    drho, _, dphi, _, _ = _ring_rates(ring, pose, rho_r, phi_r, Om, forcing, params, radio_range,
                                       multihop)
     for k in range(ring.shape[0]):
         c = ring[k]
         for j in cols:
             if j == c:
-                xi[c] = max(flat_speed(rho_r[c], drho[k], dphi[k]), prm[P_XIMIN])
+                xi[c] = max(flat_speed(rho_r[c], drho[k], dphi[k]), params[P_XIMIN])
 
 
 @njit(cache=True)
-def ideal_loop(init_pose, starters, forcing, prm, radio_range, multihop, reference_only,
+def ideal_loop(init_pose, starters, forcing, params, radio_range, multihop, reference_only,
                steps, record_every, ev_step, ev_kind, ev_col, wp, home,
                out_pose, out_active, out_target, out_est, out_ref, out_cmd, out_Om):
     """Run ``steps`` control periods into the ``out_*`` arrays (rows every
     ``record_every`` steps). Returns -1, or the step at which a robot reached the target
     (``rho < 1e-9``), where the run stops."""
     N = init_pose.shape[0]
-    h = prm[P_H]
-    R = prm[P_R]
-    decay = prm[P_DECAY]
+    h = params[P_H]
+    R = params[P_R]
+    decay = params[P_DECAY]
     pose = np.full((N, 3), np.nan)
     active = np.zeros(N, dtype=np.bool_)
     rho_r = np.zeros(N)
@@ -142,12 +143,12 @@ def ideal_loop(init_pose, starters, forcing, prm, radio_range, multihop, referen
         tx, ty = target_at(t, wp, home)
         if k == 0:
             _join(np.flatnonzero(starters), init_pose, pose, active, rho_r, phi_r, Om, xi,
-                  forcing, prm, tx, ty, radio_range, multihop)
+                  forcing, params, tx, ty, radio_range, multihop)
         while e < n_ev and ev_step[e] == k:
             c = ev_col[e]
             if ev_kind[e] == JOIN:
                 one[0] = c
-                _join(one, init_pose, pose, active, rho_r, phi_r, Om, xi, forcing, prm, tx,
+                _join(one, init_pose, pose, active, rho_r, phi_r, Om, xi, forcing, params, tx,
                       ty, radio_range, multihop)
             else:
                 active[c] = False
@@ -168,7 +169,7 @@ def ideal_loop(init_pose, starters, forcing, prm, radio_range, multihop, referen
             if rho[a] < 1e-9:
                 return k
         drho, ddrho, dphi, ddphi, dOm = _ring_rates(idx, pose, rho_r, phi_r, Om, forcing,
-                                                    prm, radio_range, multihop)
+                                                    params, radio_range, multihop)
         v = np.empty(m)
         om = np.empty(m)
         xi_next = np.empty(m)
@@ -178,7 +179,7 @@ def ideal_loop(init_pose, starters, forcing, prm, radio_range, multihop, referen
             v[a], om[a], xi_next[a] = dfl_saturated(
                 rho_r[c], drho[a], ddrho[a], phi_r[c], dphi[a], ddphi[a],
                 rho[a] * np.cos(phi[a]), rho[a] * np.sin(phi[a]), np.cos(th), np.sin(th),
-                xi[c], prm)
+                xi[c], params)
             if reference_only:
                 g, w = flat_gamma_omega(rho_r[c], drho[a], ddrho[a], dphi[a], ddphi[a])
                 pose[c, 0] = tx + rho_r[c] * np.cos(phi_r[c])
@@ -266,8 +267,8 @@ def run_ideal_compiled(scenario: Scenario,
     col = {rid: k for k, rid in enumerate(ids)}
     N = len(ids)
     forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids], dtype=float)
-    prm = pack_params(scenario.planner.gains(), scenario.tracker.gains(),
-                      scenario.robot.params(), dt)
+    params = pack_params(scenario.planner.gains(), scenario.tracker.gains(),
+                         scenario.robot.params(), dt)
     due = event_steps(scenario, steps)
     happened = [{"time": round(k * dt, 9), "kind": ev.kind, "robot": ev.robot,
                  "scheduled": ev.time} for k, ev in due]
@@ -280,7 +281,7 @@ def run_ideal_compiled(scenario: Scenario,
     init_pose = np.array([r.pose for r in scenario.robots], dtype=float)
     starters = np.array([r.active for r in scenario.robots], dtype=np.bool_)
     arrays = empty_arrays(steps, scenario.record_every, dt, N)
-    fail = ideal_loop(init_pose, starters, forcing, prm, float(scenario.radio.range),
+    fail = ideal_loop(init_pose, starters, forcing, params, float(scenario.radio.range),
                       bool(scenario.radio.multihop), bool(scenario.reference_only), steps,
                       int(scenario.record_every), ev_step, ev_kind, ev_col, wp, home,
                       arrays["pose"], arrays["active"], arrays["target"], arrays["est_polar"],

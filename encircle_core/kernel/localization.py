@@ -13,8 +13,8 @@ owning rows ``fstart[f]:fstart[f + 1]``. Detections of every carrier are stacked
 (``DP (K, 2)``, ``DC (K, 2, 2)``, ``dstart (C + 1,)``), and ``obs[f]``, ``car[f]`` are the
 carrier rows of filter f's observer i and observed carrier j.
 
-Parameters travel as one float vector, ``prm`` (layout: the ``K_*`` indices below, packed by
-:func:`encircle_core.localization.bank.pack_params`), and the extra blind sectors of the
+Parameters travel as one float vector, ``params`` (layout: the ``K_*`` indices below, packed
+by :func:`encircle_core.localization.bank.pack_params`), and the extra blind sectors of the
 perception set as ``blind (nb, 2)``.
 """
 
@@ -59,16 +59,16 @@ def _abat(a, b, out, tmp):
 
 
 @njit(cache=True)
-def predict_rows(X, P, r0, r1, ui, uj, prm):
+def predict_rows(X, P, r0, r1, ui, uj, params):
     """Odometry prediction of rows ``r0:r1`` in place (:meth:`MultiEKF.predict`)."""
     dist_i = math.hypot(ui[0], ui[1])
-    sxy = prm[K_OFXY] + prm[K_ORXY] * dist_i
-    sth = prm[K_OFTH] + prm[K_ORTH] * abs(ui[2]) + prm[K_OTPM] * dist_i
+    sxy = params[K_OFXY] + params[K_ORXY] * dist_i
+    sth = params[K_OFTH] + params[K_ORTH] * abs(ui[2]) + params[K_OTPM] * dist_i
     qi = np.zeros((3, 3))
     qi[0, 0], qi[1, 1], qi[2, 2] = sxy * sxy, sxy * sxy, sth * sth
     dist_j = math.hypot(uj[0], uj[1])
-    sxy = prm[K_OFXY] + prm[K_ORXY] * dist_j
-    sth = prm[K_OFTH] + prm[K_ORTH] * abs(uj[2]) + prm[K_OTPM] * dist_j
+    sxy = params[K_OFXY] + params[K_ORXY] * dist_j
+    sth = params[K_OFTH] + params[K_ORTH] * abs(uj[2]) + params[K_OTPM] * dist_j
     qj = np.zeros((3, 3))
     qj[0, 0], qj[1, 1], qj[2, 2] = sxy * sxy, sxy * sxy, sth * sth
     # a = (-) u_i and the Jacobian of the inverse
@@ -138,7 +138,7 @@ def occluded(zx, zy, ox, oy, half_width, occ_radius, depth, pad):
 
 
 @njit(cache=True)
-def visible(zx, zy, normal, prm, blind, occ, n_occ):
+def visible(zx, zy, normal, params, blind, occ, n_occ):
     """Whether a predicted marker at ``z`` with face normal ``normal`` should be detected.
 
     In the perception set, seen within ``max_incidence`` of its normal and (when occlusion
@@ -146,32 +146,32 @@ def visible(zx, zy, normal, prm, blind, occ, n_occ):
     """
     r = math.hypot(zx, zy)
     b = wrap(math.atan2(zy, zx))
-    if not (r >= prm[K_MINR] and r <= prm[K_RADIUS] and abs(b) <= prm[K_HALF]):
+    if not (r >= params[K_MINR] and r <= params[K_RADIUS] and abs(b) <= params[K_HALF]):
         return False
     for k in range(blind.shape[0]):
         if blind[k, 0] < b < blind[k, 1]:
             return False
     dist = max(r, 1e-12)
     cos_inc = abs(zx * math.cos(normal) + zy * math.sin(normal)) / dist
-    if cos_inc < prm[K_COSINC]:
+    if cos_inc < params[K_COSINC]:
         return False
-    if prm[K_OCC] != 0.0:
+    if params[K_OCC] != 0.0:
         for k in range(n_occ):
-            if occluded(zx, zy, occ[k, 0], occ[k, 1], prm[K_OCC_W], prm[K_OCC_R],
-                        prm[K_OCC_DEPTH], prm[K_OCC_PAD]):
+            if occluded(zx, zy, occ[k, 0], occ[k, 1], params[K_OCC_W], params[K_OCC_R],
+                        params[K_OCC_DEPTH], params[K_OCC_PAD]):
                 return False
     return True
 
 
 @njit(cache=True)
-def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
+def update_view(X, P, h, which, pts, covs, k0, k1, params, blind, occ, n_occ):
     """Gated nearest-neighbour update of row ``h`` with one robot's detections ``k0:k1``.
 
     ``which`` 0: i sees j's marker (``h1``), 1: j sees i's (``h2``); ``occ[:n_occ]`` are the
     occluders in the observer's frame: the ``k1 - k0`` detections, then the other carriers'
     estimated markers. Returns the log-likelihood ratio (:meth:`MultiEKF._update_one`).
     """
-    off = prm[K_OFFSET]
+    off = params[K_OFFSET]
     x0, x1, th = X[h, 0], X[h, 1], X[h, 2]
     c, s = math.cos(th), math.sin(th)
     hm = np.zeros((2, 3))
@@ -179,24 +179,24 @@ def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
         zx, zy = x0 + c * off, x1 + s * off
         hm[0, 0], hm[1, 1] = 1.0, 1.0
         hm[0, 2], hm[1, 2] = -s * off, c * off
-        normal = th + prm[K_YAW]
+        normal = th + params[K_YAW]
     else:
         wx, wy = off - x0, -x1
         zx, zy = c * wx + s * wy, -s * wx + c * wy
         hm[0, 0], hm[0, 1], hm[1, 0], hm[1, 1] = -c, -s, s, -c
         hm[0, 2] = -(s * wx - c * wy)
         hm[1, 2] = -(c * wx + s * wy)
-        normal = -th + prm[K_YAW]
-    if visible(zx, zy, normal, prm, blind, occ, n_occ):
-        ll = math.log1p(-prm[K_PD])
+        normal = -th + params[K_YAW]
+    if visible(zx, zy, normal, params, blind, occ, n_occ):
+        ll = math.log1p(-params[K_PD])
     else:
         ll = 0.0
     if k1 <= k0:
         return ll
     # log(lambda_h(d) / clutter) of every detection (MultiEKF module notes)
     alt = np.zeros(k1 - k0)
-    if prm[K_OTHER_SIGMA] > 0:
-        sig2 = prm[K_OTHER_SIGMA] ** 2
+    if params[K_OTHER_SIGMA] > 0:
+        sig2 = params[K_OTHER_SIGMA] ** 2
         for k in range(k0, k1):
             c00, c01 = covs[k, 0, 0] + sig2, covs[k, 0, 1]
             c10, c11 = covs[k, 1, 0], covs[k, 1, 1] + sig2
@@ -206,7 +206,7 @@ def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
                 ex, ey = pts[k, 0] - occ[m, 0], pts[k, 1] - occ[m, 1]
                 q = (ex * (c11 * ex - c01 * ey) + ey * (-c10 * ex + c00 * ey)) / cdet
                 dens += math.exp(-0.5 * q) / (TWO_PI * math.sqrt(cdet))
-            alt[k - k0] = math.log1p(prm[K_PD] * dens / prm[K_CLUTTER])
+            alt[k - k0] = math.log1p(params[K_PD] * dens / params[K_CLUTTER])
     total_alt = 0.0
     for v in alt:
         total_alt += v
@@ -230,7 +230,7 @@ def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
         d2 = (nx * (s11 * nx - s01 * ny) + ny * (-s10 * nx + s00 * ny)) / det
         if d2 < best:
             best, kbest = d2, k
-    if not best <= prm[K_GATE]:
+    if not best <= params[K_GATE]:
         return ll
     k = kbest
     s00 = hph[0, 0] + covs[k, 0, 0]
@@ -238,7 +238,7 @@ def update_view(X, P, h, which, pts, covs, k0, k1, prm, blind, occ, n_occ):
     s10 = hph[1, 0] + covs[k, 1, 0]
     s11 = hph[1, 1] + covs[k, 1, 1]
     det = s00 * s11 - s01 * s10
-    ll = (math.log(prm[K_PD]) - math.log(prm[K_CLUTTER]) - math.log(TWO_PI)
+    ll = (math.log(params[K_PD]) - math.log(params[K_CLUTTER]) - math.log(TWO_PI)
           - 0.5 * math.log(det) - 0.5 * best + total_alt - alt[k - k0])
     i00, i01, i10, i11 = s11 / det, -s01 / det, -s10 / det, s00 / det
     gain = np.empty((3, 2))
@@ -293,7 +293,7 @@ def _logaddexp(a, b):
 
 
 @njit(cache=True)
-def prune_merge(X, P, LW, prm):
+def prune_merge(X, P, LW, params):
     """Prune and merge one bank (:meth:`MultiEKF._prune_and_merge`).
 
     Returns the kept rows ``(n,)`` (heaviest first) and their normalized log-weights.
@@ -302,8 +302,8 @@ def prune_merge(X, P, LW, prm):
     n = len(order)
     keep = np.empty(n, dtype=np.int64)
     nk = 0
-    if prm[K_PRUNE] > 0:
-        lp = math.log(prm[K_PRUNE])
+    if params[K_PRUNE] > 0:
+        lp = math.log(params[K_PRUNE])
         for k in order:
             if LW[k] >= lp:
                 keep[nk] = k
@@ -323,8 +323,8 @@ def prune_merge(X, P, LW, prm):
         merged = False
         for m in range(nr):
             r = reps[m]
-            if (math.hypot(X[k, 0] - X[r, 0], X[k, 1] - X[r, 1]) < prm[K_MERGE_D]
-                    and abs(wrap(X[k, 2] - X[r, 2])) < prm[K_MERGE_A]):
+            if (math.hypot(X[k, 0] - X[r, 0], X[k, 1] - X[r, 1]) < params[K_MERGE_D]
+                    and abs(wrap(X[k, 2] - X[r, 2])) < params[K_MERGE_A]):
                 mass[m] = _logaddexp(mass[m], LW[k])
                 merged = True
                 break
@@ -346,7 +346,7 @@ def marker_centre(x, off):
 
 
 @njit(cache=True)
-def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
+def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, params, blind):
     """Predict and update every filter of a scan step, then prune and merge each.
 
     Parameters
@@ -359,7 +359,7 @@ def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
         ``(C, 3)`` odometry increments of every carrier since the last scan.
     DP, DC, dstart
         Stacked detections of every carrier.
-    prm, blind
+    params, blind
         Packed parameters and extra blind sectors.
 
     Returns
@@ -375,7 +375,7 @@ def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
     X = X.copy()
     P = P.copy()
     for f in range(nf):
-        predict_rows(X, P, fstart[f], fstart[f + 1], U[obs[f]], U[car[f]], prm)
+        predict_rows(X, P, fstart[f], fstart[f + 1], U[obs[f]], U[car[f]], params)
     # the marker centre of every filter's dominant hypothesis, in its observer's frame
     dom = np.empty((nf, 2))
     for f in range(nf):
@@ -383,7 +383,7 @@ def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
         for k in range(fstart[f], fstart[f + 1]):
             if LW[k] > LW[kb]:
                 kb = k
-        dom[f, 0], dom[f, 1] = marker_centre(X[kb], prm[K_OFFSET])
+        dom[f, 0], dom[f, 1] = marker_centre(X[kb], params[K_OFFSET])
     LL = np.zeros(H)
     nmax = 0
     for c in range(len(dstart) - 1):
@@ -393,7 +393,7 @@ def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
     Xo = np.empty_like(X)
     Po = np.empty_like(P)
     LWo = np.empty(H)
-    fo = np.zeros(nf + 1, dtype=np.int64)
+    new_fstart = np.zeros(nf + 1, dtype=np.int64)
     out = 0
     for f in range(nf):
         no = 0
@@ -412,7 +412,7 @@ def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
             for k in range(no):
                 occ[m, 0], occ[m, 1] = others[k, 0], others[k, 1]
                 m += 1
-            ll = update_view(X, P, h, 0, DP, DC, a0, a1, prm, blind, occ, m)
+            ll = update_view(X, P, h, 0, DP, DC, a0, a1, params, blind, occ, m)
             m = 0
             for k in range(b0, b1):
                 occ[m, 0], occ[m, 1] = DP[k, 0], DP[k, 1]
@@ -422,18 +422,18 @@ def bank_step(X, P, LW, fstart, obs, car, U, DP, DC, dstart, prm, blind):
                 dx, dy = others[k, 0] - X[h, 0], others[k, 1] - X[h, 1]
                 occ[m, 0], occ[m, 1] = c * dx + s * dy, -s * dx + c * dy
                 m += 1
-            ll += update_view(X, P, h, 1, DP, DC, b0, b1, prm, blind, occ, m)
+            ll += update_view(X, P, h, 1, DP, DC, b0, b1, params, blind, occ, m)
             LL[h] = ll
         lw = LW[r0:r1] + LL[r0:r1]
         lw -= logsumexp(lw)
-        rows, lwn = prune_merge(X[r0:r1], P[r0:r1], lw, prm)
+        rows, lwn = prune_merge(X[r0:r1], P[r0:r1], lw, params)
         for q in range(len(rows)):
             Xo[out] = X[r0 + rows[q]]
             Po[out] = P[r0 + rows[q]]
             LWo[out] = lwn[q]
             out += 1
-        fo[f + 1] = out
-    return Xo[:out].copy(), Po[:out].copy(), LWo[:out].copy(), fo, LL
+        new_fstart[f + 1] = out
+    return Xo[:out].copy(), Po[:out].copy(), LWo[:out].copy(), new_fstart, LL
 
 
 # ------------------------------------------------------------------ registration

@@ -26,7 +26,7 @@ from encircle_core.kernel.ring import sort_ring
 
 
 @njit(cache=True)
-def team_step(pose, state, forcing, prm, new_pose, new_state):
+def team_step(pose, state, forcing, params, new_pose, new_state):
     """Advance ``pose`` (n, 3), target-centred, and ``state`` (4, n) rows
     ``rho^r, phi^r, Omega^r, xi`` by one period into ``new_pose`` and ``new_state``."""
     n = pose.shape[0]
@@ -36,18 +36,19 @@ def team_step(pose, state, forcing, prm, new_pose, new_state):
         w[i] = wrap_2pi(phi_r[i])
     succ = np.empty(n, dtype=np.int64)
     pred = np.empty(n, dtype=np.int64)
-    ga = np.empty(n)
-    gb = np.empty(n)
-    sort_ring(np.arange(n), w, succ, pred, ga, gb)
+    gap_ahead = np.empty(n)
+    gap_behind = np.empty(n)
+    sort_ring(np.arange(n), w, succ, pred, gap_ahead, gap_behind)
     drho, ddrho, dphi, ddphi, dOm = np.empty(n), np.empty(n), np.empty(n), np.empty(n), \
         np.empty(n)
-    planner_rates(rho_r, Om, forcing, succ, pred, ga, gb, prm, drho, ddrho, dphi, ddphi, dOm)
-    h, R, decay = prm[P_H], prm[P_R], prm[P_DECAY]
+    planner_rates(rho_r, Om, forcing, succ, pred, gap_ahead, gap_behind, params, drho, ddrho,
+                  dphi, ddphi, dOm)
+    h, R, decay = params[P_H], params[P_R], params[P_DECAY]
     for i in range(n):
         ct = np.cos(pose[i, 2])
         st = np.sin(pose[i, 2])
         v, om, xi_next = dfl_saturated(rho_r[i], drho[i], ddrho[i], phi_r[i], dphi[i],
-                                       ddphi[i], pose[i, 0], pose[i, 1], ct, st, xi[i], prm)
+                                       ddphi[i], pose[i, 0], pose[i, 1], ct, st, xi[i], params)
         new_pose[i, 0], new_pose[i, 1], new_pose[i, 2] = unicycle_step_cs(
             pose[i, 0], pose[i, 1], pose[i, 2], ct, st, v, om, h)
         new_state[0, i] = R + (rho_r[i] - R) * decay
