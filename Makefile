@@ -18,6 +18,12 @@ test: $(STAMP)
 	$(BIN)/ruff check .
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest
 
+# the edit-test loop: lint, then every test not marked slow (make test runs them all)
+.PHONY: check
+check: $(STAMP)
+	$(BIN)/ruff check .
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -m "not slow" -q
+
 report: $(STAMP)
 	$(BIN)/encircle report --out reports
 
