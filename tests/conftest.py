@@ -8,8 +8,12 @@ without it CI (``CI`` set, as CI sets it) runs ``ci`` and a developer ``dev``.
 
 from __future__ import annotations
 
+import copy
 import os
 import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 # one BLAS thread per process: on 2 cores, threaded dense solves fight each other
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -42,8 +46,77 @@ def hypothesis_profile(environ: dict[str, str]) -> str:
 
 settings.load_profile(hypothesis_profile(dict(os.environ)))
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A fresh seeded generator per test, so tests stay independent."""
     return np.random.default_rng(12345)
+
+
+@dataclass
+class QuickReport:
+    """The quick report built once: its folder, and each notebook as it was executed for
+    it (before its widgets were flattened for the HTML page), by file stem."""
+
+    out: Path
+    notebooks: dict[str, Any] = field(default_factory=dict)
+
+
+@pytest.fixture(scope="session")
+def quick_report(tmp_path_factory: pytest.TempPathFactory) -> QuickReport:
+    """One quick build of the whole report through the command line, for the session.
+
+    The costliest fixture (every claim, paper figure, campaign, notebook and benchmark), so
+    built once, at the report's smallest size (``--quick``); it executes every notebook in
+    its quick mode, which is what tests/test_notebooks.py checks, so the executed
+    notebooks are kept for it rather than executed a second time."""
+    from analysis.cli import main
+    from analysis.report import notebooks
+
+    report = QuickReport(tmp_path_factory.mktemp("report") / "reports")
+    execute, flatten = notebooks.execute, notebooks.flatten_widgets
+    running: list[str] = []
+
+    def execute_and_keep(path: Path, quick: bool) -> Any:
+        running[:] = [Path(path).stem]
+        return execute(path, quick)
+
+    def keep_then_flatten(nb: Any) -> int:
+        report.notebooks[running[0]] = copy.deepcopy(nb)
+        return flatten(nb)
+
+    with pytest.MonkeyPatch.context() as mp:
+        # the notebooks' kernels import this checkout, whatever the installed one is
+        mp.setenv("PYTHONPATH", os.pathsep.join(
+            [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
+        mp.setattr(notebooks, "execute", execute_and_keep)
+        mp.setattr(notebooks, "flatten_widgets", keep_then_flatten)
+        assert main(["report", "--out", str(report.out), "--quick", "--no-progress"]) == 0
+    return report
+
+
+#: Fixtures that cost several seconds or more each (the quick report minutes; a claim run
+#: with its mutants, a gain design, a long laser run seconds to a minute): every test that
+#: uses one is slow, wherever it is defined.
+SLOW_FIXTURES = frozenset({
+    "quick_report",                 # this file: the whole quick report
+    "mutated",                      # test_claims_mutation: every claim with its mutants
+    "records",                      # test_claims_verdicts, test_lyapunov_claims, _sim: claims
+    "record",                       # test_claims_identification: the silent-target claim
+    "roa_record", "iss_record",     # test_claims_closed_loop: the closed-loop claims
+    "designed",                     # test_design: an IPOPT design and its runs
+    "laser_run",                    # test_laser_loop: a laser run
+    "lossy",                        # test_radio_laser: a laser run on a lossy radio
+    "laser_runs",                   # test_campaign_dask: laser campaigns on two executors
+    "family_v3",                    # test_lyapunov: the all-n certificate family
+})
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark slow every test that uses one of :data:`SLOW_FIXTURES` (``make check`` leaves
+    them out; ``make test`` runs them)."""
+    for item in items:
+        if SLOW_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)

@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from analysis.cli import main
 
 
+@pytest.mark.slow
 def test_cli_startup_bench_writes_records(tmp_path: Path) -> None:
     out = tmp_path / "b.json"
     assert main(["bench", "--only", "cli", "--quick", "--json", str(out)]) == 0

@@ -61,6 +61,7 @@ def test_default_magnitude_succeeds(base, fault):
     assert row["success"], row
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", ("radio-loss", *LASER_ONLY))
 def test_default_magnitude_succeeds_in_the_laser_loop(base, fault):
     f = FAULTS[fault]

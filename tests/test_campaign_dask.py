@@ -95,6 +95,7 @@ def test_rows_come_back_in_task_order_whatever_finishes_first():
     assert [r["seed"] for r in rows] == [3, 0, 2, 1]
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_is_one_line(tmp_path, capsys):
     code = main([*ARGS, "--executor", "dask", "--scheduler", "tcp://127.0.0.1:9",
                  "--out", str(tmp_path / "x")])

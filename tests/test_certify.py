@@ -104,6 +104,7 @@ def test_alln_n_about_1000_passes_independent_check(tmp_path, version, n):
     assert 0.9 <= ratio <= 1.0
 
 
+@pytest.mark.slow
 def test_reduced_n10000_certifies_blockwise(tmp_path):
     z = run_certify(tmp_path, 3, 10_000, "reduced")
     assert not bool(z["dense"])

@@ -67,6 +67,7 @@ def test_run_claim_lowers_proved_that_enumerates(monkeypatch):
     assert any(v == [3, 4, 5, 6] for v in rec["enumerated_n"].values())
 
 
+@pytest.mark.slow
 def test_no_proved_claim_enumerates_n():
     proved = []
     for c in all_claims():

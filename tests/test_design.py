@@ -125,6 +125,7 @@ def test_designed_gains_settle_sooner_laser(designed, fig4):
     assert peak_wheel_speed(new) <= fig4.robot.max_wheel_speed + 1e-12
 
 
+@pytest.mark.slow
 def test_design_bad_input_one_line(capsys, tmp_path):
     out = str(tmp_path / "g.json")
     assert "unknown scenario" in _one_line_error(capsys, ["design", "nope", "--out", out])
@@ -141,6 +142,7 @@ def test_design_bad_input_one_line(capsys, tmp_path):
     assert not (tmp_path / "g.json").exists()
 
 
+@pytest.mark.slow
 def test_design_not_converging_exit_1(capsys, tmp_path):
     out = tmp_path / "g.json"
     err = _one_line_error(capsys, ["design", "paper-fig4", "--quick", "--max-iter", "2",
@@ -193,6 +195,7 @@ def test_sampled_data_condition_from_proofs_bounds_K_phi(fig4):
     assert _kphi_bounds(fig4, 0.01, 5.0)[1] == 5.0  # at dt = 0.05 the bound is 20 1/s
 
 
+@pytest.mark.slow
 def test_version2_design_keeps_K_phi_s_at_least_one(fig4):
     """Version 2 (s fixed so that 2 pi / (n s) = 0.06 rad/s for n = 3): converges on a
     short coarse horizon with K_phi s >= 1."""

@@ -15,6 +15,7 @@ def circle(t, R=0.5, Om=0.06):
     return cartesian_reference(z + R, z, z, Om * t, z + Om, z)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("Kp,Kd", [(0.5, 1.5), (2.0, 3.0), (1.0, 2.0)])
 def test_error_decays_at_gain_rate(Kp, Kd):
     gains = TrackerGains(Kp, Kd, xi_min=1e-4)

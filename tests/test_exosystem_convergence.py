@@ -15,6 +15,7 @@ and the Appendix proof applies), Version 3 with K_Omega = r K_phi^2, r <= 2.
 import os
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -203,6 +204,7 @@ def test_prop1_version1(n, K_phi, seed, Omega, K_rho):
     assert dev[-1] <= 1e-2 * dev[start] + 1e-12
 
 
+@pytest.mark.slow
 @cfg
 @given(**common, Ks=st.floats(1.0, 50.0))
 def test_prop2_version2(n, K_phi, seed, Ks):
@@ -215,6 +217,7 @@ def test_prop2_version2(n, K_phi, seed, Ks):
     assert dev[-1] <= 1e-2 * dev[start] + 1e-12
 
 
+@pytest.mark.slow
 @cfg
 @given(n=st.integers(2, 12), K_phi=st.floats(0.05, 2.0), seed=st.integers(0, 2**31),
        r=st.floats(0.05, 2.0), forcing_scale=st.floats(0.01, 0.2))

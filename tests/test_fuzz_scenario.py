@@ -92,6 +92,7 @@ def check_lines(lines, expected):
             assert what in lines, (what, lines)
 
 
+@pytest.mark.slow
 @settings(max_examples=250, deadline=None)
 @given(bad_scenarios())
 def test_each_fault_is_one_line_naming_its_key(case):
@@ -135,6 +136,7 @@ def check_config_error(text, origin="fz"):
     raise AssertionError("accepted")
 
 
+@pytest.mark.slow
 @settings(max_examples=120, deadline=None)
 @given(yaml_trees)
 def test_arbitrary_yaml_documents_are_config_errors(tree):

@@ -66,11 +66,13 @@ def test_paper_fig6_moving_target_agrees():
     assert np.ptp(ref["target"][:, 0]) > 0.1  # the target did move
 
 
+@pytest.mark.slow
 def test_version2_agrees():
     sc = variant("paper-fig4", planner={"version": 2, "Omega": None, "s": 60.0})
     assert_same_run(sc, 260.0)
 
 
+@pytest.mark.slow
 def test_version3_agrees():
     sc = variant("paper-fig4", planner={"version": 3, "Omega": None, "K_Omega": 0.02,
                                         "xi": {1: 0.06}})
@@ -85,6 +87,7 @@ def test_small_teams_agree(n):
     assert_same_run(scenario_from_dict(data), 120.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("multihop", [True, False])
 def test_radio_that_splits_the_team_agrees(multihop):
     # 1.5 m: the three robots start 1.9-2.1 m apart, each alone on its ring (n = 1), and

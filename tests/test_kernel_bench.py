@@ -4,11 +4,13 @@ records (wall times, ratio = baseline / value) and says when a baseline was scal
 import json
 
 import numpy as np
+import pytest
 
 from analysis.bench.sim import grid_team
 from analysis.cli import main
 
 
+@pytest.mark.slow
 def test_sim_bench_writes_time_records(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--only", "sim", "--quick", "--json", str(out)]) == 0

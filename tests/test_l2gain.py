@@ -37,6 +37,7 @@ def test_noise_common_mode_does_not_reach_the_phase_error():
         assert np.max(np.abs(Bw @ np.ones(n))) > 0 or version != 3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("version", [1, 3])
 def test_monte_carlo_below_and_near_the_bound(version):
     n = 6

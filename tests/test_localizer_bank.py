@@ -97,6 +97,7 @@ def _filters(agents):
             for j, f in loc.filters.items()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("occlusion", "loss"), [(True, 0.0), (False, 0.0), (True, 0.3)])
 def test_compiled_step_equals_the_reference_to_round_off(monkeypatch, occlusion, loss):
     """The on-board loop with ``backend="compiled"`` and ``"reference"`` (the plain

@@ -371,6 +371,7 @@ def test_single_pose_path_of_compose_and_inverse_equals_the_array_path(rng):
     assert np.all(one_c[:, 2] > -np.pi) and np.all(one_i[:, 2] > -np.pi)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("incidence_deg", [0.0, 40.0, 70.0, 78.0])
 def test_nees_within_chi_square_bounds_with_the_laser_detector(incidence_deg):
     """Real scans and the detector, j's marker seen at ``incidence_deg`` from its normal (up

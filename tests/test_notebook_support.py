@@ -38,6 +38,7 @@ def test_gamma_rate_follows_the_derived_formula_not_the_printed_one() -> None:
     assert np.max(np.abs(one["ours"] - one["paper"])) < 1e-12
 
 
+@pytest.mark.slow
 def test_figures_render_to_png() -> None:
     import matplotlib.pyplot as plt
 
@@ -54,6 +55,7 @@ def test_figures_render_to_png() -> None:
     assert not plt.get_fignums()
 
 
+@pytest.mark.slow
 def test_tour_runs_the_quick_claims_and_lists_the_others() -> None:
     from analysis.notebook_support.tour import (
         QUICK_CLAIMS,

@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 
 import jupytext
-import nbclient
 import pytest
 
 FOLDER = Path(__file__).resolve().parents[1] / "notebooks"
 NOTEBOOKS = sorted(FOLDER.glob("*.py"))
-KERNEL = "encircle-test-python"
 
 #: The notebook suite. The test below fails when a file is added or
 #: removed without this set changing with it.
@@ -37,30 +33,6 @@ MUST_SHOW = {
     "06-gain-design": ["IPOPT", "settle time (2% band)", "hand-picked", "designed sooner",
                        "<table"],
 }
-
-
-@pytest.fixture
-def kernel_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
-    """A kernel spec that runs this very interpreter, found before any user-level spec,
-    so a fresh venv needs no `ipykernel install`."""
-    spec = tmp_path / "jupyter" / "kernels" / KERNEL
-    spec.mkdir(parents=True)
-    (spec / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "encircle tests", "language": "python"}))
-    monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
-    monkeypatch.setenv("ENCIRCLE_NOTEBOOK_QUICK", "1")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    monkeypatch.setenv("PYTHONPATH", str(FOLDER.parent))
-    return KERNEL
-
-
-def _execute(path: Path, kernel_name: str, cwd: Path):
-    nb = jupytext.read(path)
-    client = nbclient.NotebookClient(nb, kernel_name=kernel_name, timeout=300,
-                                     resources={"metadata": {"path": str(cwd)}})
-    client.execute()
-    return nb
 
 
 def _outputs(nb) -> tuple[str, int]:
@@ -96,8 +68,10 @@ def test_notebooks_are_jupytext_percent_paired_with_ipynb() -> None:
 
 
 @pytest.mark.parametrize("stem", sorted(EXPECTED - set(AWAITING)))
-def test_notebook_runs_in_quick_mode(stem: str, kernel_name: str, tmp_path: Path) -> None:
-    nb = _execute(FOLDER / f"{stem}.py", kernel_name, tmp_path)
+def test_notebook_runs_in_quick_mode(stem: str, quick_report) -> None:
+    """As the quick report executed it (tests/conftest.py: headless, its own kernel of
+    this interpreter, ``ENCIRCLE_NOTEBOOK_QUICK=1``), its widgets not yet flattened."""
+    nb = quick_report.notebooks[stem]
     errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
     text, images = _outputs(nb)

@@ -31,6 +31,7 @@ def test_flat_map_matches_encircle_core(rng: np.random.Generator) -> None:
     np.testing.assert_allclose(wrap_angle(th - ref.theta), 0.0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_polar_model_matches_unicycle_motion(rng: np.random.Generator) -> None:
     der = kin.polar_model_derived()
     import sympy as sp

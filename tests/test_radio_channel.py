@@ -30,6 +30,7 @@ def test_delay_and_timeout():
     assert heard == [True, True, False, False]                 # forgotten after 2 steps
 
 
+@pytest.mark.slow
 def test_loss_rate_and_determinism():
     a = _run(ChannelParams(loss=0.3))
     b = _run(ChannelParams(loss=0.3))
@@ -42,6 +43,7 @@ def test_loss_rate_and_determinism():
     assert (none[-1][0][~np.eye(3, dtype=bool)] == -1).all()   # out of reach: nothing
 
 
+@pytest.mark.slow
 def test_gilbert_elliott_bursts():
     """Same mean loss, longer runs of losses than independent draws."""
     g2b, b2g, bad = 0.02, 0.1, 0.9
@@ -77,6 +79,7 @@ def _speed_err(run):
     return w["angular_speed_max_rel_err"], w["consecutive_distance_max_rel_err"]
 
 
+@pytest.mark.slow
 def test_delay_slows_the_ring_by_K_phi_d():
     """Delayed phases put every robot Omega d behind its neighbours: Version 1 turns at
     Omega (1 - K_phi d) (module notes of encircle_core.sim.phase_radio)."""
@@ -93,6 +96,7 @@ def test_delay_slows_the_ring_by_K_phi_d():
     assert speed0 < 1e-3
 
 
+@pytest.mark.slow
 def test_lossy_radio_still_encircles_and_is_seeded():
     sc = _fig4(loss=0.3, delay=0.2)
     a = simulate(sc, localization="ideal", seed=1)

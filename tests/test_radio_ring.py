@@ -6,6 +6,7 @@ clusters, links at exactly the range, equal phases, with and without multihop.""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -48,6 +49,7 @@ def distinguishable(ph) -> bool:
     return len(w) < 2 or np.min(np.diff(np.append(w, w[0] + 2 * np.pi))) > 1e-9
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(layouts())
 def test_fast_rings_equal_the_hearing_matrix_ring(layout):

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import pytest
+
 from proofs.record_cache import RecordCache, code_digest, jsonable
 from proofs.registry import run_claims
 
 
+@pytest.mark.slow
 def test_second_run_reuses_identical_records(tmp_path):
     cache = RecordCache(tmp_path)
     ids = ["prop1", "eq2-radius", "order-v3"]

@@ -22,12 +22,11 @@ from analysis.report.html import markdown_to_html
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(scope="module")
-def built(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One quick build of the whole report through the command line."""
-    out = tmp_path_factory.mktemp("report") / "reports"
-    assert main(["report", "--out", str(out), "--quick", "--no-progress"]) == 0
-    return out
+@pytest.fixture
+def built(quick_report) -> Path:
+    """The session's one quick build of the whole report through the command line
+    (tests/conftest.py); tests copy it before changing anything."""
+    return quick_report.out
 
 
 def test_report_files_exist(built: Path) -> None:

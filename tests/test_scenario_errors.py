@@ -110,6 +110,7 @@ def test_existing_output_is_kept_on_error(tmp_path, capsys):
     assert (out / "run.json").read_text() == "previous"
 
 
+@pytest.mark.slow
 def test_real_process_prints_no_traceback(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("planner: {R: -1}\n")

@@ -8,6 +8,7 @@ from analysis.studies.certificates import certificate_rows
 from proofs.lyapunov.ring import Gains
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("version", [1, 3])
 def test_certificates_are_checked_and_close_to_the_exact_rate(version: int) -> None:
     out = certificate_rows(version, [3, 6, 50], Gains(K_phi=1.0, K_Omega=0.25), full_max_n=6)
