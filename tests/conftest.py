@@ -109,7 +109,7 @@ SLOW_FIXTURES = frozenset({
     "designed",                     # test_design: an IPOPT design and its runs
     "laser_run",                    # test_laser_loop: a laser run
     "lossy",                        # test_radio_laser: a laser run on a lossy radio
-    "laser_runs",                   # test_campaign_dask: laser campaigns on two executors
+    "outputs",                      # test_campaign_dask: a campaign on three executors
     "family_v3",                    # test_lyapunov: the all-n certificate family
 })
 

@@ -55,6 +55,7 @@ def test_kidnap_recovers_and_is_deterministic(base):
     assert max(a["radius_err"], a["spacing_err"], a["phase_err"]) < 0.02
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", SUPPORTED)
 def test_default_magnitude_succeeds(base, fault):
     row, _ = one_run(task(base, fault, 0))
@@ -123,6 +124,7 @@ def test_a_fault_needing_an_unknown_key_is_refused_in_one_line(base):
         check_supported(fault, base)  # every listed fault is supported
 
 
+@pytest.mark.slow
 def test_gain_mismatch_grows_the_phase_error_with_the_spread(base):
     small = one_run(task(base, "gain-mismatch", 0, 0.05))[0]
     large = one_run(task(base, "gain-mismatch", 0, 0.3))[0]

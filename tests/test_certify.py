@@ -97,6 +97,7 @@ def test_reduced_n300_passes_independent_check(tmp_path, version):
     assert 0.99 <= ratio <= 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("version", "n"), [(1, 1000), (2, 600), (3, 300)])
 def test_alln_n_about_1000_passes_independent_check(tmp_path, version, n):
     z = run_certify(tmp_path, version, n, "all-n")

@@ -63,6 +63,7 @@ def test_peak_wheel_speed_from_the_commands(run60):
     assert peak_wheel_speed(run60) == pytest.approx(want)
 
 
+@pytest.mark.slow
 def test_design_figures_are_written(run60, tmp_path):
     sc = run60.scenario
     runs = {"hand-picked": run60,

@@ -143,6 +143,7 @@ def test_arbitrary_yaml_documents_are_config_errors(tree):
     check_config_error(yaml.safe_dump(tree))
 
 
+@pytest.mark.slow
 @settings(max_examples=120, deadline=None)
 @given(st.text(max_size=300))
 def test_arbitrary_text_is_a_config_error(text):

@@ -4,6 +4,7 @@ ideal localization; the estimation figure gains its panel for them."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from analysis.plots import plot_estimation
 from encircle_core.sim.runfile import read_run, save_run
@@ -11,6 +12,7 @@ from encircle_core.sim.scenario import load_scenario
 from encircle_core.sim.simulate import simulate
 
 
+@pytest.mark.slow
 def test_hypotheses_recorded_in_the_laser_loop_and_plotted(tmp_path):
     run = simulate(load_scenario("paper-fig4"), duration=20.0, seed=0)
     h, act = run.arrays["hypotheses"], run.arrays["active"]

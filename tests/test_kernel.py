@@ -60,6 +60,7 @@ def test_paper_fig3_reference_only_agrees():
     assert_same_run(sc, sc.duration)
 
 
+@pytest.mark.slow
 def test_paper_fig6_moving_target_agrees():
     sc = load_scenario("paper-fig6")
     ref = assert_same_run(sc, 150.0)
@@ -147,6 +148,7 @@ def test_simulate_defaults_to_the_compiled_engine(monkeypatch):
 angle = st.floats(-np.pi, np.pi)
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(K_rho=st.floats(0.02, 0.5), K_phi=st.floats(0.02, 0.8), Omega=st.floats(-0.3, 0.3),
        Kp=st.floats(0.3, 3.0), Kd=st.floats(0.5, 4.0), version=st.sampled_from([1, 2, 3]),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from analysis.figures.scan import detection_statistics_figure, plot_scan
 
@@ -14,6 +15,7 @@ def test_plot_scan_writes_png_with_detections(tmp_path):
     assert out["n_markers_in_view"] == 4 and out["n_detections"] == 5
 
 
+@pytest.mark.slow
 def test_detection_statistics_figure(tmp_path):
     out = detection_statistics_figure(tmp_path / "stats.png", np.random.default_rng(1), n=800)
     assert (tmp_path / "stats.png").stat().st_size > 10_000

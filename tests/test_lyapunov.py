@@ -162,6 +162,7 @@ def test_python_control_agrees(version):
     assert not pyctrl.dlyap_pd(W6.T @ unstable @ W6)[0]
 
 
+@pytest.mark.slow
 def test_exact_proof_rejects_a_tampered_family():
     fam = alln.family(3, G)
     assert exact.prove_family(fam)["ok"]

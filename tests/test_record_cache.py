@@ -48,6 +48,7 @@ def test_key_changes_with_any_file_of_the_packages(tmp_path, monkeypatch):
     assert a.key("prop1", False) != b.key("prop1", False)
 
 
+@pytest.mark.slow
 def test_a_stale_or_corrupt_entry_is_recomputed(tmp_path):
     cache = RecordCache(tmp_path)
     cache.dir.mkdir(parents=True)

@@ -396,6 +396,7 @@ def test_built_report_passes_the_browser_check(built: Path,
     assert "index.html:" in out and "notebooks/" in out and "0 with problems" in out
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_browser_check_catches_broken_pages(tmp_path: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:

@@ -5,6 +5,7 @@ another exception)."""
 import math
 
 import numpy as np
+import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -66,6 +67,7 @@ def paths(node, prefix=()):
 ALL_PATHS = list(paths(BASE))
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(st.sampled_from(ALL_PATHS), leaf_values)
 def test_corruptions_are_config_errors(path, value):

@@ -9,6 +9,7 @@ from analysis.bench import available
 from analysis.bench import verify as vb
 
 
+@pytest.mark.slow
 def test_verify_bench_times_cold_warm_and_serial() -> None:
     assert available()["verify"] is vb
     recs = {r["name"]: r for r in vb.measure(["lemma", "eq2-radius", "sec4-ties"], "_t")}
@@ -19,6 +20,7 @@ def test_verify_bench_times_cold_warm_and_serial() -> None:
     assert recs["verify_warm_t"]["baseline"] == recs["verify_cold_t"]["value"]
 
 
+@pytest.mark.slow
 def test_verify_bench_refuses_a_warm_run_that_computed(monkeypatch) -> None:
     real = vb._verify
 
@@ -31,6 +33,7 @@ def test_verify_bench_refuses_a_warm_run_that_computed(monkeypatch) -> None:
         vb.measure(["lemma"])
 
 
+@pytest.mark.slow
 def test_verify_bench_reports_a_failing_run() -> None:
     with pytest.raises(RuntimeError, match="exited 2"):
         vb.measure(["no-such-claim"])
