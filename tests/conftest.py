@@ -97,11 +97,22 @@ def quick_report(tmp_path_factory: pytest.TempPathFactory) -> QuickReport:
     return report
 
 
+
+@pytest.fixture(scope="session")
+def claims_with_mutants() -> list[dict[str, Any]]:
+    """Every registered claim checked with its mutants, once per session (two workers):
+    tests/test_claims_mutation.py reads the mutants of this run, tests/test_claims_verdicts.py
+    the verdicts and records, rather than each checking the claims again."""
+    from proofs.registry import run_claims
+
+    return run_claims(mutants=True, workers=2)
+
 #: Fixtures that cost several seconds or more each (the quick report minutes; a claim run
 #: with its mutants, a gain design, a long laser run seconds to a minute): every test that
 #: uses one is slow, wherever it is defined.
 SLOW_FIXTURES = frozenset({
     "quick_report",                 # this file: the whole quick report
+    "claims_with_mutants",          # this file: every claim with its mutants
     "mutated",                      # test_claims_mutation: every claim with its mutants
     "records",                      # test_claims_verdicts, test_lyapunov_claims, _sim: claims
     "record",                       # test_claims_identification: the silent-target claim

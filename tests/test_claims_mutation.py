@@ -17,13 +17,13 @@ from proofs.registry import (
     dependency_edges,
     mutant,
     mutation_score,
-    run_claims,
 )
 
 
-@pytest.fixture(scope="module")
-def mutated() -> list[dict]:
-    return run_claims(mutants=True, workers=2)
+@pytest.fixture
+def mutated(claims_with_mutants: list[dict]) -> list[dict]:
+    """The session's run of every claim with its mutants (tests/conftest.py)."""
+    return claims_with_mutants
 
 
 def test_every_claim_has_mutants_and_none_survives(mutated: list[dict]) -> None:

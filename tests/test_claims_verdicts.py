@@ -8,7 +8,7 @@ import json
 import pytest
 
 from analysis.commands.verify import claims_document, jsonable
-from proofs.registry import VERDICTS, Claim, Result, all_claims, mutant, run_claim, run_claims
+from proofs.registry import VERDICTS, Claim, Result, all_claims, mutant, run_claim
 
 REQUIRED = ("kinematics-polar", "flatness", "dfl", "eq2-radius", "prop1", "prop2", "prop3",
             "lemma", "appendix-circulant-definitions", "appendix-identities",
@@ -35,9 +35,10 @@ EXPECTED = {
 }
 
 
-@pytest.fixture(scope="module")
-def records() -> dict[str, dict]:
-    return {r["id"]: r for r in run_claims(sorted(EXPECTED), workers=2)}
+@pytest.fixture
+def records(claims_with_mutants: list[dict]) -> dict[str, dict]:
+    """The pinned claims' records from the session's run of every claim (tests/conftest.py)."""
+    return {r["id"]: r for r in claims_with_mutants if r["id"] in EXPECTED}
 
 
 def test_required_ids_present() -> None:
