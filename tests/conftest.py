@@ -1,9 +1,10 @@
 """Shared fixtures, and the Hypothesis profiles.
 
 Profiles: ``ci`` (derandomized, no example database, no deadline, the failing example's
-blob printed, so that a CI run is the same run every time) and ``dev`` (Hypothesis' defaults: random
-examples, the failures remembered in ``.hypothesis/``). ``HYPOTHESIS_PROFILE`` chooses one;
-without it CI (``CI`` set, as CI sets it) runs ``ci`` and a developer ``dev``.
+blob printed, so that a CI run is the same run every time) and ``dev`` (Hypothesis'
+defaults: random examples, the failures remembered in ``.hypothesis/``).
+``HYPOTHESIS_PROFILE`` chooses one; without it CI (``CI`` set, as CI sets it) runs ``ci``
+and a developer ``dev``.
 """
 
 from __future__ import annotations
@@ -97,7 +98,6 @@ def quick_report(tmp_path_factory: pytest.TempPathFactory) -> QuickReport:
     return report
 
 
-
 @pytest.fixture(scope="session")
 def claims_with_mutants() -> list[dict[str, Any]]:
     """Every registered claim checked with its mutants, once per session (two workers):
@@ -107,14 +107,14 @@ def claims_with_mutants() -> list[dict[str, Any]]:
 
     return run_claims(mutants=True, workers=2)
 
+
 #: Fixtures that cost several seconds or more each (the quick report minutes; a claim run
 #: with its mutants, a gain design, a long laser run seconds to a minute): every test that
 #: uses one is slow, wherever it is defined.
 SLOW_FIXTURES = frozenset({
     "quick_report",                 # this file: the whole quick report
     "claims_with_mutants",          # this file: every claim with its mutants
-    "mutated",                      # test_claims_mutation: every claim with its mutants
-    "records",                      # test_claims_verdicts, test_lyapunov_claims, _sim: claims
+    "records",                      # test_lyapunov_claims, test_claims_sim: claim runs
     "record",                       # test_claims_identification: the silent-target claim
     "roa_record", "iss_record",     # test_claims_closed_loop: the closed-loop claims
     "designed",                     # test_design: an IPOPT design and its runs
