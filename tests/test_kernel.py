@@ -60,17 +60,20 @@ def test_paper_fig3_reference_only_agrees():
     assert_same_run(sc, sc.duration)
 
 
+@pytest.mark.slow
 def test_paper_fig6_moving_target_agrees():
     sc = load_scenario("paper-fig6")
     ref = assert_same_run(sc, 150.0)
     assert np.ptp(ref["target"][:, 0]) > 0.1  # the target did move
 
 
+@pytest.mark.slow
 def test_version2_agrees():
     sc = variant("paper-fig4", planner={"version": 2, "Omega": None, "s": 60.0})
     assert_same_run(sc, 260.0)
 
 
+@pytest.mark.slow
 def test_version3_agrees():
     sc = variant("paper-fig4", planner={"version": 3, "Omega": None, "K_Omega": 0.02,
                                         "xi": {1: 0.06}})
@@ -85,6 +88,7 @@ def test_small_teams_agree(n):
     assert_same_run(scenario_from_dict(data), 120.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("multihop", [True, False])
 def test_radio_that_splits_the_team_agrees(multihop):
     # 1.5 m: the three robots start 1.9-2.1 m apart, each alone on its ring (n = 1), and
@@ -144,6 +148,7 @@ def test_simulate_defaults_to_the_compiled_engine(monkeypatch):
 angle = st.floats(-np.pi, np.pi)
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(K_rho=st.floats(0.02, 0.5), K_phi=st.floats(0.02, 0.8), Omega=st.floats(-0.3, 0.3),
        Kp=st.floats(0.3, 3.0), Kd=st.floats(0.5, 4.0), version=st.sampled_from([1, 2, 3]),

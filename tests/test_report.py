@@ -22,12 +22,11 @@ from analysis.report.html import markdown_to_html
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(scope="module")
-def built(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One quick build of the whole report through the command line."""
-    out = tmp_path_factory.mktemp("report") / "reports"
-    assert main(["report", "--out", str(out), "--quick", "--no-progress"]) == 0
-    return out
+@pytest.fixture
+def built(quick_report) -> Path:
+    """The session's one quick build of the whole report through the command line
+    (tests/conftest.py); tests copy it before changing anything."""
+    return quick_report.out
 
 
 def test_report_files_exist(built: Path) -> None:
@@ -70,7 +69,7 @@ def _referenced(built: Path) -> tuple[set[str], set[str]]:
 def test_figures_referenced_exist_as_valid_pngs(built: Path) -> None:
     md, page = _referenced(built)
     assert md == page
-    assert len(md) >= 15  # issue 8: at least 15 figures
+    assert len(md) >= 15  # the report shows at least 15 figures
     on_disk = {p.relative_to(built).as_posix() for p in (built / "figures").glob("*.png")}
     assert on_disk == md, "figures written but not shown, or shown but not written"
     for rel in md:
@@ -203,7 +202,7 @@ def test_bench_section_reports_a_failing_group(tmp_path: Path,
     assert "| `x-rate` | 2 | ops/s | 1 | 2x |" in res.markdown
 
 
-# ----------------------------------------------------------------- issue 8: a readable report
+# ------------------------------------------------------------------------- a readable report
 def _outside(page: str, *tags: str) -> str:
     """``page`` with the elements ``tags`` (and their content) removed."""
     for tag in tags:
@@ -254,7 +253,7 @@ def test_evidence_is_folded_and_claims_table_leads(built: Path) -> None:
     assert "<pre>" not in _outside(page, "details")
     for rec in _claims(built):
         assert f'<details id="evidence-{rec["id"]}">' in page, rec["id"]
-    # before the first figure: the claims section, its evidence folded (issue 8: it was
+    # before the first figure: the claims section, its evidence folded (unfolded, it was
     # 20,000 px of one-number-per-line JSON)
     head = page.split("<figure>")[0]
     visible = re.sub(r"<[^>]+>", "", _outside(head, "details", "style"))
@@ -397,6 +396,7 @@ def test_built_report_passes_the_browser_check(built: Path,
     assert "index.html:" in out and "notebooks/" in out and "0 with problems" in out
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_browser_check_catches_broken_pages(tmp_path: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:
