@@ -5,6 +5,7 @@ a small notebook reads offline in a real browser."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -153,7 +154,9 @@ def test_site_pages_load_nothing_from_the_network(small_site: Path) -> None:
         text = page.read_text()
         for attr in ('src="http', "src='http", 'rel="stylesheet" href="http'):
             assert attr not in text, f"{page.name}: {attr}"
-        assert "mathjax" not in text.lower(), page.name
+        # no MathJax script or configuration (the prose may name it)
+        assert not re.search(r"<script[^>]*mathjax|MathJax\s*=|window\.MathJax", text,
+                             re.IGNORECASE), page.name
 
 
 def _chromium() -> str | None:
