@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[all,test,dev]'
-	$(BIN)/python -m encircle_core.kernel.warmup
+	$(BIN)/python -m encircle_core.sim.warmup
 	@touch $(STAMP)
 
 test: $(STAMP)

@@ -1,4 +1,4 @@
-"""`python -m encircle_core.kernel.warmup` (run by make's setup) compiles every common
+"""`python -m encircle_core.sim.warmup` (run by make's setup) compiles every common
 kernel into numba's on-disk cache: run here in a fresh process with an empty cache folder
 of its own (``NUMBA_CACHE_DIR``), which it must fill with the kernels the loops call; a
 second fresh process on that cache then runs the same paths without compiling anything.
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from encircle_core.kernel.warmup import PATHS
+from encircle_core.sim.warmup import PATHS
 
 pytestmark = pytest.mark.slow
 
@@ -24,7 +24,7 @@ pytestmark = pytest.mark.slow
 _COUNT = """
 import json, sys
 from numba.core.registry import CPUDispatcher
-from encircle_core.kernel.warmup import warm_up
+from encircle_core.sim.warmup import warm_up
 warm_up()
 hits = misses = 0
 for name, mod in list(sys.modules.items()):
@@ -41,7 +41,7 @@ print(json.dumps({"hits": hits, "misses": misses}))
 def test_warm_up_fills_an_empty_cache_and_a_fresh_process_then_compiles_nothing(
         tmp_path: Path) -> None:
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    res = subprocess.run([sys.executable, "-m", "encircle_core.kernel.warmup"], env=env,
+    res = subprocess.run([sys.executable, "-m", "encircle_core.sim.warmup"], env=env,
                          capture_output=True, text=True, check=True)
     line = res.stdout.strip()
     assert line.startswith("numba kernels ready:")

@@ -6,7 +6,7 @@ numpy reference implementation by the tests: the control period
 registration (:mod:`~encircle_core.kernel.localization`). The first call compiles them
 (about 35 s of CPU on a fresh clone, measured; cached in ``__pycache__`` afterwards;
 :mod:`~encircle_core.kernel.cache` drops that cache when the sources change);
-:mod:`~encircle_core.kernel.warmup` compiles them ahead, and ``make`` runs it."""
+:mod:`encircle_core.sim.warmup` compiles them ahead, and ``make`` runs it."""
 
 from pathlib import Path
 

@@ -59,7 +59,7 @@ Odometry
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -71,9 +71,6 @@ from encircle_core.localization.target import TargetParams
 from encircle_core.sensing.detector import DetectorParams
 from encircle_core.sensing.laser import LaserParams
 from encircle_core.sensing.scene import MarkerParams
-
-if TYPE_CHECKING:
-    from encircle_core.sim.scenario import Scenario
 
 __all__ = ["TARGET", "AgentParams", "WorldBodies", "NO_BODIES", "world_bodies",
            "noisy_increments"]
@@ -160,10 +157,11 @@ class WorldBodies(NamedTuple):
     """``(P,)`` their orientations [rad]."""
 
 
-def world_bodies(scenario: Scenario) -> WorldBodies:
-    """The scenario's ``world``: clutter with a marker is a silent marker carrier, clutter
-    without one a post of the robot's body diameter, a false feature a post of the
-    marker's width (:mod:`encircle_core.sim.sensing_config`)."""
+def world_bodies(scenario: Any) -> WorldBodies:
+    """The ``world`` of ``scenario`` (a :class:`~encircle_core.sim.scenario.Scenario`, not
+    imported here: the scenario's sections import this module): clutter with a marker is
+    a silent marker carrier, clutter without one a post of the robot's body diameter, a
+    false feature a post of the marker's width (:mod:`encircle_core.sim.sensing_config`)."""
     w = scenario.world
     marker_w = MarkerParams().width
     silent = [[*c.position, c.heading] for c in w.clutter if c.marker]

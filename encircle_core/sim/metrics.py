@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from encircle_core.control.geometry import TWO_PI
 
 if TYPE_CHECKING:
-    from encircle_core.sim.run import Run
+    from encircle_core.sim.run_record import RunRecord
 
 __all__ = ["expected_angular_speed", "formation_series", "run_metrics", "steady_windows"]
 
@@ -50,7 +50,7 @@ def formation_series(
     return {"rho": rho, "phase_rate": rate, "gap_dist": gap}
 
 
-def expected_angular_speed(run: Run, n: int, k: int) -> float:
+def expected_angular_speed(run: RunRecord, n: int, k: int) -> float:
     """The angular speed the paper predicts for the n robots active at sample k.
 
     Version 1: Omega. Version 2: 2 pi / (n s). Version 3: the average of Omega_i^r + xi_i,
@@ -93,7 +93,7 @@ def steady_windows(t: NDArray[np.float64], event_times: list[float],
     return out
 
 
-def run_metrics(run: Run, window: float = 30.0) -> dict[str, Any]:
+def run_metrics(run: RunRecord, window: float = 30.0) -> dict[str, Any]:
     """Relative errors of the Fig. 5 quantities in each steady-state window
     (:func:`steady_windows`)."""
     a = run.arrays

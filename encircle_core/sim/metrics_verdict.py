@@ -17,7 +17,7 @@ from encircle_core.errors import ConfigError
 from encircle_core.sim.metrics import formation_series
 
 if TYPE_CHECKING:
-    from encircle_core.sim.run import Run
+    from encircle_core.sim.run_record import RunRecord
 
 __all__ = ["QUANTITIES", "TOLERANCES", "formation_warnings", "judge_window", "never_fixed",
            "parse_tolerances", "run_verdict", "tolerances_for", "worst_robot"]
@@ -104,7 +104,7 @@ def judge_window(window: dict[str, Any], tol: dict[str, float]) -> dict[str, Any
     return out
 
 
-def run_verdict(run: Run, tolerances: dict[str, float] | None = None) -> dict[str, Any]:
+def run_verdict(run: RunRecord, tolerances: dict[str, float] | None = None) -> dict[str, Any]:
     """The verdict of ``run`` (``run.json``'s ``verdict``).
 
     Parameters
@@ -129,7 +129,7 @@ def run_verdict(run: Run, tolerances: dict[str, float] | None = None) -> dict[st
             "windows": windows, "warnings": warnings}
 
 
-def formation_warnings(run: Run, windows: list[dict[str, Any]]) -> list[str]:
+def formation_warnings(run: RunRecord, windows: list[dict[str, Any]]) -> list[str]:
     """Why a formation did not form, one sentence each: robots that never got a fix
     (and whether the target ever came within their laser's range), a run with no
     steady-state window, and for each failed window its worst quantity and robot."""
@@ -161,7 +161,7 @@ _SERIES = {"target_distance": "rho", "consecutive_distance": "gap_dist",
            "angular_speed": "phase_rate"}
 
 
-def worst_robot(run: Run, series: dict[str, Any], window: dict[str, Any],
+def worst_robot(run: RunRecord, series: dict[str, Any], window: dict[str, Any],
                 quantity: str) -> int | None:
     """The id of the robot with the largest error of ``quantity`` in ``window`` (None
     when no sample of it is finite)."""
@@ -175,7 +175,7 @@ def worst_robot(run: Run, series: dict[str, Any], window: dict[str, Any],
     return run.ids[int(np.argmax(err))]
 
 
-def never_fixed(run: Run) -> list[str]:
+def never_fixed(run: RunRecord) -> list[str]:
     """One sentence per robot that took part but never had an estimate of its pose about
     the target (it stood still all along), with the target's closest approach."""
     a = run.arrays
@@ -199,7 +199,7 @@ def never_fixed(run: Run) -> list[str]:
     return out
 
 
-def _laser_range(run: Run) -> float:
+def _laser_range(run: RunRecord) -> float:
     from encircle_core.sim.sensing_config import agent_params
 
     return float(agent_params(run.scenario.localization).laser.max_range)

@@ -3,59 +3,23 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from encircle_core.errors import ConfigError
 from encircle_core.sim import runfile
-from encircle_core.sim.scenario import Scenario, scenario_from_dict
+from encircle_core.sim.run_record import RunRecord
+from encircle_core.sim.scenario import scenario_from_dict
 
 __all__ = ["Run", "load_run"]
 
 
-@dataclass
-class Run:
-    """A finished run.
-
-    Attributes
-    ----------
-    scenario
-        The scenario as run: its ``duration`` and ``seed`` are the ones actually used.
-    seed
-        The seed of the run's ``numpy.random.Generator``.
-    localization
-        ``"ideal"`` or ``"laser"``.
-    ids
-        Robot ids, in the column order of the arrays.
-    forcing
-        ``(N,)`` the Version 3 forcing terms per column (zeros for Versions 1-2).
-    arrays
-        The ``run.npz`` arrays: ``t``, ``pose``, ``active``, ``target``, ``est_polar``,
-        ``ref``, ``cmd``, ``Omega_r``.
-    events
-        The events as they happened (``time``, ``kind``, ``robot``, ``scheduled``).
-    metrics
-        Steady-state metrics (:func:`encircle_core.sim.metrics.run_metrics`) and, with the
-        laser, localization metrics.
-    verdict
-        Whether each steady-state window reaches the paper's steady state within its
-        tolerance, and why a formation did not form
-        (:func:`encircle_core.sim.metrics_verdict.run_verdict`).
-    """
-
-    scenario: Scenario
-    seed: int
-    localization: str
-    ids: list[int]
-    forcing: NDArray[np.float64]
-    arrays: dict[str, NDArray[Any]]
-    events: list[dict[str, Any]] = field(default_factory=list)
-    metrics: dict[str, Any] = field(default_factory=dict)
-    verdict: dict[str, Any] = field(default_factory=dict)
+class Run(RunRecord):
+    """A finished run: the data of :class:`~encircle_core.sim.run_record.RunRecord`
+    (scenario as run, seed, localization, ids, forcing, arrays, events, metrics, verdict),
+    judged, saved and printed."""
 
     def judge(self, tolerances: dict[str, float] | None = None) -> dict[str, Any]:
         """Set and return :attr:`verdict` with ``tolerances`` (relative, by quantity)

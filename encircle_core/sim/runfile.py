@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from encircle_core.io import write_atomic, write_json_atomic
 
 if TYPE_CHECKING:
-    from encircle_core.sim.run import Run
+    from encircle_core.sim.run_record import RunRecord
 
 
 #: The unit of every ``run.npz`` array (of each component, for the last axis of
@@ -45,7 +45,7 @@ def array_units(arrays: dict[str, NDArray[Any]]) -> dict[str, str]:
     return {k: ARRAY_UNITS[k] for k in arrays}
 
 
-def run_json(run: Run) -> dict[str, Any]:
+def run_json(run: RunRecord) -> dict[str, Any]:
     """The facts of a run: scenario as run, seed, localization, robot ids, events, metrics,
     the verdict (:func:`encircle_core.sim.metrics_verdict.run_verdict`) and the arrays'
     shapes and units."""
@@ -63,7 +63,7 @@ def run_json(run: Run) -> dict[str, Any]:
     }
 
 
-def save_run(run: Run, out_dir: str | Path) -> tuple[Path, Path]:
+def save_run(run: RunRecord, out_dir: str | Path) -> tuple[Path, Path]:
     """Write ``out_dir/run.npz`` and ``out_dir/run.json``; returns their paths."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
