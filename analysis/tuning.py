@@ -218,15 +218,15 @@ class TuneResult:
 
 def tune_update(scenario: Scenario, *, duration: float | None = None, seed: int | None = None,
                 localization: str = "ideal", noise: float = 0.0,
-                engine: str = "compiled") -> TuneResult:
+                backend: str = "compiled") -> TuneResult:
     """One update of the tuning notebook: simulate, then metrics and figure data.
 
     Parameters
     ----------
     scenario
         Typically :func:`scenario_from_sliders`.
-    duration, seed, localization, engine
-        As :func:`encircle_core.simulate` (``engine="numpy"``: the plain loop, the
+    duration, seed, localization, backend
+        As :func:`encircle_core.simulate` (``backend="reference"``: the numpy period, the
         benchmark's baseline).
     noise
         Standard deviation (rad) of the noise on broadcast reference phases for the noise
@@ -239,7 +239,7 @@ def tune_update(scenario: Scenario, *, duration: float | None = None, seed: int 
     """
     _check_noise(noise)
     run = simulate(scenario, duration=duration, seed=seed, localization=localization,
-                   engine=engine)
+                   backend=backend)
     return summarize_run(run, noise=noise)
 
 

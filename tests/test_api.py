@@ -135,12 +135,12 @@ def test_a_robot_can_be_put_back_elsewhere(fig4: ec.Scenario) -> None:
               {"time": 25.0, "kind": "join", "robot": 2, "pose": [0.0, -1.5, 1.0]},
               {"time": 26.0, "kind": "join", "robot": 4}]
     sc = fig4.replace(events=events, duration=30.0)
-    run = ec.simulate(sc, localization="ideal")  # the numpy loop (the kernel says so)
+    run = ec.simulate(sc, localization="ideal")  # compiled, the join at its pose included
     c = run.ids.index(2)
     k = int(np.searchsorted(run.arrays["t"], 25.0))
     np.testing.assert_allclose(run.arrays["pose"][k, c], [0.0, -1.5, 1.0], atol=0.02)
-    with pytest.raises(ec.ConfigError, match="does not model joins at a new pose"):
-        ec.simulate(sc, localization="ideal", engine="compiled")
+    ref = ec.simulate(sc, localization="ideal", backend="reference")
+    np.testing.assert_allclose(run.arrays["pose"], ref.arrays["pose"], atol=1e-9, rtol=0)
     for bad, words in (([{**events[0], "pose": [0.0, 1.0, 0.0]}, *events[1:]],
                         "only a join event takes a pose"),
                        ([events[0], {**events[1], "pose": [0.05, 0.0, 0.0]}, events[2]],

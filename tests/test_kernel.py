@@ -1,7 +1,9 @@
-"""The compiled ideal-localization loop (encircle_core.kernel) against the numpy reference
-loop: every run.npz array to 1e-9 (and the same NaN pattern, shapes, dtypes and events),
-over the built-in scenarios and variants of them (Versions 2 and 3, n = 1, 2, a radio that
-splits the team), plus a property test over gains and initial poses."""
+"""The compiled control period (encircle_core.kernel.period) against the numpy reference
+period, both run by the one simulation loop: every run.npz array to 1e-9 (and the same NaN
+pattern, shapes, dtypes and events), over the built-in scenarios and variants of them
+(Versions 2 and 3, n = 1, 2, a radio that splits the team, radio loss and delay, per-robot
+gains, a join at a new pose), plus a property test over gains and initial poses, and the
+period alone against ``control_step`` at random states."""
 
 from __future__ import annotations
 
@@ -10,8 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import encircle_core.kernel.period as kernel_period
 from encircle_core.errors import ConfigError, SimulationError
-from encircle_core.kernel import run_ideal_compiled
 from encircle_core.sim.scenario import load_scenario, scenario_from_dict
 from encircle_core.sim.simulate import simulate
 
@@ -29,11 +31,12 @@ def variant(name: str, **changes) -> object:
     return scenario_from_dict(data, name)
 
 
-def assert_same_run(scenario, T: float) -> dict:
-    """Run both loops and compare every array; return the reference arrays."""
-    ref = simulate(scenario, duration=T, localization="ideal", engine="numpy")
-    arrays, happened = run_ideal_compiled(scenario, T)
-    assert happened == ref.events
+def assert_same_run(scenario, T: float, localization: str = "ideal") -> dict:
+    """Run both backends and compare every array; return the reference arrays."""
+    ref = simulate(scenario, duration=T, localization=localization, backend="reference")
+    run = simulate(scenario, duration=T, localization=localization, backend="compiled")
+    arrays = run.arrays
+    assert run.events == ref.events
     assert set(arrays) == set(ref.arrays)
     for key, want in ref.arrays.items():
         got = arrays[key]
@@ -99,12 +102,34 @@ def test_radio_that_splits_the_team_agrees(multihop):
     assert np.nanmax(np.abs(arrays["cmd"][:200] - whole["cmd"][:200])) > 1e-3  # the split mattered
 
 
-def test_robot_on_the_target_stops_both_loops():
+def test_robot_on_the_target_stops_both_backends():
     # references placed on a radius of 1e-10 m: the robot reaches the target's position
     sc = variant("paper-fig3", planner={"R": 1e-10, "K_rho": 10.0}, duration=5.0)
-    for engine in ("numpy", "compiled"):
+    for backend in ("reference", "compiled"):
         with pytest.raises(SimulationError, match="reached the target"):
-            simulate(sc, localization="ideal", engine=engine)
+            simulate(sc, localization="ideal", backend=backend)
+
+
+def test_the_compiled_block_stops_where_a_robot_reaches_the_target(monkeypatch):
+    from encircle_core.kernel.control import pack_params
+
+    sc = load_scenario("paper-fig4")
+    params = pack_params(sc.planner.gains, sc.tracker.gains, sc.robot.params, 0.05, 1)
+
+    def run(pose, target):
+        out = (np.empty((3, 1, 3)), np.empty((3, 1, 3)), np.empty((3, 1, 2)),
+               np.empty((3, 1, 2)), np.empty((3, 1)))
+        state = [np.array([1.0]), np.array([0.0]), np.array([0.0]), np.array([0.1])]
+        return kernel_period.advance(pose, np.array([0]), *state, np.zeros(1), params, 3.0,
+                                     True, target, True, *out)
+
+    moved = np.array([[1.0, 0.0, 0.0]])
+    assert run(moved, np.zeros((2, 2))) == -1  # where the robot is after two steps
+    target = np.array([[0.0, 0.0], [0.0, 0.0], moved[0, :2]])  # the target walks onto it
+    assert run(np.array([[1.0, 0.0, 0.0]]), target) == 2
+    monkeypatch.setattr(kernel_period, "advance", lambda *args: 3)
+    with pytest.raises(SimulationError, match=r"^t=0.15 s: a robot reached the target"):
+        simulate(sc, duration=1.0, localization="ideal")
 
 
 def test_cli_reports_a_stopped_run_in_one_line(tmp_path, capsys):
@@ -121,28 +146,64 @@ def test_cli_reports_a_stopped_run_in_one_line(tmp_path, capsys):
     assert len(err) == 1 and "reached the target" in err[0]
 
 
-def test_unknown_engine_is_a_config_error():
-    with pytest.raises(ConfigError, match="unknown engine 'fortran'"):
-        simulate(load_scenario("paper-fig4"), engine="fortran")
+def test_unknown_backend_is_a_config_error():
+    with pytest.raises(ConfigError, match="unknown backend 'fortran'"):
+        simulate(load_scenario("paper-fig4"), backend="fortran")
 
 
-def test_simulate_defaults_to_the_compiled_engine(monkeypatch):
-    import encircle_core.kernel as kernel
-
-    calls = []
-
-    def spy(scenario, T):
-        calls.append(T)
-        return run_ideal_compiled(scenario, T)
-
-    monkeypatch.setattr(kernel, "run_ideal_compiled", spy)
+def test_the_old_engine_word_warns_and_maps_to_the_backend():
     sc = load_scenario("paper-fig4")
-    a = simulate(sc, duration=30.0, localization="ideal")
-    assert calls == [30.0]
-    b = simulate(sc, duration=30.0, localization="ideal", engine="numpy")
-    assert calls == [30.0]
+    with pytest.warns(DeprecationWarning, match="engine='numpy' is backend='reference'"):
+        a = simulate(sc, duration=5.0, localization="ideal", engine="numpy")
+    b = simulate(sc, duration=5.0, localization="ideal", backend="reference")
+    assert np.array_equal(a.arrays["pose"], b.arrays["pose"], equal_nan=True)
+    with pytest.warns(DeprecationWarning), pytest.raises(ConfigError, match="unknown backend"):
+        simulate(sc, duration=5.0, engine="fortran")
+
+
+def test_ideal_runs_hand_the_stretches_between_events_to_the_compiled_block(monkeypatch):
+    calls = []
+    real = kernel_period.advance
+
+    def spy(*args):
+        calls.append(len(args[10]))  # the target path: one row per step of the block
+        return real(*args)
+
+    monkeypatch.setattr(kernel_period, "advance", spy)
+    sc = load_scenario("paper-fig4")
+    a = simulate(sc, duration=250.0, localization="ideal")
+    # the join at 200 s splits the run: steps 0..3999 and 4000..5000 (the last one still)
+    assert calls == [4000, 1001]
+    b = simulate(sc, duration=250.0, localization="ideal", backend="reference")
+    assert calls == [4000, 1001]
     assert np.allclose(a.arrays["pose"], b.arrays["pose"], atol=TOL, rtol=0, equal_nan=True)
     assert a.events == b.events and a.metrics.keys() == b.metrics.keys()
+
+
+def test_the_compiled_period_is_the_reference_period_at_random_states():
+    from encircle_core.control.controller import ControllerState, control_step
+    from encircle_core.control.exosystems import PlannerGains
+    from encircle_core.control.ordering import ring_neighbours
+    from encircle_core.kernel.control import pack_params
+
+    rng = np.random.default_rng(7)
+    sc = load_scenario("paper-fig4")
+    for version, extra in ((1, {"Omega": 0.06}), (2, {"s": 40.0}), (3, {"K_Omega": 0.03})):
+        n = 6
+        gains = PlannerGains(version=version, R=0.5, K_rho=0.1, K_phi=0.1, **extra).per_robot(
+            K_rho=rng.uniform(0.05, 0.5, n), K_phi=rng.uniform(0.05, 0.5, n))
+        state = ControllerState(rng.uniform(0.3, 2.0, n), rng.uniform(-7, 7, n),
+                                rng.uniform(-0.1, 0.1, n), rng.uniform(0.01, 0.3, n))
+        pose = np.column_stack([rng.uniform(-2, 2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        nb = ring_neighbours(state.phi_r)
+        forcing = rng.uniform(-0.1, 0.1, n)
+        params = pack_params(gains, sc.tracker.gains, sc.robot.params, 0.05, n)
+        for heard in (None, (rng.uniform(-0.2, 0.2, n), rng.uniform(-0.2, 0.2, n))):
+            want = control_step(state, pose, nb, forcing, gains, sc.tracker.gains,
+                                sc.robot.params, 0.05, heard)
+            got = kernel_period.control_step_compiled(state, pose, nb, forcing, params, heard)
+            for w, g in zip(want, got, strict=True):
+                assert np.allclose(np.asarray(w), np.asarray(g), atol=1e-12, rtol=0), version
 
 
 angle = st.floats(-np.pi, np.pi)
@@ -171,23 +232,30 @@ def test_property_gains_and_poses(K_rho, K_phi, Omega, Kp, Kd, version, radii, p
     assert_same_run(sc, 60.0)
 
 
-def test_auto_engine_runs_the_loop_where_the_kernel_lacks_the_radio(monkeypatch):
-    import encircle_core.kernel as kernel
+def _with_robot_gains_and_a_moved_join():
+    data = load_scenario("paper-fig4").model_dump()
+    data["robots"][0]["planner"] = {"K_phi": 0.15, "Omega": 0.065}
+    data["events"][0]["pose"] = [0.2, 1.4, 0.3]
+    return scenario_from_dict(data, "per-robot")
 
-    calls = []
-    monkeypatch.setattr(kernel, "run_ideal_compiled",
-                        lambda sc, T: calls.append(T) or run_ideal_compiled(sc, T))
+
+@pytest.mark.parametrize("case", ["lossy radio", "per-robot gains and a moved join"])
+def test_scenarios_the_old_kernel_refused_run_compiled_and_agree(case):
     base = load_scenario("paper-fig4")
-    lossy = base.replace(radio={**base.radio.model_dump(), "loss": 0.3, "delay": 0.2})
-    run = simulate(lossy, duration=20.0, localization="ideal")
-    assert calls == [] and run.localization == "ideal"
-    with pytest.raises(ConfigError, match="does not model radio loss or delay"):
-        simulate(lossy, duration=20.0, localization="ideal", engine="compiled")
-    with pytest.raises(ConfigError, match="ideal localization only"):
-        simulate(base, duration=1.0, localization="laser", engine="compiled")
+    if case == "lossy radio":
+        sc = base.replace(radio={"loss": 0.3, "delay": 0.2})
+    else:
+        sc = _with_robot_gains_and_a_moved_join()
+    ref = assert_same_run(sc, 260.0)
+    plain = simulate(base, duration=260.0, localization="ideal").arrays
+    assert np.nanmax(np.abs(ref["cmd"] - plain["cmd"])) > 1e-3  # the difference mattered
 
 
-def test_phases_a_rounding_apart_give_one_ring_in_both_engines():
+def test_the_laser_loop_agrees_across_backends():
+    assert_same_run(load_scenario("paper-fig4"), 20.0, localization="laser")
+
+
+def test_phases_a_rounding_apart_give_one_ring_in_both_backends():
     # phases 0, 1e-138, 0: per-robot gaps round to 0 and 2 pi, and a per-robot ring from a
     # hearing matrix is not one cycle; both loops take the ring from one sort (found by
     # hypothesis, K_rho = K_phi = 0.5, Omega = 0.25, Kp = Kd = 1)

@@ -209,7 +209,7 @@ def ideal_run(tmp_path_factory):
     """5 s of paper-fig4 with ideal localization, saved."""
     root = tmp_path_factory.mktemp("ros-ideal")
     ec.simulate(ec.load_scenario("paper-fig4"), duration=5.0, localization="ideal",
-                engine="numpy").save(root / "run")
+                backend="reference").save(root / "run")
     return root / "run"
 
 

@@ -57,8 +57,9 @@ class _Blind(IdealLocalization):
 
 def test_the_strategy_is_all_that_differs(fig4):
     sc = fig4.replace(duration=20.0)
-    ref = simulate(sc, localization="ideal", engine="numpy").arrays
-    assert _same(_run_loop(sc, IdealLocalization(), np.random.default_rng(0)).arrays, ref)
+    ref = simulate(sc, localization="ideal", backend="reference").arrays
+    assert _same(_run_loop(sc, IdealLocalization(), np.random.default_rng(0),
+                           backend="reference").arrays, ref)
     a = _run_loop(sc, _Blind(1, 5.0, sc.dt), np.random.default_rng(0)).arrays
     early = a["t"] < 5.0 - 1e-9
     assert np.all(np.isnan(a["est_polar"][early, 1]))

@@ -1,10 +1,12 @@
 """``planner``: one planner + flatness + DFL + unicycle step for n robots.
 
 The compiled step (:func:`compiled_step`, the ``value`` of ``planner_dfl_step_n*`` and
-``planner_dfl_step_vs_scalar_n*``) is :func:`encircle_core.kernel.step.team_step`, the
-whole period fused robot by robot in numba. The numpy step (:func:`vector_step`) is
-:func:`encircle_core.control.controller.control_step` with the ring of all robots
-(:func:`~encircle_core.control.ordering.ring_neighbours`) and the exact unicycle step. Two
+``planner_dfl_step_vs_scalar_n*``) is one step of :func:`encircle_core.kernel.period.advance`,
+the block the simulation loop runs between events: the true polar state, the ring, the
+compiled period and the unicycle step, robot by robot in numba. The numpy step
+(:func:`vector_step`) is :func:`encircle_core.control.controller.control_step` with the
+ring of all robots (:func:`~encircle_core.control.ordering.ring_neighbours`) and the exact
+unicycle step. Two
 per-robot Python loops do the same work:
 
 * :func:`library_loop_step`: the same library functions called robot by robot, as the code
@@ -34,7 +36,7 @@ from encircle_core.control.geometry import polar_of_pose
 from encircle_core.control.ordering import RingNeighbours, ring_neighbours
 from encircle_core.control.unicycle import RobotParams, unicycle_step
 from encircle_core.kernel.control import pack_params
-from encircle_core.kernel.step import team_step
+from encircle_core.kernel.period import advance
 
 NAME = "planner"
 GAINS = PlannerGains(version=1, R=0.5, K_rho=0.1, K_phi=0.1, Omega=0.06)
@@ -42,7 +44,8 @@ TRACKER = TrackerGains()
 ROBOT = RobotParams()
 H = 0.05
 ZERO = np.zeros(100_000)
-PRM = pack_params(GAINS, TRACKER, ROBOT, H)
+PARAMS = pack_params(GAINS, TRACKER, ROBOT, H, 100_000)
+AT_ORIGIN = np.zeros((1, 2))
 
 
 def make_team(n: int, rng: np.random.Generator) -> tuple[np.ndarray, ControllerState]:
@@ -62,16 +65,25 @@ def vector_step(pose: np.ndarray, st: ControllerState) -> tuple[np.ndarray, Cont
     return unicycle_step(pose, out.v, out.omega, H), out.next_state
 
 
+def block_buffers(n: int) -> tuple[np.ndarray, ...]:
+    """The arrays one step of :func:`~encircle_core.kernel.period.advance` writes its
+    record into (pose, polar state, reference, commands, Omega^r of ``n`` robots)."""
+    return (np.empty((1, n, 3)), np.empty((1, n, 3)), np.empty((1, n, 2)), np.empty((1, n, 2)),
+            np.empty((1, n)))
+
+
 def compiled_step(pose: np.ndarray, st: ControllerState,
-                  out: tuple[np.ndarray, np.ndarray] | None = None,
+                  out: tuple[np.ndarray, ...] | None = None,
                   ) -> tuple[np.ndarray, ControllerState]:
-    """The compiled fused period (:func:`encircle_core.kernel.step.team_step`); ``out``
-    holds preallocated ``(pose, state)`` arrays to write into."""
-    state = np.stack(st)
-    new_pose, new_state = out if out is not None else (np.empty_like(pose),
-                                                       np.empty_like(state))
-    team_step(pose, state, ZERO[: len(pose)], PRM, new_pose, new_state)
-    return new_pose, ControllerState(*new_state)
+    """One step of the compiled block (:func:`encircle_core.kernel.period.advance`), the
+    target at the origin and a radio that reaches everyone; ``out`` holds preallocated
+    record arrays (:func:`block_buffers`)."""
+    n = len(pose)
+    new_pose = pose.copy()
+    new_state = ControllerState(*(np.array(a, dtype=float) for a in st))
+    advance(new_pose, np.arange(n), *new_state, ZERO[:n], PARAMS, np.inf, True, AT_ORIGIN,
+            True, *(out if out is not None else block_buffers(n)))
+    return new_pose, new_state
 
 
 def library_loop_step(pose: np.ndarray, st: ControllerState) -> tuple[np.ndarray, ControllerState]:
@@ -153,12 +165,13 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
     out = []
     for n in sizes:
         pose, st = make_team(n, rng)
-        state = np.ascontiguousarray(np.stack(st))
-        buf = (np.empty_like(pose), np.empty_like(state))
+        buf = block_buffers(n)
+        cols = np.arange(n)
         zero = ZERO[:n]
+        moving = (pose.copy(), tuple(a.copy() for a in st))  # advanced in place when timed
 
-        def fused(p=pose, s=state, b=buf, z=zero) -> None:
-            team_step(p, s, z, PRM, b[0], b[1])
+        def fused(p=moving[0], s=moving[1], b=buf, c=cols, z=zero) -> None:
+            advance(p, c, *s, z, PARAMS, np.inf, True, AT_ORIGIN, True, *b)
 
         t_jit = best_time(fused, repeat=3 if quick else 7)
         t_vec = best_time(lambda p=pose, s=st: vector_step(p, s), repeat=3 if quick else 7)

@@ -1,7 +1,7 @@
-"""``sim``: whole ideal-localization runs, the compiled loop
-(:mod:`encircle_core.kernel`) against the numpy reference loop, both through
-:func:`encircle_core.sim.simulate.simulate` (``engine="compiled"`` / ``"numpy"``, metrics
-included) in the same process. Records are wall times in seconds, ``ratio`` =
+"""``sim``: whole ideal-localization runs of the one loop with the compiled control period
+(:mod:`encircle_core.kernel.period`) against the numpy reference period, both through
+:func:`encircle_core.sim.simulate.simulate` (``backend="compiled"`` / ``"reference"``,
+metrics included) in the same process. Records are wall times in seconds, ``ratio`` =
 ``baseline / value`` (the speed-up).
 
 * ``sim_fig4_ideal_700s``: the whole ``paper-fig4``;
@@ -10,7 +10,7 @@ included) in the same process. Records are wall times in seconds, ``ratio`` =
 * ``tune_update_n10_200s``: one slider update of the tuning notebook
   (:func:`analysis.tuning.tune_update` on ``scenario_from_sliders(version=1, n=10)``, 200 s:
   the simulation, the steady-state table, the wheel speeds, the eigenvalue map); baseline
-  the same update with the numpy loop;
+  the same update with the reference backend;
 * full mode only, no baseline: ``sim_n10000_range100m_ideal_5s`` and
   ``sim_n10000_range3m_ideal_5s`` (10,000 robots, all hearing each other or over 3 m
   multihop, 5 s; the ``note`` gives the real-time factor, to compare with ARGoS's about
@@ -20,7 +20,7 @@ Not timed here: the one-off compilation on an empty numba cache (about 20 s of C
 with ``NUMBA_CACHE_DIR`` set to an empty directory to see it), which would not fit the
 report's time budget per group.
 
-In quick mode the numpy baselines run a fraction of the duration and are scaled to the
+In quick mode the reference baselines run a fraction of the duration and are scaled to the
 whole; the record says so in ``note``. Compiled runs are timed after a first call that
 compiles the kernels (or loads them from numba's cache).
 """
@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 
 from analysis.bench import best_time
-from encircle_core.kernel import run_ideal_compiled
 from encircle_core.sim.scenario import (
     PlannerConfig,
     RadioConfig,
@@ -89,11 +88,12 @@ def swarm_record(n: int, radio_range: float, T: float) -> dict[str, Any]:
     recorded once a second) and its real-time factor, for the comparison with ARGoS
     (about 10,000 simple robots at 1.4x real time, Pinciroli et al. 2012); no baseline."""
     sc = grid_team(n, 3.0, radio_range, f"n{n}", validate=False, record_every=20)
-    run_ideal_compiled(sc, 0.1)
-    wall = best_time(lambda: run_ideal_compiled(sc, T), repeat=2, min_time=0.0)
+    simulate(sc, duration=0.1, localization="ideal")
+    wall = best_time(lambda: simulate(sc, duration=T, localization="ideal"), repeat=2,
+                     min_time=0.0)
     return seconds_record(f"sim_n{n}_range{radio_range:g}m_ideal_{T:g}s", wall, None,
-                          note=f"{T / wall:.1f}x real time (kernel only, recording at "
-                          "1 Hz, no metrics)")
+                          note=f"{T / wall:.1f}x real time (the whole loop, recording at "
+                          "1 Hz, metrics included)")
 
 
 def _wall(fn: Any) -> float:
@@ -104,26 +104,26 @@ def _wall(fn: Any) -> float:
 
 def _compared(name: str, sc: Scenario, T: float, quick_fraction: float | None,
               repeat: int) -> dict[str, Any]:
-    """Compiled vs numpy wall time of ``simulate(sc, duration=T)`` (ideal localization),
+    """Compiled vs reference wall time of ``simulate(sc, duration=T)`` (ideal localization),
     or of one tuning-notebook update when ``name`` is ``tune_update_*``."""
     if name.startswith("tune_update"):
         from analysis.tuning import tune_update
 
-        def job(T: float, engine: str) -> Any:
-            return tune_update(sc, duration=T, engine=engine)
+        def job(T: float, backend: str) -> Any:
+            return tune_update(sc, duration=T, backend=backend)
     else:
-        def job(T: float, engine: str) -> Any:
-            return simulate(sc, duration=T, localization="ideal", engine=engine)
+        def job(T: float, backend: str) -> Any:
+            return simulate(sc, duration=T, localization="ideal", backend=backend)
 
     job(min(T, 1.0), "compiled")  # compile or load the kernels
     value = best_time(lambda: job(T, "compiled"), repeat=repeat, min_time=0.0)
     if quick_fraction is None:
-        base = _wall(lambda: job(T, "numpy"))
+        base = _wall(lambda: job(T, "reference"))
         return seconds_record(name, value, base)
     part = T * quick_fraction
-    base = _wall(lambda: job(part, "numpy")) / quick_fraction
-    return seconds_record(name, value, base, note=f"baseline: the numpy loop over {part:g} s "
-                          f"of the {T:g} s, scaled by {1 / quick_fraction:g}")
+    base = _wall(lambda: job(part, "reference")) / quick_fraction
+    return seconds_record(name, value, base, note=f"baseline: the reference backend over "
+                          f"{part:g} s of the {T:g} s, scaled by {1 / quick_fraction:g}")
 
 
 def run(quick: bool = False) -> list[dict[str, Any]]:

@@ -221,7 +221,7 @@ class TuningApp:
         noise, full = float(self.controls["noise"].value), bool(self.full.value)
         try:
             sc = self.build()
-            res = tune_update(sc, noise=noise, engine="auto")
+            res = tune_update(sc, noise=noise, backend="compiled")
         except (ConfigError, SimulationError) as exc:
             self._show_error("not run", exc)
             return

@@ -204,11 +204,11 @@ def prepare_irsim(scenario: Scenario | str, *, duration: float | None = None,
     """
     from encircle_core.sim.run_arguments import check_run_arguments
     from encircle_core.sim.sensing_config import agent_params
-    from encircle_core.sim.simulate import ENGINES, LOCALIZATION_MODES
+    from encircle_core.sim.simulate import BACKENDS, LOCALIZATION_MODES
 
     scenario, seed, T = check_run_arguments(scenario, localization="laser", seed=seed,
-                                            duration=duration, engine="numpy",
-                                            modes=LOCALIZATION_MODES, engines=ENGINES)
+                                            duration=duration, backend="reference",
+                                            modes=LOCALIZATION_MODES, backends=BACKENDS)
     scenario = scenario.replace(duration=T, seed=seed)
     if problems := peer_problems(scenario):
         raise ConfigError("\n".join(problems))

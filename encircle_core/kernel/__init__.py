@@ -1,11 +1,11 @@
-"""Compiled (numba, ``@njit(cache=True)``) kernels of the simulator, checked against the
-numpy reference implementation by the tests: the control period
-(:mod:`~encircle_core.kernel.control`), the ring from the radio
-(:mod:`~encircle_core.kernel.ring`) and the ideal-localization loop
-(:mod:`~encircle_core.kernel.ideal_loop`), and the on-board localizer's filter bank and
-registration (:mod:`~encircle_core.kernel.localization`). The first call compiles them
-(about 35 s of CPU on a fresh clone, measured; cached in ``__pycache__`` afterwards;
-:mod:`~encircle_core.kernel.cache` drops that cache when the sources change);
+"""Compiled (numba, ``@njit(cache=True)``) kernels of the simulator, each held to its numpy
+reference by the tests: the control period (:mod:`~encircle_core.kernel.period`, built from
+:mod:`~encircle_core.kernel.control`), the ring from the radio
+(:mod:`~encircle_core.kernel.ring`), and the on-board localizer's filter bank and
+registration (:mod:`~encircle_core.kernel.localization`). The kernels import nothing from
+the simulation package: the loop (:mod:`encircle_core.sim.simulate`) calls them. The first
+call compiles them (about 35 s of CPU on a fresh clone, measured; cached in ``__pycache__``
+afterwards; :mod:`~encircle_core.kernel.cache` drops that cache when the sources change);
 :mod:`encircle_core.sim.warmup` compiles them ahead, and ``make`` runs it."""
 
 from pathlib import Path
@@ -13,7 +13,3 @@ from pathlib import Path
 from encircle_core.kernel.cache import refresh_cache
 
 refresh_cache(Path(__file__).parent)
-
-from encircle_core.kernel.ideal_loop import run_ideal_compiled  # noqa: E402
-
-__all__ = ["run_ideal_compiled"]

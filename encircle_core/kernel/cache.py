@@ -1,7 +1,7 @@
 """Keeping numba's on-disk cache of the kernels in step with their sources.
 
 ``@njit(cache=True)`` keys each compiled function on its own source file only: a kernel in
-``ideal_loop.py`` that inlines a function of ``control.py`` is loaded from the cache as it
+``period.py`` that inlines a function of ``control.py`` is loaded from the cache as it
 was compiled, even after ``control.py`` changed (numba does not track dependencies across
 files). So the package hashes all its sources at import and, when the hash differs from
 the one stored beside the cache, removes the package's cached objects (``*.nbi``,

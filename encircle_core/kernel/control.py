@@ -8,8 +8,9 @@ from a different library (LLVM's libm instead of numpy's loops), a few units in 
 place apart. ``exp(-K_rho h)`` of the exact radius flow is computed once by numpy and passed
 in, so Eq. (2) is bit for bit the reference.
 
-Gains travel as one float array, ``params`` (see :func:`pack_params`), so that every version
-of the planner is one compiled function.
+Gains travel as float rows, one per robot, ``params`` (see :func:`pack_params`), so that
+every version of the planner, and robots running their own gains, are one compiled function.
+:mod:`~encircle_core.kernel.period` assembles these pieces into the control period.
 """
 
 from __future__ import annotations
@@ -32,21 +33,25 @@ P_KP, P_KD, P_XIMIN, P_WHEELBASE, P_MAXWHEEL, P_H, P_DECAY = 7, 8, 9, 10, 11, 12
 N_PARAMS = 14
 
 
-def pack_params(gains: PlannerGains, tracker: TrackerGains, robot: RobotParams,
-                h: float) -> NDArray[np.float64]:
-    """The gains, limits and period as the kernel's parameter array.
+def pack_params(gains: PlannerGains, tracker: TrackerGains, robot: RobotParams, h: float,
+                n: int = 1) -> NDArray[np.float64]:
+    """The gains, limits and period of ``n`` robots as the kernel's ``(n, N_PARAMS)``
+    parameter rows; per-robot planner gains (``(n,)`` arrays of
+    :meth:`~encircle_core.control.exosystems.PlannerGains.per_robot`) fill their column.
 
-    Unused gains of the other planner versions are NaN. ``params[P_DECAY]`` is
+    Unused gains of the other planner versions are NaN. ``params[:, P_DECAY]`` is
     ``exp(-K_rho h)`` computed by numpy, as :func:`~encircle_core.control.exosystems.
-    radius_step` computes it.
+    radius_step` computes it, so Eq. (2) is bit for bit the reference.
     """
-    def opt(x: float | None) -> float:
-        return np.nan if x is None else float(x)
+    def opt(x: float | NDArray[np.float64] | None) -> float | NDArray[np.float64]:
+        return np.nan if x is None else np.asarray(x, dtype=float)
 
-    params = np.empty(N_PARAMS)
-    params[:] = (gains.version, gains.R, gains.K_rho, gains.K_phi, opt(gains.Omega),
-                 opt(gains.s), opt(gains.K_Omega), tracker.Kp, tracker.Kd, tracker.xi_min,
-                 robot.wheel_base, robot.max_wheel_speed, h, float(np.exp(-gains.K_rho * h)))
+    params = np.empty((n, N_PARAMS))
+    columns = (gains.version, gains.R, gains.K_rho, gains.K_phi, opt(gains.Omega),
+               opt(gains.s), opt(gains.K_Omega), tracker.Kp, tracker.Kd, tracker.xi_min,
+               robot.wheel_base, robot.max_wheel_speed, h, np.exp(-np.asarray(gains.K_rho) * h))
+    for slot, value in enumerate(columns):
+        params[:, slot] = value
     return params
 
 
@@ -67,60 +72,47 @@ def wrap_2pi(a: float) -> float:
 
 
 @njit(cache=True)
-def planner_rates(rho_r, Om, forcing, succ, pred, gap_ahead, gap_behind, params,
-                  drho, ddrho, dphi, ddphi, dOm):
+def planner_rates(rho_r, Om, forcing, succ, pred, gap_ahead, gap_behind, d_succ, d_pred,
+                  params, drho, ddrho, dphi, ddphi, dOm):
     """Eqs. (2)-(6) and their derivatives for every robot of the ring, into the last five
-    arrays (as :func:`encircle_core.control.exosystems.planner_rates`, each robot's
-    neighbours' rates taken from this call's own rates)."""
+    arrays (as :func:`encircle_core.control.exosystems.planner_rates`): robot i's gains
+    are ``params[i]``; its neighbours' rates are ``d_succ[i], d_pred[i]`` as broadcast, or,
+    when those arrays are empty, this call's own rates of its successor and predecessor."""
     m = rho_r.shape[0]
-    version = int(params[P_VERSION])
-    R, K_rho, K_phi = params[P_R], params[P_KRHO], params[P_KPHI]
+    heard = d_succ.shape[0] == m and m > 0
     for i in range(m):
+        p = params[i]
+        version = int(p[P_VERSION])
+        K_phi = p[P_KPHI]
         e = 0.5 * (gap_ahead[i] - gap_behind[i])
         if version == 1:
-            dphi[i] = params[P_OMEGA] + K_phi * e
+            dphi[i] = p[P_OMEGA] + K_phi * e
             dOm[i] = 0.0
         elif version == 2:
             delta = 0.5 * (gap_ahead[i] + gap_behind[i])
-            dphi[i] = delta / params[P_S] + K_phi * e
+            dphi[i] = delta / p[P_S] + K_phi * e
             dOm[i] = 0.0
         else:
             dphi[i] = Om[i] + K_phi * e + forcing[i]
-            dOm[i] = params[P_KOMEGA] * e
-        d = K_rho * (R - rho_r[i])
+            dOm[i] = p[P_KOMEGA] * e
+        d = p[P_KRHO] * (p[P_R] - rho_r[i])
         drho[i] = d
-        ddrho[i] = -K_rho * d
+        ddrho[i] = -p[P_KRHO] * d
     for i in range(m):
-        d_succ = dphi[succ[i]]
-        d_pred = dphi[pred[i]]
-        dd = K_phi * (0.5 * (d_succ + d_pred) - dphi[i])
+        p = params[i]
+        version = int(p[P_VERSION])
+        if heard:
+            ds = d_succ[i]
+            dp = d_pred[i]
+        else:
+            ds = dphi[succ[i]]
+            dp = dphi[pred[i]]
+        dd = p[P_KPHI] * (0.5 * (ds + dp) - dphi[i])
         if version == 2:
-            dd = dd + 0.5 * (d_succ - d_pred) / params[P_S]
+            dd = dd + 0.5 * (ds - dp) / p[P_S]
         elif version == 3:
             dd = dd + dOm[i]
         ddphi[i] = dd
-
-
-@njit(cache=True)
-def flat_speed(rho, drho, dphi):
-    """``v^r = sqrt(rho'^2 + rho^2 phi'^2)`` of the flatness map."""
-    N = rho * dphi
-    M = -drho
-    return np.sqrt(M * M + N * N)
-
-
-@njit(cache=True)
-def flat_gamma_omega(rho, drho, ddrho, dphi, ddphi):
-    """``gamma^r`` and ``omega^r`` of the flatness map (omega 0 where v^r = 0)."""
-    N = rho * dphi
-    M = -drho
-    dN = drho * dphi + rho * ddphi
-    dM = -ddrho
-    v2 = M * M + N * N
-    gamma = np.arctan2(N, M)
-    if v2 > 0.0:
-        return gamma, dphi - (M * dN - N * dM) / v2
-    return gamma, 0.0
 
 
 @njit(cache=True)
@@ -159,24 +151,4 @@ def unicycle_step(x, y, theta, v, omega, h):
     heading = theta + half
     th = theta + h * omega
     return (x + chord * np.cos(heading), y + chord * np.sin(heading),
-            th - TWO_PI * np.floor((th + PI) * INV_TWO_PI))
-
-
-@njit(cache=True)
-def unicycle_step_cs(x, y, theta, ct, st, v, omega, h):
-    """:func:`unicycle_step` given ``ct, st = cos(theta), sin(theta)``: the heading of the
-    chord from the angle-sum formulas with ``cos(omega h / 2) = sqrt(1 - sin^2)`` (|omega
-    h / 2| < pi / 2 under any wheel limit that matters), one transcendental instead of
-    three; it differs from :func:`unicycle_step` by rounding only (~1e-16)."""
-    half = 0.5 * h * omega
-    if half == 0.0:
-        chord = h * v
-        ch = 1.0
-        sh = 0.0
-    else:
-        sh = np.sin(half)
-        ch = np.sqrt(1.0 - sh * sh)
-        chord = h * v * (sh / half)
-    th = theta + h * omega
-    return (x + chord * (ct * ch - st * sh), y + chord * (st * ch + ct * sh),
             th - TWO_PI * np.floor((th + PI) * INV_TWO_PI))

@@ -26,16 +26,16 @@ class RunArguments(NamedTuple):
 
 
 def check_run_arguments(scenario: Any, *, localization: Any, seed: Any, duration: Any,
-                        engine: Any, modes: Sequence[str],
-                        engines: Sequence[str]) -> RunArguments:
+                        backend: Any, modes: Sequence[str],
+                        backends: Sequence[str]) -> RunArguments:
     """Check every argument and load a scenario given by name or path.
 
     Raises
     ------
     ConfigError
         One line per wrong argument: a scenario that is neither a :class:`Scenario` nor a
-        name or path (or whose file is invalid), a localization or engine not in
-        ``modes`` / ``engines``, a seed that is not a non-negative integer, a duration
+        name or path (or whose file is invalid), a localization or backend not in
+        ``modes`` / ``backends``, a seed that is not a non-negative integer, a duration
         that is not a positive finite number of seconds.
     """
     lines = []
@@ -48,7 +48,7 @@ def check_run_arguments(scenario: Any, *, localization: Any, seed: Any, duration
         lines.append(f"scenario must be a Scenario, a built-in name or a YAML path, not "
                      f"{type(scenario).__name__}")
     for name, value, choices in (("localization", localization, modes),
-                                 ("engine", engine, engines)):
+                                 ("backend", backend, backends)):
         if not (isinstance(value, str) and value in choices):
             lines.append(f"unknown {name} {value!r} (choose from {', '.join(choices)})")
     checked_seed = _whole(seed)

@@ -1,17 +1,24 @@
-"""The simulation loop, at the control period ``dt``, for every localization strategy:
+"""The simulation loop, at the control period ``dt``, for every scenario and localization
+strategy:
 
 world -> events -> strategy senses -> each robot's belief of its pose in the target frame
 -> ring from the broadcast reference phases (:mod:`encircle_core.sim.phase_radio`: range,
-loss, delay) -> controller -> record -> world moves -> strategy reads odometry.
+loss, delay) -> the control period -> record -> world moves -> strategy reads odometry.
 
-A robot without a belief commands ``v = omega = 0`` and is not on the ring; its exosystem
-starts at its first belief (with ideal localization, at its join). See docs/architecture.md
-("Run files") for what is recorded.
+The control period is one definition with a numpy and a compiled implementation
+(:mod:`encircle_core.sim.control_period`, the run's ``backend``). With ideal localization,
+the ideal radio and the unicycle, the compiled backend hands each stretch between two
+events to :func:`encircle_core.kernel.period.advance` (the same period, the ring and the
+unicycle step, no events, target path or recording of its own); everything else runs
+step by step here. A robot without a belief commands ``v = omega = 0`` and is not on the
+ring; its exosystem starts at its first belief (with ideal localization, at its join). See
+docs/architecture.md ("The loop and the period", "Run files").
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -19,23 +26,25 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from encircle_core.control.controller import ControllerState, control_step
+from encircle_core.control.controller import ControllerState
 from encircle_core.control.dfl import init_xi
-from encircle_core.control.exosystems import PlannerGains, planner_rates
+from encircle_core.control.exosystems import planner_rates
 from encircle_core.control.flatness import flat_map
-from encircle_core.control.geometry import pose_of_polar, wrap_angle
+from encircle_core.control.geometry import pose_of_polar
 from encircle_core.control.unicycle import unicycle_step
 from encircle_core.errors import ConfigError, SimulationError
+from encircle_core.sim.control_period import BACKENDS, ControlPeriod, gains_of_robots
 from encircle_core.sim.metrics import run_metrics
 from encircle_core.sim.phase_radio import PhaseRadio
 from encircle_core.sim.radio_ideal import radio_neighbours
+from encircle_core.sim.recorder import Recorder, target_path
 from encircle_core.sim.run import Run
 from encircle_core.sim.run_arguments import check_run_arguments
-from encircle_core.sim.runfile import empty_arrays
 from encircle_core.sim.scenario import Event, Scenario
 from encircle_core.sim.strategies import (
     LOCALIZATION_MODES,
     Belief,
+    IdealLocalization,
     Localization,
     World,
     make_localization,
@@ -46,13 +55,10 @@ from encircle_core.sim.strategies import (
 Motion = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float],
                   NDArray[np.float64]]
 
-__all__ = ["ENGINES", "LOCALIZATION_MODES", "Motion", "compiled_supports", "run_strategy",
-           "simulate"]
+__all__ = ["BACKENDS", "LOCALIZATION_MODES", "Motion", "run_strategy", "simulate"]
 
-#: ``"auto"``: the compiled kernel where it models the scenario (:func:`compiled_supports`),
-#: else this module's loop; ``"compiled"``: the kernel, refused where it does not apply;
-#: ``"numpy"``: this module's loop (the reference).
-ENGINES = ("auto", "compiled", "numpy")
+#: The old ``engine`` words and the backend each now means (``engine`` is deprecated).
+ENGINE_WORDS = {"numpy": "reference", "compiled": "compiled", "auto": "compiled"}
 
 
 def simulate(
@@ -61,7 +67,8 @@ def simulate(
     localization: str = "laser",
     seed: int | None = None,
     duration: float | None = None,
-    engine: str = "auto",
+    backend: str = "compiled",
+    engine: str | None = None,
 ) -> Run:
     """Run ``scenario`` and return the recorded :class:`Run`.
 
@@ -81,12 +88,14 @@ def simulate(
     duration
         Overrides the scenario's duration (s). A run shorter than the scenario ends before
         its later events, which do not happen (``run.events`` lists those that did).
+    backend
+        The control period's implementation: ``"compiled"`` (numba, the default) or
+        ``"reference"`` (numpy); the tests hold the two to 1e-9 over all of
+        ``paper-fig4`` (:mod:`encircle_core.sim.control_period`). Every scenario and
+        localization mode runs with either.
     engine
-        Ideal localization can run as one numba function
-        (:func:`encircle_core.kernel.run_ideal_compiled`), which agrees with this module's
-        loop to rounding (the tests hold the two to 1e-9 over all of ``paper-fig4``):
-        ``"auto"`` (default) uses it where it models the scenario, ``"compiled"`` insists
-        on it, ``"numpy"`` runs the loop below. The laser always runs the loop below.
+        Deprecated spelling of ``backend`` (``"numpy"`` is ``"reference"``, ``"auto"``
+        and ``"compiled"`` are ``"compiled"``); it warns and is mapped.
 
     Returns
     -------
@@ -97,56 +106,35 @@ def simulate(
     Raises
     ------
     ConfigError
-        For an unknown or invalid scenario, an unknown localization mode or engine, an
-        engine that does not apply, a duration that is not a positive number of seconds or
-        a seed that is not a non-negative integer (one line per problem,
+        For an unknown or invalid scenario, an unknown localization mode or backend, a
+        duration that is not a positive number of seconds or a seed that is not a
+        non-negative integer (one line per problem,
         :func:`encircle_core.sim.run_arguments.check_run_arguments`).
     SimulationError
         When a robot reaches the target's position (the run cannot go on).
     """
+    backend = backend_of(backend, engine)
     scenario, seed, T = check_run_arguments(scenario, localization=localization, seed=seed,
-                                            duration=duration, engine=engine,
-                                            modes=LOCALIZATION_MODES, engines=ENGINES)
+                                            duration=duration, backend=backend,
+                                            modes=LOCALIZATION_MODES, backends=BACKENDS)
     rng = np.random.default_rng(seed)
     scenario = scenario.replace(duration=T, seed=seed)
     if scenario.reference_only:
         localization = "ideal"
-    if localization == "ideal" and engine != "numpy":
-        why = compiled_supports(scenario)
-        if why is None:
-            return _run_compiled(scenario)
-        if engine == "compiled":
-            raise ConfigError(f"the compiled kernel does not model {why}; run it with the "
-                              "numpy engine")
-    elif engine == "compiled":
-        raise ConfigError("the compiled kernel runs ideal localization only")
     ids = [r.id for r in scenario.robots]
-    return _run_loop(scenario, make_localization(localization, scenario, ids, rng), rng)
+    return _run_loop(scenario, make_localization(localization, scenario, ids, rng), rng,
+                     backend=backend)
 
 
-def compiled_supports(scenario: Scenario) -> str | None:
-    """None when the compiled ideal loop models ``scenario``; else what it lacks (the
-    kernel has the ideal radio disc only, no message loss or delay, and the team's planner
-    gains for every robot)."""
-    if not scenario.radio.ideal:
-        return "radio loss or delay"
-    if any(r.planner is not None for r in scenario.robots):
-        return "per-robot planner gains"
-    if any(e.pose is not None for e in scenario.events):
-        return "joins at a new pose"
-    return None
-
-
-def _run_compiled(scenario: Scenario) -> Run:
-    from encircle_core.kernel import run_ideal_compiled
-
-    arrays, events = run_ideal_compiled(scenario, scenario.duration)
-    ids = [r.id for r in scenario.robots]
-    forcing = np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids])
-    run = Run(scenario, scenario.seed, "ideal", ids, forcing, arrays, events)
-    run.metrics = run_metrics(run)
-    run.judge()
-    return run
+def backend_of(backend: Any, engine: Any) -> Any:
+    """``backend``, or the backend the deprecated ``engine`` word names (with a
+    :class:`DeprecationWarning`; an unknown word is passed on for the argument check)."""
+    if engine is None:
+        return backend
+    mapped = ENGINE_WORDS.get(engine, engine) if isinstance(engine, str) else engine
+    warnings.warn(f"engine= is deprecated: use backend= ('compiled' or 'reference'); "
+                  f"engine={engine!r} is backend={mapped!r}", DeprecationWarning, stacklevel=3)
+    return mapped
 
 
 @dataclass
@@ -173,51 +161,20 @@ class _Loop:
                    ControllerState(*(np.zeros(N) for _ in range(4))),
                    sorted(scenario.events, key=lambda e: e.time))
 
-    def world(self, t: float) -> World:
-        return World(self.pose, self.active,
-                     np.array([*self.scenario.target_position(t), 0.0]))
+    def world(self, target: NDArray[np.float64]) -> World:
+        """The world now, the target at ``target`` ``(x, y)`` (a row of the run's path)."""
+        return World(self.pose, self.active, np.array([target[0], target[1], 0.0]))
 
-
-@dataclass
-class _Recorder:
-    """The arrays of ``run.npz`` and which steps fill them (docs/architecture.md)."""
-
-    steps: np.ndarray
-    out: dict[str, NDArray[Any]]
-    slot: int = 0
-
-    @classmethod
-    def empty(cls, steps: int, every: int, dt: float, N: int) -> _Recorder:
-        return cls(np.arange(0, steps + 1, every), empty_arrays(steps, every, dt, N))
-
-    def record(self, k: int, world: World, idx: NDArray[np.int64], polar: NDArray[np.float64],
-               sub: ControllerState, v: NDArray[np.float64], omega: NDArray[np.float64],
-               frame: NDArray[np.float64] | None = None,
-               hypotheses: NDArray[np.float64] | None = None) -> None:
-        """Record step ``k`` if it is a recorded one: ``idx`` the acting robots, ``polar``
-        their beliefs, ``sub`` their controller state, ``v, omega`` (N,) the commands,
-        ``frame`` the orientations of their target frames (added to the phases),
-        ``hypotheses`` (one per active robot) how many hypotheses its filters hold."""
-        if self.slot >= len(self.steps) or self.steps[self.slot] != k:
-            return
-        s, o, on = self.slot, self.out, np.flatnonzero(world.active)
-        o["pose"][s] = world.pose
-        o["active"][s] = world.active
-        o["target"][s] = world.target[:2]
-        phi_r = sub.phi_r
-        if frame is not None:
-            polar = polar.copy()
-            polar[:, 2] = wrap_angle(polar[:, 2] + frame)
-            phi_r = phi_r + frame
-        o["est_polar"][s, idx] = polar
-        o["ref"][s, idx, 0] = sub.rho_r
-        o["ref"][s, idx, 1] = wrap_angle(phi_r)
-        o["cmd"][s, on, 0] = v[on]
-        o["cmd"][s, on, 1] = omega[on]
-        o["Omega_r"][s, idx] = sub.Omega_r
-        if hypotheses is not None:
-            o["hypotheses"][s, on] = hypotheses
-        self.slot += 1
+    def next_event_step(self, k: int, steps: int) -> int:
+        """The first step after ``k`` at which an event is due (``time <= j dt + 1e-9``,
+        the test of :func:`_apply_events`), or ``steps + 1`` when none is."""
+        if not self.pending:
+            return steps + 1
+        dt, time = self.scenario.dt, self.pending[0].time
+        j = max(k + 1, int(np.floor((time - 1e-9) / dt)) - 1)
+        while not time <= j * dt + 1e-9:
+            j += 1
+        return min(j, steps + 1)
 
 
 def _apply_events(st: _Loop, t: float, loc: Localization, radio: PhaseRadio) -> None:
@@ -248,19 +205,11 @@ def _start_exosystems(st: _Loop, cols: NDArray[np.int64], polar: NDArray[np.floa
     ring = np.flatnonzero(st.ready)
     radio = st.scenario.radio
     nb = radio_neighbours(phi_r[ring], st.pose[ring, :2], radio.range, radio.multihop)
-    gains = _of_robots(st.scenario.robot_gains(st.ids), ring)
+    gains = gains_of_robots(st.scenario.robot_gains(st.ids), ring)
     rates = planner_rates(rho_r[ring], nb, Om[ring], st.forcing[ring], gains)
     ref = flat_map(rho_r[ring], rates.drho, rates.ddrho, phi_r[ring], rates.dphi, rates.ddphi)
     pick = np.isin(ring, cols)
     xi[ring[pick]] = init_xi(ref.v[pick], st.scenario.tracker.gains)
-
-
-def _of_robots(gains: PlannerGains, cols: NDArray[np.int64]) -> PlannerGains:
-    """The gains of the robots ``cols``: per-robot gains (``robots[].planner``) are arrays
-    over all columns, picked here; the team's scalars pass through."""
-    per = {k: getattr(gains, k)[cols] for k in ("K_rho", "K_phi", "Omega")
-           if isinstance(getattr(gains, k), np.ndarray)}
-    return gains.per_robot(**per) if per else gains
 
 
 def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
@@ -277,89 +226,134 @@ def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
 
 
 def run_strategy(scenario: Scenario, localization: Localization,
-                 rng: np.random.Generator, motion: Motion = unicycle_step) -> Run:
+                 rng: np.random.Generator, motion: Motion = unicycle_step,
+                 backend: str = "compiled") -> Run:
     """Run the loop with a strategy the caller made (:func:`make_localization`) and keeps,
     to inspect its on-board state afterwards; ``rng`` must be the generator the strategy
     was made with (the run's single source of randomness). :func:`simulate` is this with
     ``np.random.default_rng(seed)``. A ``reference_only`` scenario needs no sensing, so a
     strategy other than ``ideal`` is refused for it (ConfigError). ``motion`` moves the
     active robots over a step, ``(pose (n, 3), v, omega, dt) -> pose``: the unicycle by
-    default, or a peer simulator's robots driven by the commands."""
+    default, or a peer simulator's robots driven by the commands. ``backend``: the control
+    period's implementation, as for :func:`simulate`."""
     if scenario.reference_only and localization.mode != "ideal":
         raise ConfigError(f"reference_only: the robots ride their references, which need no "
                           f"sensing; {localization.mode} localization has nothing to do "
                           "(use the ideal strategy)")
-    return _run_loop(scenario, localization, rng, motion)
+    if backend not in BACKENDS:
+        raise ConfigError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    return _run_loop(scenario, localization, rng, motion, backend)
 
 
 def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator,
-              motion: Motion = unicycle_step) -> Run:
+              motion: Motion = unicycle_step, backend: str = "compiled") -> Run:
     dt = scenario.dt
     steps = int(round(scenario.duration / dt))
-    team_gains = scenario.robot_gains([r.id for r in scenario.robots])
-    tracker = scenario.tracker.gains
-    robot = scenario.robot.params
+    period = ControlPeriod(scenario, [r.id for r in scenario.robots], backend)
     st = _Loop.start(scenario)
     N = len(st.ids)
-    rec = _Recorder.empty(steps, scenario.record_every, dt, N)
+    rec = Recorder.empty(steps, scenario.record_every, dt, N)
     radio = PhaseRadio(scenario.radio, N, dt, rng)
+    path = target_path(scenario.target.position, scenario.target.waypoints,
+                       np.arange(steps + 1) * dt)
+    blocks = (period.params is not None and type(loc) is IdealLocalization and radio.ideal
+              and motion is unicycle_step and not scenario.reference_only)
     for r in scenario.robots:
         if r.active:
             c = st.ids.index(r.id)
             st.pose[c], st.active[c] = r.pose, True
             loc.join(c)
-    for k in range(steps + 1):
-        t = k * dt
-        _apply_events(st, t, loc, radio)
-        world = st.world(t)
-        on = np.flatnonzero(st.active)
-        d = st.pose[on, :2] - world.target[:2]
-        if np.any(d[:, 0] ** 2 + d[:, 1] ** 2 < 1e-18):
-            raise SimulationError(f"t={t:.2f} s: a robot reached the target's position; "
-                                  "its polar coordinates are undefined")
-        loc.sense(k, world)
-        belief = loc.believe(world, on)
-        _update_ready(st, belief, on)
-        idx = np.flatnonzero(st.ready)
-        frame = belief.frame
-        if len(idx) == len(on):
-            rel, polar = belief.pose, belief.polar
+    k = 0
+    while k <= steps:
+        _apply_events(st, k * dt, loc, radio)
+        if blocks:
+            k = _advance_block(st, k, steps, loc, path, period, rec)
         else:
-            pick = np.searchsorted(on, idx)
-            rel, polar = belief.pose[pick], belief.polar[pick]
-            frame = None if frame is None else frame[pick]
-        sub = ControllerState(*(a[idx] for a in st.ctrl))
-        v, omega = np.zeros(N), np.zeros(N)
-        res = None
-        if len(idx):
-            nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r,
-                                              loc.phase_rotations(idx))
-            res = control_step(sub, rel, nb, st.forcing[idx], _of_robots(team_gains, idx),
-                               tracker, robot, dt,
-                               heard_dphi)
-            v[idx], omega[idx] = res.v, res.omega
-            radio.sent_rates(k, idx, res.rates.dphi)
-        before = World(st.pose.copy(), st.active.copy(), world.target) if loc.odometric \
-            else world
-        if scenario.reference_only and res is not None:
-            r = res.rates
-            ref = flat_map(sub.rho_r, r.drho, r.ddrho, sub.phi_r, r.dphi, r.ddphi)
-            st.pose[idx] = pose_of_polar(np.stack([sub.rho_r, ref.gamma, sub.phi_r], -1),
-                                         world.target[:2])
-            polar = loc.believe(world, idx).polar
-            v[idx], omega[idx] = ref.v, ref.omega
-        rec.record(k, world, idx, polar, sub, v, omega, frame, belief.hypotheses)
-        if k == steps:
-            break
-        if not scenario.reference_only:
-            st.pose[on] = motion(st.pose[on], v[on], omega[on], dt)
-        if loc.odometric:
-            loc.odometry(before, st.world((k + 1) * dt))
-        if res is not None:
-            for full, part in zip(st.ctrl, res.next_state, strict=True):
-                full[idx] = part
+            _one_step(st, k, steps, loc, path, period, radio, rec, motion)
+            k += 1
     run = Run(scenario, scenario.seed, loc.mode, st.ids, st.forcing, rec.out, st.happened)
     run.metrics = run_metrics(run)
     run.metrics.update(loc.metrics(run))
     run.judge()
     return run
+
+
+def _check_off_target(world: World, on: NDArray[np.int64], t: float) -> None:
+    d = world.pose[on, :2] - world.target[:2]
+    if np.any(d[:, 0] ** 2 + d[:, 1] ** 2 < 1e-18):
+        _stopped(t)
+
+
+def _stopped(t: float) -> None:
+    raise SimulationError(f"t={t:.2f} s: a robot reached the target's position; "
+                          "its polar coordinates are undefined")
+
+
+def _advance_block(st: _Loop, k: int, steps: int, loc: Localization,
+                   path: NDArray[np.float64], period: ControlPeriod, rec: Recorder) -> int:
+    """Steps ``k`` up to the next event (or the end) in one compiled call; returns the
+    step after them. Ideal localization: every active robot acts from its join on."""
+    from encircle_core.kernel.period import advance
+
+    world = st.world(path[k])
+    on = np.flatnonzero(st.active)
+    _check_off_target(world, on, k * st.scenario.dt)
+    _update_ready(st, loc.believe(world, on), on)
+    end = st.next_event_step(k, steps)
+    K, m = end - k, len(on)
+    out = (np.empty((K, m, 3)), np.empty((K, m, 3)), np.empty((K, m, 2)),
+           np.empty((K, m, 2)), np.empty((K, m)))
+    radio = st.scenario.radio
+    fail = advance(st.pose, on, *st.ctrl, st.forcing, period.params, float(radio.range),
+                   bool(radio.multihop), path[k:end], end <= steps, *out)
+    if fail >= 0:
+        _stopped((k + fail) * st.scenario.dt)
+    rec.record_block(k, on, path[k:end], *out)
+    return end
+
+
+def _one_step(st: _Loop, k: int, steps: int, loc: Localization, path: NDArray[np.float64],
+              period: ControlPeriod, radio: PhaseRadio, rec: Recorder, motion: Motion) -> None:
+    """Step ``k`` (after its events): sense, believe, ring, period, record, move."""
+    scenario, dt, N = st.scenario, st.scenario.dt, len(st.ids)
+    world = st.world(path[k])
+    on = np.flatnonzero(st.active)
+    _check_off_target(world, on, k * dt)
+    loc.sense(k, world)
+    belief = loc.believe(world, on)
+    _update_ready(st, belief, on)
+    idx = np.flatnonzero(st.ready)
+    frame = belief.frame
+    if len(idx) == len(on):
+        rel, polar = belief.pose, belief.polar
+    else:
+        pick = np.searchsorted(on, idx)
+        rel, polar = belief.pose[pick], belief.polar[pick]
+        frame = None if frame is None else frame[pick]
+    sub = ControllerState(*(a[idx] for a in st.ctrl))
+    v, omega = np.zeros(N), np.zeros(N)
+    res = None
+    if len(idx):
+        nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r, loc.phase_rotations(idx))
+        res = period(idx, sub, rel, nb, st.forcing[idx], heard_dphi)
+        v[idx], omega[idx] = res.v, res.omega
+        radio.sent_rates(k, idx, res.rates.dphi)
+    before = World(st.pose.copy(), st.active.copy(), world.target) if loc.odometric \
+        else world
+    if scenario.reference_only and res is not None:
+        r = res.rates
+        ref = flat_map(sub.rho_r, r.drho, r.ddrho, sub.phi_r, r.dphi, r.ddphi)
+        st.pose[idx] = pose_of_polar(np.stack([sub.rho_r, ref.gamma, sub.phi_r], -1),
+                                     world.target[:2])
+        polar = loc.believe(world, idx).polar
+        v[idx], omega[idx] = ref.v, ref.omega
+    rec.record(k, world, idx, polar, sub, v, omega, frame, belief.hypotheses)
+    if k == steps:
+        return
+    if not scenario.reference_only:
+        st.pose[on] = motion(st.pose[on], v[on], omega[on], dt)
+    if loc.odometric:
+        loc.odometry(before, st.world(path[k + 1]))
+    if res is not None:
+        for full, part in zip(st.ctrl, res.next_state, strict=True):
+            full[idx] = part

@@ -1,7 +1,8 @@
 """Compile the simulator's numba kernels ahead of their first use.
 
 ``python -m encircle_core.sim.warmup`` runs one short simulation per code path that
-calls a compiled kernel (the compiled ideal loop; the laser loop with a cooperating and
+calls a compiled kernel (ideal localization, whose stretches between events run as one
+compiled block of control periods; the laser loop, period by period, with a cooperating and
 with a silent target, which use the filter bank, the registration, the ray caster and the
 detector) so that numba compiles them and stores them in its on-disk cache
 (``__pycache__`` beside the sources, :mod:`encircle_core.kernel.cache`). Later processes
