@@ -13,6 +13,10 @@ t = 0, as a casadi function of the state and of the gains:
   ``xi_{k+1} = v_k + h a_k``);
 * unicycle: exact motion for ``(v, omega)`` held over the period.
 
+The tests hold this step to the simulator's control period term by term (commands,
+exosystem step, xi and motion to 1e-9 at random states and gains, against both the numpy
+and the compiled period), where neither the saturation nor the clamp acts.
+
 Choices (the transcription is the implementation's discrete-time map, not a continuous
 model, so that a design at ``h = dt`` predicts what ``encircle simulate`` does):
 
