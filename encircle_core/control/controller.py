@@ -78,7 +78,8 @@ def control_step(
     h: float,
     neighbour_dphi: tuple[FloatArray, FloatArray] | None = None,
 ) -> ControlOutput:
-    """One control period.
+    """One control period, the reference implementation (numpy); its compiled twin is
+    :func:`encircle_core.kernel.period.control_step_compiled`, held to it by the tests.
 
     Parameters
     ----------

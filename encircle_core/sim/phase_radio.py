@@ -41,11 +41,15 @@ if TYPE_CHECKING:
 __all__ = ["PhaseRadio", "radio_channel"]
 
 
+def _burst(radio: RadioConfig) -> tuple[float, float, float] | None:
+    return None if radio.burst is None else (radio.burst.p_good_to_bad,
+                                             radio.burst.p_bad_to_good, radio.burst.loss_bad)
+
+
 def radio_channel(radio: RadioConfig, n: int, dt: float) -> Channel:
     """The :class:`~encircle_core.sensing.radio.Channel` of ``radio`` for ``n`` stations."""
-    burst = None if radio.burst is None else (radio.burst.p_good_to_bad,
-                                              radio.burst.p_bad_to_good, radio.burst.loss_bad)
-    return Channel(n, channel_params(radio.loss, radio.delay, radio.timeout_s(), dt, burst))
+    return Channel(n, channel_params(radio.loss, radio.delay, radio.timeout_s(), dt,
+                                     _burst(radio)))
 
 
 class PhaseRadio:
@@ -68,12 +72,14 @@ class PhaseRadio:
         self.radio = radio
         self.rng = rng
         self.ideal = radio.ideal
-        self.channel = radio_channel(radio, N, dt)
-        p = self.channel.params
+        self.N = N
+        self.dt = dt
+        # made on first use: the ideal radio without phase frames never needs its N x N state
+        self.channel: Channel | None = None
+        p = channel_params(radio.loss, radio.delay, radio.timeout_s(), dt, _burst(radio))
         self.H = p.delay_steps + p.timeout_steps + 2
         self.phi = np.full((self.H, N), np.nan)
         self.dphi = np.full((self.H, N), np.nan)
-        self.N = N
 
     def reach(self, pose: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.bool_]:
         """``(n, n)`` who is in reach of whom among the robots ``idx`` (instantaneous)."""
@@ -81,7 +87,8 @@ class PhaseRadio:
 
     def forget(self, col: int) -> None:
         """Robot ``col`` leaves or (re)joins."""
-        self.channel.forget(col)
+        if self.channel is not None:
+            self.channel.forget(col)
 
     def neighbours(self, k: int, pose: NDArray[np.float64], idx: NDArray[np.int64],
                    phi_r: NDArray[np.float64], rotations: NDArray[np.float64] | None = None
@@ -107,6 +114,8 @@ class PhaseRadio:
         self.phi[slot, idx] = phi_r
         reach = np.zeros((self.N, self.N), dtype=bool)
         reach[np.ix_(idx, idx)] = hears
+        if self.channel is None:
+            self.channel = radio_channel(self.radio, self.N, self.dt)
         held, heard = self.channel.step(k, reach, self.rng)
         held, heard = held[np.ix_(idx, idx)], heard[np.ix_(idx, idx)]
         sent = np.where(heard, held, k) % self.H

@@ -118,7 +118,8 @@ def simulate(
                                             duration=duration, backend=backend,
                                             modes=LOCALIZATION_MODES, backends=BACKENDS)
     rng = np.random.default_rng(seed)
-    scenario = scenario.replace(duration=T, seed=seed)
+    if (T, seed) != (scenario.duration, scenario.seed):  # (validation is O(n^2) in robots)
+        scenario = scenario.replace(duration=T, seed=seed)
     if scenario.reference_only:
         localization = "ideal"
     ids = [r.id for r in scenario.robots]
@@ -258,9 +259,8 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator,
                        np.arange(steps + 1) * dt)
     blocks = (period.params is not None and type(loc) is IdealLocalization and radio.ideal
               and motion is unicycle_step and not scenario.reference_only)
-    for r in scenario.robots:
+    for c, r in enumerate(scenario.robots):
         if r.active:
-            c = st.ids.index(r.id)
             st.pose[c], st.active[c] = r.pose, True
             loc.join(c)
     k = 0
