@@ -240,13 +240,21 @@ def _with_robot_gains_and_a_moved_join():
 
 
 @pytest.mark.parametrize("case", ["lossy radio", "per-robot gains and a moved join"])
-def test_scenarios_the_old_kernel_refused_run_compiled_and_agree(case):
+def test_scenarios_the_old_kernel_refused_run_compiled_and_agree(case, monkeypatch):
     base = load_scenario("paper-fig4")
     if case == "lossy radio":
         sc = base.replace(radio={"loss": 0.3, "delay": 0.2})
     else:
         sc = _with_robot_gains_and_a_moved_join()
+    calls = {"period": 0, "block": 0}
+    for name, key in (("control_step_compiled", "period"), ("advance", "block")):
+        real = getattr(kernel_period, name)
+        monkeypatch.setattr(kernel_period, name,
+                            lambda *a, _real=real, _key=key: calls.update(
+                                {_key: calls[_key] + 1}) or _real(*a))
     ref = assert_same_run(sc, 260.0)
+    # compiled: period by period with the lossy radio, in blocks between events otherwise
+    assert calls["period" if case == "lossy radio" else "block"] > 0
     plain = simulate(base, duration=260.0, localization="ideal").arrays
     assert np.nanmax(np.abs(ref["cmd"] - plain["cmd"])) > 1e-3  # the difference mattered
 

@@ -58,9 +58,10 @@ def seconds_record(name: str, value: float, baseline: float | None,
 
 
 def grid_team(n: int, R: float, radio_range: float, name: str, validate: bool = True,
-              record_every: int = 1) -> Scenario:
+              record_every: int = 1, duration: float = 20.0) -> Scenario:
     """``n`` robots on a 0.2 m grid from 1 m outwards round the target, headings 0.7 rad,
-    Version 1 (K_rho = K_phi = 0.1, Omega = 0.06), multihop radio, no events, 20 s.
+    Version 1 (K_rho = K_phi = 0.1, Omega = 0.06), multihop radio, no events, ``duration``
+    seconds (a run of the scenario's own duration and seed is not validated again).
 
     ``validate=False`` skips the scenario's O(n^2) placement check (the grid keeps the
     robots 0.2 m apart and 1 m from the target, more than the body diameter), for teams of
@@ -73,7 +74,7 @@ def grid_team(n: int, R: float, radio_range: float, name: str, validate: bool = 
     xy = xy[np.argsort(np.where(d >= 1.0, d, np.inf), kind="stable")][:n]
     robots = [{"id": k + 1, "pose": [float(x), float(y), 0.7], "active": True}
               for k, (x, y) in enumerate(xy)]
-    data = {"name": name, "duration": 20.0, "dt": 0.05, "record_every": record_every,
+    data = {"name": name, "duration": duration, "dt": 0.05, "record_every": record_every,
             "planner": {"version": 1, "R": R, "K_rho": 0.1, "K_phi": 0.1, "Omega": 0.06},
             "radio": {"range": radio_range, "multihop": True}, "robots": robots}
     if validate:
@@ -87,13 +88,12 @@ def swarm_record(n: int, radio_range: float, T: float) -> dict[str, Any]:
     """Compiled wall time of ``T`` simulated seconds of :func:`grid_team` (n robots,
     recorded once a second) and its real-time factor, for the comparison with ARGoS
     (about 10,000 simple robots at 1.4x real time, Pinciroli et al. 2012); no baseline."""
-    sc = grid_team(n, 3.0, radio_range, f"n{n}", validate=False, record_every=20)
-    simulate(sc, duration=0.1, localization="ideal")
-    wall = best_time(lambda: simulate(sc, duration=T, localization="ideal"), repeat=2,
-                     min_time=0.0)
+    sc = grid_team(n, 3.0, radio_range, f"n{n}", validate=False, record_every=20, duration=T)
+    simulate(grid_team(3, 3.0, radio_range, "warm-up"), duration=0.1, localization="ideal")
+    wall = best_time(lambda: simulate(sc, localization="ideal"), repeat=2, min_time=0.0)
     return seconds_record(f"sim_n{n}_range{radio_range:g}m_ideal_{T:g}s", wall, None,
                           note=f"{T / wall:.1f}x real time (the whole loop, recording at "
-                          "1 Hz, metrics included)")
+                          "1 Hz, metrics included, the scenario not validated)")
 
 
 def _wall(fn: Any) -> float:
