@@ -7,7 +7,8 @@ Units: m, rad; returned angles are wrapped to (-pi, pi].
 :func:`compose` and :func:`inverse` of single poses (shape ``(3,)``) take a scalar path
 (``math`` instead of array operations, about 20 times faster; the on-board agent calls them
 every control step). It performs the same operations in the same order, so it gives the
-array path's numbers (tested).
+array path's numbers (tested). :func:`compose3` and :func:`inverse3` are that path on
+tuples of three floats, for callers that keep poses as tuples (no array at all).
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.control.geometry import wrap_angle
 
-__all__ = ["rot", "compose", "inverse", "transform", "relative_pose", "compose_jacobians",
-           "inverse_jacobian"]
+__all__ = ["Pose3", "compose3", "inverse3", "rot", "compose", "inverse", "transform",
+           "relative_pose", "compose_jacobians", "inverse_jacobian"]
 
 
 def rot(theta: ArrayLike) -> NDArray[np.float64]:
@@ -30,19 +31,35 @@ def rot(theta: ArrayLike) -> NDArray[np.float64]:
     return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
 
+Pose3 = tuple[float, float, float]
+"""A pose ``(x, y, theta)`` as three Python floats."""
+
+
 def _wrap(a: float) -> float:
     w = (a + math.pi) % (2.0 * math.pi) - math.pi
     return math.pi if w == -math.pi else w
+
+
+def compose3(a: Pose3, b: Pose3) -> Pose3:
+    """:func:`compose` of two poses given as tuples of floats (the same numbers)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    c, s = math.cos(a2), math.sin(a2)
+    return (a0 + c * b0 - s * b1, a1 + s * b0 + c * b1, _wrap(a2 + b2))
+
+
+def inverse3(a: Pose3) -> Pose3:
+    """:func:`inverse` of a pose given as a tuple of floats (the same numbers)."""
+    a0, a1, a2 = a
+    c, s = math.cos(a2), math.sin(a2)
+    return (-c * a0 - s * a1, s * a0 - c * a1, _wrap(-a2))
 
 
 def compose(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     """``a (+) b``: the pose of C in A, from B in A (``a``) and C in B (``b``), ``(..., 3)``."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if a.shape == (3,) and b.shape == (3,):
-        a0, a1, a2 = a.tolist()
-        b0, b1, b2 = b.tolist()
-        c, s = math.cos(a2), math.sin(a2)
-        return np.array([a0 + c * b0 - s * b1, a1 + s * b0 + c * b1, _wrap(a2 + b2)])
+        return np.array(compose3(a.tolist(), b.tolist()))
     c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
     x = a[..., 0] + c * b[..., 0] - s * b[..., 1]
     y = a[..., 1] + s * b[..., 0] + c * b[..., 1]
@@ -53,9 +70,7 @@ def inverse(a: ArrayLike) -> NDArray[np.float64]:
     """``(-) a``: the pose of A in B from the pose of B in A, ``(..., 3)``."""
     a = np.asarray(a, dtype=float)
     if a.shape == (3,):
-        a0, a1, a2 = a.tolist()
-        c, s = math.cos(a2), math.sin(a2)
-        return np.array([-c * a0 - s * a1, s * a0 - c * a1, _wrap(-a2)])
+        return np.array(inverse3(a.tolist()))
     c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
     x = -c * a[..., 0] - s * a[..., 1]
     y = s * a[..., 0] - c * a[..., 1]

@@ -34,13 +34,13 @@ from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.compiled import detect_compiled, scan_compiled
 from encircle_core.sensing.detector import Detections, detect
 from encircle_core.sensing.laser import scan
-from encircle_core.sensing.scene import Scene, scene_segments
+from encircle_core.sensing.scene import MarkerParams, Scene, scene_segments
 from encircle_core.sim.agent import NO_BODIES, TARGET, AgentParams, WorldBodies, noisy_increments
 
 if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
 
-__all__ = ["Localizer", "Agents", "SensorTap", "fold"]
+__all__ = ["Localizer", "Agents", "SensorTap", "fold", "scene_of"]
 
 _ZERO = np.zeros(3)
 
@@ -53,6 +53,18 @@ def fold(increments: list[NDArray[np.float64]]) -> NDArray[np.float64]:
     for u in increments[1:]:
         out = compose(out, u)
     return out
+
+
+def scene_of(scanners: NDArray[np.float64], bodies: WorldBodies, marker: MarkerParams
+             ) -> Scene:
+    """The scene the carriers scan: the markers of the scanning carriers (first, so that
+    each skips its own), the silent markers and the posts of ``bodies``."""
+    carriers = np.vstack([scanners, bodies.silent_markers]) if len(bodies.silent_markers) \
+        else scanners
+    if not len(bodies.posts):
+        return scene_segments(carriers, marker)
+    return scene_segments(carriers, marker, posts=bodies.posts,
+                          post_side=bodies.post_sides, post_yaw=bodies.post_yaws)
 
 
 class SensorTap(Protocol):
@@ -228,15 +240,7 @@ class Agents:
             self.partial[c] = compose(self.partial.get(c, np.zeros(3)), uc)
 
     def _scene(self, scanners: NDArray[np.float64]) -> Scene:
-        """The markers of the scanning carriers (first, so that each skips its own), the
-        silent markers and the posts."""
-        b = self.bodies
-        carriers = np.vstack([scanners, b.silent_markers]) if len(b.silent_markers) \
-            else scanners
-        if not len(b.posts):
-            return scene_segments(carriers, self.params.marker)
-        return scene_segments(carriers, self.params.marker, posts=b.posts,
-                              post_side=b.post_sides, post_yaw=b.post_yaws)
+        return scene_of(scanners, self.bodies, self.params.marker)
 
     def scan_all(self, carriers: list[int], poses: ArrayLike, silent: ArrayLike | None = None
                  ) -> None:

@@ -30,13 +30,18 @@ from encircle_core.sim.radio_ideal import hearing_matrix
 
 if TYPE_CHECKING:
     from encircle_core.sim.agent import AgentParams
+    from encircle_core.sim.onboard import Agents
     from encircle_core.sim.run import Run
     from encircle_core.sim.scenario import Scenario
+    from encircle_core.sim.team import Team
 
-__all__ = ["LOCALIZATION_MODES", "Belief", "World", "Localization", "IdealLocalization",
-           "LaserLocalization", "make_localization"]
+__all__ = ["LOCALIZATION_MODES", "ONBOARD", "Belief", "World", "Localization",
+           "IdealLocalization",           "LaserLocalization", "make_localization"]
 
 LOCALIZATION_MODES = ("ideal", "laser")
+
+#: The on-board implementations of :class:`LaserLocalization`.
+ONBOARD = ("team", "reference")
 
 
 class World(NamedTuple):
@@ -142,17 +147,27 @@ class LaserLocalization:
         Sensing and localization parameters.
     rng
         The run's generator.
+    onboard
+        ``"team"`` (the default): the robots' :class:`~encircle_core.sim.robot_agent.Agent`
+        objects, batched by :class:`~encircle_core.sim.team.Team`; ``"reference"``: the
+        shared-state :class:`~encircle_core.sim.onboard.Agents`, which the team is tested
+        against (the same numbers). A silent target always runs on the reference.
     """
 
     mode = "laser"
     odometric = True
 
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, onboard: str = "team") -> None:
         # the sensing stack, on demand
         from encircle_core.sim.agent import TARGET, world_bodies
         from encircle_core.sim.onboard import Agents
         from encircle_core.sim.phase_radio import radio_channel
+        from encircle_core.sim.team import Team
+
+        if onboard not in ONBOARD:
+            raise ConfigError(f"unknown onboard {onboard!r} (choose from "
+                              f"{', '.join(ONBOARD)})")
 
         self.ids = ids
         self.radio = scenario.radio
@@ -162,8 +177,13 @@ class LaserLocalization:
         stations = {rid: c for c, rid in enumerate(ids)} | {TARGET: len(ids)}
         self.cooperating = scenario.target.cooperating
         lag = 0 if channel is None else -(-channel.params.delay_steps // self.scan_every)
-        self.agents = Agents(params, rng, world_bodies(scenario), channel, stations,
-                             target=None if self.cooperating else params.target, lag=lag)
+        if self.cooperating and onboard == "team":
+            self.agents: Agents | Team = Team(params, rng, world_bodies(scenario), channel,
+                                              stations)
+        else:
+            self.agents = Agents(params, rng, world_bodies(scenario), channel, stations,
+                                 target=None if self.cooperating else params.target,
+                                 lag=lag)
         self.target_id = TARGET
         self.start_heading = np.array([r.pose[2] for r in scenario.robots])
         from encircle_core.localization.dominance import DominanceLog

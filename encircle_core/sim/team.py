@@ -1,0 +1,179 @@
+"""The team's on-board software batched: one :class:`~encircle_core.sim.robot_agent.Agent`
+per robot and a :class:`~encircle_core.sim.robot_agent.Carrier` for the cooperating
+target, stepped together (one ray cast, one detector call and one filter-bank call for
+everyone), with the simulated radio between them.
+
+:class:`Team` answers what :class:`~encircle_core.sim.onboard.Agents` (the reference)
+answers for a cooperating target, with the same numbers (tested over whole runs); the
+agents share nothing mutable, only the radio (the world's) passes their broadcasts.
+A silent target runs on the reference.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from encircle_core.localization.bank import Advance, advance_filters
+from encircle_core.sensing.compiled import detect_compiled, scan_compiled
+from encircle_core.sensing.detector import detect
+from encircle_core.sensing.laser import scan
+from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, noisy_increments
+from encircle_core.sim.onboard import SensorTap, scene_of
+from encircle_core.sim.robot_agent import Agent, Broadcast, Carrier
+
+if TYPE_CHECKING:
+    from encircle_core.sensing.radio import Channel
+
+__all__ = ["Team"]
+
+
+class Team:
+    """The agents of all robots and the target's carrier, with the radio.
+
+    Parameters are those of :class:`~encircle_core.sim.onboard.Agents` (a cooperating
+    target: no identification).
+    """
+
+    def __init__(self, params: AgentParams, rng: np.random.Generator,
+                 bodies: WorldBodies = NO_BODIES, channel: Channel | None = None,
+                 stations: dict[int, int] | None = None, history: int = 20) -> None:
+        self.params = params
+        self.rng = rng
+        self.bodies = bodies
+        self.channel = channel
+        self.stations = stations or {}
+        self.history = history
+        self.agents: dict[int, Agent] = {}
+        self.carriers: dict[int, Carrier] = {}
+        self.sent: dict[int, dict[int, Broadcast]] = {}
+        self._scans = -1
+        self.tap: SensorTap | None = None
+
+    def join(self, rid: int) -> None:
+        """Robot ``rid`` starts (again) with a fresh agent."""
+        self.leave(rid)
+        self.agents[rid] = self.carriers[rid] = Agent(rid, self.params, self.history)
+
+    def leave(self, rid: int) -> None:
+        """Robot ``rid`` is removed from the world (its messages in flight with it)."""
+        if self.tap is not None:
+            self.tap.left(rid)
+        self.agents.pop(rid, None)
+        self.carriers.pop(rid, None)
+        self.sent.pop(rid, None)
+        if self.channel is not None and rid in self.stations:
+            self.channel.forget(self.stations[rid])
+
+    def _carrier(self, c: int) -> Carrier:
+        got = self.carriers.get(c)
+        if got is None:
+            got = self.carriers[c] = Carrier(c, self.params, self.history)
+        return got
+
+    def odometry(self, carriers: list[int], true_increments: ArrayLike) -> None:
+        """Every carrier reads its odometry over a control step (noise from the run's
+        generator, one draw for all)."""
+        self.read_odometry(carriers, noisy_increments(true_increments, self.params, self.rng))
+
+    def read_odometry(self, carriers: list[int], readings: NDArray[np.float64]) -> None:
+        """The odometry ``readings (C, 3)`` of one control step, carrier by carrier."""
+        if self.tap is not None:
+            self.tap.odometry(carriers, readings)
+        for c, u in zip(carriers, np.asarray(readings, dtype=float).tolist(), strict=True):
+            self._carrier(c).read_odometry(tuple(u))
+
+    def scan_all(self, carriers: list[int], poses: ArrayLike, silent: ArrayLike | None = None
+                 ) -> None:
+        """Every carrier scans (the ray caster over the scene, one draw for all)."""
+        prm = self.params
+        p = np.asarray(poses, dtype=float).reshape(-1, 3)
+        markers = p if silent is None else np.vstack([p, silent])
+        cast = scan_compiled if prm.backend == "compiled" else scan
+        self.read_scans(carriers, cast(p, scene_of(markers, self.bodies, prm.marker),
+                                       prm.laser, self.rng))
+
+    def read_scans(self, carriers: list[int], ranges: ArrayLike) -> None:
+        """Every carrier's scan ``ranges (C, B)``: detected in one call, then kept."""
+        prm = self.params
+        if self.tap is not None:
+            self.tap.scans(carriers, ranges)
+        self._scans += 1
+        dets = (detect_compiled if prm.backend == "compiled" else detect)(
+            ranges, prm.laser, prm.detector)
+        for c, det in zip(carriers, dets, strict=True):
+            self._carrier(c).read_detections(self._scans, det)
+
+    def exchange(self, k: int, carriers: list[int], talking: list[int],
+                 hears: NDArray[np.bool_]) -> None:
+        """Every talking carrier broadcasts at step ``k``; every agent receives what the
+        radio delivers (``hears (C, C)`` in the carriers' order)."""
+        now = {c: self._carrier(c).broadcast() for c in talking}
+        if self.channel is None:
+            row = {c: r for r, c in enumerate(carriers)}
+            for i, agent in self.agents.items():
+                ri = row[i]
+                agent.held = {j: now[j] for j in talking if j != i and hears[ri, row[j]]}
+            return
+        keep = self.channel.params.delay_steps + self.channel.params.timeout_steps + 1
+        for c in talking:
+            st = self.sent.setdefault(c, {})
+            st[k] = now[c]
+            st.pop(k - keep - 1, None)
+        n = self.channel.n
+        reach = np.zeros((n, n), dtype=bool)
+        col = [self.stations[c] for c in carriers]
+        talk = np.array([c in now for c in carriers])
+        reach[np.ix_(col, col)] = hears & talk[None, :]
+        held, heard = self.channel.step(k, reach, self.rng)
+        for i, agent in self.agents.items():
+            si = self.stations[i]
+            got = {}
+            for j in talking:
+                sj = self.stations[j]
+                if j != i and heard[si, sj]:
+                    msg = self.sent.get(j, {}).get(int(held[si, sj]))
+                    if msg is not None:
+                        got[j] = msg
+            agent.held = got
+
+    def localize(self, targets_only: bool = False) -> None:
+        """Every agent's filter steps in one batch, then every agent's registrations."""
+        jobs: list[Advance] = []
+        news = []
+        for agent in self.agents.values():
+            j, n = agent.news()
+            jobs += j
+            news.append((agent, n))
+        advance_filters(jobs, self.params.ekf, self.params.backend)
+        for agent, n in news:
+            agent.register(n)
+
+    def new_dominants(self, seen: dict[tuple[int, int], int]
+                      ) -> dict[int, dict[tuple[int, int], NDArray[np.float64]]]:
+        """As :meth:`~encircle_core.sim.onboard.Agents.new_dominants`."""
+        out: dict[int, dict[tuple[int, int], NDArray[np.float64]]] = {}
+        for i, agent in self.agents.items():
+            loc = agent.localizer
+            for j, f in loc.filters.items():
+                m = loc.at.get(j)
+                if m is None or seen.get((i, j)) == m:
+                    continue
+                seen[(i, j)] = m
+                out.setdefault(m, {})[(i, j)] = f.x[int(np.argmax(f.logw))].copy()
+        return out
+
+    def identify(self, scanned: bool) -> None:
+        """Nothing to identify: the target cooperates."""
+
+    def hypothesis_counts(self, rids: list[int]) -> NDArray[np.float64]:
+        """``(n,)`` how many hypotheses each robot's filters hold in all."""
+        return np.array([float(self.agents[r].hypotheses()) if r in self.agents else 0.0
+                         for r in rids])
+
+    def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
+        """Robot ``rid``'s estimate of its own pose in the target's frame."""
+        agent = self.agents.get(rid)
+        return None if agent is None else agent.pose_in_target_frame()
