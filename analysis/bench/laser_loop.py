@@ -1,13 +1,13 @@
 """The laser loop end to end: ``paper-fig4`` with on-board laser localization, 700 s.
 
-``value`` is the wall time of the run with the compiled localizer and sensing (the
-default), after a 1 s warm-up run that loads the numba caches. ``baseline`` is the same
-loop with the plain numpy implementations (the scenario's
-``localization.filter.backend: reference``, kept for the tests), timed over a shorter
-run and scaled linearly to 700 s; the first 70 s hold three robots and the target (9
-filters), about the run's average of 9.4. ``ratio`` is ``baseline / value`` (the
-speed-up). Quick mode times shorter runs for both, scaled the same way, and says so in
-the record's ``note``.
+``value`` is the wall time of the run as ``simulate`` runs it (the robots' agents
+batched by :class:`~encircle_core.sim.team.Team`, compiled filters and sensing), after a
+1 s warm-up run that loads the numba caches. ``baseline`` is the same loop, in the same
+process, on the reference on-board code (:class:`~encircle_core.sim.onboard.Agents`,
+``onboard="reference"``, the same compiled filters; the two give the same numbers). Both
+run the same scenario and seed; the baseline over a possibly shorter run scaled linearly
+to 700 s. ``ratio`` is ``baseline / value`` (the speed-up). Quick mode times shorter
+runs, scaled the same way, and says so in the record's ``note``.
 """
 
 from __future__ import annotations
@@ -15,8 +15,11 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import numpy as np
+
 from encircle_core.sim.scenario import Scenario, load_scenario
-from encircle_core.sim.simulate import simulate
+from encircle_core.sim.simulate import run_strategy
+from encircle_core.sim.strategies import make_localization
 
 NAME = "laser_loop"
 TARGET = 700.0
@@ -29,29 +32,36 @@ def with_backend(scenario: Scenario, backend: str) -> Scenario:
     return scenario.replace(localization=loc)
 
 
-def _wall(duration: float, backend: str) -> float:
-    sc = with_backend(load_scenario("paper-fig4"), backend)
+def _wall(duration: float, onboard: str) -> float:
+    """Wall seconds of a paper-fig4 laser run of ``duration`` [s] on ``onboard``."""
+    sc = load_scenario("paper-fig4")
+    sc = sc.replace(duration=duration)
+    rng = np.random.default_rng(sc.seed)
+    loc = make_localization("laser", sc, [r.id for r in sc.robots], rng, onboard)
     t0 = time.perf_counter()
-    simulate(sc, localization="laser", duration=duration)
+    run_strategy(sc, loc, rng)
     return time.perf_counter() - t0
 
 
 def measure(fast_duration: float, reference_duration: float, quick: bool
             ) -> dict[str, Any]:
     """One ``sim_fig4_laser_700s`` record from runs of the given simulated durations [s]."""
-    simulate(load_scenario("paper-fig4"), localization="laser", duration=1.0)  # warm-up
-    fast = _wall(fast_duration, "compiled") * TARGET / fast_duration
+    _wall(1.0, "team")  # warm-up: the numba caches
+    fast = _wall(fast_duration, "team") * TARGET / fast_duration
     ref = _wall(reference_duration, "reference") * TARGET / reference_duration
     scaled = "" if fast_duration == TARGET else f" over {fast_duration:g} s scaled to 700 s"
-    note = (f"value: compiled loop{scaled or ' over the full 700 s'}; baseline: reference "
-            f"(numpy) loop over {reference_duration:g} s scaled to 700 s"
-            + ("; quick mode (shorter runs)" if quick else ""))
+    ref_scaled = "" if reference_duration == TARGET else \
+        f" over {reference_duration:g} s scaled to 700 s"
+    note = (f"value: the batched agents (Team){scaled or ' over the full 700 s'}; "
+            f"baseline: the reference on-board code (Agents){ref_scaled or ' over 700 s'}, "
+            "same process, same compiled filters" + ("; quick mode (shorter runs)"
+                                                     if quick else ""))
     return {"name": "sim_fig4_laser_700s", "value": fast, "unit": "s", "baseline": ref,
             "ratio": ref / fast, "note": note}
 
 
 def run(quick: bool) -> list[dict[str, Any]]:
-    """Full mode: the 700 s run against 70 s of the reference; quick: 35 s against 10 s."""
+    """Full mode: both runs over the whole 700 s; quick: 35 s of each."""
     if quick:
-        return [measure(35.0, 10.0, True)]
-    return [measure(TARGET, 70.0, False)]
+        return [measure(35.0, 35.0, True)]
+    return [measure(TARGET, TARGET, False)]

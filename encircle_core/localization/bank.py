@@ -110,6 +110,22 @@ class Advance(NamedTuple):
     group: Hashable
 
 
+def _check_increments(jobs: Sequence[Advance]) -> None:
+    """The check of :meth:`MultiEKF.predict` on every job's increments, before any filter
+    is touched: all at once when they are well formed, job by job (the first bad one
+    named) when not."""
+    try:
+        u = np.array([(job.u_i, job.u_j) for job in jobs], dtype=float)
+        fine = u.shape == (len(jobs), 2, 3) and bool(np.isfinite(u).all())
+    except (TypeError, ValueError):
+        fine = False
+    if fine:
+        return
+    for job in jobs:
+        _increment(job.u_i, "odometry of i")
+        _increment(job.u_j, "odometry of j")
+
+
 def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
                     backend: Literal["compiled", "reference"] = "compiled") -> None:
     """Steps 2-3 of the module notes for every job, in place: one compiled call for all
@@ -122,11 +138,9 @@ def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
         every job before any filter changes).
     """
     _check_backend(backend)
-    for job in jobs:  # the check of MultiEKF.predict, before any filter is touched
-        _increment(job.u_i, "odometry of i")
-        _increment(job.u_j, "odometry of j")
     if not jobs:
         return
+    _check_increments(jobs)
     if backend == "reference":
         for job in jobs:
             job.filt.predict(job.u_i, job.u_j)

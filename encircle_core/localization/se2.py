@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.control.geometry import wrap_angle
 
 __all__ = ["Pose3", "compose3", "inverse3", "rot", "compose", "inverse", "transform",
-           "relative_pose", "compose_jacobians", "inverse_jacobian"]
+           "relative_pose", "relative_pose_rows", "compose_jacobians", "inverse_jacobian"]
 
 
 def rot(theta: ArrayLike) -> NDArray[np.float64]:
@@ -88,6 +88,15 @@ def transform(q: ArrayLike, points: ArrayLike) -> NDArray[np.float64]:
 def relative_pose(world_i: ArrayLike, world_j: ArrayLike) -> NDArray[np.float64]:
     """Pose of robot j in robot i's frame from their world poses, ``(..., 3)``."""
     return compose(inverse(world_i), world_j)
+
+
+def relative_pose_rows(world_i: ArrayLike, world_j: ArrayLike) -> NDArray[np.float64]:
+    """:func:`relative_pose` of ``(n, 3)`` rows, row by row on floats: the same numbers,
+    faster for the few rows of a team (no array temporaries)."""
+    a = np.asarray(world_i, dtype=float).reshape(-1, 3).tolist()
+    b = np.asarray(world_j, dtype=float).reshape(-1, 3).tolist()
+    return np.array([compose3(inverse3(p), q) for p, q in zip(a, b, strict=True)],
+                    dtype=float).reshape(-1, 3)
 
 
 def compose_jacobians(a: ArrayLike, b: ArrayLike

@@ -108,8 +108,8 @@ class Carrier:
         self.detections.pop(m - self.history, None)
         self.increments.pop(m - self.history, None)
         self.last_scan = m
-        first = min(self.increments)
-        self._sent = (first, tuple(self.increments[s] for s in range(first, m + 1)))
+        # scans come one by one, oldest first: the dict holds first..m in order
+        self._sent = (next(iter(self.increments)), tuple(self.increments.values()))
 
     def read_scan(self, m: int, ranges: ArrayLike) -> Detections:
         """Detect the markers in scan ``m``'s ``ranges (B,)`` and keep them."""
@@ -230,13 +230,14 @@ class Agent(Carrier):
         """The own pose ``(x, y, theta)`` in the target's frame: the inverse of the
         dominant hypothesis on the target, moved by both carriers' motion since the
         filter's scan; None without a filter on the target."""
-        got = self.localizer.estimate(TARGET)
-        if got is None:
+        bank = self.localizer.filters.get(TARGET)
+        if bank is None:
             return None
-        est, f = got
+        f = self.localizer.at[TARGET]
+        est = tuple(bank.x[int(np.argmax(bank.logw))].tolist())
         a_i = self.motion_since(f)
         a_t = _message_motion(self.held.get(TARGET), f, self._oldest())
-        q = inverse3(compose3(compose3(inverse3(a_i), tuple(est.tolist())), a_t))
+        q = inverse3(compose3(compose3(inverse3(a_i), est), a_t))
         return np.array(q)
 
     def hypotheses(self) -> int:

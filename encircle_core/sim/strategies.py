@@ -11,7 +11,11 @@ answers :meth:`Localization.believe` and is told what happens through its hooks
 ``laser``
     Each robot estimates it with its laser, detector and mutual localizer
     (:mod:`encircle_core.sim.agent`); it has no belief (NaN) until its filter on the target
-    has a hypothesis.
+    has a hypothesis. With a cooperating target the robots' agents run batched
+    (:class:`~encircle_core.sim.team_localization.TeamLocalization`); the reference,
+    :class:`LaserLocalization` on the shared-state
+    :class:`~encircle_core.sim.onboard.Agents`, gives the same numbers and runs the
+    silent target.
 """
 
 from __future__ import annotations
@@ -29,18 +33,18 @@ from encircle_core.sim.estimation_metrics import localization_metrics
 from encircle_core.sim.radio_ideal import hearing_matrix
 
 if TYPE_CHECKING:
-    from encircle_core.sim.agent import AgentParams
+    from encircle_core.sensing.radio import Channel
+    from encircle_core.sim.agent import AgentParams, WorldBodies
     from encircle_core.sim.onboard import Agents
     from encircle_core.sim.run import Run
     from encircle_core.sim.scenario import Scenario
-    from encircle_core.sim.team import Team
 
-__all__ = ["LOCALIZATION_MODES", "ONBOARD", "Belief", "World", "Localization",
-           "IdealLocalization",           "LaserLocalization", "make_localization"]
+__all__ = ["LOCALIZATION_MODES", "ONBOARD", "Belief", "World", "Localization", "IdealLocalization",
+           "LaserLocalization", "make_localization"]
 
 LOCALIZATION_MODES = ("ideal", "laser")
 
-#: The on-board implementations of :class:`LaserLocalization`.
+#: The on-board implementations of the laser: the batched agents, or the reference.
 ONBOARD = ("team", "reference")
 
 
@@ -147,27 +151,16 @@ class LaserLocalization:
         Sensing and localization parameters.
     rng
         The run's generator.
-    onboard
-        ``"team"`` (the default): the robots' :class:`~encircle_core.sim.robot_agent.Agent`
-        objects, batched by :class:`~encircle_core.sim.team.Team`; ``"reference"``: the
-        shared-state :class:`~encircle_core.sim.onboard.Agents`, which the team is tested
-        against (the same numbers). A silent target always runs on the reference.
     """
 
     mode = "laser"
     odometric = True
 
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
-                 rng: np.random.Generator, onboard: str = "team") -> None:
+                 rng: np.random.Generator) -> None:
         # the sensing stack, on demand
         from encircle_core.sim.agent import TARGET, world_bodies
-        from encircle_core.sim.onboard import Agents
         from encircle_core.sim.phase_radio import radio_channel
-        from encircle_core.sim.team import Team
-
-        if onboard not in ONBOARD:
-            raise ConfigError(f"unknown onboard {onboard!r} (choose from "
-                              f"{', '.join(ONBOARD)})")
 
         self.ids = ids
         self.radio = scenario.radio
@@ -177,13 +170,8 @@ class LaserLocalization:
         stations = {rid: c for c, rid in enumerate(ids)} | {TARGET: len(ids)}
         self.cooperating = scenario.target.cooperating
         lag = 0 if channel is None else -(-channel.params.delay_steps // self.scan_every)
-        if self.cooperating and onboard == "team":
-            self.agents: Agents | Team = Team(params, rng, world_bodies(scenario), channel,
-                                              stations)
-        else:
-            self.agents = Agents(params, rng, world_bodies(scenario), channel, stations,
-                                 target=None if self.cooperating else params.target,
-                                 lag=lag)
+        self.agents = self._onboard(params, rng, world_bodies(scenario), channel, stations,
+                                    lag)
         self.target_id = TARGET
         self.start_heading = np.array([r.pose[2] for r in scenario.robots])
         from encircle_core.localization.dominance import DominanceLog
@@ -192,6 +180,14 @@ class LaserLocalization:
         self._seen: dict[tuple[int, int], int] = {}
         self._truth: dict[int, tuple[list[int], NDArray[np.float64]]] = {}
         self._scan = -1
+
+    def _onboard(self, params: AgentParams, rng: np.random.Generator, bodies: WorldBodies,
+                 channel: Channel | None, stations: dict[int, int], lag: int) -> Agents:
+        """The on-board stacks (the batched agents override this)."""
+        from encircle_core.sim.onboard import Agents
+
+        return Agents(params, rng, bodies, channel, stations,
+                      target=None if self.cooperating else params.target, lag=lag)
 
     def join(self, col: int) -> None:
         self.agents.join(self.ids[col])
@@ -275,19 +271,28 @@ class LaserLocalization:
 
 
 def make_localization(mode: str, scenario: Scenario, ids: list[int],
-                      rng: np.random.Generator) -> Localization:
-    """The strategy named ``mode`` (one of :data:`LOCALIZATION_MODES`) for ``scenario``.
+                      rng: np.random.Generator, onboard: str = "team") -> Localization:
+    """The strategy named ``mode`` (one of :data:`LOCALIZATION_MODES`) for ``scenario``;
+    for the laser, ``onboard`` (one of :data:`ONBOARD`) picks the batched agents (a
+    cooperating target; a silent one runs on the reference) or the reference.
 
     Raises
     ------
     ConfigError
-        For an unknown mode.
+        For an unknown mode or on-board implementation.
     """
+    if onboard not in ONBOARD:
+        raise ConfigError(f"unknown onboard {onboard!r} (choose from {', '.join(ONBOARD)})")
     if mode == "ideal":
         return IdealLocalization()
     if mode == "laser":
         from encircle_core.sim.sensing_config import agent_params
 
-        return LaserLocalization(scenario, ids, agent_params(scenario.localization), rng)
+        params = agent_params(scenario.localization)
+        if onboard == "team" and scenario.target.cooperating:
+            from encircle_core.sim.team_localization import TeamLocalization
+
+            return TeamLocalization(scenario, ids, params, rng)
+        return LaserLocalization(scenario, ids, params, rng)
     raise ConfigError(f"unknown localization {mode!r} "
                       f"(choose from {', '.join(LOCALIZATION_MODES)})")
