@@ -36,6 +36,7 @@ a spawn weight outside (0, 1) and an odometry increment that is not 3 finite num
 from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
+from functools import lru_cache
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -79,7 +80,7 @@ _SCALARS = (
 
 
 def pack_params(p: MultiEKFParams) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The kernel's parameter vector and blind sectors ``(nb, 2)`` of ``p``."""
+    """The kernel's parameter vector and blind sectors ``(nb, 2)`` of ``p`` (fresh arrays)."""
     v = np.zeros(kernel.N_PARAMS)
     for k, name in _SCALARS:
         v[k] = getattr(p, name)
@@ -90,6 +91,13 @@ def pack_params(p: MultiEKFParams) -> tuple[NDArray[np.float64], NDArray[np.floa
     v[kernel.K_OCC] = 1.0 if p.occlusion else 0.0
     blind = np.array(p.perception.blind_sectors, dtype=float).reshape(-1, 2)
     return v, blind
+
+
+@lru_cache(maxsize=16)
+def _packed(p: MultiEKFParams) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`pack_params` once per parameter set (every scan step of the laser loop asks
+    for the same one); the kernels only read these arrays."""
+    return pack_params(p)
 
 
 class Advance(NamedTuple):
@@ -167,7 +175,7 @@ def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
         car.append(len(u_rows))
         u_rows.append(np.asarray(job.u_j, dtype=float))
         dets.append(job.det_j)
-    prm, blind = pack_params(ekf)
+    prm, blind = _packed(ekf)
     _bank_step_compiled([j.filt for j in jobs], np.array(obs, dtype=np.int64),
                         np.array(car, dtype=np.int64), np.stack(u_rows), dets, prm, blind)
 
@@ -214,7 +222,7 @@ def spawn_into(f: MultiEKF, hyps: Sequence[Hypothesis], weight: float, ekf: Mult
         f.spawn(hyps, weight)
         return
     n = len(hyps)
-    prm, _ = pack_params(ekf)
+    prm, _ = _packed(ekf)
     x = np.concatenate([f.x, np.stack([h.pose for h in hyps])])
     p = np.concatenate([f.P, np.stack([h.cov for h in hyps])])
     lw = np.concatenate([f.logw + np.log1p(-min(n * weight, 0.5)), np.full(n, np.log(weight))])

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.control.geometry import wrap_angle
-from encircle_core.localization.se2 import relative_pose
+from encircle_core.localization.se2 import relative_pose_rows
 
 __all__ = ["true_dominates", "true_hypothesis_fraction", "DominanceLog"]
 
@@ -119,7 +119,7 @@ class DominanceLog:
         w = np.asarray(poses, dtype=float).reshape(-1, 3)
         row = {c: k for k, c in enumerate(carriers)}
         ij = np.array([(row[i], row[j]) for i, j in pairs])
-        truth = relative_pose(w[ij[:, 0]], w[ij[:, 1]])  # every pair at once
+        truth = relative_pose_rows(w[ij[:, 0]], w[ij[:, 1]])  # the same numbers, row by row
         est = np.array([np.asarray(dominants[p], dtype=float) for p in pairs]).reshape(-1, 3)
         ok = true_dominates(est, truth, self.tol_xy, self.tol_theta)
         has = np.all(np.isfinite(est), axis=-1)
