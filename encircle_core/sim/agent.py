@@ -76,7 +76,7 @@ if TYPE_CHECKING:
     from encircle_core.sim.scenario import Scenario
 
 __all__ = ["TARGET", "AgentParams", "WorldBodies", "NO_BODIES", "world_bodies",
-           "noisy_increments"]
+           "noisy_increments", "scan_steps"]
 
 TARGET = -1
 """Carrier id of the target (robot ids are >= 0)."""
@@ -193,3 +193,8 @@ def noisy_increments(u: ArrayLike, params: AgentParams, rng: np.random.Generator
     sth = params.odo_rel_theta * np.abs(u[:, 2]) + params.odo_theta_per_m * d
     read = u if params.odo_bias == 0 else (1.0 + params.odo_bias) * u
     return read + np.stack([sxy, sxy, sth], -1) * rng.standard_normal(u.shape)
+
+
+def scan_steps(params: AgentParams, dt: float) -> int:
+    """Control steps between scans: ``round(laser period / dt)``, at least 1."""
+    return max(1, int(round(params.laser.period / dt)))

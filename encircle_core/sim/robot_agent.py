@@ -16,18 +16,25 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from encircle_core.control.geometry import polar_of_pose
+from encircle_core.errors import ConfigError
 from encircle_core.localization.bank import Advance, advance_filters
 from encircle_core.localization.se2 import Pose3, compose3, inverse3
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import Detections, detect
-from encircle_core.sim.agent import TARGET, AgentParams
+from encircle_core.sim.agent import TARGET, AgentParams, scan_steps
+from encircle_core.sim.agent_control import STOP, Command, PhaseMessage, RobotController
 from encircle_core.sim.onboard import Localizer
 
-__all__ = ["Broadcast", "Carrier", "Agent", "ZERO_POSE", "fold3"]
+if TYPE_CHECKING:
+    from encircle_core.sim.scenario import Scenario
+
+__all__ = ["Broadcast", "Carrier", "Agent", "Command", "PhaseMessage", "ZERO_POSE", "fold3"]
 
 ZERO_POSE: Pose3 = (0.0, 0.0, 0.0)
 
@@ -83,10 +90,12 @@ class Carrier:
     """A marker carrier's sensing and radio: odometry since its last scan, its scans'
     detections and increments over the last ``history`` scans, its broadcast."""
 
-    def __init__(self, cid: int, params: AgentParams, history: int = 20) -> None:
+    def __init__(self, cid: int, params: AgentParams, history: int = 20,
+                 scan_period: float | None = None) -> None:
         self.id = cid
         self.params = params
         self.history = history
+        self.scan_period = params.laser.period if scan_period is None else scan_period
         self.last_scan = -1
         self.partial: Pose3 | None = None
         self.detections: dict[int, Detections] = {}
@@ -120,6 +129,26 @@ class Carrier:
         self.read_detections(m, det)
         return det
 
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, cid: int) -> Carrier:
+        """Carrier ``cid``'s sensing as ``scenario`` configures it (the cooperating
+        target's: ``cid`` :data:`~encircle_core.sim.agent.TARGET`)."""
+        from encircle_core.sim.sensing_config import agent_params
+
+        params = agent_params(scenario.localization)
+        return cls(cid, params, scan_period=scan_steps(params, scenario.dt) * scenario.dt)
+
+    def sense(self, t: float, scan: ArrayLike | None = None,
+              odometry: Pose3 | ArrayLike | None = None) -> Broadcast:
+        """Round 1 of a period: read the odometry over the last period (three floats) and
+        the scan taken at ``t`` (ranges ``(B,)``; its index ``round(t / scan_period)``;
+        None between scans); return this period's broadcast."""
+        if odometry is not None:
+            self.read_odometry(tuple(float(x) for x in np.asarray(odometry, dtype=float)))
+        if scan is not None:
+            self.read_scan(int(round(t / self.scan_period)), scan)
+        return self.broadcast()
+
     def broadcast(self) -> Broadcast:
         """This step's message: the latest scan's detections and the increments."""
         first, incs = self._sent
@@ -150,18 +179,78 @@ def _message_motion(msg: Broadcast | None, f: int, oldest: int) -> Pose3:
 
 
 class Agent(Carrier):
-    """One robot's on-board software: a :class:`Carrier` with a mutual localizer.
+    """One robot's on-board software: a :class:`Carrier` with a mutual localizer and,
+    when given one, its controller.
 
     Its inputs are its own scan ranges and odometry readings and the broadcasts it
-    received (:meth:`receive`); its outputs its broadcast and its estimate of its pose in
-    the target's frame. The team's agents are advanced in one batch by
-    :class:`~encircle_core.sim.team.Team`; :meth:`localize` is the same for one agent.
+    received; its outputs its broadcasts and its wheel command. A control period is three
+    rounds of the radio (the ideal radio delivers within the period, so a robot acts on
+    its teammates' current scans and phases, as the simulation loop's robots do):
+
+    1. :meth:`sense` ``(t, scan, odometry) -> Broadcast``: read the odometry of the
+       last period and the scan (None between scans); what it sends of them.
+    2. :meth:`plan` ``(inbox) -> PhaseMessage | None``: localize with the broadcasts
+       received; with a belief of its pose in the target's frame its exosystem runs
+       (starting at the first), and it sends its reference phase.
+    3. :meth:`act` ``(phases) -> Command``: the controller's period from the phases
+       received (standing still without a belief).
+
+    The team's agents are localized in one batch by :class:`~encircle_core.sim.team.Team`
+    (the loop's own controller then acts for them); :meth:`localize` is the same for one.
     """
 
-    def __init__(self, rid: int, params: AgentParams, history: int = 20) -> None:
-        super().__init__(rid, params, history)
+    def __init__(self, rid: int, params: AgentParams, history: int = 20,
+                 controller: RobotController | None = None,
+                 scan_period: float | None = None) -> None:
+        super().__init__(rid, params, history, scan_period)
         self.localizer = Localizer(params)
         self.held: dict[int, Broadcast] = {}
+        self.controller = controller
+        self.belief: NDArray[np.float64] | None = None
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, rid: int) -> Agent:
+        """Robot ``rid``'s software as ``scenario`` configures it (sensing, filters,
+        planner, tracker, wheels; scans every ``round(period / dt)`` control steps)."""
+        from encircle_core.sim.sensing_config import agent_params
+
+        params = agent_params(scenario.localization)
+        gains = scenario.robot_gains([r.id for r in scenario.robots])
+        col = [r.id for r in scenario.robots].index(rid)
+        per = {k: getattr(gains, k)[col:col + 1] for k in ("K_rho", "K_phi", "Omega")
+               if isinstance(getattr(gains, k), np.ndarray)}
+        gains = gains.per_robot(**per) if per else gains
+        control = RobotController(rid, gains, scenario.tracker.gains, scenario.robot.params,
+                                  scenario.dt, scenario.planner.xi.get(rid, 0.0))
+        return cls(rid, params, controller=control,
+                   scan_period=scan_steps(params, scenario.dt) * scenario.dt)
+
+    def plan(self, inbox: Mapping[int, Broadcast] | Sequence[Broadcast]
+             ) -> PhaseMessage | None:
+        """Round 2: localize with ``inbox``; the belief starts or stops the exosystem;
+        return the reference phase to broadcast (None without a belief)."""
+        self.receive(inbox)
+        self.localize()
+        self.belief = self.pose_in_target_frame()
+        ctl = self._controller()
+        if self.belief is None:
+            ctl.stop()
+        elif ctl.state is None:
+            ctl.start(polar_of_pose(self.belief[None, :])[0])
+        return ctl.message()
+
+    def act(self, phases: Sequence[PhaseMessage | None]) -> Command:
+        """Round 3: the wheel command over the coming period, from the phases heard."""
+        ctl = self._controller()
+        if self.belief is None:
+            return STOP
+        return ctl.act(self.belief, [p for p in phases if p is not None])
+
+    def _controller(self) -> RobotController:
+        if self.controller is None:
+            raise ConfigError(f"agent {self.id} has no controller (Agent.from_scenario "
+                              "gives one)")
+        return self.controller
 
     def receive(self, inbox: Mapping[int, Broadcast] | Sequence[Broadcast]) -> None:
         """Hold the broadcasts received this step (the newest of every sender heard; a

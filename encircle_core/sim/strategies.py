@@ -159,12 +159,12 @@ class LaserLocalization:
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
                  rng: np.random.Generator) -> None:
         # the sensing stack, on demand
-        from encircle_core.sim.agent import TARGET, world_bodies
+        from encircle_core.sim.agent import TARGET, scan_steps, world_bodies
         from encircle_core.sim.phase_radio import radio_channel
 
         self.ids = ids
         self.radio = scenario.radio
-        self.scan_every = max(1, int(round(params.laser.period / scenario.dt)))
+        self.scan_every = scan_steps(params, scenario.dt)
         channel = None if self.radio.ideal else radio_channel(self.radio, len(ids) + 1,
                                                              scenario.dt)
         stations = {rid: c for c, rid in enumerate(ids)} | {TARGET: len(ids)}

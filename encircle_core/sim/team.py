@@ -17,12 +17,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.bank import Advance, advance_filters
-from encircle_core.sensing.compiled import detect_compiled, scan_compiled
+from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import detect
-from encircle_core.sensing.laser import scan
 from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, noisy_increments
-from encircle_core.sim.onboard import SensorTap, scene_of
+from encircle_core.sim.onboard import SensorTap
 from encircle_core.sim.robot_agent import Agent, Broadcast, Carrier
+from encircle_core.sim.sensor_world import cast_scans
 
 if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
@@ -88,12 +88,8 @@ class Team:
     def scan_all(self, carriers: list[int], poses: ArrayLike, silent: ArrayLike | None = None
                  ) -> None:
         """Every carrier scans (the ray caster over the scene, one draw for all)."""
-        prm = self.params
-        p = np.asarray(poses, dtype=float).reshape(-1, 3)
-        markers = p if silent is None else np.vstack([p, silent])
-        cast = scan_compiled if prm.backend == "compiled" else scan
-        self.read_scans(carriers, cast(p, scene_of(markers, self.bodies, prm.marker),
-                                       prm.laser, self.rng))
+        self.read_scans(carriers, cast_scans(poses, silent, self.bodies, self.params,
+                                             self.rng))
 
     def read_scans(self, carriers: list[int], ranges: ArrayLike) -> None:
         """Every carrier's scan ``ranges (C, B)``: detected in one call, then kept."""
