@@ -31,6 +31,15 @@ _EXPORTS: dict[str, str] = {
     "Run": "encircle_core.sim.run",
     "load_run": "encircle_core.sim.run",
     "run_metrics": "encircle_core.sim.metrics",
+    "Agent": "encircle_core.sim.robot_agent",
+    "Carrier": "encircle_core.sim.robot_agent",
+    "Broadcast": "encircle_core.sim.robot_agent",
+    "PhaseMessage": "encircle_core.sim.agent_control",
+    "Command": "encircle_core.sim.agent_control",
+    "Team": "encircle_core.sim.team",
+    "SensorWorld": "encircle_core.sim.sensor_world",
+    "TARGET": "encircle_core.sim.agent",
+    "unicycle_step": "encircle_core.control.unicycle",
     "formation_series": "encircle_core.sim.metrics",
 }
 

@@ -1,0 +1,124 @@
+"""One robot's software as one object: a loop over ``ec.Agent`` objects reproduces
+``ec.simulate``, the batched team gives the reference on-board code's numbers, and the
+agents share no mutable state."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import encircle_core as ec
+from encircle_core.sim.scenario import load_scenario
+from encircle_core.sim.simulate import run_strategy
+from encircle_core.sim.strategies import LaserLocalization, make_localization
+from encircle_core.sim.team_localization import TeamLocalization
+
+
+def _three_robots(duration: float) -> ec.Scenario:
+    sc = ec.load_scenario("paper-fig4")
+    return sc.replace(duration=duration, events=[],
+                      robots=[{"id": r.id, "pose": list(r.pose)} for r in sc.robots
+                              if r.active])
+
+
+def _hand_loop(sc: ec.Scenario) -> tuple[np.ndarray, list[ec.Agent]]:
+    """Three agents, the cooperating target's carrier, the unicycle, the laser and the
+    ideal radio (everyone in range hears everyone), by hand: the recorded poses."""
+    world = ec.SensorWorld(sc)
+    agents = [ec.Agent.from_scenario(sc, r.id) for r in sc.robots]
+    target = ec.Carrier.from_scenario(sc, ec.TARGET)
+    pose = np.array([r.pose for r in sc.robots])
+    still = np.array([*sc.target.position, 0.0])
+    odometry = [None] * (len(agents) + 1)
+    poses = []
+    steps = int(round(sc.duration / sc.dt))
+    for k in range(steps + 1):
+        t = k * sc.dt
+        carriers = np.vstack([pose, still])
+        scans = world.scans(k, carriers)
+        sent = [c.sense(t, None if scans is None else scans[n], odometry[n])
+                for n, c in enumerate([*agents, target])]
+        phases = [a.plan(sent) for a in agents]
+        commands = [a.act(phases) for a in agents]
+        poses.append(pose.copy())
+        if k == steps:
+            break
+        moved = ec.unicycle_step(pose, np.array([c.v for c in commands]),
+                                 np.array([c.omega for c in commands]), sc.dt)
+        odometry = list(world.odometry(carriers, np.vstack([moved, still])))
+        pose = moved
+    return np.array(poses)[::sc.record_every], agents
+
+
+def test_a_hand_loop_over_three_agents_reproduces_simulate() -> None:
+    sc = _three_robots(30.0)
+    poses, agents = _hand_loop(sc)
+    run = ec.simulate(sc)
+    moved = np.abs(run.arrays["pose"][-1] - run.arrays["pose"][0]).max()
+    assert moved > 0.5  # the robots localized and drove: the comparison is not vacuous
+    assert all(a.belief is not None for a in agents)
+    np.testing.assert_allclose(poses, run.arrays["pose"], rtol=0, atol=1e-9)
+
+
+def test_a_hand_loop_with_another_seed_differs() -> None:
+    """The comparison above can fail: another seed's sensing gives other poses."""
+    sc = _three_robots(15.0)
+    poses, _ = _hand_loop(sc)
+    other = ec.simulate(sc, seed=sc.seed + 1)
+    assert np.abs(poses - other.arrays["pose"]).max() > 1e-6
+
+
+def _both(sc: ec.Scenario) -> dict[str, dict[str, np.ndarray]]:
+    out = {}
+    for onboard in ("team", "reference"):
+        rng = np.random.default_rng(sc.seed)
+        loc = make_localization("laser", sc, [r.id for r in sc.robots], rng, onboard)
+        assert isinstance(loc, TeamLocalization) == (onboard == "team")
+        out[onboard] = run_strategy(sc, loc, rng).arrays
+    return out
+
+
+@pytest.mark.parametrize("changes", [
+    {"duration": 60.0, "events": [{"time": 20.0, "kind": "join", "robot": 4},
+                                  {"time": 40.0, "kind": "kidnap", "robot": 1}]},
+    {"duration": 40.0, "radio": {"loss": 0.3, "delay": 0.2}},
+], ids=["join-and-kidnap", "lossy-delayed-radio"])
+def test_the_batched_team_gives_the_reference_numbers(changes) -> None:
+    runs = _both(load_scenario("paper-fig4").replace(**changes))
+    for key, ref in runs["reference"].items():
+        np.testing.assert_array_equal(runs["team"][key], ref, err_msg=key)
+    assert np.isfinite(runs["team"]["est_polar"]).any()
+
+
+def test_a_silent_target_runs_on_the_reference() -> None:
+    sc = load_scenario("noncooperating")
+    loc = make_localization("laser", sc, [r.id for r in sc.robots],
+                            np.random.default_rng(0), "team")
+    assert type(loc) is LaserLocalization
+
+
+def test_an_unknown_onboard_is_a_config_error() -> None:
+    sc = load_scenario("paper-fig4")
+    with pytest.raises(ec.ConfigError, match="unknown onboard 'fast'"):
+        make_localization("laser", sc, [1], np.random.default_rng(0), "fast")
+
+
+def test_agents_share_no_mutable_state() -> None:
+    _, agents = _hand_loop(_three_robots(5.0))
+    seen: dict[int, int] = {}
+    for a in agents:
+        for name, value in [*vars(a).items(), *vars(a.localizer).items()]:
+            if isinstance(value, dict | list | set):
+                assert seen.setdefault(id(value), a.id) == a.id, f"{name} shared"
+
+
+def test_messages_are_frozen() -> None:
+    sc = _three_robots(1.0)
+    agent = ec.Agent.from_scenario(sc, 1)
+    msg = agent.sense(0.0, None, None)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        msg.scan = 3  # type: ignore[misc]
+    assert msg.sender == 1 and msg.scan == -1 and agent.plan([msg]) is None
+    assert agent.act([]) == ec.Command(0.0, 0.0)  # no belief: it stands still
