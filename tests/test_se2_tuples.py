@@ -25,9 +25,9 @@ def _poses(n: int, seed: int) -> np.ndarray:
 
 def test_tuple_compose_and_inverse_equal_the_array_path_bit_for_bit() -> None:
     a, b = _poses(2000, 0), _poses(2000, 1)
-    np.testing.assert_array_equal(
-        np.array([compose3(tuple(x), tuple(y)) for x, y in zip(a.tolist(), b.tolist())]),
-        compose(a, b))
+    pairs = zip(a.tolist(), b.tolist(), strict=True)
+    np.testing.assert_array_equal(np.array([compose3(tuple(x), tuple(y)) for x, y in pairs]),
+                                  compose(a, b))
     np.testing.assert_array_equal(np.array([inverse3(tuple(x)) for x in a.tolist()]),
                                   inverse(a))
 

@@ -13,6 +13,7 @@ same numbers), and new dominants are looked for only after a filter step.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -20,7 +21,7 @@ from numpy.typing import NDArray
 
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.localization.se2 import relative_pose_rows
-from encircle_core.sim.radio_ideal import hearing_matrix, within_range_box
+from encircle_core.sim.radio_ideal import hearing_matrix
 from encircle_core.sim.strategies import Belief, LaserLocalization, World
 from encircle_core.sim.team import Team
 
@@ -42,8 +43,13 @@ class TeamLocalization(LaserLocalization):
         return Team(params, rng, bodies, channel, stations)
 
     def _hears(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
-        if within_range_box(positions, self.radio.range):
-            return ~np.eye(len(positions), dtype=bool)
+        """Everyone hears everyone when the carriers fit in a box whose diagonal is
+        within range (:func:`~encircle_core.sim.radio_ideal.within_range_box`, here on
+        floats: the same numbers for a team's few rows); else the disc."""
+        xs, ys = positions[:, 0].tolist(), positions[:, 1].tolist()
+        w, h = max(xs) - min(xs), max(ys) - min(ys)
+        if math.sqrt(w * w + h * h) <= self.radio.range:
+            return ~np.eye(len(xs), dtype=bool)
         return hearing_matrix(positions, self.radio.range, self.radio.multihop)
 
     def sense(self, k: int, world: World) -> None:
