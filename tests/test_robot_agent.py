@@ -52,6 +52,7 @@ def _hand_loop(sc: ec.Scenario) -> tuple[np.ndarray, list[ec.Agent]]:
     return np.array(poses)[::sc.record_every], agents
 
 
+@pytest.mark.slow
 def test_a_hand_loop_over_three_agents_reproduces_simulate() -> None:
     sc = _three_robots(30.0)
     poses, agents = _hand_loop(sc)
@@ -62,6 +63,7 @@ def test_a_hand_loop_over_three_agents_reproduces_simulate() -> None:
     np.testing.assert_allclose(poses, run.arrays["pose"], rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_a_hand_loop_with_another_seed_differs() -> None:
     """The comparison above can fail: another seed's sensing gives other poses."""
     sc = _three_robots(15.0)
@@ -80,6 +82,7 @@ def _both(sc: ec.Scenario) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("changes", [
     {"duration": 60.0, "events": [{"time": 20.0, "kind": "join", "robot": 4},
                                   {"time": 40.0, "kind": "kidnap", "robot": 1}]},
