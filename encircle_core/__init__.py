@@ -34,6 +34,7 @@ _EXPORTS: dict[str, str] = {
     "Agent": "encircle_core.sim.robot_agent",
     "Carrier": "encircle_core.sim.robot_agent",
     "Broadcast": "encircle_core.sim.robot_agent",
+    "Message": "encircle_core.sim.robot_agent",
     "PhaseMessage": "encircle_core.sim.agent_control",
     "Command": "encircle_core.sim.agent_control",
     "Team": "encircle_core.sim.team",

@@ -125,3 +125,54 @@ def test_messages_are_frozen() -> None:
         msg.scan = 3  # type: ignore[misc]
     assert msg.sender == 1 and msg.scan == -1 and agent.plan([msg]) is None
     assert agent.act([]) == ec.Command(0.0, 0.0)  # no belief: it stands still
+
+
+def test_bad_readings_are_one_config_error_naming_every_problem() -> None:
+    agent = ec.Agent.from_scenario(_three_robots(1.0), 2)
+    with pytest.raises(ec.ConfigError) as err:
+        agent.sense(float("nan"), np.zeros(5), (0.0, np.inf))
+    text = str(err.value)
+    assert "\n" not in text and text.startswith("carrier 2: ")
+    assert "t must be a finite number" in text and "odometry must be 3 finite" in text
+    assert "scan must be 683 ranges, got shape (5,)" in text
+    agent.sense(0.0, np.full(683, np.inf))
+    with pytest.raises(ec.ConfigError, match=r"not newer than the last one \(index 0\)"):
+        agent.sense(0.0, np.full(683, np.inf))
+    with pytest.raises(ec.ConfigError, match="the inbox must hold Broadcast messages, got str"):
+        agent.plan(["hello"])
+    with pytest.raises(ec.ConfigError, match="phases must hold PhaseMessage messages"):
+        agent.act([3.0])
+
+
+@pytest.mark.slow
+def test_agents_stepped_over_a_one_round_radio_localize_and_close_in() -> None:
+    """``Agent.step``: each robot acts on its teammates' messages of the last period
+    (not the simulation's radio, so no equality): they still localize and reach the
+    circle."""
+    sc = _three_robots(60.0)
+    world = ec.SensorWorld(sc)
+    agents = [ec.Agent.from_scenario(sc, r.id) for r in sc.robots]
+    target = ec.Carrier.from_scenario(sc, ec.TARGET)
+    pose = np.array([r.pose for r in sc.robots])
+    start = pose.copy()
+    still = np.array([*sc.target.position, 0.0])
+    odometry = [None] * 4
+    inbox: list[ec.Message] = []
+    for k in range(int(round(sc.duration / sc.dt))):
+        t = k * sc.dt
+        carriers = np.vstack([pose, still])
+        scans = world.scans(k, carriers)
+        row = [None if scans is None else scans[n] for n in range(4)]
+        out = [a.step(t, row[n], odometry[n], inbox) for n, a in enumerate(agents)]
+        inbox = [m for _, m in out] + [ec.Message(ec.TARGET,
+                                                  target.sense(t, row[3], odometry[3]), None)]
+        moved = ec.unicycle_step(pose, np.array([c.v for c, _ in out]),
+                                 np.array([c.omega for c, _ in out]), sc.dt)
+        odometry = list(world.odometry(carriers, np.vstack([moved, still])))
+        pose = moved
+    rho = np.hypot(*(pose[:, :2] - still[:2]).T)
+    est = np.array([a.belief for a in agents])
+    assert np.all(np.abs(np.hypot(est[:, 0], est[:, 1]) - rho) < 0.05)
+    before = np.abs(np.hypot(*(start[:, :2] - still[:2]).T) - sc.planner.R)
+    assert np.all(before > 0.04)  # they started off the circle (0.04-0.26 m) ...
+    assert np.all(np.abs(rho - sc.planner.R) < 0.02)  # ... and are on it (2-3 mm measured)

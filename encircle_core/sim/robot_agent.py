@@ -14,6 +14,7 @@ operations in the same order, on poses kept as tuples of floats.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -34,7 +35,8 @@ from encircle_core.sim.onboard import Localizer
 if TYPE_CHECKING:
     from encircle_core.sim.scenario import Scenario
 
-__all__ = ["Broadcast", "Carrier", "Agent", "Command", "PhaseMessage", "ZERO_POSE", "fold3"]
+__all__ = ["Broadcast", "Message", "Carrier", "Agent", "Command", "PhaseMessage", "ZERO_POSE",
+           "fold3"]
 
 ZERO_POSE: Pose3 = (0.0, 0.0, 0.0)
 
@@ -84,6 +86,17 @@ class Broadcast:
         if s < oldest or s < self.first or s > self.scan:
             return None
         return self.increments[s - self.first]
+
+
+@dataclass(frozen=True)
+class Message:
+    """Everything a robot sends in one period over a one-round radio
+    (:meth:`Agent.step`): its :class:`Broadcast` and its :class:`PhaseMessage` (None
+    before its exosystem runs)."""
+
+    sender: int
+    localization: Broadcast
+    phase: PhaseMessage | None
 
 
 class Carrier:
@@ -143,11 +156,39 @@ class Carrier:
         """Round 1 of a period: read the odometry over the last period (three floats) and
         the scan taken at ``t`` (ranges ``(B,)``; its index ``round(t / scan_period)``;
         None between scans); return this period's broadcast."""
-        if odometry is not None:
-            self.read_odometry(tuple(float(x) for x in np.asarray(odometry, dtype=float)))
-        if scan is not None:
-            self.read_scan(int(round(t / self.scan_period)), scan)
+        u, ranges, m = self._readings(t, scan, odometry)
+        if u is not None:
+            self.read_odometry(u)
+        if ranges is not None:
+            self.read_scan(m, ranges)
         return self.broadcast()
+
+    def _readings(self, t: float, scan: ArrayLike | None, odometry: Pose3 | ArrayLike | None
+                  ) -> tuple[Pose3 | None, NDArray[np.float64] | None, int]:
+        """The readings of :meth:`sense`, checked: every problem in one ConfigError line."""
+        problems = []
+        finite_t = isinstance(t, int | float | np.integer | np.floating) and \
+            math.isfinite(float(t))
+        if not finite_t:
+            problems.append(f"t must be a finite number of seconds, got {t!r}")
+        u = _floats(odometry)
+        if odometry is not None and (u is None or u.shape != (3,) or not np.isfinite(u).all()):
+            problems.append(f"odometry must be 3 finite numbers (dx, dy, dtheta), got "
+                            f"{odometry!r}")
+        ranges, m = _floats(scan), -1
+        if scan is not None:
+            beams = self.params.laser.n_beams
+            if ranges is None or ranges.shape != (beams,):
+                got = repr(scan) if ranges is None else f"shape {ranges.shape}"
+                problems.append(f"scan must be {beams} ranges, got {got}")
+            if finite_t:
+                m = int(round(float(t) / self.scan_period))
+                if m <= self.last_scan:
+                    problems.append(f"scan at t={t} (index {m}) is not newer than the "
+                                    f"last one (index {self.last_scan})")
+        if problems:
+            raise ConfigError(f"carrier {self.id}: " + "; ".join(problems))
+        return (None if u is None else tuple(u.tolist())), ranges, m  # type: ignore[return-value]
 
     def broadcast(self) -> Broadcast:
         """This step's message: the latest scan's detections and the increments."""
@@ -164,6 +205,25 @@ class Carrier:
         if self.partial is not None:
             parts.append(self.partial)
         return fold3(parts)
+
+
+def _floats(value: object) -> NDArray[np.float64] | None:
+    """``value`` as a float array, None when it is None or not numbers."""
+    if value is None:
+        return None
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return None
+
+
+def _check_messages(agent: int, messages: Sequence[object], kind: type, what: str) -> None:
+    """Every message must be a ``kind`` (or None for phases): one ConfigError line."""
+    bad = sorted({type(m).__name__ for m in messages
+                  if not isinstance(m, kind) and not (m is None and kind is PhaseMessage)})
+    if bad:
+        raise ConfigError(f"agent {agent}: {what} must hold {kind.__name__} messages, got "
+                          f"{', '.join(bad)}")
 
 
 def _message_motion(msg: Broadcast | None, f: int, oldest: int) -> Pose3:
@@ -229,7 +289,9 @@ class Agent(Carrier):
              ) -> PhaseMessage | None:
         """Round 2: localize with ``inbox``; the belief starts or stops the exosystem;
         return the reference phase to broadcast (None without a belief)."""
-        self.receive(inbox)
+        msgs = list(inbox.values() if isinstance(inbox, Mapping) else inbox)
+        _check_messages(self.id, msgs, Broadcast, "the inbox")
+        self.receive(msgs)
         self.localize()
         self.belief = self.pose_in_target_frame()
         ctl = self._controller()
@@ -242,9 +304,25 @@ class Agent(Carrier):
     def act(self, phases: Sequence[PhaseMessage | None]) -> Command:
         """Round 3: the wheel command over the coming period, from the phases heard."""
         ctl = self._controller()
+        _check_messages(self.id, list(phases), PhaseMessage, "phases")
         if self.belief is None:
             return STOP
         return ctl.act(self.belief, [p for p in phases if p is not None])
+
+    def step(self, t: float, scan: ArrayLike | None, odometry: Pose3 | ArrayLike | None,
+             inbox: Sequence[Message]) -> tuple[Command, Message]:
+        """One period with one radio round, for a radio that delivers by the next period
+        (a middleware in real time): the three rounds on the messages received since the
+        last period (``inbox``: the teammates' latest), returning the wheel command and
+        the message to send (this period's broadcast, and the reference phase for the
+        next period). With such a radio each robot acts on its teammates' data one
+        period old; :meth:`sense`, :meth:`plan` and :meth:`act` are the lockstep form
+        that reproduces the simulation's ideal radio."""
+        _check_messages(self.id, list(inbox), Message, "the inbox")
+        sent = self.sense(t, scan, odometry)
+        self.plan([m.localization for m in inbox])
+        command = self.act([m.phase for m in inbox])
+        return command, Message(self.id, sent, self._controller().message())
 
     def _controller(self) -> RobotController:
         if self.controller is None:
