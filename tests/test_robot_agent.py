@@ -12,8 +12,7 @@ import pytest
 import encircle_core as ec
 from encircle_core.sim.scenario import load_scenario
 from encircle_core.sim.simulate import run_strategy
-from encircle_core.sim.strategies import LaserLocalization, make_localization
-from encircle_core.sim.team_localization import TeamLocalization
+from encircle_core.sim.strategies import LaserLocalization, TeamLocalization, make_localization
 
 
 def _three_robots(duration: float) -> ec.Scenario:

@@ -1,5 +1,6 @@
 """One robot's encirclement controller as its own state: the exosystem (rho^r, phi^r,
-Omega^r), the DFL's xi, and what it broadcasts of them (:class:`PhaseMessage`).
+Omega^r), the DFL's xi, and what it broadcasts of them
+(:class:`~encircle_core.sim.messages.PhaseMessage`).
 
 It runs :func:`~encircle_core.control.controller.control_step` for its robot alone
 (n = 1), with the ring and the neighbours' phase rates computed from the phases it holds
@@ -12,7 +13,6 @@ the same. Neighbours' rates use the robot's own planner gains (the team's).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,42 +23,9 @@ from encircle_core.control.exosystems import PlannerGains, phase_rates, planner_
 from encircle_core.control.flatness import flat_map
 from encircle_core.control.ordering import RingNeighbours, ring_neighbours
 from encircle_core.control.unicycle import RobotParams
+from encircle_core.sim.messages import STOP, Command, PhaseMessage
 
-__all__ = ["PhaseMessage", "Command", "RobotController"]
-
-
-@dataclass(frozen=True)
-class PhaseMessage:
-    """A robot's reference phase broadcast (Sec. 2, item 2), once its exosystem runs.
-
-    Attributes
-    ----------
-    sender
-        Robot id.
-    phase
-        Its reference phase ``phi^r`` now [rad].
-    Omega_r
-        Its ``Omega^r`` now [rad/s] (Version 3's agreement state; 0 otherwise).
-    forcing
-        Its Version 3 forcing term [rad/s] (0 otherwise).
-    """
-
-    sender: int
-    phase: float
-    Omega_r: float
-    forcing: float
-
-
-@dataclass(frozen=True)
-class Command:
-    """The wheel command over the coming control period: forward speed [m/s] and turn
-    rate [rad/s]."""
-
-    v: float
-    omega: float
-
-
-STOP = Command(0.0, 0.0)
+__all__ = ["RobotController"]
 
 
 class RobotController:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,14 +28,14 @@ from encircle_core.localization.se2 import Pose3, compose3, inverse3
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import Detections, detect
 from encircle_core.sim.agent import TARGET, AgentParams, scan_steps
-from encircle_core.sim.agent_control import STOP, Command, PhaseMessage, RobotController
+from encircle_core.sim.agent_control import RobotController
+from encircle_core.sim.messages import STOP, Broadcast, Command, Message, PhaseMessage
 from encircle_core.sim.onboard import Localizer
 
 if TYPE_CHECKING:
     from encircle_core.sim.scenario import Scenario
 
-__all__ = ["Broadcast", "Message", "Carrier", "Agent", "Command", "PhaseMessage", "ZERO_POSE",
-           "fold3"]
+__all__ = ["Carrier", "Agent", "ZERO_POSE", "fold3"]
 
 ZERO_POSE: Pose3 = (0.0, 0.0, 0.0)
 
@@ -50,53 +49,6 @@ def fold3(increments: Sequence[Pose3]) -> Pose3:
     for u in increments[1:]:
         out = compose3(out, u)
     return out
-
-
-@dataclass(frozen=True)
-class Broadcast:
-    """What a carrier's radio sends every control step (and what an inbox holds).
-
-    Attributes
-    ----------
-    sender
-        The carrier's id (:data:`~encircle_core.sim.agent.TARGET` for the target).
-    scan
-        Index of its latest scan (-1: none yet); scans are counted from the run's start,
-        one every laser period, the same index on every carrier.
-    detections
-        Its detections in that scan (None without a scan).
-    first
-        Scan index of ``increments[0]``.
-    increments
-        Its odometry between consecutive scans, ``U(first) .. U(scan)`` (``U(s)``: from
-        scan s-1 to scan s), the last ``history`` of them.
-    partial
-        Its odometry accumulated since scan ``scan`` (None: none since).
-    """
-
-    sender: int
-    scan: int
-    detections: Detections | None
-    first: int
-    increments: tuple[Pose3, ...]
-    partial: Pose3 | None
-
-    def increment(self, s: int, oldest: int) -> Pose3 | None:
-        """``U(s)`` if this message carries it and ``s >= oldest``, else None."""
-        if s < oldest or s < self.first or s > self.scan:
-            return None
-        return self.increments[s - self.first]
-
-
-@dataclass(frozen=True)
-class Message:
-    """Everything a robot sends in one period over a one-round radio
-    (:meth:`Agent.step`): its :class:`Broadcast` and its :class:`PhaseMessage` (None
-    before its exosystem runs)."""
-
-    sender: int
-    localization: Broadcast
-    phase: PhaseMessage | None
 
 
 class Carrier:

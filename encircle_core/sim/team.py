@@ -20,8 +20,9 @@ from encircle_core.localization.bank import Advance, advance_filters
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import detect
 from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, noisy_increments
+from encircle_core.sim.messages import Broadcast
 from encircle_core.sim.onboard import SensorTap
-from encircle_core.sim.robot_agent import Agent, Broadcast, Carrier
+from encircle_core.sim.robot_agent import Agent, Carrier
 from encircle_core.sim.sensor_world import cast_scans
 
 if TYPE_CHECKING:
