@@ -175,3 +175,11 @@ def test_agents_stepped_over_a_one_round_radio_localize_and_close_in() -> None:
     before = np.abs(np.hypot(*(start[:, :2] - still[:2]).T) - sc.planner.R)
     assert np.all(before > 0.04)  # they started off the circle (0.04-0.26 m) ...
     assert np.all(np.abs(rho - sc.planner.R) < 0.02)  # ... and are on it (2-3 mm measured)
+
+
+def test_a_bad_message_in_step_changes_nothing() -> None:
+    agent = ec.Agent.from_scenario(_three_robots(1.0), 1)
+    bad = ec.Message(2, "not a broadcast", None)  # type: ignore[arg-type]
+    with pytest.raises(ec.ConfigError, match="the inbox must hold Broadcast messages"):
+        agent.step(0.0, np.full(683, np.inf), (0.1, 0.0, 0.0), [bad])
+    assert agent.last_scan == -1 and agent.partial is None  # nothing was read

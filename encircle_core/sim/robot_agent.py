@@ -270,10 +270,13 @@ class Agent(Carrier):
         next period). With such a radio each robot acts on its teammates' data one
         period old; :meth:`sense`, :meth:`plan` and :meth:`act` are the lockstep form
         that reproduces the simulation's ideal radio."""
-        _check_messages(self.id, list(inbox), Message, "the inbox")
+        msgs = list(inbox)
+        _check_messages(self.id, msgs, Message, "the inbox")
+        _check_messages(self.id, [m.localization for m in msgs], Broadcast, "the inbox")
+        _check_messages(self.id, [m.phase for m in msgs], PhaseMessage, "phases")
         sent = self.sense(t, scan, odometry)
-        self.plan([m.localization for m in inbox])
-        command = self.act([m.phase for m in inbox])
+        self.plan([m.localization for m in msgs])
+        command = self.act([m.phase for m in msgs])
         return command, Message(self.id, sent, self._controller().message())
 
     def _controller(self) -> RobotController:
