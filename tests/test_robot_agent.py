@@ -86,7 +86,8 @@ def _both(sc: ec.Scenario) -> dict[str, dict[str, np.ndarray]]:
     {"duration": 60.0, "events": [{"time": 20.0, "kind": "join", "robot": 4},
                                   {"time": 40.0, "kind": "kidnap", "robot": 1}]},
     {"duration": 40.0, "radio": {"loss": 0.3, "delay": 0.2}},
-], ids=["join-and-kidnap", "lossy-delayed-radio"])
+    {"duration": 10.0, "localization": {"filter": {"backend": "reference"}}},
+], ids=["join-and-kidnap", "lossy-delayed-radio", "numpy-filters"])
 def test_the_batched_team_gives_the_reference_numbers(changes) -> None:
     runs = _both(load_scenario("paper-fig4").replace(**changes))
     for key, ref in runs["reference"].items():
