@@ -11,11 +11,16 @@ answers :meth:`Localization.believe` and is told what happens through its hooks
 ``laser``
     Each robot estimates it with its laser, detector and mutual localizer
     (:mod:`encircle_core.sim.agent`); it has no belief (NaN) until its filter on the target
-    has a hypothesis.
+    has a hypothesis. With a cooperating target the robots' agents run batched
+    (:class:`TeamLocalization`); the reference,
+    :class:`LaserLocalization` on the shared-state
+    :class:`~encircle_core.sim.onboard.Agents`, gives the same numbers and runs the
+    silent target.
 """
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
@@ -24,19 +29,25 @@ from numpy.typing import NDArray
 from encircle_core.control.controller import output_of_polar
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.errors import ConfigError
-from encircle_core.localization.se2 import relative_pose
+from encircle_core.localization.se2 import relative_pose, relative_pose_rows
 from encircle_core.sim.estimation_metrics import localization_metrics
 from encircle_core.sim.radio_ideal import hearing_matrix
 
 if TYPE_CHECKING:
-    from encircle_core.sim.agent import AgentParams
+    from encircle_core.sensing.radio import Channel
+    from encircle_core.sim.agent import AgentParams, WorldBodies
+    from encircle_core.sim.onboard import Agents
     from encircle_core.sim.run import Run
     from encircle_core.sim.scenario import Scenario
+    from encircle_core.sim.team import Team
 
-__all__ = ["LOCALIZATION_MODES", "Belief", "World", "Localization", "IdealLocalization",
-           "LaserLocalization", "make_localization"]
+__all__ = ["LOCALIZATION_MODES", "ONBOARD", "Belief", "World", "Localization",
+           "IdealLocalization", "LaserLocalization", "TeamLocalization", "make_localization"]
 
 LOCALIZATION_MODES = ("ideal", "laser")
+
+#: The on-board implementations of the laser: the batched agents, or the reference.
+ONBOARD = ("team", "reference")
 
 
 class World(NamedTuple):
@@ -150,20 +161,19 @@ class LaserLocalization:
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
                  rng: np.random.Generator) -> None:
         # the sensing stack, on demand
-        from encircle_core.sim.agent import TARGET, world_bodies
-        from encircle_core.sim.onboard import Agents
+        from encircle_core.sim.agent import TARGET, scan_steps, world_bodies
         from encircle_core.sim.phase_radio import radio_channel
 
         self.ids = ids
         self.radio = scenario.radio
-        self.scan_every = max(1, int(round(params.laser.period / scenario.dt)))
+        self.scan_every = scan_steps(params, scenario.dt)
         channel = None if self.radio.ideal else radio_channel(self.radio, len(ids) + 1,
                                                              scenario.dt)
         stations = {rid: c for c, rid in enumerate(ids)} | {TARGET: len(ids)}
         self.cooperating = scenario.target.cooperating
         lag = 0 if channel is None else -(-channel.params.delay_steps // self.scan_every)
-        self.agents = Agents(params, rng, world_bodies(scenario), channel, stations,
-                             target=None if self.cooperating else params.target, lag=lag)
+        self.agents = self._onboard(params, rng, world_bodies(scenario), channel, stations,
+                                    lag)
         self.target_id = TARGET
         self.start_heading = np.array([r.pose[2] for r in scenario.robots])
         from encircle_core.localization.dominance import DominanceLog
@@ -172,6 +182,14 @@ class LaserLocalization:
         self._seen: dict[tuple[int, int], int] = {}
         self._truth: dict[int, tuple[list[int], NDArray[np.float64]]] = {}
         self._scan = -1
+
+    def _onboard(self, params: AgentParams, rng: np.random.Generator, bodies: WorldBodies,
+                 channel: Channel | None, stations: dict[int, int], lag: int) -> Agents:
+        """The on-board stacks (the batched agents override this)."""
+        from encircle_core.sim.onboard import Agents
+
+        return Agents(params, rng, bodies, channel, stations,
+                      target=None if self.cooperating else params.target, lag=lag)
 
     def join(self, col: int) -> None:
         self.agents.join(self.ids[col])
@@ -254,20 +272,90 @@ class LaserLocalization:
         return {"localization": out}
 
 
+class TeamLocalization(LaserLocalization):
+    """:class:`LaserLocalization` on the batched agents
+    (:class:`~encircle_core.sim.team.Team`), for a cooperating target: the same numbers
+    with fewer array operations per step. The carriers of a step are stacked once, the
+    disc is skipped when the team fits in a box within range (everyone hears everyone,
+    the disc's own answer), relative poses are taken row by row on floats
+    (:func:`~encircle_core.localization.se2.relative_pose_rows`, the same numbers), and
+    new dominants are looked for only after a filter step (docs/architecture.md, "One
+    robot's software")."""
+
+    agents: Team
+
+    def _onboard(self, params: AgentParams, rng: np.random.Generator, bodies: WorldBodies,
+                 channel: Channel | None, stations: dict[int, int], lag: int) -> Team:
+        from encircle_core.sim.team import Team
+
+        return Team(params, rng, bodies, channel, stations)
+
+    def _hears(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Everyone hears everyone when the carriers fit in a box whose diagonal is
+        within range (:func:`~encircle_core.sim.radio_ideal.within_range_box`, here on
+        floats: the same numbers for a team's few rows); else the disc."""
+        xs, ys = positions[:, 0].tolist(), positions[:, 1].tolist()
+        w, h = max(xs) - min(xs), max(ys) - min(ys)
+        if math.sqrt(w * w + h * h) <= self.radio.range:
+            return ~np.eye(len(xs), dtype=bool)
+        return hearing_matrix(positions, self.radio.range, self.radio.multihop)
+
+    def sense(self, k: int, world: World) -> None:
+        carriers, poses = self._carriers(world)
+        self._step = (carriers, np.flatnonzero(world.active))
+        scanning = k % self.scan_every == 0
+        if scanning:
+            self.scan(carriers, poses, None)
+        self.agents.exchange(k, carriers, carriers, self._hears(poses[:, :2]))
+        localized = scanning or self.agents.channel is not None
+        if localized:
+            self.agents.localize()
+        if scanning:
+            self._scan += 1
+            self._truth[self._scan] = (carriers, poses.copy())
+            self._truth.pop(self._scan - self.agents.history - 1, None)
+        if localized:  # only a filter step makes a new dominant
+            for m, dom in sorted(self.agents.new_dominants(self._seen).items()):
+                if m in self._truth:
+                    self.dominance.record(dom, *self._truth[m])
+
+    def believe(self, world: World, cols: NDArray[np.int64]) -> Belief:
+        est = np.full((len(cols), 3), np.nan)
+        rids = [self.ids[c] for c in cols]
+        for r, rid in enumerate(rids):
+            q = self.agents.pose_in_target_frame(rid)
+            if q is not None:
+                est[r] = q
+        return Belief(est, polar_of_pose(est), None, self.agents.hypothesis_counts(rids))
+
+    def odometry(self, before: World, after: World) -> None:
+        carriers, on = self._step
+        p0 = np.vstack([before.pose[on], before.target])
+        p1 = np.vstack([after.pose[on], after.target])
+        self.agents.odometry(carriers, relative_pose_rows(p0, p1))
+
+
 def make_localization(mode: str, scenario: Scenario, ids: list[int],
-                      rng: np.random.Generator) -> Localization:
-    """The strategy named ``mode`` (one of :data:`LOCALIZATION_MODES`) for ``scenario``.
+                      rng: np.random.Generator, onboard: str = "team") -> Localization:
+    """The strategy named ``mode`` (one of :data:`LOCALIZATION_MODES`) for ``scenario``;
+    for the laser, ``onboard`` (one of :data:`ONBOARD`) picks the batched agents (a
+    cooperating target; a silent one runs on the reference) or the reference.
 
     Raises
     ------
     ConfigError
-        For an unknown mode.
+        For an unknown mode or on-board implementation.
     """
+    if onboard not in ONBOARD:
+        raise ConfigError(f"unknown onboard {onboard!r} (choose from {', '.join(ONBOARD)})")
     if mode == "ideal":
         return IdealLocalization()
     if mode == "laser":
         from encircle_core.sim.sensing_config import agent_params
 
-        return LaserLocalization(scenario, ids, agent_params(scenario.localization), rng)
+        params = agent_params(scenario.localization)
+        if onboard == "team" and scenario.target.cooperating:
+            return TeamLocalization(scenario, ids, params, rng)
+        return LaserLocalization(scenario, ids, params, rng)
     raise ConfigError(f"unknown localization {mode!r} "
                       f"(choose from {', '.join(LOCALIZATION_MODES)})")

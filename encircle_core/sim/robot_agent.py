@@ -1,0 +1,367 @@
+"""One robot's on-board software as one object: its sensors' history, what it holds of
+its teammates' messages, and its mutual localizer (docs/architecture.md, "One robot's
+software").
+
+:class:`Carrier` is what every marker carrier that scans and talks runs (a robot, or the
+cooperating target): it composes its odometry between scans, detects markers in its
+scans and broadcasts a :class:`Broadcast`. :class:`Agent` is a robot's: a carrier with a
+:class:`~encircle_core.sim.onboard.Localizer` (one multi-EKF per carrier it tracks) fed
+only by its own readings and the broadcasts in its inbox; it shares no mutable state with
+any other agent. The numbers are those of :class:`~encircle_core.sim.onboard.Agents`
+(the reference, which keeps every carrier's history in shared dicts): the same
+operations in the same order, on poses kept as tuples of floats.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from encircle_core.control.geometry import polar_of_pose
+from encircle_core.errors import ConfigError
+from encircle_core.localization.bank import Advance, advance_filters
+from encircle_core.localization.se2 import Pose3, compose3, inverse3
+from encircle_core.sensing.compiled import detect_compiled
+from encircle_core.sensing.detector import Detections, detect
+from encircle_core.sim.agent import TARGET, AgentParams, scan_steps
+from encircle_core.sim.agent_control import RobotController
+from encircle_core.sim.messages import STOP, Broadcast, Command, Message, PhaseMessage
+from encircle_core.sim.onboard import Localizer
+
+if TYPE_CHECKING:
+    from encircle_core.sim.scenario import Scenario
+
+__all__ = ["Carrier", "Agent", "ZERO_POSE", "fold3"]
+
+ZERO_POSE: Pose3 = (0.0, 0.0, 0.0)
+
+
+def fold3(increments: Sequence[Pose3]) -> Pose3:
+    """``u_1 (+) u_2 (+) ...`` of tuple poses (the zero pose for none), as
+    :func:`~encircle_core.sim.onboard.fold`."""
+    if not increments:
+        return ZERO_POSE
+    out = increments[0]
+    for u in increments[1:]:
+        out = compose3(out, u)
+    return out
+
+
+class Carrier:
+    """A marker carrier's sensing and radio: odometry since its last scan, its scans'
+    detections and increments over the last ``history`` scans, its broadcast."""
+
+    def __init__(self, cid: int, params: AgentParams, history: int = 20,
+                 scan_period: float | None = None) -> None:
+        self.id = cid
+        self.params = params
+        self.history = history
+        self.scan_period = params.laser.period if scan_period is None else scan_period
+        self.last_scan = -1
+        self.partial: Pose3 | None = None
+        self.detections: dict[int, Detections] = {}
+        self.increments: dict[int, Pose3] = {}
+        self._sent: tuple[int, tuple[Pose3, ...]] = (0, ())
+
+    def read_odometry(self, reading: Pose3) -> None:
+        """Compose one control step's odometry reading ``(dx, dy, dtheta)`` (three
+        floats) into the partial."""
+        self.partial = compose3(ZERO_POSE if self.partial is None else self.partial,
+                                reading)
+
+    def read_detections(self, m: int, det: Detections) -> None:
+        """Keep scan ``m``'s detections with the odometry accumulated since the previous
+        scan (``U(m)``), and forget scan ``m - history``."""
+        self.detections[m] = det
+        self.increments[m] = ZERO_POSE if self.partial is None else self.partial
+        self.partial = None
+        self.detections.pop(m - self.history, None)
+        self.increments.pop(m - self.history, None)
+        self.last_scan = m
+        # scans come one by one, oldest first: the dict holds first..m in order
+        self._sent = (next(iter(self.increments)), tuple(self.increments.values()))
+
+    def read_scan(self, m: int, ranges: ArrayLike) -> Detections:
+        """Detect the markers in scan ``m``'s ``ranges (B,)`` and keep them."""
+        prm = self.params
+        rows = np.asarray(ranges, dtype=float).reshape(1, -1)
+        det = (detect_compiled if prm.backend == "compiled" else detect)(
+            rows, prm.laser, prm.detector)[0]
+        self.read_detections(m, det)
+        return det
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, cid: int) -> Carrier:
+        """Carrier ``cid``'s sensing as ``scenario`` configures it (the cooperating
+        target's: ``cid`` :data:`~encircle_core.sim.agent.TARGET`)."""
+        from encircle_core.sim.sensing_config import agent_params
+
+        params = agent_params(scenario.localization)
+        return cls(cid, params, scan_period=scan_steps(params, scenario.dt) * scenario.dt)
+
+    def sense(self, t: float, scan: ArrayLike | None = None,
+              odometry: Pose3 | ArrayLike | None = None) -> Broadcast:
+        """Round 1 of a period: read the odometry over the last period (three floats) and
+        the scan taken at ``t`` (ranges ``(B,)``; its index ``round(t / scan_period)``;
+        None between scans); return this period's broadcast."""
+        u, ranges, m = self._readings(t, scan, odometry)
+        if u is not None:
+            self.read_odometry(u)
+        if ranges is not None:
+            self.read_scan(m, ranges)
+        return self.broadcast()
+
+    def _readings(self, t: float, scan: ArrayLike | None, odometry: Pose3 | ArrayLike | None
+                  ) -> tuple[Pose3 | None, NDArray[np.float64] | None, int]:
+        """The readings of :meth:`sense`, checked: every problem in one ConfigError line."""
+        problems = []
+        finite_t = isinstance(t, int | float | np.integer | np.floating) and \
+            math.isfinite(float(t))
+        if not finite_t:
+            problems.append(f"t must be a finite number of seconds, got {t!r}")
+        u = _floats(odometry)
+        if odometry is not None and (u is None or u.shape != (3,) or not np.isfinite(u).all()):
+            problems.append(f"odometry must be 3 finite numbers (dx, dy, dtheta), got "
+                            f"{odometry!r}")
+        ranges, m = _floats(scan), -1
+        if scan is not None:
+            beams = self.params.laser.n_beams
+            if ranges is None or ranges.shape != (beams,):
+                got = repr(scan) if ranges is None else f"shape {ranges.shape}"
+                problems.append(f"scan must be {beams} ranges, got {got}")
+            if finite_t:
+                m = int(round(float(t) / self.scan_period))
+                if m <= self.last_scan:
+                    problems.append(f"scan at t={t} (index {m}) is not newer than the "
+                                    f"last one (index {self.last_scan})")
+        if problems:
+            raise ConfigError(f"carrier {self.id}: " + "; ".join(problems))
+        return (None if u is None else tuple(u.tolist())), ranges, m  # type: ignore[return-value]
+
+    def broadcast(self) -> Broadcast:
+        """This step's message: the latest scan's detections and the increments."""
+        first, incs = self._sent
+        return Broadcast(self.id, self.last_scan, self.detections.get(self.last_scan),
+                         first, incs, self.partial)
+
+    def motion_since(self, f: int) -> Pose3:
+        """Own motion since scan ``f``: the increments after it and the partial."""
+        if self.last_scan < f:
+            return ZERO_POSE
+        parts = [self.increments[s] for s in range(f + 1, self.last_scan + 1)
+                 if s in self.increments]
+        if self.partial is not None:
+            parts.append(self.partial)
+        return fold3(parts)
+
+
+def _floats(value: object) -> NDArray[np.float64] | None:
+    """``value`` as a float array, None when it is None or not numbers."""
+    if value is None:
+        return None
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return None
+
+
+def _check_messages(agent: int, messages: Sequence[object], kind: type, what: str) -> None:
+    """Every message must be a ``kind`` (or None for phases): one ConfigError line."""
+    bad = sorted({type(m).__name__ for m in messages
+                  if not isinstance(m, kind) and not (m is None and kind is PhaseMessage)})
+    if bad:
+        raise ConfigError(f"agent {agent}: {what} must hold {kind.__name__} messages, got "
+                          f"{', '.join(bad)}")
+
+
+def _message_motion(msg: Broadcast | None, f: int, oldest: int) -> Pose3:
+    """A carrier's motion since scan ``f`` as its message tells (increments not older
+    than ``oldest``, then the partial)."""
+    if msg is None or msg.scan < f:
+        return ZERO_POSE
+    parts = [u for s in range(f + 1, msg.scan + 1)
+             if (u := msg.increment(s, oldest)) is not None]
+    if msg.partial is not None:
+        parts.append(msg.partial)
+    return fold3(parts)
+
+
+class Agent(Carrier):
+    """One robot's on-board software: a :class:`Carrier` with a mutual localizer and,
+    when given one, its controller.
+
+    Its inputs are its own scan ranges and odometry readings and the broadcasts it
+    received; its outputs its broadcasts and its wheel command. A control period is three
+    rounds of the radio (the ideal radio delivers within the period, so a robot acts on
+    its teammates' current scans and phases, as the simulation loop's robots do):
+
+    1. :meth:`sense` ``(t, scan, odometry) -> Broadcast``: read the odometry of the
+       last period and the scan (None between scans); what it sends of them.
+    2. :meth:`plan` ``(inbox) -> PhaseMessage | None``: localize with the broadcasts
+       received; with a belief of its pose in the target's frame its exosystem runs
+       (starting at the first), and it sends its reference phase.
+    3. :meth:`act` ``(phases) -> Command``: the controller's period from the phases
+       received (standing still without a belief).
+
+    The team's agents are localized in one batch by :class:`~encircle_core.sim.team.Team`
+    (the loop's own controller then acts for them); :meth:`localize` is the same for one.
+    """
+
+    def __init__(self, rid: int, params: AgentParams, history: int = 20,
+                 controller: RobotController | None = None,
+                 scan_period: float | None = None) -> None:
+        super().__init__(rid, params, history, scan_period)
+        self.localizer = Localizer(params)
+        self.held: dict[int, Broadcast] = {}
+        self.controller = controller
+        self.belief: NDArray[np.float64] | None = None
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, rid: int) -> Agent:
+        """Robot ``rid``'s software as ``scenario`` configures it (sensing, filters,
+        planner, tracker, wheels; scans every ``round(period / dt)`` control steps)."""
+        from encircle_core.sim.sensing_config import agent_params
+
+        params = agent_params(scenario.localization)
+        gains = scenario.robot_gains([r.id for r in scenario.robots])
+        col = [r.id for r in scenario.robots].index(rid)
+        per = {k: getattr(gains, k)[col:col + 1] for k in ("K_rho", "K_phi", "Omega")
+               if isinstance(getattr(gains, k), np.ndarray)}
+        gains = gains.per_robot(**per) if per else gains
+        control = RobotController(rid, gains, scenario.tracker.gains, scenario.robot.params,
+                                  scenario.dt, scenario.planner.xi.get(rid, 0.0))
+        return cls(rid, params, controller=control,
+                   scan_period=scan_steps(params, scenario.dt) * scenario.dt)
+
+    def plan(self, inbox: Mapping[int, Broadcast] | Sequence[Broadcast]
+             ) -> PhaseMessage | None:
+        """Round 2: localize with ``inbox``; the belief starts or stops the exosystem;
+        return the reference phase to broadcast (None without a belief)."""
+        msgs = list(inbox.values() if isinstance(inbox, Mapping) else inbox)
+        _check_messages(self.id, msgs, Broadcast, "the inbox")
+        self.receive(msgs)
+        self.localize()
+        self.belief = self.pose_in_target_frame()
+        ctl = self._controller()
+        if self.belief is None:
+            ctl.stop()
+        elif ctl.state is None:
+            ctl.start(polar_of_pose(self.belief[None, :])[0])
+        return ctl.message()
+
+    def act(self, phases: Sequence[PhaseMessage | None]) -> Command:
+        """Round 3: the wheel command over the coming period, from the phases heard."""
+        ctl = self._controller()
+        _check_messages(self.id, list(phases), PhaseMessage, "phases")
+        if self.belief is None:
+            return STOP
+        return ctl.act(self.belief, [p for p in phases if p is not None])
+
+    def step(self, t: float, scan: ArrayLike | None, odometry: Pose3 | ArrayLike | None,
+             inbox: Sequence[Message]) -> tuple[Command, Message]:
+        """One period with one radio round, for a radio that delivers by the next period
+        (a middleware in real time): the three rounds on the messages received since the
+        last period (``inbox``: the teammates' latest), returning the wheel command and
+        the message to send (this period's broadcast, and the reference phase for the
+        next period). With such a radio each robot acts on its teammates' data one
+        period old; :meth:`sense`, :meth:`plan` and :meth:`act` are the lockstep form
+        that reproduces the simulation's ideal radio."""
+        msgs = list(inbox)
+        _check_messages(self.id, msgs, Message, "the inbox")
+        _check_messages(self.id, [m.localization for m in msgs], Broadcast, "the inbox")
+        _check_messages(self.id, [m.phase for m in msgs], PhaseMessage, "phases")
+        sent = self.sense(t, scan, odometry)
+        self.plan([m.localization for m in msgs])
+        command = self.act([m.phase for m in msgs])
+        return command, Message(self.id, sent, self._controller().message())
+
+    def _controller(self) -> RobotController:
+        if self.controller is None:
+            raise ConfigError(f"agent {self.id} has no controller (Agent.from_scenario "
+                              "gives one)")
+        return self.controller
+
+    def receive(self, inbox: Mapping[int, Broadcast] | Sequence[Broadcast]) -> None:
+        """Hold the broadcasts received this step (the newest of every sender heard; a
+        sender not in the inbox is not heard)."""
+        msgs = inbox.values() if isinstance(inbox, Mapping) else inbox
+        self.held = {b.sender: b for b in msgs if b.sender != self.id}
+
+    def _oldest(self) -> int:
+        """The oldest scan still usable: the last ``history`` scans (as the sender keeps)."""
+        return self.last_scan - self.history + 1
+
+    def _span(self, msg: Broadcast, f: int, m: int) -> tuple[Pose3 | None, Pose3 | None]:
+        """Own and the sender's increments composed over scans f+1..m (None on a gap)."""
+        oldest = self._oldest()
+        own = [self.increments.get(s) for s in range(f + 1, m + 1)]
+        theirs = [msg.increment(s, oldest) for s in range(f + 1, m + 1)]
+        return (None if None in own else fold3(own),  # type: ignore[arg-type]
+                None if None in theirs else fold3(theirs))  # type: ignore[arg-type]
+
+    def news(self) -> tuple[list[Advance], list[tuple[int, int, Detections, Detections,
+                                                        bool]]]:
+        """The filter steps this agent's inbox calls for (steps 1-2 of
+        :mod:`encircle_core.localization.bank`), and the registrations that follow."""
+        prm, loc = self.params, self.localizer
+        held = self.held if prm.track_robots else {
+            j: b for j, b in self.held.items() if j == TARGET}
+        for j in list(loc.filters):
+            if j not in held:
+                loc.drop(j)
+        jobs: list[Advance] = []
+        news = []
+        oldest = self._oldest()
+        for j, msg in held.items():
+            m = msg.scan
+            f = loc.at.get(j)
+            own = self.detections.get(m)
+            if m < 0 or (f is not None and m <= f) or own is None:
+                continue
+            if m < oldest or msg.detections is None:
+                continue
+            u_own = u_j = None
+            if f is not None:
+                u_own, u_j = self._span(msg, f, m)
+            job = loc.prepare(j, m, own, msg.detections, u_own, u_j,
+                              (self.id, m, -1 if f is None else f))
+            if job is not None:
+                jobs.append(job)
+            respawn = prm.respawn_every > 0 and m % prm.respawn_every == 0
+            news.append((j, m, own, msg.detections, respawn))
+        return jobs, news
+
+    def register(self, news: Sequence[tuple[int, int, Detections, Detections, bool]]
+                 ) -> None:
+        """Register (or respawn into) the filters of the news, after the filter steps."""
+        for j, m, own, det_j, respawn in news:
+            self.localizer.register(j, m, own, det_j, respawn)
+
+    def localize(self) -> None:
+        """Bring the filters up to the news held (:meth:`news`, the filter steps, then
+        :meth:`register`)."""
+        jobs, news = self.news()
+        advance_filters(jobs, self.params.ekf, self.params.backend)
+        self.register(news)
+
+    def pose_in_target_frame(self) -> NDArray[np.float64] | None:
+        """The own pose ``(x, y, theta)`` in the target's frame: the inverse of the
+        dominant hypothesis on the target, moved by both carriers' motion since the
+        filter's scan; None without a filter on the target."""
+        bank = self.localizer.filters.get(TARGET)
+        if bank is None:
+            return None
+        f = self.localizer.at[TARGET]
+        est = tuple(bank.x[int(np.argmax(bank.logw))].tolist())
+        a_i = self.motion_since(f)
+        a_t = _message_motion(self.held.get(TARGET), f, self._oldest())
+        q = inverse3(compose3(compose3(inverse3(a_i), est), a_t))
+        return np.array(q)
+
+    def hypotheses(self) -> int:
+        """How many hypotheses its filters hold in all."""
+        return sum(len(f.x) for f in self.localizer.filters.values())
