@@ -1,0 +1,116 @@
+"""The SIL wire: every message round-trips through its CDR payload, and a payload that is
+not one, or that claims another sender than its key's, is refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import encircle_core as ec
+from analysis.sil import codec
+from encircle_core.sensing.detector import Detections
+from encircle_core.sensing.laser import LaserParams
+
+DT_NS = 50_000_000
+
+
+def _broadcast(sender: int) -> ec.Broadcast:
+    rng = np.random.default_rng(1)
+    det = Detections(rng.normal(size=(3, 2)), rng.normal(size=(3, 2, 2)))
+    return ec.Broadcast(sender, 7, det, 5, ((0.1, -0.2, 0.03), (1e-9, 2.5, -3.0), (0, 0, 0)),
+                        (0.5, 0.25, -0.125))
+
+
+@pytest.mark.parametrize("sender", [2, ec.TARGET])
+def test_a_broadcast_round_trips_bit_for_bit(sender) -> None:
+    b = _broadcast(sender)
+    k, back = codec.decode_broadcast(codec.encode_broadcast(12, DT_NS, b),
+                                     codec.key(sender, "radio/broadcast"))
+    assert k == 12
+    assert (back.sender, back.scan, back.first, back.increments, back.partial) == \
+        (b.sender, b.scan, b.first, tuple(map(tuple, np.array(b.increments, float).tolist())),
+         b.partial)
+    np.testing.assert_array_equal(back.detections.points, b.detections.points)
+    np.testing.assert_array_equal(back.detections.covs, b.detections.covs)
+
+
+def test_a_broadcast_without_scan_or_partial_round_trips() -> None:
+    b = ec.Broadcast(3, -1, None, 0, (), None)
+    _, back = codec.decode_broadcast(codec.encode_broadcast(0, DT_NS, b), "robot_3/radio/broadcast")
+    assert back == b
+
+
+@pytest.mark.parametrize("phase", [ec.PhaseMessage(4, 1.25, 0.06, 0.0), None])
+def test_a_phase_round_trips(phase) -> None:
+    data = codec.encode_phase(9, DT_NS, 4, phase)
+    k, sender, back = codec.decode_phase(data, "robot_4/radio/phase")
+    assert (k, sender, back) == (9, 4, phase)
+
+
+def test_a_report_round_trips() -> None:
+    rep = codec.AgentReport(5, 1, np.array([0.5, 1.0, -2.0]), (0.5, 0.25, 0.06), (0.1, -0.2), 17)
+    back = codec.decode_report(codec.encode_report(rep, DT_NS), "robot_1/agent_state")
+    np.testing.assert_array_equal(back.polar, rep.polar)
+    assert back._replace(polar=None) == rep._replace(polar=None)
+
+
+def test_the_step_clock_round_trips() -> None:
+    clock = codec.StepClock(40, (1, 2, 4), False)
+    assert codec.decode_step(codec.encode_step(clock, DT_NS)) == clock
+
+
+def test_a_scan_round_trips_at_float32() -> None:
+    laser = LaserParams()
+    r = np.random.default_rng(0).uniform(0.02, 2.0, laser.n_beams)
+    r[[3, 4]] = np.inf, np.nan
+    k, back = codec.decode_scan(codec.encode_scan(20, DT_NS, 1, r, laser), DT_NS, laser.n_beams)
+    assert k == 20
+    np.testing.assert_array_equal(back, r.astype(np.float32).astype(float))
+    finite = np.isfinite(r)
+    assert 0 < np.abs(back - r)[finite].max() < 2.0 * 2**-24  # float32: rounded, half an ulp
+
+
+def test_an_odometry_reading_round_trips_to_rounding() -> None:
+    u = np.array([0.0123, -0.0004, 0.0031])
+    pose = np.array([1.0, 2.0, 0.5])
+    k, back = codec.decode_odometry(codec.encode_odometry(3, DT_NS, 0.05, 2, pose, u), DT_NS, 0.05)
+    assert k == 3
+    np.testing.assert_allclose(back, u, rtol=1e-15, atol=0)
+
+
+def test_a_payload_claiming_another_sender_is_refused() -> None:
+    data = codec.encode_broadcast(1, DT_NS, _broadcast(2))
+    with pytest.raises(codec.WireError, match="claims sender 2, the key is robot_3's"):
+        codec.decode_broadcast(data, "robot_3/radio/broadcast")
+    with pytest.raises(codec.WireError, match="claims sender 2"):
+        codec.decode_phase(codec.encode_phase(1, DT_NS, 2, None), "target/radio/phase")
+
+
+@pytest.mark.parametrize("decode", [
+    lambda d: codec.decode_broadcast(d, "robot_1/radio/broadcast"),
+    lambda d: codec.decode_phase(d, "robot_1/radio/phase"),
+    lambda d: codec.decode_report(d, "robot_1/agent_state"),
+    lambda d: codec.decode_scan(d, DT_NS, 683),
+    lambda d: codec.decode_odometry(d, DT_NS, 0.05),
+    codec.decode_step,
+], ids=["broadcast", "phase", "report", "scan", "odom", "step"])
+def test_a_malformed_payload_is_a_wire_error(decode) -> None:
+    for junk in (b"", b"\x00\x01\x00\x00garbage", bytes(range(256))):
+        with pytest.raises(codec.WireError):
+            decode(junk)
+
+
+def test_a_broadcast_with_inconsistent_arrays_is_refused() -> None:
+    store = codec.typestore()
+    msg = store.deserialize_cdr(codec.encode_broadcast(1, DT_NS, _broadcast(1)),
+                                codec.MESSAGE_TYPES["Broadcast"])
+    msg.covariances = msg.covariances[:-1]
+    bad = bytes(store.serialize_cdr(msg, codec.MESSAGE_TYPES["Broadcast"]))
+    with pytest.raises(codec.WireError, match="covariance"):
+        codec.decode_broadcast(bad, "robot_1/radio/broadcast")
+
+
+def test_the_message_definitions_are_kept_as_msg_files() -> None:
+    for name in codec.MESSAGE_TYPES:
+        text = (codec.MSG_DIR / f"{name}.msg").read_text()
+        assert "std_msgs/Header header" in text or "builtin_interfaces/Time" in text
