@@ -25,7 +25,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
 from encircle_core.errors import ConfigError, SimulationError  # noqa: E402
 
 COMMANDS = ("simulate", "scenarios", "plot", "verify", "certify", "bench", "report", "campaign",
-            "design", "export", "localize", "mutate")
+            "design", "export", "localize", "mutate", "sil")
 
 
 class _Parser(argparse.ArgumentParser):

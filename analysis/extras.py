@@ -35,6 +35,7 @@ COMMAND_EXTRAS: dict[str, tuple[str, ...]] = {
     "export": ("ros",),
     "localize": ("ros",),
     "mutate": ("verify",),
+    "sil": ("sil",),
 }
 _NAME = re.compile(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)\s*(?:\[([^\]]*)\])?")
 _EXTRA_MARKER = re.compile(r"""extra\s*==\s*['"]([^'"]+)['"]""")
