@@ -183,10 +183,11 @@ def _barrier(session: Any, box: Mailbox, names: list[str], children: _Children,
                                f"{proc.returncode} before the run started")
         if time.monotonic() > end:
             missing = [n for n in names if n not in heard]
-            deaf = [n for n in names if n in heard and not ready_of(n, heard, names)]
-            raise SilError(f"no hello within {timeout:g} s from "
-                           f"{', '.join(missing) or 'nobody'}"
-                           + (f"; not yet hearing everyone: {', '.join(deaf)}" if deaf else ""))
+            if missing:
+                raise SilError(f"no hello within {timeout:g} s from {', '.join(missing)}")
+            deaf = [n for n in names if not ready_of(n, heard, names)]
+            raise SilError(f"within {timeout:g} s, not every process heard every other: "
+                           f"{', '.join(deaf)}")
         hello.put(hello_payload("world", set(heard)))
         box.until(ready, handle, 0.2)
 
