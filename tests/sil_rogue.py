@@ -1,6 +1,7 @@
 """A rogue Zenoh peer for the SIL tests: ``python sil_rogue.py PORT SECONDS`` publishes
-malformed payloads and payloads claiming another robot's id on the radio's and the
-world's keys, ten times a second."""
+malformed payloads on the radio's and the world's keys ten times a second, and at every
+step of the world a phase and a broadcast of that step claiming robot 3's id on robot 2's
+keys (a phase far from robot 3's, which would move the ring were it believed)."""
 
 from __future__ import annotations
 
@@ -27,11 +28,24 @@ def main() -> None:
         (codec.STEP_KEY, b"\x07"),
     ]
     pubs = [(publisher(session, k), data) for k, data in sends]
+    phase, radio = publisher(session, "robot_2/radio/phase"), \
+        publisher(session, "robot_2/radio/broadcast")
+
+    def impersonate(sample) -> None:
+        try:
+            k = codec.decode_step(sample.payload.to_bytes()).step
+        except codec.WireError:
+            return
+        phase.put(codec.encode_phase(k, dt_ns, 3, PhaseMessage(3, 2.0, 0.5, 0.0)))
+        radio.put(codec.encode_broadcast(k, dt_ns, impostor))
+
+    sub = session.declare_subscriber(codec.STEP_KEY, impersonate)
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         for pub, data in pubs:
             pub.put(data)
         time.sleep(0.1)
+    del sub
     session.close()
 
 
