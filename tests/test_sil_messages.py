@@ -67,7 +67,8 @@ def test_a_scan_round_trips_at_float32() -> None:
     assert k == 20
     np.testing.assert_array_equal(back, r.astype(np.float32).astype(float))
     finite = np.isfinite(r)
-    assert 0 < np.abs(back - r)[finite].max() < 2.0 * 2**-24  # float32: rounded, half an ulp
+    # float32: rounded, to half an ulp
+    assert 0 < np.abs(back[finite] - r[finite]).max() < 2.0 * 2**-24
 
 
 def test_an_odometry_reading_round_trips_to_rounding() -> None:

@@ -77,10 +77,12 @@ def test_a_process_that_never_appears_is_one_line_after_the_timeout() -> None:
     (["paper-fig4", "--lockstep", "--duration", "0", "--seed", "-1"],
      ["--duration must be a positive number of seconds, not 0.0",
       "--seed must be a non-negative integer, not -1"]),
-    (["paper-fig4"], ["the real-time mode is not available yet; pass --lockstep"]),
+    (["paper-fig4", "--speed", "0"], ["--speed must be a positive number, not 0.0"]),
+    (["paper-fig4", "--lockstep", "--speed", "2"], ["--speed is for the real-time mode"]),
     (["noncooperating", "--lockstep", "--step-timeout", "-1"],
      ["--step-timeout must be a positive", "sil does not model a silent target"]),
-], ids=["unknown-scenario", "duration-and-seed", "no-lockstep", "silent-target"])
+], ids=["unknown-scenario", "duration-and-seed", "speed-zero", "speed-in-lockstep",
+        "silent-target"])
 def test_bad_input_is_one_line_per_problem_and_exit_2(args, lines, tmp_path: Path) -> None:
     proc = sil_command(*args, "--out", str(tmp_path / "run"))
     _, err = proc.communicate(timeout=120)

@@ -13,6 +13,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
     p.add_argument("--lockstep", action="store_true",
                    help="every process steps on the world's clock (the run is reproducible)")
+    p.add_argument("--speed", type=float, default=None, metavar="X",
+                   help="real time sped up X times (default 1; not with --lockstep)")
     p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                    help="overrides the scenario's duration")
     p.add_argument("--seed", type=int, default=None, help="overrides the scenario's seed")
@@ -39,8 +41,11 @@ def run(args: argparse.Namespace) -> int:
                             f"seconds, not {value}")
     if args.seed is not None and args.seed < 0:
         problems.append(f"--seed must be a non-negative integer, not {args.seed}")
-    if not args.lockstep:
-        problems.append("the real-time mode is not available yet; pass --lockstep")
+    if args.speed is not None and args.lockstep:
+        problems.append("--speed is for the real-time mode; lockstep steps on the world's "
+                        "clock")
+    elif args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
+        problems.append(f"--speed must be a positive number, not {args.speed}")
     scenario = None
     seed = args.seed if args.seed is None or args.seed >= 0 else None
     duration = None if problems and args.duration is not None and not (
@@ -56,12 +61,17 @@ def run(args: argparse.Namespace) -> int:
         problems.extend(f"sil does not model {p}" for p in supported(scenario))
     if problems:
         raise ConfigError("\n".join(problems))
-    result = run_sil(scenario, start_timeout=args.start_timeout,
+    speed = None if args.lockstep else (args.speed or 1.0)
+    result = run_sil(scenario, speed=speed, start_timeout=args.start_timeout,
                      step_timeout=args.step_timeout)
     npz, js = result.save(args.out)
     print(f"wrote {npz}")
     print(f"wrote {js}")
     for w in result.verdict["windows"]:
         print("  " + window_line(w))
+    if speed is not None:
+        sil = result.metrics["sil"]
+        print(f"real time x{speed:g}: {sil['world_overruns']} of {sil['steps']} steps "
+              f"overran; late reports by robot: {sil['late_reports'] or 'none'}")
     print("PASS" if result.verdict["pass"] else "FAIL")
     return 0

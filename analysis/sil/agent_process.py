@@ -2,10 +2,13 @@
 carrier, on the world's lockstep clock (docs/architecture.md, "Software in the loop").
 
 ``python -m analysis.sil.agent_process --scenario FILE.json --carrier ID --connect PORT``
-(ID -1: the target). It subscribes to its scan and odometry, to every radio key and to the
-step; says hello until the world's first step; then per step: sense and broadcast, wait
-for the broadcasts of everyone taking part (or their process gone), plan and send its
-phase, wait for the phases, act, send ``cmd_vel`` and its telemetry. A payload it cannot
+(ID -1: the target; the file holds the scenario and the speed, None in lockstep). It
+subscribes to its scan and odometry, to every radio key and to the step; says hello until
+the world's first step; then per step: sense and broadcast, wait for the broadcasts of
+everyone taking part (or their process gone), plan and send its phase, wait for the
+phases, act, send ``cmd_vel`` and its telemetry. In real time each wait ends at its share
+of the step's wall-clock period at the latest, and the robot plans and acts on the newest
+message it holds from each teammate. A payload it cannot
 read, or that claims another sender than its key's, is logged and ignored. It exits at
 the world's stop, or when the world is gone (its parent dies: the kernel sends it
 SIGTERM).
@@ -70,6 +73,12 @@ class _Buffers:
         self.broadcasts: dict[int, dict[int, Any]] = {}
         self.phases: dict[int, dict[int, Any]] = {}
         self.heard: set[str] = set()
+        self.newest_broadcast: dict[int, tuple[int, Any]] = {}
+        self.newest_phase: dict[int, tuple[int, Any]] = {}
+
+    def keep(self, newest: dict[int, tuple[int, Any]], k: int, sender: int, msg: Any) -> None:
+        if sender not in newest or newest[sender][0] <= k:
+            newest[sender] = (k, msg)
 
     def forget_before(self, k: int) -> None:
         for d in (self.scans, self.odometry, self.broadcasts, self.phases):
@@ -94,7 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     from encircle_core.sim.scenario import scenario_from_dict
     from encircle_core.sim.sensing_config import agent_params
 
-    sc = scenario_from_dict(json.loads(Path(args.scenario).read_text()))
+    setup = json.loads(Path(args.scenario).read_text())
+    sc = scenario_from_dict(setup["scenario"])
+    period = None if setup.get("speed") is None else sc.dt / float(setup["speed"])
     cid, me = args.carrier, codec.carrier_name(args.carrier)
     node = CarrierNode(sc, cid)
     dt_ns, beams = node.dt_ns, agent_params(sc.localization).laser.n_beams
@@ -127,9 +138,11 @@ def main(argv: list[str] | None = None) -> int:
             elif key_expr.endswith("/radio/broadcast"):
                 k, b = codec.decode_broadcast(data, key_expr)
                 buf.broadcasts.setdefault(k, {})[b.sender] = b
+                buf.keep(buf.newest_broadcast, k, b.sender, b)
             elif key_expr.endswith("/radio/phase"):
                 k, sender, phase = codec.decode_phase(data, key_expr)
                 buf.phases.setdefault(k, {})[sender] = phase
+                buf.keep(buf.newest_phase, k, sender, phase)
         except codec.WireError as exc:
             log(me, f"ignored a message on {key_expr}: {exc}")
 
@@ -148,14 +161,15 @@ def main(argv: list[str] | None = None) -> int:
             clock = buf.clocks.pop(k)
             if clock.stop:
                 return 0
+            wait = _Waits(period)
             if node.tick(clock):
                 want_scan, want_odom = k % every == 0, node.expects_odometry(k)
                 box.until(lambda k=k, s=want_scan, o=want_odom: (not s or k in buf.scans)
-                          and (not o or k in buf.odometry), handle, PEER_WAIT)
+                          and (not o or k in buf.odometry), handle, wait(0.25))
                 pub["radio/broadcast"].put(node.sense(k, buf.scans.get(k),
                                                       buf.odometry.get(k)))
                 if cid != ec.TARGET:
-                    _robot_rounds(k, clock, node, buf, box, pub, handle, gone)
+                    _robot_rounds(k, clock, node, buf, box, pub, handle, gone, wait)
             buf.forget_before(k + 1)
             k += 1
     finally:
@@ -164,20 +178,45 @@ def main(argv: list[str] | None = None) -> int:
         session.close()
 
 
+class _Waits:
+    """How long a round may wait: :data:`PEER_WAIT` in lockstep; in real time, until a
+    share of the step's wall-clock ``period`` after the step arrived."""
+
+    def __init__(self, period: float | None) -> None:
+        import time
+
+        self.period = period
+        self.start = time.monotonic()
+
+    def __call__(self, share: float) -> float:
+        import time
+
+        if self.period is None:
+            return PEER_WAIT
+        return max(0.0, self.start + share * self.period - time.monotonic())
+
+    @property
+    def lockstep(self) -> bool:
+        return self.period is None
+
+
 def _robot_rounds(k: int, clock: Any, node: Any, buf: _Buffers, box: Any, pub: dict[str, Any],
-                  handle: Any, gone: Any) -> None:
-    """Rounds 2 and 3 of a robot's step: plan on the broadcasts, act on the phases."""
+                  handle: Any, gone: Any, wait: _Waits) -> None:
+    """Rounds 2 and 3 of a robot's step: plan on the broadcasts, act on the phases (this
+    step's in lockstep; the newest held of each teammate in real time)."""
     import encircle_core as ec
 
     others = [c for c in [*clock.active, ec.TARGET] if c != node.cid]
     box.until(lambda: all(c in buf.broadcasts.get(k, {}) or gone(c) for c in others),
-              handle, PEER_WAIT)
-    held = buf.broadcasts.get(k, {})
+              handle, wait(0.5))
+    held = buf.broadcasts.get(k, {}) if wait.lockstep else \
+        {c: m for c, (_, m) in buf.newest_broadcast.items()}
     pub["radio/phase"].put(node.plan(k, [held[c] for c in others if c in held]))
     peers = [r for r in clock.active if r != node.cid]
     box.until(lambda: all(r in buf.phases.get(k, {}) or gone(r) for r in peers),
-              handle, PEER_WAIT)
-    heard = buf.phases.get(k, {})
+              handle, wait(0.75))
+    heard = buf.phases.get(k, {}) if wait.lockstep else \
+        {r: m for r, (_, m) in buf.newest_phase.items()}
     twist, report = node.act(k, {r: heard[r] for r in peers if r in heard})
     pub["cmd_vel"].put(twist)
     pub["agent_state"].put(report)

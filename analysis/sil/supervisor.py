@@ -97,14 +97,19 @@ def _on_sigterm(*_: Any) -> None:
     raise SystemExit(143)
 
 
-def run_sil(scenario: ec.Scenario, *, start_timeout: float = 120.0,
-            step_timeout: float = 30.0, launch: Launch | None = None) -> ec.Run:
-    """Run ``scenario`` in lockstep with every carrier's software in its own process.
+def run_sil(scenario: ec.Scenario, *, speed: float | None = None,
+            start_timeout: float = 120.0, step_timeout: float = 30.0,
+            launch: Launch | None = None) -> ec.Run:
+    """Run ``scenario`` with every carrier's software in its own process.
 
     Parameters
     ----------
     scenario
         The scenario as run (its duration and seed set).
+    speed
+        None: lockstep. Else real time sped up ``speed`` times: the world steps every
+        ``dt / speed`` seconds of wall clock and applies the newest command it holds
+        from each robot (``run.metrics["sil"]`` counts the late ones).
     start_timeout
         Seconds to wait for every process to appear and hear every other one.
     step_timeout
@@ -136,16 +141,23 @@ def run_sil(scenario: ec.Scenario, *, start_timeout: float = 120.0,
         subs = box.subscribe(session, [f"{codec.HELLO_KEY}/*", "*/agent_state"])
         token = session.liveliness().declare_token(f"{ALIVE_KEY}/world")
         scenario_file = work / "scenario.json"
-        scenario_file.write_text(json.dumps(scenario.model_dump(mode="json")))
+        scenario_file.write_text(json.dumps({"scenario": scenario.model_dump(mode="json"),
+                                             "speed": speed}))
         carriers = [*world.ids, ec.TARGET]
         for cid in carriers:
             children.start(cid, launch(cid, scenario_file, port))
         _barrier(session, box, [codec.carrier_name(c) for c in carriers], children,
                  start_timeout)
-        _lockstep(session, box, world, step_timeout)
+        if speed is None:
+            _lockstep(session, box, world, step_timeout)
+        else:
+            late = _real_time(session, box, world, scenario.dt / speed)
         del subs
         token.undeclare()
-        return world.run()
+        run = world.run()
+        if speed is not None:
+            run.metrics["sil"] = {"speed": speed, **late}
+        return run
     finally:
         children.stop()
         session.close()
@@ -197,11 +209,10 @@ def ready_of(name: str, heard: dict[str, set[str]], names: list[str]) -> bool:
     return set(names) - {name} | {"world"} <= heard.get(name, set())
 
 
-def _lockstep(session: Any, box: Mailbox, world: WorldModel, step_timeout: float) -> None:
-    """The world's steps: publish, wait for the robots' reports, record and move."""
-    pubs: dict[str, Any] = {}
-    reports: dict[int, codec.AgentReport] = {}
-    k = 0
+def _report_handler(world: WorldModel, keep: Callable[[codec.AgentReport], None]
+                    ) -> Callable[[str, bytes | None], None]:
+    """What the world does with a delivery: a robot's process gone is a loss, a report is
+    kept (``keep``), a report it cannot read is logged and ignored."""
 
     def handle(key_expr: str, data: bytes | None) -> None:
         if data is None:
@@ -212,20 +223,37 @@ def _lockstep(session: Any, box: Mailbox, world: WorldModel, step_timeout: float
         if not key_expr.endswith("/agent_state"):
             return
         try:
-            rep = codec.decode_report(data, key_expr)
+            keep(codec.decode_report(data, key_expr))
         except codec.WireError as exc:
             log("world", f"ignored a message on {key_expr}: {exc}")
-            return
+
+    return handle
+
+
+def _publish(session: Any, pubs: dict[str, Any], messages: list[tuple[str, bytes]]) -> None:
+    """Publish ``messages`` in order, declaring a publisher per key once."""
+    for key_expr, data in messages:
+        if key_expr not in pubs:
+            pubs[key_expr] = publisher(session, key_expr)
+        pubs[key_expr].put(data)
+
+
+def _lockstep(session: Any, box: Mailbox, world: WorldModel, step_timeout: float) -> None:
+    """The world's steps: publish, wait for the robots' reports, record and move."""
+    pubs: dict[str, Any] = {}
+    reports: dict[int, codec.AgentReport] = {}
+    k = 0
+
+    def keep(rep: codec.AgentReport) -> None:
         if rep.step == k:
             reports[rep.robot] = rep
+
+    handle = _report_handler(world, keep)
 
     for k in range(world.steps + 1):
         clock, messages = world.begin(k)
         reports.clear()
-        for key_expr, data in messages:
-            if key_expr not in pubs:
-                pubs[key_expr] = publisher(session, key_expr)
-            pubs[key_expr].put(data)
+        _publish(session, pubs, messages)
         want = set(clock.active)
         done = box.until(lambda want=want: all(
             r in reports or codec.carrier_name(r) not in box.alive for r in want),
@@ -238,3 +266,46 @@ def _lockstep(session: Any, box: Mailbox, world: WorldModel, step_timeout: float
         world.finish(k, reports)
     stop = codec.StepClock(world.steps + 1, (), True)
     pubs[codec.STEP_KEY].put(codec.encode_step(stop, world.dt_ns))
+
+
+def _real_time(session: Any, box: Mailbox, world: WorldModel, period: float
+               ) -> dict[str, Any]:
+    """The world's steps every ``period`` s of wall clock: publish, collect the reports
+    that arrive in time, apply the newest command held from each robot (a robot that has
+    reported nothing yet stands still), record and move. Returns how many steps each
+    robot's report came late and how many steps the world itself overran."""
+    import time
+
+    pubs: dict[str, Any] = {}
+    newest: dict[int, codec.AgentReport] = {}
+    late: dict[int, int] = {}
+    k, overruns = 0, 0
+
+    def keep(rep: codec.AgentReport) -> None:
+        if rep.robot not in newest or newest[rep.robot].step <= rep.step:
+            newest[rep.robot] = rep
+
+    handle = _report_handler(world, keep)
+
+    start = time.monotonic()
+    for k in range(world.steps + 1):
+        clock, messages = world.begin(k)
+        _publish(session, pubs, messages)
+        deadline = start + (k + 1) * period
+        want = set(clock.active)
+        box.until(lambda want=want, k=k: all(
+            r in newest and newest[r].step == k for r in want),
+            handle, max(0.0, deadline - time.monotonic()))
+        left = deadline - time.monotonic()
+        if left > 0:
+            time.sleep(left)
+        elif -left > period:
+            overruns += 1
+        for r in want:
+            if r not in newest or newest[r].step != k:
+                late[r] = late.get(r, 0) + 1
+        world.finish(k, {r: newest[r] for r in want if r in newest})
+    stop = codec.StepClock(world.steps + 1, (), True)
+    pubs[codec.STEP_KEY].put(codec.encode_step(stop, world.dt_ns))
+    return {"late_reports": {str(r): n for r, n in sorted(late.items())},
+            "world_overruns": overruns, "steps": world.steps + 1}

@@ -83,12 +83,18 @@ class Mailbox:
 
     def until(self, done: Callable[[], bool], handle: Callable[[str, bytes | None], None],
               timeout: float) -> bool:
-        """Handle deliveries until ``done()`` or ``timeout`` seconds; whether done."""
+        """Handle deliveries until ``done()`` or ``timeout`` seconds (what is already
+        queued is handled in any case); whether done."""
         end = time.monotonic() + timeout
         while not done():
             left = end - time.monotonic()
             if left <= 0:
-                return False
+                while not done():
+                    try:
+                        handle(*self.queue.get_nowait())
+                    except queue.Empty:
+                        return False
+                return True
             try:
                 key_expr, data = self.queue.get(timeout=min(left, 0.5))
             except queue.Empty:
