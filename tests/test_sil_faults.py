@@ -74,3 +74,25 @@ def test_a_robot_killed_with_sigkill_is_a_kidnap_for_the_others() -> None:
         np.testing.assert_array_equal(a, b, err_msg=k)
     gone = run.arrays["t"] > t - 1e-9
     assert not run.arrays["active"][gone, run.ids.index(1)].any()
+
+
+def test_a_killed_robot_restarted_rejoins() -> None:
+    sc = three_robots(25.0)  # long enough for a new process to start (measured: ~10 s)
+
+    def launch(cid, scenario_file, port):
+        if cid != 1:
+            return _agent(cid, scenario_file, port)
+        rest = f"--scenario {scenario_file} --carrier 1 --connect {port}"
+        # killed at step 20, then started again (as a robot's own supervisor would)
+        return ["sh", "-c", f"{sys.executable} {HERE / 'sil_kill_at.py'} 20 {rest}; "
+                            f"exec {sys.executable} -m analysis.sil.agent_process {rest}"]
+
+    run = run_sil(sc, launch=launch)
+    assert [(e["kind"], e["robot"], e["cause"]) for e in run.events] == [
+        ("kidnap", 1, "software lost"), ("join", 1, "software restarted")]
+    back = run.events[1]["time"]
+    col = run.ids.index(1)
+    after = run.arrays["t"] >= back - 1e-9
+    assert run.arrays["active"][after, col].all()
+    assert np.isfinite(run.arrays["cmd"][after, col]).all()  # it reports again
+    assert not run.arrays["active"][(run.arrays["t"] > 1.05) & ~after, col].any()

@@ -22,6 +22,7 @@ import json
 import os
 import signal
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -137,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
                 buf.odometry[k] = reading
             elif key_expr.endswith("/radio/broadcast"):
                 k, b = codec.decode_broadcast(data, key_expr)
+                buf.heard.add(codec.carrier_name(b.sender))
                 buf.broadcasts.setdefault(k, {})[b.sender] = b
                 buf.keep(buf.newest_broadcast, k, b.sender, b)
             elif key_expr.endswith("/radio/phase"):
@@ -150,9 +152,18 @@ def main(argv: list[str] | None = None) -> int:
         return codec.carrier_name(c) not in box.alive
 
     try:
-        while not buf.clocks:
-            hello.put(hello_payload(me, buf.heard))
+        # hello until the world's steps take this carrier in (a restarted robot's process
+        # sees steps it is not part of until the world readmits it)
+        said = 0.0
+        while not any(c.stop or cid == ec.TARGET or cid in c.active
+                      for c in buf.clocks.values()):
+            if time.monotonic() - said >= 0.2:
+                hello.put(hello_payload(me, buf.heard))
+                said = time.monotonic()
             box.until(lambda: bool(buf.clocks), handle, 0.2)
+            for s in [s for s, c in buf.clocks.items() if not c.stop and cid not in c.active
+                      and cid != ec.TARGET]:
+                del buf.clocks[s]
         k = min(buf.clocks)
         while True:
             if not box.until(lambda k=k: k in buf.clocks, handle, WORLD_WAIT):
@@ -183,14 +194,10 @@ class _Waits:
     share of the step's wall-clock ``period`` after the step arrived."""
 
     def __init__(self, period: float | None) -> None:
-        import time
-
         self.period = period
         self.start = time.monotonic()
 
     def __call__(self, share: float) -> float:
-        import time
-
         if self.period is None:
             return PEER_WAIT
         return max(0.0, self.start + share * self.period - time.monotonic())

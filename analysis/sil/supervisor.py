@@ -220,6 +220,9 @@ def _report_handler(world: WorldModel, keep: Callable[[codec.AgentReport], None]
                 log("world", f"{key_expr}'s process is gone: a kidnap for the others")
                 world.lose(codec.id_of_key(key_expr))
             return
+        if key_expr.startswith(codec.HELLO_KEY + "/robot_"):
+            _readmit(world, key_expr, data)
+            return
         if not key_expr.endswith("/agent_state"):
             return
         try:
@@ -228,6 +231,23 @@ def _report_handler(world: WorldModel, keep: Callable[[codec.AgentReport], None]
             log("world", f"ignored a message on {key_expr}: {exc}")
 
     return handle
+
+
+def _readmit(world: WorldModel, key_expr: str, data: bytes) -> None:
+    """A hello from a removed robot's new process: it rejoins once it hears every carrier
+    taking part (their messages reach it)."""
+    try:
+        name, heard = read_hello(data)
+        rid = codec.id_of_key(name)
+    except codec.WireError as exc:
+        log("world", f"ignored a message on {key_expr}: {exc}")
+        return
+    if rid not in world.removed or rid in world.back:
+        return
+    needed = {codec.carrier_name(c) for c in world.carriers if c != rid}
+    if needed <= heard:
+        log("world", f"{name}'s software is back: it rejoins")
+        world.restarted(rid)
 
 
 def _publish(session: Any, pubs: dict[str, Any], messages: list[tuple[str, bytes]]) -> None:

@@ -42,6 +42,8 @@ class WorldModel:
                 self.pose[c], self.active[c] = r.pose, True
         self.pending = sorted(sc.events, key=lambda e: e.time)
         self.lost: list[int] = []
+        self.removed: set[int] = set()
+        self.back: list[int] = []
         self.happened: list[dict[str, Any]] = []
         self.out = empty_arrays(self.steps, sc.record_every, sc.dt, len(self.ids))
         self.recorded = set(range(0, self.steps + 1, sc.record_every))
@@ -60,6 +62,12 @@ class WorldModel:
         if rid not in self.lost:
             self.lost.append(rid)
 
+    def restarted(self, rid: int) -> None:
+        """Robot ``rid``'s software is back after a loss: it rejoins at the next step, at
+        its scenario pose (as a join event places a robot)."""
+        if rid in self.removed and rid not in self.back:
+            self.back.append(rid)
+
     def _events(self, k: int) -> None:
         t = k * self.scenario.dt
         while self.pending and self.pending[0].time <= t + 1e-9:
@@ -76,9 +84,17 @@ class WorldModel:
             c = self.ids.index(rid)
             if self.active[c]:
                 self.active[c], self.pose[c] = False, np.nan
+                self.removed.add(rid)
                 self.happened.append({"time": round(t, 9), "kind": "kidnap", "robot": rid,
                                       "scheduled": None, "cause": "software lost"})
         self.lost.clear()
+        for rid in self.back:
+            c = self.ids.index(rid)
+            self.removed.discard(rid)
+            self.pose[c], self.active[c] = self.scenario.robots[c].pose, True
+            self.happened.append({"time": round(t, 9), "kind": "join", "robot": rid,
+                                  "scheduled": None, "cause": "software restarted"})
+        self.back.clear()
 
     def begin(self, k: int) -> tuple[codec.StepClock, list[tuple[str, bytes]]]:
         """Step ``k`` starts: its clock and the messages to publish before it."""
