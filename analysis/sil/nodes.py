@@ -12,8 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+import numpy as np
+from numpy.typing import NDArray
+
 import encircle_core as ec
 from analysis.sil import codec
+from encircle_core.control.geometry import polar_of_pose
 
 __all__ = ["CarrierNode"]
 
@@ -46,9 +50,11 @@ class CarrierNode:
         """Whether the world sends odometry at step ``k`` (it took part in step k-1)."""
         return k > 0 and not self.fresh
 
-    def sense(self, k: int, scan: object | None, odometry: tuple[float, ...] | None) -> bytes:
+    def sense(self, k: int, scan: NDArray[np.float64] | None,
+              odometry: tuple[float, ...] | None) -> bytes:
         """Round 1: read the scan and odometry of step ``k``; the broadcast's payload."""
-        assert self.software is not None
+        if self.software is None:
+            raise RuntimeError(f"{codec.carrier_name(self.cid)} takes no part this step")
         sent = self.software.sense(k * self.scenario.dt, scan, odometry)
         return codec.encode_broadcast(k, self.dt_ns, sent)
 
@@ -65,7 +71,7 @@ class CarrierNode:
         st = agent.controller.state if agent.controller is not None else None
         reference = (float("nan"),) * 3 if st is None or agent.belief is None else (
             float(st.rho_r[0]), float(st.phi_r[0]), float(st.Omega_r[0]))
-        polar = None if agent.belief is None else _polar(agent.belief)
+        polar = None if agent.belief is None else polar_of_pose(agent.belief[None, :])[0]
         command = agent.act(list(phases.values()))
         report = codec.AgentReport(k, self.cid, polar, reference, (command.v, command.omega),
                                    agent.hypotheses())
@@ -77,8 +83,3 @@ class CarrierNode:
             raise RuntimeError(f"{codec.carrier_name(self.cid)} has no agent this step")
         return self.software
 
-
-def _polar(belief: object) -> object:
-    from encircle_core.control.geometry import polar_of_pose
-
-    return polar_of_pose(belief[None, :])[0]  # type: ignore[index]

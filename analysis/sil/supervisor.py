@@ -183,7 +183,7 @@ def _barrier(session: Any, box: Mailbox, names: list[str], children: _Children,
             heard[name] = got
 
     def ready() -> bool:
-        return all(ready_of(n, heard, names) for n in names)
+        return all(_ready_of(n, heard, names) for n in names)
 
     import time
 
@@ -197,14 +197,14 @@ def _barrier(session: Any, box: Mailbox, names: list[str], children: _Children,
             missing = [n for n in names if n not in heard]
             if missing:
                 raise SilError(f"no hello within {timeout:g} s from {', '.join(missing)}")
-            deaf = [n for n in names if not ready_of(n, heard, names)]
+            deaf = [n for n in names if not _ready_of(n, heard, names)]
             raise SilError(f"within {timeout:g} s, not every process heard every other: "
                            f"{', '.join(deaf)}")
         hello.put(hello_payload("world", set(heard)))
         box.until(ready, handle, 0.2)
 
 
-def ready_of(name: str, heard: dict[str, set[str]], names: list[str]) -> bool:
+def _ready_of(name: str, heard: dict[str, set[str]], names: list[str]) -> bool:
     """Whether ``name`` has heard every other process and the world."""
     return set(names) - {name} | {"world"} <= heard.get(name, set())
 
