@@ -190,7 +190,8 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
     timeouts) and return its record (without the baseline re-check of failing tests)."""
     start = time.perf_counter()
     rel, site = task["file"], Site(**task["site"])
-    source = mutate_source((ROOT / rel).read_text(), site.index, site.operator, site.variant)
+    source = task.get("source") or mutate_source((ROOT / rel).read_text(), site.index,
+                                                  site.operator, site.variant)
     module = mapping.module_name(rel)
     rec: dict[str, Any] = {"file": rel, "line": site.line, "operator": site.operator,
                            "original": site.original, "replacement": site.replacement,
@@ -236,6 +237,24 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             rec["tests_timed_out"] = True
     rec["seconds"] = round(time.perf_counter() - start, 1)
     return rec
+
+
+def planted(rel: str, original: str, replacement: str, line_contains: str
+            ) -> tuple[Site, str]:
+    """A slip no operator makes (e.g. a whole term negated), planted by hand: the one
+    occurrence of ``original`` on the one line containing ``line_contains`` replaced.
+    Returns its site (operator ``planted``) and the mutated source, which
+    :func:`run_mutant` serves when the task carries it as ``source``.
+
+    Raises ``LookupError`` unless exactly one line holds both texts."""
+    lines = (ROOT / rel).read_text().splitlines(keepends=True)
+    hits = [i for i, text in enumerate(lines) if line_contains in text and original in text]
+    if len(hits) != 1 or lines[hits[0]].count(original) != 1:
+        raise LookupError(f"{rel}: {len(hits)} lines hold {original!r} with {line_contains!r}")
+    i = hits[0]
+    col = lines[i].index(original)
+    lines[i] = lines[i].replace(original, replacement)
+    return Site(i + 1, col, -1, "planted", 0, original, replacement), "".join(lines)
 
 
 def _passes_unmutated(nodeid: str) -> bool:
