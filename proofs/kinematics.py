@@ -19,8 +19,10 @@ R, K_rho, rho0 = sp.symbols("R K_rho rho_0", positive=True)
 r0, r1, r2, p0, p1, p2 = sp.symbols("r0 r1 r2 p0 p1 p2", real=True)
 
 
+@lru_cache(maxsize=1)
 def polar_model_derived() -> dict[str, sp.Expr]:
-    """Derive ``(rho', gamma', phi')`` of the polar unicycle from the Cartesian model.
+    """Derive ``(rho', gamma', phi')`` of the polar unicycle from the Cartesian model
+    (cached: two claims read it, and the derivation takes about a second).
 
     Returns
     -------

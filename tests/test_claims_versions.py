@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from analysis.claims_versions import CLAIMS, predictions, prony_poles
-from analysis.mutate.runner import planted, run_mutant
+from analysis.mutate.runner import planted, run_against_claims
 from proofs.registry import _run_check
 
 BY_ID = {c.id: c for c in CLAIMS}
@@ -42,19 +42,14 @@ def test_each_version_in_the_loop_is_confirmed_and_its_mutants_refuted(cid: str)
         assert _run_check(claim, claim.statement_of(m))["verdict"] == "refuted", m.change
 
 
-def _plant(rel: str, original: str, replacement: str, line: str, numba: bool
-           ) -> dict[str, Any]:
-    claim = BY_ID["v2-closed-loop"]
+def _plant(rel: str, original: str, replacement: str, line: str) -> dict[str, Any]:
     site, source = planted(rel, original, replacement, line)
-    task = {"file": rel, "site": site.as_dict(), "source": source,
-            "claims": [claim.id], "tests": [], "numba": numba, "test_timeout": 60.0,
-            "baseline": {claim.id: {"verdict": "confirmed", "seconds": 20.0}}}
-    return run_mutant(task)
+    return run_against_claims(rel, site, ["v2-closed-loop"], source)
 
 
 def test_version_2_term_negated_in_the_numpy_exosystem_refutes() -> None:
     rec = _plant("encircle_core/control/exosystems.py", "nb.delta / gains.s",
-                 "-nb.delta / gains.s", "return nb.delta / gains.s", numba=False)
+                 "-nb.delta / gains.s", "return nb.delta / gains.s")
     assert rec["claim_outcomes"] == {"v2-closed-loop": "confirmed -> refuted"}
 
 
@@ -62,5 +57,5 @@ def test_version_2_term_negated_in_the_numpy_exosystem_refutes() -> None:
 def test_version_2_term_negated_in_the_compiled_kernel_refutes() -> None:
     # every kernel recompiles from the mutated source in an empty numba cache
     rec = _plant("encircle_core/kernel/control.py", "delta / params[P_S]",
-                 "-delta / params[P_S]", "dphi[i] = delta / params[P_S]", numba=True)
+                 "-delta / params[P_S]", "dphi[i] = delta / params[P_S]")
     assert rec["claim_outcomes"] == {"v2-closed-loop": "confirmed -> refuted"}

@@ -30,7 +30,7 @@ WIDTH = 100
 #: claims that need the simulator (see those modules)
 SIM_CLAIMS = ("analysis.claims_sim", "analysis.claims_identification",
               "analysis.claims_closed_loop", "analysis.claims_locality",
-              "analysis.claims_versions")
+              "analysis.claims_versions", "analysis.claims_code")
 _COLS = (28, 11, 16)  # id, verdict, method; the rest is evidence
 
 

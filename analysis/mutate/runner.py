@@ -257,6 +257,25 @@ def planted(rel: str, original: str, replacement: str, line_contains: str
     return Site(i + 1, col, -1, "planted", 0, original, replacement), "".join(lines)
 
 
+def run_against_claims(rel: str, site: Site, claim_ids: Sequence[str],
+                       source: str | None = None) -> dict[str, Any]:
+    """One mutant of ``rel`` (``site``, or a :func:`planted` ``source``) against the
+    claims ``claim_ids`` only, run as ``encircle mutate`` runs it (fresh processes, the
+    import hook, an empty numba cache for kernel code), the unmutated verdicts computed
+    here first. Returns its record (``claim_outcomes``: ``"before -> after"``)."""
+    from analysis.commands.verify import SIM_CLAIMS
+    from proofs.registry import _run_check, all_claims
+
+    by_id = {c.id: c for c in all_claims(SIM_CLAIMS)}
+    base = {cid: {"verdict": _run_check(by_id[cid], by_id[cid].asserted)["verdict"],
+                  "seconds": 20.0} for cid in claim_ids}
+    task = {"file": rel, "site": site.as_dict(), "claims": list(claim_ids), "tests": [],
+            "numba": mapping.numba_sensitive(rel), "test_timeout": 60.0, "baseline": base}
+    if source is not None:
+        task["source"] = source
+    return run_mutant(task)
+
+
 def _passes_unmutated(nodeid: str) -> bool:
     rc, _ = _run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                   "--no-header", nodeid], _env(), 900.0)

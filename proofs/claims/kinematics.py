@@ -210,7 +210,7 @@ CLAIMS = (
           (mutant("gamma' with the factor v", gamma_dot="v*sin(gamma)/rho - omega"),
            mutant("gamma' with v, phi' written differently", gamma_dot="v*sin(gamma)/rho - omega",
                   phi_dot="v*rho*sin(gamma)/rho**2")),
-          {"n": "any (one robot)", "gains": "none"}, cost=0.5),
+          {"n": "any (one robot)", "gains": "none"}, cost=0.5, group="polar-kinematics"),
     Claim("flatness", "Sec. 4", "(rho, phi) are flat outputs: gamma, v, omega (and theta) follow "
           "algebraically from rho^r, phi^r and their derivatives", _flatness,
           {**_FLAT, "excluded": ()},
