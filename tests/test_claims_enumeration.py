@@ -101,3 +101,58 @@ def test_only_a_proved_verdict_is_rerun_under_the_audit(verdict):
         assert traced == [False, True] and rec["audited"] and rec["evidence"]["run"] == 2
     else:
         assert traced == [False] and "audited" not in rec
+
+
+EVASIONS = {
+    "loop variable k": "total = 0\n    for k in range(3, 7):\n        total += k * k\n",
+    "loop variable s": "total = 0\n    for s in range(3, 7):\n        total += s * s\n",
+    "float team size": "n = 5.0\n    total = n * n\n",
+    "0-d numpy team size": "n = np.array(6)\n    total = int(n) ** 2\n",
+    "inline 5 x 5 matrix": "M = np.eye(5) - 0.5 * (np.roll(np.eye(5), 1, 0) + "
+                           "np.roll(np.eye(5), -1, 0))\n    total = float(np.trace(M))\n",
+    "inline sympy matrix": "M = sp.Matrix(5, 5, lambda i, j: (i - j) % 5)\n"
+                           "    total = int(M.trace())\n",
+    "gains sampled over {0.1, 1, 10}": "total = 0.0\n    for K_phi in (0.1, 1.0, 10.0):\n"
+                                       "        total += 1 - K_phi\n",
+}
+
+
+def _evading(body: str):
+    """A proved check whose statement is computed by ``body`` (compiled with this file's
+    name, so the audit's folder filter sees it)."""
+    src = (f"def check(a):\n    {body}"
+           f"    return Result('proved', ('planted',), {{'total': float(total)}})\n")
+    space = {"Result": Result, "np": __import__("numpy"), "sp": sp}
+    exec(compile(src, __file__, "exec"), space)
+    return space["check"]
+
+
+@pytest.mark.parametrize("evasion", sorted(EVASIONS))
+def test_audit_lowers_a_proof_by_samples_however_it_is_written(evasion, monkeypatch):
+    import proofs.enumeration as en
+
+    monkeypatch.setattr(en, "_ROOT", HERE + os.sep)
+    claim = Claim("planted-evasion", "test", "a proof by samples", _evading(EVASIONS[evasion]),
+                  {"ok": True}, (mutant("not ok", ok=False),),
+                  {"n": "all n >= 3", "gains": "all K_phi > 0"})
+    rec = run_claim(claim)
+    assert rec["verdict"] == "confirmed" and rec["unaudited_verdict"] == "proved", evasion
+    assert rec["enumerated_n"], evasion
+
+
+def test_audit_sees_a_team_size_held_inside_encircle_core():
+    """The check's own frame is outside every watched folder; the size shows in the
+    runtime's ring code it calls into."""
+    import numpy as np
+
+    from encircle_core.control.ordering import ring_neighbours
+
+    space = {"Result": Result, "np": np, "ring": ring_neighbours}
+    exec(compile("def check(a):\n    nb = ring(np.linspace(0.0, 6.0, 5))\n"
+                 "    return Result('proved', ('planted',), {'succ': nb.succ.tolist()})\n",
+                 "<planted outside the packages>", "exec"), space)
+    claim = Claim("planted-runtime", "test", "a proof by samples", space["check"], {"ok": 1},
+                  (mutant("not ok", ok=0),), {"n": "all n >= 3", "gains": "none"})
+    rec = run_claim(claim)
+    assert rec["verdict"] == "confirmed"
+    assert any(k.startswith("ordering.py:") for k in rec["enumerated_n"]), rec["enumerated_n"]
