@@ -64,3 +64,76 @@ def test_the_flatness_map_satisfies_the_polar_model_and_the_heading() -> None:
     from proofs import kinematics as kin
 
     assert set(kin.check_flat_map().values()) == {"0"}
+
+
+def _partition(labels: np.ndarray) -> set[frozenset[int]]:
+    return {frozenset(np.flatnonzero(labels == k).tolist()) for k in np.unique(labels)}
+
+
+def test_cell_grid_components_equal_the_disc_graph_components(
+        rng: np.random.Generator) -> None:
+    # encircle_core/kernel/ring.py, _first_link: "no pair found" returned as (1, -1) linked
+    # every pair of neighbouring cells; the radio's ring survived every check and test
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from encircle_core.kernel.ring import cell_components
+
+    for _ in range(20):
+        m, r = int(rng.integers(20, 80)), float(rng.uniform(0.3, 1.0))
+        x, y = rng.uniform(0, 6, m), rng.uniform(0, 6, m)
+        labels, count = cell_components(x, y, r)
+        i, j = np.nonzero(np.hypot(x[:, None] - x, y[:, None] - y) <= r)
+        count_ref, ref = connected_components(coo_matrix((np.ones(len(i)), (i, j)),
+                                                         shape=(m, m)), directed=False)
+        assert count == count_ref and _partition(labels) == _partition(ref)
+
+
+def test_greedy_matching_of_the_registration_equals_the_compiled_one(
+        rng: np.random.Generator) -> None:
+    # encircle_core/localization/registration.py, _greedy_matches: the distances it sorts
+    # read one row off (d2[rows + 1, cols]) survived; the kernel's version is the reference
+    from encircle_core.kernel.localization import _greedy_matches as compiled
+    from encircle_core.localization.registration import _greedy_matches
+
+    for _ in range(200):
+        d2 = rng.uniform(0, 1, (int(rng.integers(2, 7)), int(rng.integers(2, 7))))
+        gate = float(rng.uniform(0.2, 0.8))
+        assert _greedy_matches(d2, gate) == compiled(d2, gate)
+
+
+def test_closed_form_spectra_of_c_and_d_are_their_eigenvalues() -> None:
+    # proofs/circulant.py, eig_C_minus_I: cos(2 pi m/n) - 1 -> + 1 survived (the closed
+    # forms feed Props. 1-3's formulas in the notebooks, not a claim)
+    from proofs import circulant
+    from proofs.reference import ring
+
+    for n in range(3, 9):
+        C, D, _, _ = ring(n)
+        for m in range(n):
+            v = np.exp(2j * np.pi * m * np.arange(n) / n)  # the DFT vector v_m
+            lam_c, lam_d = (complex(e(m, n)) for e in (circulant.eig_C_minus_I,
+                                                       circulant.eig_D))
+            np.testing.assert_allclose((C - np.eye(n)) @ v, lam_c * v, atol=1e-12)
+            np.testing.assert_allclose(D @ v, lam_d * v, atol=1e-12)
+
+
+def test_exact_lyapunov_check_accepts_exactly_the_rates_its_matrix_certifies() -> None:
+    # proofs/closed_loop.py, lyapunov_exact: a 2 alpha P -> 1 alpha P in the continuous
+    # condition survived: it certified rates beyond what P does
+    from scipy.linalg import eigh, solve_continuous_lyapunov
+
+    from proofs.closed_loop import lyapunov_exact, rational_P, tracker_matrices
+
+    for Kp, Kd in ((1.0, 2.0), (4.0, 3.0), (0.5, 0.4)):
+        A, F = tracker_matrices(Kp, Kd, 0.05)
+        abscissa = -float(np.max(np.linalg.eigvals(A).real))
+        P = solve_continuous_lyapunov((A + 0.8 * abscissa * np.eye(2)).T, -np.eye(2))
+        Pf, Pm = rational_P(np.linalg.inv(P))
+        # -(A'P + PA) - 2 alpha P >= 0 iff 2 alpha <= the least generalized eigenvalue
+        certified = float(eigh(-(A.T @ Pm + Pm @ A), Pm, eigvals_only=True)[0]) / 2
+        assert 0.8 * abscissa <= certified * (1 + 1e-6) and certified <= abscissa
+        lam = 1.01 * float(np.max(np.abs(np.linalg.eigvals(F)))) ** 2
+        check = lyapunov_exact
+        assert check(Pf, Kp, Kd, 0.05, 0.999 * certified, lam)["continuous_lyapunov"]
+        assert not check(Pf, Kp, Kd, 0.05, 1.001 * certified, lam)["continuous_lyapunov"]

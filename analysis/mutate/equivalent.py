@@ -19,6 +19,11 @@ EQUIVALENT: dict[tuple[str, str, str, str, str], str] = {
      "arithmetic", "phi + np.pi", "phi - np.pi"):
         "theta^r = phi + pi - gamma and phi - pi - gamma differ by 2 pi, and wrap_angle "
         "maps both to the same angle in (-pi, pi] (up to the rounding of one addition)",
+    ("proofs/circulant.py", "def fft_check(n: int, rng: np.random.Generator, kphi: float = 1.3,",
+     "constant", "1.3", "2.6"):
+        "the default sample gain of fft_check, which compares the closed-form spectrum of "
+        "K (C - I) + f D with the FFT of its first column: an identity for every K, so at "
+        "K = 2.6 both sides still agree to rounding (no caller passes the default otherwise)",
 }
 
 
