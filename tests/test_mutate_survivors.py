@@ -20,13 +20,22 @@ def test_free_variables_give_increasing_phases_from_zero_below_two_pi(
 
 
 def test_recorded_equivalent_mutants_still_name_a_mutant_of_the_code() -> None:
-    from analysis.mutate.equivalent import EQUIVALENT
+    from analysis.mutate.equivalent import EQUIVALENT, why_equivalent
     from analysis.mutate.mapping import ROOT
     from analysis.mutate.operators import find_site
+    from analysis.mutate.runner import rank_on_line
 
-    for (file, line, operator, original, replacement), why in EQUIVALENT.items():
-        site = find_site((ROOT / file).read_text(), operator, original, replacement, line)
+    for key, why in EQUIVALENT.items():
+        file, line, operator, original, replacement = key[:5]
+        site = find_site((ROOT / file).read_text(), operator, original, replacement, line,
+                         key[5] if len(key) > 5 else None)
         assert site.line > 0 and len(why) > 40
+        assert why_equivalent(file, line, operator, original, replacement,
+                              rank_on_line(file, site)) == why
+        if len(key) > 5:  # the other mutants of those texts on that line are not excused
+            for other in {0, 1} - {key[5]}:
+                assert why_equivalent(file, line, operator, original, replacement,
+                                      other) is None
 
 
 def test_the_surviving_slip_is_now_killed_by_that_test() -> None:

@@ -2,13 +2,15 @@
 
 Keyed by ``(file, source line, operator, original, replacement)`` (the line stripped and
 the texts of :class:`analysis.mutate.operators.Site`, which do not move with line
-numbers); the value says why. A mutant listed here is left out of the scores and keeps its reason in
+numbers), with a sixth entry, the mutant's rank among those of the same texts on that line
+(0 for the leftmost), when the line holds several and only one is equivalent; the value
+says why. A mutant listed here is left out of the scores and keeps its reason in
 ``DIR/mutation.json`` (``equivalent``).
 """
 
 from __future__ import annotations
 
-EQUIVALENT: dict[tuple[str, str, str, str, str], str] = {
+EQUIVALENT: dict[tuple[str, ...], str] = {
     ("proofs/ordering.py", "best = (0.0, 0, 0)", "constant", "0.0", "1.0"):
         "v3_counterexample_equal_xi starts its running minimum at 1.0 instead of 0.0; F(0) = I "
         "has minimum 0 < 1, so the first step sets it to (0, i, j) and every later step is "
@@ -24,10 +26,22 @@ EQUIVALENT: dict[tuple[str, str, str, str, str], str] = {
         "the default sample gain of fft_check, which compares the closed-form spectrum of "
         "K (C - I) + f D with the FFT of its first column: an identity for every K, so at "
         "K = 2.6 both sides still agree to rounding (no caller passes the default otherwise)",
+    ("encircle_core/kernel/ring.py", "return -1, -1", "sign", "-1", "1", 1):
+        "_first_link's second -1 (the pair's j when no pair is found) made 1: the only "
+        "caller, cell_components, discards it (i, _ = _first_link(...)) and tests i >= 0",
+    ("proofs/lyapunov/sdp.py",
+     "cons = [cp.SOC(p + r - 2, cp.vstack([p - r, 2 * q]), axis=0),", "constant", "2", "1",
+     0):
+        "P >= I becomes P >= I/2 in the 2 x 2 block LMIs, which are homogeneous in P: if P "
+        "meets P >= I/2 with margin eps, 2P meets P >= I with margin 2 eps >= eps, and "
+        "conversely; so the feasible rates, which the bisection and every verdict use, are "
+        "the same (only the scale of the returned P may differ)",
 }
 
 
-def why_equivalent(file: str, line: str, operator: str, original: str, replacement: str
-                   ) -> str | None:
-    """The recorded argument that this mutant is equivalent, or None."""
-    return EQUIVALENT.get((file, line.strip(), operator, original, replacement))
+def why_equivalent(file: str, line: str, operator: str, original: str, replacement: str,
+                   rank: int = 0) -> str | None:
+    """The recorded argument that this mutant (the ``rank``-th of its texts on its line)
+    is equivalent, or None."""
+    key = (file, line.strip(), operator, original, replacement)
+    return EQUIVALENT.get((*key, rank)) or EQUIVALENT.get(key)

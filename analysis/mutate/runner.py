@@ -239,6 +239,14 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
     return rec
 
 
+def rank_on_line(rel: str, site: Site) -> int:
+    """How many mutants of ``site``'s operator and texts stand left of it on its line."""
+    return sum(1 for s in enumerate_sites((ROOT / rel).read_text())
+               if (s.line, s.operator, s.original, s.replacement)
+               == (site.line, site.operator, site.original, site.replacement)
+               and s.col < site.col)
+
+
 def planted(rel: str, original: str, replacement: str, line_contains: str
             ) -> tuple[Site, str]:
     """A slip no operator makes (e.g. a whole term negated), planted by hand: the one
@@ -308,7 +316,8 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
     tasks, records = [], []
     for rel, site in chosen:
         line = (ROOT / rel).read_text().splitlines()[site.line - 1]
-        why = why_equivalent(rel, line, site.operator, site.original, site.replacement)
+        why = why_equivalent(rel, line, site.operator, site.original, site.replacement,
+                             rank_on_line(rel, site))
         task = {"file": rel, "site": site.as_dict(),
                 "claims": mapping.claims_for(rel, files_by_claim),
                 "tests": mapping.tests_for(rel, direct_only=options.quick),
