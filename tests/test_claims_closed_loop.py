@@ -31,9 +31,14 @@ def test_registered_through_verify() -> None:
     assert {"closed-loop-roa", "closed-loop-iss"} <= ids
 
 
-def test_roa_proved_and_every_mutant_killed(roa_record: dict) -> None:
+def test_roa_proved_at_the_paper_gains_lowered_by_the_audit_and_every_mutant_killed(
+        roa_record: dict) -> None:
+    # its check proves at the paper's gains; the audit, which cannot tell a statement at
+    # fixed gains from gains sampled, sees K_p, K_d bound to numbers and lowers it
     assert roa_record["status"] == "ok"
-    assert roa_record["verdict"] == "proved"
+    assert roa_record["unaudited_verdict"] == "proved"
+    assert roa_record["verdict"] == "confirmed"
+    assert any("(gain K" in k for k in roa_record["enumerated_n"])
     assert roa_record["mutants"] and all(mu["killed"] for mu in roa_record["mutants"])
     ev = roa_record["evidence"]
     assert all(ev["exact"].values())
