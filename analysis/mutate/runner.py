@@ -190,7 +190,8 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
     timeouts) and return its record (without the baseline re-check of failing tests)."""
     start = time.perf_counter()
     rel, site = task["file"], Site(**task["site"])
-    source = mutate_source((ROOT / rel).read_text(), site.index, site.operator, site.variant)
+    source = task.get("source") or mutate_source((ROOT / rel).read_text(), site.index,
+                                                  site.operator, site.variant)
     module = mapping.module_name(rel)
     rec: dict[str, Any] = {"file": rel, "line": site.line, "operator": site.operator,
                            "original": site.original, "replacement": site.replacement,
@@ -238,6 +239,51 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
     return rec
 
 
+def rank_on_line(rel: str, site: Site) -> int:
+    """How many mutants of ``site``'s operator and texts stand left of it on its line."""
+    return sum(1 for s in enumerate_sites((ROOT / rel).read_text())
+               if (s.line, s.operator, s.original, s.replacement)
+               == (site.line, site.operator, site.original, site.replacement)
+               and s.col < site.col)
+
+
+def planted(rel: str, original: str, replacement: str, line_contains: str
+            ) -> tuple[Site, str]:
+    """A slip no operator makes (e.g. a whole term negated), planted by hand: the one
+    occurrence of ``original`` on the one line containing ``line_contains`` replaced.
+    Returns its site (operator ``planted``) and the mutated source, which
+    :func:`run_mutant` serves when the task carries it as ``source``.
+
+    Raises ``LookupError`` unless exactly one line holds both texts."""
+    lines = (ROOT / rel).read_text().splitlines(keepends=True)
+    hits = [i for i, text in enumerate(lines) if line_contains in text and original in text]
+    if len(hits) != 1 or lines[hits[0]].count(original) != 1:
+        raise LookupError(f"{rel}: {len(hits)} lines hold {original!r} with {line_contains!r}")
+    i = hits[0]
+    col = lines[i].index(original)
+    lines[i] = lines[i].replace(original, replacement)
+    return Site(i + 1, col, -1, "planted", 0, original, replacement), "".join(lines)
+
+
+def run_against_claims(rel: str, site: Site, claim_ids: Sequence[str],
+                       source: str | None = None) -> dict[str, Any]:
+    """One mutant of ``rel`` (``site``, or a :func:`planted` ``source``) against the
+    claims ``claim_ids`` only, run as ``encircle mutate`` runs it (fresh processes, the
+    import hook, an empty numba cache for kernel code), the unmutated verdicts computed
+    here first. Returns its record (``claim_outcomes``: ``"before -> after"``)."""
+    from analysis.commands.verify import SIM_CLAIMS
+    from proofs.registry import _run_check, all_claims
+
+    by_id = {c.id: c for c in all_claims(SIM_CLAIMS)}
+    base = {cid: {"verdict": _run_check(by_id[cid], by_id[cid].asserted)["verdict"],
+                  "seconds": 20.0} for cid in claim_ids}
+    task = {"file": rel, "site": site.as_dict(), "claims": list(claim_ids), "tests": [],
+            "numba": mapping.numba_sensitive(rel), "test_timeout": 60.0, "baseline": base}
+    if source is not None:
+        task["source"] = source
+    return run_mutant(task)
+
+
 def _passes_unmutated(nodeid: str) -> bool:
     rc, _ = _run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                   "--no-header", nodeid], _env(), 900.0)
@@ -270,7 +316,8 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
     tasks, records = [], []
     for rel, site in chosen:
         line = (ROOT / rel).read_text().splitlines()[site.line - 1]
-        why = why_equivalent(rel, line, site.operator, site.original, site.replacement)
+        why = why_equivalent(rel, line, site.operator, site.original, site.replacement,
+                             rank_on_line(rel, site))
         task = {"file": rel, "site": site.as_dict(),
                 "claims": mapping.claims_for(rel, files_by_claim),
                 "tests": mapping.tests_for(rel, direct_only=options.quick),
