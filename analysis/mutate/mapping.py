@@ -26,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 #: the modules the claims rest on (docs/architecture.md, "Mutation testing of the code")
 TARGETS = ("encircle_core/control/*.py", "encircle_core/kernel/control.py",
+           "encircle_core/kernel/period.py",
            "encircle_core/kernel/ring.py", "encircle_core/sensing/laser.py",
            "encircle_core/localization/multi_ekf.py",
            "encircle_core/localization/registration.py", "proofs/kinematics.py",
