@@ -92,9 +92,12 @@ def relative_pose(world_i: ArrayLike, world_j: ArrayLike) -> NDArray[np.float64]
 
 def relative_pose_rows(world_i: ArrayLike, world_j: ArrayLike) -> NDArray[np.float64]:
     """:func:`relative_pose` of ``(n, 3)`` rows, row by row on floats: the same numbers,
-    faster for the few rows of a team (no array temporaries)."""
-    a = np.asarray(world_i, dtype=float).reshape(-1, 3).tolist()
-    b = np.asarray(world_j, dtype=float).reshape(-1, 3).tolist()
+    faster for the few rows of a team (no array temporaries); lists of rows are read as
+    they are."""
+    a = world_i if isinstance(world_i, list) else \
+        np.asarray(world_i, dtype=float).reshape(-1, 3).tolist()
+    b = world_j if isinstance(world_j, list) else \
+        np.asarray(world_j, dtype=float).reshape(-1, 3).tolist()
     return np.array([compose3(inverse3(p), q) for p, q in zip(a, b, strict=True)],
                     dtype=float).reshape(-1, 3)
 

@@ -190,7 +190,9 @@ def noisy_increments(u: ArrayLike, params: AgentParams, rng: np.random.Generator
     sxy = params.odo_rel_xy * d
     sth = params.odo_rel_theta * np.abs(u[:, 2]) + params.odo_theta_per_m * d
     read = u if params.odo_bias == 0 else (1.0 + params.odo_bias) * u
-    return read + np.stack([sxy, sxy, sth], -1) * rng.standard_normal(u.shape)
+    sigma = np.empty(u.shape)
+    sigma[:, 0], sigma[:, 1], sigma[:, 2] = sxy, sxy, sth
+    return read + sigma * rng.standard_normal(u.shape)
 
 
 def scan_steps(params: AgentParams, dt: float) -> int:

@@ -150,13 +150,15 @@ class Carrier:
 
     def motion_since(self, f: int) -> Pose3:
         """Own motion since scan ``f``: the increments after it and the partial."""
+        parts = self._scan_parts(f)
+        return ZERO_POSE if parts is None else _then(parts, self.partial)
+
+    def _scan_parts(self, f: int) -> list[Pose3] | None:
+        """The increments after scan ``f`` (None when ``f`` is ahead of the last scan)."""
         if self.last_scan < f:
-            return ZERO_POSE
-        parts = [self.increments[s] for s in range(f + 1, self.last_scan + 1)
-                 if s in self.increments]
-        if self.partial is not None:
-            parts.append(self.partial)
-        return fold3(parts)
+            return None
+        return [self.increments[s] for s in range(f + 1, self.last_scan + 1)
+                if s in self.increments]
 
 
 def _floats(value: object) -> NDArray[np.float64] | None:
@@ -178,16 +180,17 @@ def _check_messages(agent: int, messages: Sequence[object], kind: type, what: st
                           f"{', '.join(bad)}")
 
 
-def _message_motion(msg: Broadcast | None, f: int, oldest: int) -> Pose3:
-    """A carrier's motion since scan ``f`` as its message tells (increments not older
-    than ``oldest``, then the partial)."""
-    if msg is None or msg.scan < f:
-        return ZERO_POSE
-    parts = [u for s in range(f + 1, msg.scan + 1)
-             if (u := msg.increment(s, oldest)) is not None]
-    if msg.partial is not None:
-        parts.append(msg.partial)
-    return fold3(parts)
+def _then(parts: Sequence[Pose3], partial: Pose3 | None) -> Pose3:
+    """``fold3(parts + [partial])``, ``partial`` left out when None."""
+    return _then_folded(bool(parts), fold3(parts), partial)
+
+
+def _then_folded(any_part: bool, folded: Pose3, partial: Pose3 | None) -> Pose3:
+    """:func:`_then` from ``fold3(parts)`` (kept between scans) and whether ``parts``
+    is empty: the same operations in the same order."""
+    if partial is None:
+        return folded
+    return compose3(folded, partial) if any_part else partial
 
 
 class Agent(Carrier):
@@ -219,6 +222,9 @@ class Agent(Carrier):
         self.held: dict[int, Broadcast] = {}
         self.controller = controller
         self.belief: NDArray[np.float64] | None = None
+        #: the increments behind the pose in the target's frame, kept until a scan or a
+        #: filter step changes them (the key, the sender's increments, own, the sender's)
+        self._scans_since: tuple | None = None  # type: ignore[type-arg]
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, rid: int) -> Agent:
@@ -357,8 +363,25 @@ class Agent(Carrier):
             return None
         f = self.localizer.at[TARGET]
         est = tuple(bank.x[int(np.argmax(bank.logw))].tolist())
-        a_i = self.motion_since(f)
-        a_t = _message_motion(self.held.get(TARGET), f, self._oldest())
+        msg = self.held.get(TARGET)
+        oldest = self._oldest()
+        key = (f, self.last_scan, oldest, None if msg is None else msg.scan,
+               None if msg is None else msg.first)
+        cached = self._scans_since
+        if cached is None or cached[0] != key or (
+                msg is not None and cached[1] is not msg.increments):
+            own = self._scan_parts(f)
+            theirs = None if msg is None or msg.scan < f else [
+                u for s in range(f + 1, msg.scan + 1)
+                if (u := msg.increment(s, oldest)) is not None]
+            cached = (key, None if msg is None else msg.increments,
+                      None if own is None else (bool(own), fold3(own)),
+                      None if theirs is None else (bool(theirs), fold3(theirs)))
+            self._scans_since = cached
+        _, _, own_fold, their_fold = cached
+        a_i = ZERO_POSE if own_fold is None else _then_folded(*own_fold, self.partial)
+        a_t = ZERO_POSE if their_fold is None else _then_folded(
+            *their_fold, msg.partial)  # type: ignore[union-attr]
         q = inverse3(compose3(compose3(inverse3(a_i), est), a_t))
         return np.array(q)
 

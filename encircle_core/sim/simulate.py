@@ -279,9 +279,13 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator,
 
 
 def _check_off_target(world: World, on: NDArray[np.int64], t: float) -> None:
-    d = world.pose[on, :2] - world.target[:2]
-    if np.any(d[:, 0] ** 2 + d[:, 1] ** 2 < 1e-18):
-        _stopped(t)
+    """Stop when an active robot stands on the target (squared distance below 1e-18),
+    on Python floats: a team's few rows cost less than the array temporaries."""
+    tx, ty = float(world.target[0]), float(world.target[1])
+    for x, y in world.pose[on, :2].tolist():
+        dx, dy = x - tx, y - ty
+        if dx * dx + dy * dy < 1e-18:
+            _stopped(t)
 
 
 def _stopped(t: float) -> None:

@@ -330,8 +330,8 @@ class TeamLocalization(LaserLocalization):
 
     def odometry(self, before: World, after: World) -> None:
         carriers, on = self._step
-        p0 = np.vstack([before.pose[on], before.target])
-        p1 = np.vstack([after.pose[on], after.target])
+        p0 = before.pose[on].tolist() + [before.target.tolist()]
+        p1 = after.pose[on].tolist() + [after.target.tolist()]
         self.agents.odometry(carriers, relative_pose_rows(p0, p1))
 
 
