@@ -49,8 +49,9 @@ def polar_of_pose(pose: ArrayLike, target: ArrayLike = (0.0, 0.0)) -> NDArray[np
     d = pose[..., :2] - np.asarray(target, dtype=float)
     rho = np.hypot(d[..., 0], d[..., 1])
     phi = np.arctan2(d[..., 1], d[..., 0])
-    gamma = wrap_angle(phi + np.pi - pose[..., 2])
-    return np.stack([rho, gamma, phi], axis=-1)
+    out = np.empty((*rho.shape, 3))  # filled column by column: no np.stack temporaries
+    out[..., 0], out[..., 1], out[..., 2] = rho, wrap_angle(phi + np.pi - pose[..., 2]), phi
+    return out
 
 
 def pose_of_polar(polar: ArrayLike, target: ArrayLike = (0.0, 0.0)) -> NDArray[np.float64]:

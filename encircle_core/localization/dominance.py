@@ -116,11 +116,11 @@ class DominanceLog:
         pairs = list(dominants)
         if not pairs:
             return
-        w = np.asarray(poses, dtype=float).reshape(-1, 3)
+        w = np.asarray(poses, dtype=float).reshape(-1, 3).tolist()
         row = {c: k for k, c in enumerate(carriers)}
-        ij = np.array([(row[i], row[j]) for i, j in pairs])
-        truth = relative_pose_rows(w[ij[:, 0]], w[ij[:, 1]])  # the same numbers, row by row
-        est = np.array([np.asarray(dominants[p], dtype=float) for p in pairs]).reshape(-1, 3)
+        # the same numbers as relative_pose on arrays, row by row on floats
+        truth = relative_pose_rows([w[row[i]] for i, _ in pairs], [w[row[j]] for _, j in pairs])
+        est = np.array([dominants[p] for p in pairs], dtype=float).reshape(-1, 3)
         ok = true_dominates(est, truth, self.tol_xy, self.tol_theta)
         has = np.all(np.isfinite(est), axis=-1)
         for k, pair in enumerate(pairs):

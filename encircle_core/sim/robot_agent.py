@@ -362,7 +362,7 @@ class Agent(Carrier):
         if bank is None:
             return None
         f = self.localizer.at[TARGET]
-        est = tuple(bank.x[int(np.argmax(bank.logw))].tolist())
+        est = tuple(bank.x[int(bank.logw.argmax())].tolist())
         msg = self.held.get(TARGET)
         oldest = self._oldest()
         key = (f, self.last_scan, oldest, None if msg is None else msg.scan,

@@ -203,7 +203,7 @@ def _start_exosystems(st: _Loop, cols: NDArray[np.int64], polar: NDArray[np.floa
     speed given their neighbours among the acting robots (``cols`` among them)."""
     rho_r, phi_r, Om, xi = st.ctrl
     rho_r[cols], phi_r[cols], Om[cols] = polar[:, 0], polar[:, 2], 0.0
-    ring = np.flatnonzero(st.ready)
+    ring = st.ready.nonzero()[0]
     radio = st.scenario.radio
     nb = radio_neighbours(phi_r[ring], st.pose[ring, :2], radio.range, radio.multihop)
     gains = gains_of_robots(st.scenario.robot_gains(st.ids), ring)
@@ -300,7 +300,7 @@ def _advance_block(st: _Loop, k: int, steps: int, loc: Localization,
     from encircle_core.kernel.period import advance
 
     world = st.world(path[k])
-    on = np.flatnonzero(st.active)
+    on = st.active.nonzero()[0]
     _check_off_target(world, on, k * st.scenario.dt)
     _update_ready(st, loc.believe(world, on), on)
     end = st.next_event_step(k, steps)
@@ -321,12 +321,12 @@ def _one_step(st: _Loop, k: int, steps: int, loc: Localization, path: NDArray[np
     """Step ``k`` (after its events): sense, believe, ring, period, record, move."""
     scenario, dt, N = st.scenario, st.scenario.dt, len(st.ids)
     world = st.world(path[k])
-    on = np.flatnonzero(st.active)
+    on = st.active.nonzero()[0]
     _check_off_target(world, on, k * dt)
     loc.sense(k, world)
     belief = loc.believe(world, on)
     _update_ready(st, belief, on)
-    idx = np.flatnonzero(st.ready)
+    idx = st.ready.nonzero()[0]
     frame = belief.frame
     if len(idx) == len(on):
         rel, polar = belief.pose, belief.polar

@@ -199,7 +199,7 @@ class LaserLocalization:
 
     def _carriers(self, world: World) -> tuple[list[int], NDArray[np.float64]]:
         """The talking carriers (robots, and the target when it cooperates), poses."""
-        on = np.flatnonzero(world.active)
+        on = world.active.nonzero()[0]
         if not self.cooperating:
             return [self.ids[c] for c in on], world.pose[on]
         poses = np.vstack([world.pose[on], world.target])
@@ -302,7 +302,7 @@ class TeamLocalization(LaserLocalization):
 
     def sense(self, k: int, world: World) -> None:
         carriers, poses = self._carriers(world)
-        self._step = (carriers, np.flatnonzero(world.active))
+        self._step = (carriers, world.active.nonzero()[0])
         scanning = k % self.scan_every == 0
         if scanning:
             self.scan(carriers, poses, None)

@@ -159,7 +159,7 @@ class Team:
                 if m is None or seen.get((i, j)) == m:
                     continue
                 seen[(i, j)] = m
-                out.setdefault(m, {})[(i, j)] = f.x[int(np.argmax(f.logw))].copy()
+                out.setdefault(m, {})[(i, j)] = f.x[int(f.logw.argmax())].copy()
         return out
 
     def identify(self, scanned: bool) -> None:
