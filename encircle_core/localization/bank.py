@@ -40,7 +40,7 @@ from functools import lru_cache
 from typing import Literal, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.errors import ConfigError
 from encircle_core.kernel import localization as kernel
@@ -162,22 +162,22 @@ def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
     # rows of the kernel's odometry and detection arrays: one per group (the observer's
     # view) and one per job (the carrier's)
     group_row: dict[Hashable, int] = {}
-    u_rows: list[NDArray[np.float64]] = []
+    u_rows: list[ArrayLike] = []
     dets: list[Detections] = []
-    obs, car = [], []
+    obs = []
     for job in jobs:
-        if job.group not in group_row:
-            group_row[job.group] = len(u_rows)
-            u_rows.append(np.asarray(job.u_i, dtype=float))
+        row = group_row.get(job.group)
+        if row is None:
+            row = group_row[job.group] = len(u_rows)
+            u_rows.append(job.u_i)
             dets.append(job.det_i)
-        obs.append(group_row[job.group])
-    for job in jobs:
-        car.append(len(u_rows))
-        u_rows.append(np.asarray(job.u_j, dtype=float))
-        dets.append(job.det_j)
+        obs.append(row)
+    car = np.arange(len(u_rows), len(u_rows) + len(jobs), dtype=np.int64)
+    u_rows += [job.u_j for job in jobs]
+    dets += [job.det_j for job in jobs]
     prm, blind = _packed(ekf)
-    _bank_step_compiled([j.filt for j in jobs], np.array(obs, dtype=np.int64),
-                        np.array(car, dtype=np.int64), np.stack(u_rows), dets, prm, blind)
+    _bank_step_compiled([j.filt for j in jobs], np.array(obs, dtype=np.int64), car,
+                        np.array(u_rows, dtype=float), dets, prm, blind)
 
 
 def _bank_step_compiled(fs: Sequence[MultiEKF], obs: NDArray[np.int64],
@@ -186,20 +186,25 @@ def _bank_step_compiled(fs: Sequence[MultiEKF], obs: NDArray[np.int64],
                         blind: NDArray[np.float64]) -> None:
     """Predict and update the filters ``fs`` in one call of the compiled bank step
     (``obs``, ``car``: each filter's rows of ``u`` and ``detections``)."""
-    sizes = np.array([len(f) for f in fs])
-    fstart = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    fstart = _starts([len(f.x) for f in fs])
     x = np.concatenate([f.x for f in fs])
     p = np.concatenate([f.P for f in fs])
     lw = np.concatenate([f.logw for f in fs])
-    counts = np.array([len(d.points) for d in detections])
-    dstart = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    dp = np.concatenate([d.points.reshape(-1, 2) for d in detections]).astype(float)
-    dc = np.concatenate([d.covs.reshape(-1, 2, 2) for d in detections]).astype(float)
+    dstart = _starts([len(d.points) for d in detections])
+    dp = np.concatenate([d.points.reshape(-1, 2) for d in detections], dtype=float)
+    dc = np.concatenate([d.covs.reshape(-1, 2, 2) for d in detections], dtype=float)
     xo, po, lwo, fo, _ = kernel.bank_step(x, p, lw, fstart, obs, car, u, dp, dc, dstart,
                                           prm, blind)
     for n, f in enumerate(fs):
         a, b = fo[n], fo[n + 1]
         f.x, f.P, f.logw = xo[a:b], po[a:b], lwo[a:b]
+
+
+def _starts(sizes: Sequence[int]) -> NDArray[np.int64]:
+    """``[0, s0, s0 + s1, ...]``: where each block of ``sizes`` starts, and the end."""
+    out = np.zeros(len(sizes) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=out[1:])
+    return out
 
 
 def register_pair(det_i: Detections, det_j: Detections, registration: RegistrationParams,
