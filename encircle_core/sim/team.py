@@ -110,9 +110,10 @@ class Team:
         now = {c: self._carrier(c).broadcast() for c in talking}
         if self.channel is None:
             row = {c: r for r, c in enumerate(carriers)}
+            heard = hears.tolist()  # rows of Python bools: cheaper to index pair by pair
             for i, agent in self.agents.items():
-                ri = row[i]
-                agent.held = {j: now[j] for j in talking if j != i and hears[ri, row[j]]}
+                hi = heard[row[i]]
+                agent.held = {j: now[j] for j in talking if j != i and hi[row[j]]}
             return
         keep = self.channel.params.delay_steps + self.channel.params.timeout_steps + 1
         for c in talking:
