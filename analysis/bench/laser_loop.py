@@ -6,8 +6,9 @@ batched by :class:`~encircle_core.sim.team.Team`, compiled filters and sensing),
 process, on the reference on-board code (:class:`~encircle_core.sim.onboard.Agents`,
 ``onboard="reference"``, the same compiled filters; the two give the same numbers). Both
 run the same scenario and seed; the baseline over a possibly shorter run scaled linearly
-to 700 s. ``ratio`` is ``baseline / value`` (the speed-up). Quick mode times shorter
-runs, scaled the same way, and says so in the record's ``note``.
+to 700 s. ``ratio`` is ``baseline / value`` (the speed-up). The note adds both runs'
+CPU seconds (``process_time``, steadier than wall time on a shared machine). Quick
+mode times shorter runs, scaled the same way, and says so in the record's ``note``.
 """
 
 from __future__ import annotations
@@ -32,30 +33,32 @@ def with_backend(scenario: Scenario, backend: str) -> Scenario:
     return scenario.replace(localization=loc)
 
 
-def _wall(duration: float, onboard: str) -> float:
-    """Wall seconds of a paper-fig4 laser run of ``duration`` [s] on ``onboard``."""
+def _timed(duration: float, onboard: str) -> tuple[float, float]:
+    """Wall and CPU seconds of a paper-fig4 laser run of ``duration`` [s] on ``onboard``."""
     sc = load_scenario("paper-fig4")
     sc = sc.replace(duration=duration)
     rng = np.random.default_rng(sc.seed)
     loc = make_localization("laser", sc, [r.id for r in sc.robots], rng, onboard)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     run_strategy(sc, loc, rng)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def measure(fast_duration: float, reference_duration: float, quick: bool
             ) -> dict[str, Any]:
     """One ``sim_fig4_laser_700s`` record from runs of the given simulated durations [s]."""
-    _wall(1.0, "team")  # warm-up: the numba caches
-    fast = _wall(fast_duration, "team") * TARGET / fast_duration
-    ref = _wall(reference_duration, "reference") * TARGET / reference_duration
+    _timed(1.0, "team")  # warm-up: the numba caches
+    fast, fast_cpu = (s * TARGET / fast_duration for s in _timed(fast_duration, "team"))
+    ref, ref_cpu = (s * TARGET / reference_duration
+                    for s in _timed(reference_duration, "reference"))
     scaled = "" if fast_duration == TARGET else f" over {fast_duration:g} s scaled to 700 s"
     ref_scaled = "" if reference_duration == TARGET else \
         f" over {reference_duration:g} s scaled to 700 s"
     note = (f"value: the batched agents (Team){scaled or ' over the full 700 s'}; "
             f"baseline: the reference on-board code (Agents){ref_scaled or ' over 700 s'}, "
-            "same process, same compiled filters" + ("; quick mode (shorter runs)"
-                                                     if quick else ""))
+            "same process, same compiled filters; CPU "
+            f"{fast_cpu:.2f} s against {ref_cpu:.2f} s ({ref_cpu / fast_cpu:.2f}x)"
+            + ("; quick mode (shorter runs)" if quick else ""))
     return {"name": "sim_fig4_laser_700s", "value": fast, "unit": "s", "baseline": ref,
             "ratio": ref / fast, "note": note}
 
