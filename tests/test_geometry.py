@@ -41,3 +41,17 @@ def test_polar_round_trip_and_heading_identity(x, y, th, cx, cy):
     back = pose_of_polar([rho, gamma, phi], target)
     assert np.allclose(back[:2], pose[:2], atol=1e-9)
     assert np.isclose(np.exp(1j * back[2]), np.exp(1j * th))
+
+
+def test_polar_of_pose_keeps_the_leading_shape_and_the_numbers_of_its_formula():
+    rng = np.random.default_rng(11)
+    pose = rng.normal(scale=2.0, size=(2, 4, 3))
+    target = rng.normal(size=(4, 2))
+    out = polar_of_pose(pose, target)
+    d = pose[..., :2] - target
+    phi = np.arctan2(d[..., 1], d[..., 0])
+    expected = np.stack([np.hypot(d[..., 0], d[..., 1]),
+                         wrap_angle(phi + np.pi - pose[..., 2]), phi], axis=-1)
+    np.testing.assert_array_equal(out, expected)
+    assert polar_of_pose(pose[0, 0]).shape == (3,)
+    np.testing.assert_array_equal(polar_of_pose(pose[0, 0]), polar_of_pose(pose[:1, 0])[0])

@@ -37,3 +37,10 @@ def test_relative_pose_rows_equals_relative_pose_bit_for_bit() -> None:
     np.testing.assert_array_equal(relative_pose_rows(a, b), relative_pose(a, b))
     assert relative_pose_rows(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0, 3)
     assert not np.array_equal(relative_pose_rows(a, b), relative_pose(b, a))
+
+
+def test_relative_pose_rows_reads_lists_of_rows_as_it_reads_arrays() -> None:
+    a, b = _poses(200, 4), _poses(200, 5)
+    np.testing.assert_array_equal(relative_pose_rows(a.tolist(), b.tolist()),
+                                  relative_pose(a, b))
+    assert relative_pose_rows([], []).shape == (0, 3)
