@@ -199,7 +199,7 @@ class LaserLocalization:
 
     def _carriers(self, world: World) -> tuple[list[int], NDArray[np.float64]]:
         """The talking carriers (robots, and the target when it cooperates), poses."""
-        on = np.flatnonzero(world.active)
+        on = world.active.nonzero()[0]
         if not self.cooperating:
             return [self.ids[c] for c in on], world.pose[on]
         poses = np.vstack([world.pose[on], world.target])
@@ -302,7 +302,7 @@ class TeamLocalization(LaserLocalization):
 
     def sense(self, k: int, world: World) -> None:
         carriers, poses = self._carriers(world)
-        self._step = (carriers, np.flatnonzero(world.active))
+        self._step = (carriers, world.active.nonzero()[0])
         scanning = k % self.scan_every == 0
         if scanning:
             self.scan(carriers, poses, None)
@@ -330,8 +330,8 @@ class TeamLocalization(LaserLocalization):
 
     def odometry(self, before: World, after: World) -> None:
         carriers, on = self._step
-        p0 = np.vstack([before.pose[on], before.target])
-        p1 = np.vstack([after.pose[on], after.target])
+        p0 = before.pose[on].tolist() + [before.target.tolist()]
+        p1 = after.pose[on].tolist() + [after.target.tolist()]
         self.agents.odometry(carriers, relative_pose_rows(p0, p1))
 
 

@@ -110,9 +110,10 @@ class Team:
         now = {c: self._carrier(c).broadcast() for c in talking}
         if self.channel is None:
             row = {c: r for r, c in enumerate(carriers)}
+            heard = hears.tolist()  # rows of Python bools: cheaper to index pair by pair
             for i, agent in self.agents.items():
-                ri = row[i]
-                agent.held = {j: now[j] for j in talking if j != i and hears[ri, row[j]]}
+                hi = heard[row[i]]
+                agent.held = {j: now[j] for j in talking if j != i and hi[row[j]]}
             return
         keep = self.channel.params.delay_steps + self.channel.params.timeout_steps + 1
         for c in talking:
@@ -159,7 +160,7 @@ class Team:
                 if m is None or seen.get((i, j)) == m:
                     continue
                 seen[(i, j)] = m
-                out.setdefault(m, {})[(i, j)] = f.x[int(np.argmax(f.logw))].copy()
+                out.setdefault(m, {})[(i, j)] = f.x[int(f.logw.argmax())].copy()
         return out
 
     def identify(self, scanned: bool) -> None:
