@@ -124,7 +124,7 @@ def test_robots_may_run_their_own_planner_gains(fig4: ec.Scenario) -> None:
 
 def test_per_robot_gains_are_checked_like_the_team_gains(fig4: ec.Scenario) -> None:
     g = fig4.planner.gains
-    with pytest.raises(ec.ConfigError, match="positive"):
+    with pytest.raises(ec.ConfigError, match="K_phi: input should be greater than 0"):
         g.per_robot(K_phi=np.array([0.1, -0.2]))
     with pytest.raises(ec.ConfigError, match="cannot be set per robot"):
         g.per_robot(R=np.array([0.5, 0.6]))

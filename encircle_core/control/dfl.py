@@ -27,21 +27,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from encircle_core.control.flatness import CartesianReference
-from encircle_core.errors import require_positive
+from encircle_core.parameters import Positive, check_fields
 
 FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
 class TrackerGains:
-    """DFL gains: ``K_p`` (1/s^2), ``K_d`` (1/s), and the floor ``xi_min`` (m/s)."""
+    """DFL gains: ``K_p`` (1/s^2), ``K_d`` (1/s), and the floor ``xi_min`` (m/s); the
+    field annotations are the scenario's ``tracker`` schema (:mod:`encircle_core.parameters`),
+    checked again only when built directly in Python."""
 
-    Kp: float = 1.0
-    Kd: float = 2.0
-    xi_min: float = 0.005
+    Kp: Positive = 1.0
+    Kd: Positive = 2.0
+    xi_min: Positive = 0.005
 
     def __post_init__(self) -> None:
-        require_positive("tracker", self, ("Kp", "Kd", "xi_min"))
+        check_fields(self, "tracker")
 
     @property
     def rate(self) -> float:

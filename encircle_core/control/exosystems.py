@@ -19,21 +19,45 @@ all versions.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from encircle_core.control.ordering import RingNeighbours
-from encircle_core.errors import ConfigError, require_positive
+from encircle_core.errors import ConfigError
+from encircle_core.parameters import Positive, check_fields
 
 FloatArray = NDArray[np.float64]
 
 
+#: The key each planner version needs (Eqs. (3), (4), (5)-(6)).
+PLANNER_NEEDS = {1: "Omega", 2: "s", 3: "K_Omega"}
+
+
+def version_problems(version: Any, values: dict[str, Any]) -> list[str]:
+    """The planner's checks across fields, one line each: the key ``version`` needs
+    (:data:`PLANNER_NEEDS`) and a nonzero Omega in Version 1 (a standing reference makes
+    the DFL tracker singular). The scenario's checks and :class:`PlannerGains` both run
+    these."""
+    need = PLANNER_NEEDS.get(version) if isinstance(version, int) else None
+    if need is None:
+        return []
+    if values.get(need) is None:
+        return [f"Version {version} needs planner.{need}"]
+    if version == 1 and values["Omega"] == 0:
+        return ["planner.Omega must be nonzero (a standing reference makes the DFL tracker "
+                "singular)"]
+    return []
+
+
 @dataclass(frozen=True)
 class PlannerGains:
-    """Gains of the exosystems.
+    """Gains of the exosystems (their field annotations are the scenario's ``planner``
+    schema, :mod:`encircle_core.parameters`).
 
     Parameters
     ----------
@@ -44,58 +68,64 @@ class PlannerGains:
     K_rho, K_phi
         Radius and phase gains (1/s), Eqs. (2)-(6).
     Omega
-        Angular speed (rad/s), Version 1.
+        Angular speed (rad/s), Version 1 (nonzero).
     s
         Escape window (s), Version 2.
     K_Omega
         Frequency-agreement gain (1/s^2), Version 3.
+
+    Raises
+    ------
+    ConfigError
+        Built with a value out of its domain or without the key its version needs (every
+        problem at once, one line each).
     """
 
-    version: int
-    R: float
-    K_rho: float
-    K_phi: float
+    version: Literal[1, 2, 3]
+    R: Positive
+    K_rho: Positive
+    K_phi: Positive
     Omega: float | None = None
-    s: float | None = None
-    K_Omega: float | None = None
+    s: Positive | None = None
+    K_Omega: Positive | None = None
 
     def __post_init__(self) -> None:
-        if self.version not in (1, 2, 3):
-            raise ConfigError(f"planner version must be 1, 2 or 3, not {self.version!r}")
-        require_positive("planner", self, ("R", "K_rho", "K_phi"))
-        needed = {1: "Omega", 2: "s", 3: "K_Omega"}[self.version]
-        value = getattr(self, needed)
-        if value is None:
-            raise ConfigError(f"planner Version {self.version} needs {needed}")
-        if needed == "Omega":
-            if not np.isfinite(value) or value == 0.0:
-                raise ConfigError(f"Omega must be finite and nonzero, not {value!r}")
-        else:
-            require_positive("planner", self, (needed,))
+        check_fields(self, "planner", version_problems(self.version, vars(self)))
 
     def per_robot(self, **gains: FloatArray) -> PlannerGains:
         """These gains with some of ``K_rho``, ``K_phi``, ``Omega`` given per robot as
         ``(n,)`` arrays (robots running their own gains; every function of this module
-        broadcasts over them). Arrays are checked as the scalars are: positive and finite,
-        Omega finite and nonzero.
+        broadcasts over them). Each distinct value is checked as the scalar is (the same
+        field constraints). Called once per run, when the gains are resolved.
 
         Raises
         ------
         ConfigError
             For another name or a value out of its domain.
         """
-        import copy
-
         new = copy.copy(self)
         for name, value in gains.items():
             if name not in ("K_rho", "K_phi", "Omega"):
                 raise ConfigError(f"planner gain {name!r} cannot be set per robot")
             arr = np.asarray(value, dtype=float)
-            bad = ~np.isfinite(arr) | ((arr == 0) if name == "Omega" else (arr <= 0))
-            if bad.any():
-                raise ConfigError(f"planner {name} per robot must be "
-                                  f"{'finite and nonzero' if name == 'Omega' else 'positive'}"
-                                  f", not {arr[bad][0]!r}")
+            for one in np.unique(arr):
+                try:
+                    dataclasses.replace(self, **{name: float(one)})
+                except ConfigError as exc:
+                    raise ConfigError(f"per robot: {exc}") from None
+            object.__setattr__(new, name, arr)
+        return new
+
+    def columns(self, cols: NDArray[np.int64]) -> PlannerGains:
+        """The gains of the robots ``cols``: per-robot arrays are indexed (their values
+        were checked by :meth:`per_robot`, so not again: this runs every period), the
+        team's scalars pass through."""
+        per = {k: getattr(self, k)[cols] for k in ("K_rho", "K_phi", "Omega")
+               if isinstance(getattr(self, k), np.ndarray)}
+        if not per:
+            return self
+        new = copy.copy(self)
+        for name, arr in per.items():
             object.__setattr__(new, name, arr)
         return new
 

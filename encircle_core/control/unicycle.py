@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from encircle_core.errors import require_positive
+from encircle_core.parameters import Positive, check_fields
 
 TWO_PI = 2.0 * np.pi
 
@@ -26,14 +26,16 @@ class RobotParams:
         Saturation of each wheel's linear speed.
     body_diameter
         Used to reject robots placed on the target or on each other.
+
+    The field annotations are the scenario's ``robot`` schema (:mod:`encircle_core.parameters`).
     """
 
-    wheel_base: float = 0.089
-    max_wheel_speed: float = 0.3
-    body_diameter: float = 0.13
+    wheel_base: Positive = 0.089
+    max_wheel_speed: Positive = 0.3
+    body_diameter: Positive = 0.13
 
     def __post_init__(self) -> None:
-        require_positive("robot", self, ("wheel_base", "max_wheel_speed", "body_diameter"))
+        check_fields(self, "robot")
 
 
 def saturate_wheels(

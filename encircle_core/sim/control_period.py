@@ -32,9 +32,7 @@ BACKENDS = ("compiled", "reference")
 def gains_of_robots(gains: PlannerGains, cols: NDArray[np.int64]) -> PlannerGains:
     """The gains of the robots ``cols``: per-robot gains (``robots[].planner``) are arrays
     over all columns, picked here; the team's scalars pass through."""
-    per = {k: getattr(gains, k)[cols] for k in ("K_rho", "K_phi", "Omega")
-           if isinstance(getattr(gains, k), np.ndarray)}
-    return gains.per_robot(**per) if per else gains
+    return gains.columns(cols)
 
 
 class ControlPeriod:

@@ -12,6 +12,7 @@ placement), which skip a value a field error already names. Paths name robots by
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import os
 from collections.abc import Mapping
@@ -25,6 +26,7 @@ from pydantic import (
     Field,
     ValidationError,
     ValidationInfo,
+    create_model,
     model_validator,
 )
 
@@ -32,6 +34,7 @@ from encircle_core.control.dfl import TrackerGains
 from encircle_core.control.exosystems import PlannerGains
 from encircle_core.control.unicycle import RobotParams
 from encircle_core.errors import ConfigError
+from encircle_core.parameters import section_fields
 from encircle_core.sim.builtin import builtin_names, builtin_text
 from encircle_core.sim.scenario_checks import (
     Reader,
@@ -101,20 +104,15 @@ class _Model(BaseModel):
             raise ConfigError("\n".join(f"{name}: {p}" for p in lines)) from None
 
 
-class PlannerConfig(_Model):
-    """Exosystem of Section 4 (see :class:`encircle_core.control.exosystems.PlannerGains`)."""
+class _PlannerSection(_Model):
+    """Exosystem of Section 4: the fields of
+    :class:`~encircle_core.control.exosystems.PlannerGains` (its annotations are this
+    schema) and ``xi``, Version 3's forcing terms by robot id (rad/s)."""
 
-    version: Literal[1, 2, 3] = 1
-    R: Pos
-    K_rho: Pos
-    K_phi: Pos
-    Omega: float | None = None
-    s: Pos | None = None
-    K_Omega: Pos | None = None
     xi: dict[Annotated[int, Field(strict=False)], float] = Field(default_factory=dict)
 
     @model_validator(mode="after")
-    def _version_fields(self, info: ValidationInfo) -> PlannerConfig:
+    def _version_fields(self, info: ValidationInfo) -> _PlannerSection:
         if not _checked_outside(info):
             _raise_problems(planner_problems(Reader({"planner": self.model_dump()}, set(),
                                                     Scenario)))
@@ -122,35 +120,44 @@ class PlannerConfig(_Model):
 
     @property
     def gains(self) -> PlannerGains:
-        """The planner's numbers as the exosystems take them."""
-        return PlannerGains(self.version, self.R, self.K_rho, self.K_phi, self.Omega,
-                            self.s, self.K_Omega)
+        """The planner's numbers as the exosystems take them (built once per access from
+        validated values)."""
+        return PlannerGains(**_dataclass_values(self, PlannerGains))
 
 
-class TrackerConfig(_Model):
-    """DFL gains (:class:`encircle_core.control.dfl.TrackerGains`)."""
-
-    Kp: Pos = 1.0
-    Kd: Pos = 2.0
-    xi_min: Pos = 0.005
+class _TrackerSection(_Model):
+    """DFL gains: the fields of :class:`encircle_core.control.dfl.TrackerGains`."""
 
     @property
     def gains(self) -> TrackerGains:
         """The tracker's gains as the DFL takes them."""
-        return TrackerGains(self.Kp, self.Kd, self.xi_min)
+        return TrackerGains(**_dataclass_values(self, TrackerGains))
 
 
-class RobotConfig(_Model):
-    """Khepera III-class hardware (:class:`encircle_core.control.unicycle.RobotParams`)."""
-
-    wheel_base: Pos = 0.089
-    max_wheel_speed: Pos = 0.3
-    body_diameter: Pos = 0.13
+class _RobotSection(_Model):
+    """Khepera III-class hardware: the fields of
+    :class:`encircle_core.control.unicycle.RobotParams`."""
 
     @property
     def params(self) -> RobotParams:
         """The hardware numbers as the unicycle takes them."""
-        return RobotParams(self.wheel_base, self.max_wheel_speed, self.body_diameter)
+        return RobotParams(**_dataclass_values(self, RobotParams))
+
+
+def _dataclass_values(section: BaseModel, cls: type) -> dict[str, Any]:
+    return {f.name: getattr(section, f.name) for f in dataclasses.fields(cls)}
+
+
+def _section(name: str, cls: type, base: type[_Model], **defaults: Any) -> Any:
+    """The scenario section ``name``: a model whose fields are the dataclass ``cls``'s
+    (annotations, constraints, defaults), so the constraints are stated once."""
+    return create_model(name, __base__=base, __module__=__name__, __doc__=base.__doc__,
+                        **section_fields(cls, defaults))
+
+
+PlannerConfig = _section("PlannerConfig", PlannerGains, _PlannerSection, version=1)
+TrackerConfig = _section("TrackerConfig", TrackerGains, _TrackerSection)
+RobotConfig = _section("RobotConfig", RobotParams, _RobotSection)
 
 
 class RadioConfig(_Model):

@@ -18,14 +18,13 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
+from encircle_core.control.exosystems import PLANNER_NEEDS, version_problems
 from encircle_core.sim.scenario_problems import Loc, PathNames, element_model
 
 __all__ = ["PLANNER_KEY_VERSION", "PLANNER_NEEDS", "Reader", "Skip", "cross_field_problems",
            "foreign_planner_keys", "planner_problems", "target_at", "target_problems"]
 
-# The key each planner version needs (Eqs. (3), (4), (5)-(6)), and the version each
-# version-specific key belongs to (xi: the forcing terms of Eq. (6)).
-PLANNER_NEEDS = {1: "Omega", 2: "s", 3: "K_Omega"}
+# The version each version-specific key belongs to (xi: the forcing terms of Eq. (6)).
 PLANNER_KEY_VERSION = {"Omega": 1, "s": 2, "K_Omega": 3, "xi": 3}
 
 
@@ -144,8 +143,8 @@ def planner_problems(read: Reader) -> list[str]:
     planner = read.data.get("planner")
     foreign = foreign_planner_keys(planner.get("version", 1), planner) \
         if isinstance(planner, dict) else []
-    return (_guarded(_planner_needs, read) + foreign
-            + _guarded(_planner_nonzero, read))
+    return (_guarded(_planner_version, read) + foreign
+            + _guarded(_planner_forcing, read))
 
 
 def foreign_planner_keys(version: Any, planner: dict[str, Any]) -> list[str]:
@@ -159,18 +158,16 @@ def foreign_planner_keys(version: Any, planner: dict[str, Any]) -> list[str]:
             if owner != version and planner.get(key) not in (None, {})]
 
 
-def _planner_needs(read: Reader) -> list[str]:
-    v = read("planner", "version")
-    need = PLANNER_NEEDS[v]
-    return [f"Version {v} needs planner.{need}"] if read("planner", need) is None else []
+def _planner_version(read: Reader) -> list[str]:
+    """The key the version needs and Omega's sign (the checks :class:`PlannerGains` runs
+    when built in Python, :func:`~encircle_core.control.exosystems.version_problems`)."""
+    version = read("planner", "version")
+    return version_problems(version, {PLANNER_NEEDS[version]: read("planner",
+                                                                  PLANNER_NEEDS[version])})
 
 
-def _planner_nonzero(read: Reader) -> list[str]:
-    v = read("planner", "version")
-    if v == 1 and read("planner", "Omega") == 0:
-        return ["planner.Omega must be nonzero (a standing reference makes the DFL tracker "
-                "singular)"]
-    if v == 3 and not any(read("planner", "xi").values()):
+def _planner_forcing(read: Reader) -> list[str]:
+    if read("planner", "version") == 3 and not any(read("planner", "xi").values()):
         return ["Version 3 needs a nonzero forcing term in planner.xi (with all xi_i = 0 "
                 "the reference stops and the DFL is singular)"]
     return []
