@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from analysis.proof_gains import proof_gains
 from encircle_core.sim.scenario import Scenario
 from proofs.lyapunov import ring
 
@@ -80,14 +81,10 @@ def tracker_eigenvalues(Kp: float, Kd: float) -> NDArray[np.complex128]:
 
 
 def _ring_gains(scenario: Scenario) -> list[ring.Gains]:
-    p = scenario.planner
-    base = ring.Gains(K_phi=p.K_phi, Omega=p.Omega if p.Omega is not None else 0.0,
-                      s=p.s if p.s is not None else 1.0,
-                      K_Omega=p.K_Omega if p.K_Omega is not None else 0.0)
+    p = scenario.planner.gains
     own = {r.planner.K_phi for r in scenario.robots
            if r.planner is not None and r.planner.K_phi is not None}
-    return [base] + [ring.Gains(K_phi=k, Omega=base.Omega, s=base.s, K_Omega=base.K_Omega)
-                     for k in sorted(own - {p.K_phi})]
+    return [proof_gains(p)] + [proof_gains(p, K_phi=k) for k in sorted(own - {p.K_phi})]
 
 
 def dt_bound(scenario: Scenario) -> DtBound:

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
+from analysis.proof_gains import proof_gains
 from encircle_core.control.exosystems import PlannerGains, run_exosystem
 from encircle_core.control.geometry import TWO_PI
 from encircle_core.control.ordering import ring_neighbours
@@ -34,12 +35,6 @@ __all__ = ["c2d_vs_implementation", "error_step_response", "implemented_transiti
            "planner_system", "pole_map", "tracker_system"]
 
 
-def _ring_gains(g: PlannerGains) -> ring.Gains:
-    return ring.Gains(K_phi=g.K_phi, Omega=g.Omega if g.Omega is not None else 0.06,
-                      s=g.s if g.s is not None else 10.0,
-                      K_Omega=g.K_Omega if g.K_Omega is not None else 0.25)
-
-
 def planner_system(gains: PlannerGains, n: int, *, reduced: bool = False) -> ct.StateSpace:
     """``e' = A e + u`` with ``A`` of the Appendix, outputs the whole error state.
 
@@ -48,7 +43,7 @@ def planner_system(gains: PlannerGains, n: int, *, reduced: bool = False) -> ct.
     """
     if n < 2:
         raise ConfigError(f"the planner's error dynamics need n >= 2, not {n}")
-    A = ring.error_dynamics(gains.version, n, _ring_gains(gains))
+    A = ring.error_dynamics(gains.version, n, proof_gains(gains))
     if reduced:
         W = ring.subspace_basis(gains.version, n)
         A = W.T @ A @ W

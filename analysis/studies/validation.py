@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from analysis.proof_gains import proof_gains
 from analysis.studies.spectra import spectrum_map
 from encircle_core.control.exosystems import phase_rates
 from encircle_core.control.ordering import RingNeighbours, ring_neighbours
@@ -48,13 +49,9 @@ FLOOR = 1e-8
 
 
 def planner_gains_of(scenario: Scenario) -> ring.Gains:
-    """The scenario's planner gains as :class:`proofs.lyapunov.ring.Gains` (gains another
-    version uses are left at their defaults)."""
-    p = scenario.planner
-    g = ring.Gains()
-    return ring.Gains(K_phi=p.K_phi, Omega=p.Omega if p.Omega is not None else g.Omega,
-                      s=p.s if p.s is not None else g.s,
-                      K_Omega=p.K_Omega if p.K_Omega is not None else g.K_Omega)
+    """The scenario's planner gains as :class:`proofs.lyapunov.ring.Gains`
+    (:func:`analysis.proof_gains.proof_gains`)."""
+    return proof_gains(scenario.planner.gains)
 
 
 def phase_error_norm(run: Run, source: str = "ref") -> NDArray[np.float64]:
