@@ -124,7 +124,7 @@ def scenario_from_sliders(
             raise ConfigError("n is set by the base scenario's robots; pass n=None")
         data = base.model_dump(mode="python")
         ids = [r["id"] for r in data["robots"]]
-        xi = data["planner"].get("xi") if data["planner"].get("version") == 3 else None
+        xi = data["planner"].get("forcing") if data["planner"].get("version") == 3 else None
         data["planner"] = _planner(version, R, K_rho, K_phi, Omega, s, K_Omega, ids, xi)
         data["tracker"].update(Kp=float(Kp), Kd=float(Kd), xi_min=float(xi_min))
         data.update(dt=float(dt), duration=float(duration), seed=int(seed))

@@ -48,7 +48,7 @@ def test_version3_gains_on_a_version3_scenario(fig4: ec.Scenario) -> None:
     data["planner"] = {"version": 3, "R": 0.5, "K_rho": 0.1, "K_phi": 0.1, "K_Omega": 0.05,
                        "xi": {1: 0.06}}
     v3 = ec.scenario_from_dict(data).with_gains(K_Omega=0.02)
-    assert v3.planner.K_Omega == 0.02 and v3.planner.xi == {1: 0.06}
+    assert v3.planner.K_Omega == 0.02 and v3.planner.forcing == {1: 0.06}  # xi: the older key
 
 
 def test_run_round_trip_and_scenario_as_run(fig4: ec.Scenario, tmp_path: Path) -> None:

@@ -146,12 +146,12 @@ def run(g, n, seed, xi=None, rho0=None):
     assert steps < 40_000, "test parameters too stiff for a quick simulation"
     rho0 = rng.uniform(0.2, 5.0, n) if rho0 is None else rho0
     period = 2 * np.pi / slow_freq if g.version == 3 and slow_freq > 1e-9 else None
-    r = run_exosystem(phi0, g, h, steps, rho0=rho0, xi=xi)
+    r = run_exosystem(phi0, g, h, steps, rho0=rho0, forcing=xi)
     for _ in range(4):
         cx = crossings(r)
         if not len(cx) or len(r.t) - cx[-1] > steps:
             break
-        more = run_exosystem(r.phi_r[-1], g, h, steps, rho0=r.rho_r[-1], xi=xi,
+        more = run_exosystem(r.phi_r[-1], g, h, steps, rho0=r.rho_r[-1], forcing=xi,
                              Omega0=r.Omega_r[-1])
         more = more._replace(t=more.t + r.t[-1])
         r = _concat(r, more)

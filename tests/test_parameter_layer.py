@@ -104,3 +104,22 @@ def test_per_robot_gains_are_checked_once_per_run_not_every_period(monkeypatch) 
         ec.simulate(sc.replace(duration=duration), localization="ideal", backend="reference")
         counts.append(len(calls))
     assert counts[0] == counts[1] > 0  # 8x the periods, not one check more
+
+
+def _version3(**forcing_keys) -> dict:
+    data = ec.load_scenario("paper-fig4").model_dump(mode="python")
+    data["planner"] = {"version": 3, "R": 0.5, "K_rho": 0.1, "K_phi": 0.1, "K_Omega": 0.05,
+                       **forcing_keys}
+    return data
+
+
+def test_the_forcing_is_read_from_forcing_or_its_older_key_xi() -> None:
+    new = ec.scenario_from_dict(_version3(forcing={1: 0.06}))
+    old = ec.scenario_from_dict(_version3(xi={1: 0.06}))
+    assert new == old and new.planner.forcing == {1: 0.06}
+    assert ec.scenario_from_dict(new.model_dump(mode="python")) == new  # dumps as forcing
+    assert PlannerConfig.model_validate(_version3(xi={1: 0.06})["planner"]) == new.planner
+    with pytest.raises(ec.ConfigError) as both:
+        ec.scenario_from_dict(_version3(forcing={1: 0.06}, xi={1: 0.06}))
+    assert str(both.value) == ("<dict>: planner: forcing and xi are one key (xi its older "
+                               "name); give one")

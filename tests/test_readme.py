@@ -61,7 +61,7 @@ def test_readme_scenario_example_is_a_valid_scenario() -> None:
     assert sc.planner.version == 1 and [e.kind for e in sc.events] == ["join", "kidnap"]
 
 
-@pytest.mark.parametrize("version, keys", [(2, ("s",)), (3, ("K_Omega", "xi"))])
+@pytest.mark.parametrize("version, keys", [(2, ("s",)), (3, ("K_Omega", "forcing"))])
 def test_readme_scenario_comments_give_valid_versions(version: int, keys: tuple) -> None:
     import encircle_core as ec
 

@@ -219,6 +219,7 @@ def test_keys_of_another_planner_version_are_rejected(version, extra, need):
     scenario_from_dict(copy.deepcopy(data))  # valid without the extra key
     data["planner"].update(extra)
     (key,) = extra
+    key = "forcing" if key == "xi" else key  # xi is read as forcing, its older key
     assert problems(data) == [f"planner.{key} does not apply to Version {version} (only to "
                               f"Version {1 if key == 'Omega' else 2 if key == 's' else 3}); "
                               f"remove it"]
@@ -231,7 +232,7 @@ def test_all_inapplicable_keys_are_listed():
         "Version 2 needs planner.s",
         "planner.Omega does not apply to Version 2 (only to Version 1); remove it",
         "planner.K_Omega does not apply to Version 2 (only to Version 3); remove it",
-        "planner.xi does not apply to Version 2 (only to Version 3); remove it"]
+        "planner.forcing does not apply to Version 2 (only to Version 3); remove it"]
 
 
 def test_dumped_scenarios_still_load():

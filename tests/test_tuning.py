@@ -19,9 +19,9 @@ def test_sliders_build_n_robots_of_any_version(version: int) -> None:
     assert p.version == version and len(sc.robots) == 5 and not sc.events
     assert (p.Omega is not None, p.s is not None, p.K_Omega is not None) == \
         (version == 1, version == 2, version == 3)
-    assert (bool(p.xi), sc.dt, sc.duration, p.R) == (version == 3, 0.04, 50.0, 0.4)
+    assert (bool(p.forcing), sc.dt, sc.duration, p.R) == (version == 3, 0.04, 50.0, 0.4)
     if version == 3:
-        assert set(p.xi) == {r.id for r in sc.robots} and set(p.xi.values()) == {0.05}
+        assert set(p.forcing) == {r.id for r in sc.robots} and set(p.forcing.values()) == {0.05}
     xy = np.array([r.pose[:2] for r in sc.robots])
     rho = np.hypot(xy[:, 0], xy[:, 1])
     assert np.all((rho >= 1.5 * 0.4) & (rho <= 3 * 0.4))

@@ -207,7 +207,7 @@ def robot_speed(data: dict[str, Any]) -> float:
     angular speed (Omega; 2 pi / (n s); the mean forcing term)."""
     p, n = data["planner"], len(active_at_start(data))
     w = {1: lambda: p["Omega"], 2: lambda: 2 * np.pi / (n * p["s"]),
-         3: lambda: np.mean(list((p.get("xi") or {0: 0.0}).values()))}[p.get("version", 1)]()
+         3: lambda: np.mean(list((p.get("forcing") or {0: 0.0}).values()))}[p.get("version", 1)]()
     return abs(float(w)) * p["R"]
 
 

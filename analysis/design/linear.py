@@ -85,10 +85,10 @@ def error_step_response(gains: PlannerGains, n: int, T: NDArray[np.float64],
 
 
 def _error_state(version: int, phi: NDArray[np.float64], Om: NDArray[np.float64],
-                 xi: NDArray[np.float64]) -> NDArray[np.float64]:
+                 forcing: NDArray[np.float64]) -> NDArray[np.float64]:
     e_phi = ring_neighbours(phi).phase_error
     if version == 3:
-        return np.concatenate([Om + xi - xi.mean(), e_phi])
+        return np.concatenate([Om + forcing - forcing.mean(), e_phi])
     return e_phi
 
 
@@ -107,14 +107,14 @@ def implemented_transition(gains: PlannerGains, n: int, h: float, *,
     """
     rng = rng or np.random.default_rng(0)
     base = TWO_PI * np.arange(n) / n + 0.1 * rng.random()
-    xi = np.zeros(n)
+    forcing = np.zeros(n)
     zero = np.zeros(n)
 
     def err(phi: NDArray[np.float64], Om: NDArray[np.float64]) -> NDArray[np.float64]:
-        return _error_state(gains.version, phi, Om, xi)
+        return _error_state(gains.version, phi, Om, forcing)
 
     def step(phi0: NDArray[np.float64], Om0: NDArray[np.float64]) -> NDArray[np.float64]:
-        out = run_exosystem(phi0, gains, h, 1, xi=xi, Omega0=Om0)
+        out = run_exosystem(phi0, gains, h, 1, forcing=forcing, Omega0=Om0)
         return err(out.phi_r[1], out.Omega_r[1])
 
     e_base, e_next = err(base, zero), step(base, zero)

@@ -162,14 +162,14 @@ def _planner_with_noise(scenario: Scenario, n: int, noise: NDArray[np.float64], 
     phi = 2 * np.pi * np.arange(n) / n
     Om = np.zeros(n)
     p = scenario.planner
-    xi = np.full(n, np.mean(list(p.xi.values())) if p.xi else 0.0)
+    forcing = np.full(n, np.mean(list(p.forcing.values())) if p.forcing else 0.0)
     z2 = w2 = 0.0
     for k in range(noise.shape[0] * hold):
         w = noise[k // hold]
         nb = ring_neighbours(phi)
         heard = RingNeighbours(nb.succ, nb.pred, nb.gap_ahead + w[nb.succ],
                                nb.gap_behind - w[nb.pred])
-        dphi, dOm = phase_rates(heard, Om, xi, gains)
+        dphi, dOm = phase_rates(heard, Om, forcing, gains)
         phi, Om = phi + dt * dphi, Om + dt * dOm
         z2 += dt * float(np.sum(ring_neighbours(phi).phase_error ** 2))
         w2 += dt * float(np.sum(w**2))

@@ -152,13 +152,13 @@ def radius_step(rho_r: FloatArray, gains: PlannerGains, h: float) -> FloatArray:
 
 
 def phase_rates(
-    nb: RingNeighbours, Omega_r: FloatArray, xi: FloatArray, gains: PlannerGains
+    nb: RingNeighbours, Omega_r: FloatArray, forcing: FloatArray, gains: PlannerGains
 ) -> tuple[FloatArray, FloatArray]:
     """``phi^r'`` and ``Omega^r'`` from the neighbour terms.
 
     Version 1, Eq. (3): ``phi' = Omega + K_phi e``;
     Version 2, Eq. (4): ``phi' = Delta / s + K_phi e``;
-    Version 3, Eqs. (5)-(6): ``Omega' = K_Omega e``, ``phi' = Omega^r + K_phi e + xi``;
+    Version 3, Eqs. (5)-(6): ``Omega' = K_Omega e``, ``phi' = Omega^r + K_phi e + forcing``;
     with ``e_i = phi_bar_i - phi_i``. ``Omega'`` is zero for Versions 1-2.
     """
     e = nb.phase_error
@@ -166,14 +166,14 @@ def phase_rates(
         return gains.Omega + gains.K_phi * e, np.zeros_like(e)
     if gains.version == 2:
         return nb.delta / gains.s + gains.K_phi * e, np.zeros_like(e)
-    return Omega_r + gains.K_phi * e + xi, gains.K_Omega * e
+    return Omega_r + gains.K_phi * e + forcing, gains.K_Omega * e
 
 
 def planner_rates(
     rho_r: FloatArray,
     nb: RingNeighbours,
     Omega_r: FloatArray,
-    xi: FloatArray,
+    forcing: FloatArray,
     gains: PlannerGains,
     neighbour_dphi: tuple[FloatArray, FloatArray] | None = None,
 ) -> PlannerRates:
@@ -186,7 +186,7 @@ def planner_rates(
     rate); ``neighbour_dphi = (dphi_succ, dphi_pred)`` overrides them.
     """
     drho, ddrho = radius_rates(rho_r, gains)
-    dphi, dOmega = phase_rates(nb, Omega_r, xi, gains)
+    dphi, dOmega = phase_rates(nb, Omega_r, forcing, gains)
     if neighbour_dphi is None:
         neighbour_dphi = (dphi.take(nb.succ), dphi.take(nb.pred))
     d_succ, d_pred = neighbour_dphi
@@ -224,7 +224,7 @@ def run_exosystem(
     steps: int,
     *,
     rho0: FloatArray | None = None,
-    xi: FloatArray | None = None,
+    forcing: FloatArray | None = None,
     Omega0: FloatArray | None = None,
 ) -> ExosystemRun:
     """Step the planner alone (Eqs. 2-6, the scheme of the module notes), everyone hearing
@@ -236,7 +236,7 @@ def run_exosystem(
         ``(n,)`` initial reference phases.
     rho0
         ``(n,)`` initial reference radii (default: R).
-    xi
+    forcing
         ``(n,)`` Version 3 forcing terms (default 0).
     Omega0
         ``(n,)`` initial Omega^r (default 0, as in Eq. 5).
@@ -246,12 +246,12 @@ def run_exosystem(
     phi = np.array(phi0, dtype=float)
     n = phi.shape[0]
     rho = np.full(n, gains.R) if rho0 is None else np.array(rho0, dtype=float)
-    xi = np.zeros(n) if xi is None else np.asarray(xi, dtype=float)
+    forcing = np.zeros(n) if forcing is None else np.asarray(forcing, dtype=float)
     Om = np.zeros(n) if Omega0 is None else np.array(Omega0, dtype=float)
     out = {k: np.empty((steps + 1, n)) for k in ("rho", "phi", "Om", "dphi", "e")}
     for k in range(steps + 1):
         nb = ring_neighbours(phi)
-        dphi, dOm = phase_rates(nb, Om, xi, gains)
+        dphi, dOm = phase_rates(nb, Om, forcing, gains)
         out["rho"][k], out["phi"][k], out["Om"][k] = rho, phi, Om
         out["dphi"][k], out["e"][k] = dphi, nb.phase_error
         phi = phi + h * dphi

@@ -63,7 +63,7 @@ def load_run(run_dir: str | Path) -> Run:
     try:
         scenario = scenario_from_dict(info["scenario"], origin=f"{d}/run.json")
         ids = [int(i) for i in info["robot_ids"]]
-        forcing = np.array([scenario.planner.xi.get(i, 0.0) for i in ids], dtype=float)
+        forcing = np.array([scenario.planner.forcing.get(i, 0.0) for i in ids], dtype=float)
         return Run(scenario, int(info["seed"]), str(info["localization"]), ids, forcing,
                    arrays, list(info.get("events", [])), dict(info.get("metrics", {})),
                    dict(info.get("verdict", {})))

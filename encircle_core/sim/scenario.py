@@ -39,6 +39,7 @@ from encircle_core.sim.builtin import builtin_names, builtin_text
 from encircle_core.sim.scenario_checks import (
     Reader,
     cross_field_problems,
+    forcing_named,
     planner_problems,
     target_at,
     target_problems,
@@ -107,9 +108,17 @@ class _Model(BaseModel):
 class _PlannerSection(_Model):
     """Exosystem of Section 4: the fields of
     :class:`~encircle_core.control.exosystems.PlannerGains` (its annotations are this
-    schema) and ``xi``, Version 3's forcing terms by robot id (rad/s)."""
+    schema) and ``forcing``, Version 3's forcing terms of Eq. (6) by robot id (rad/s;
+    ``xi``, the key files already hold, is read as ``forcing``)."""
 
-    xi: dict[Annotated[int, Field(strict=False)], float] = Field(default_factory=dict)
+    forcing: dict[Annotated[int, Field(strict=False)], float] = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _older_key(cls, data: Any) -> Any:
+        named, lines = forcing_named({"planner": data})
+        _raise_problems(lines)
+        return named["planner"]
 
     @model_validator(mode="after")
     def _version_fields(self, info: ValidationInfo) -> _PlannerSection:
@@ -287,7 +296,7 @@ class Scenario(_Model):
         A mapping given for a section (``planner``, ``tracker``, ``robot``, ``radio``,
         ``target``, ``localization``, ``world`` and their subsections) changes only the keys
         it names (a partial, deep-merged update); any other value (a number, a list such as
-        ``robots`` or ``events``, the mapping ``planner.xi``) replaces the old one; ``None``
+        ``robots`` or ``events``, the mapping ``planner.forcing``) replaces the old one; ``None``
         resets a key to its default (an optional key is removed).
 
         Raises
@@ -411,6 +420,9 @@ def scenario_from_dict(data: dict[str, Any], origin: str = "<dict>", *,
     """
     if not isinstance(data, dict):
         raise ConfigError(f"{origin}: a scenario is a mapping, not {type(data).__name__}")
+    data, renamed = forcing_named(data)
+    if renamed:
+        raise ConfigError(_problem_lines(renamed, origin))
     scenario = None
     try:
         scenario = Scenario.model_validate(data, context=_CHECKS_OUTSIDE)

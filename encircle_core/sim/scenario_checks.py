@@ -21,11 +21,27 @@ from pydantic import BaseModel
 from encircle_core.control.exosystems import PLANNER_NEEDS, version_problems
 from encircle_core.sim.scenario_problems import Loc, PathNames, element_model
 
-__all__ = ["PLANNER_KEY_VERSION", "PLANNER_NEEDS", "Reader", "Skip", "cross_field_problems",
-           "foreign_planner_keys", "planner_problems", "target_at", "target_problems"]
+__all__ = ["FORCING_OLD_NAME", "PLANNER_KEY_VERSION", "PLANNER_NEEDS", "Reader", "Skip",
+           "cross_field_problems", "foreign_planner_keys", "forcing_named", "planner_problems",
+           "target_at", "target_problems"]
 
-# The version each version-specific key belongs to (xi: the forcing terms of Eq. (6)).
-PLANNER_KEY_VERSION = {"Omega": 1, "s": 2, "K_Omega": 3, "xi": 3}
+# The version each version-specific key belongs to (forcing: the terms of Eq. (6)).
+PLANNER_KEY_VERSION = {"Omega": 1, "s": 2, "K_Omega": 3, "forcing": 3}
+#: The forcing's older key, which scenario files keep using (read as ``forcing``).
+FORCING_OLD_NAME = "xi"
+
+
+def forcing_named(data: Any) -> tuple[Any, list[str]]:
+    """The scenario mapping ``data`` with ``planner.xi`` renamed ``planner.forcing`` (the
+    forcing terms' older key, which files keep using), and a problem line when both keys
+    are given."""
+    planner = data.get("planner") if isinstance(data, dict) else None
+    if not isinstance(planner, dict) or FORCING_OLD_NAME not in planner:
+        return data, []
+    if "forcing" in planner:
+        return data, ["planner: forcing and xi are one key (xi its older name); give one"]
+    planner = {("forcing" if k == FORCING_OLD_NAME else k): v for k, v in planner.items()}
+    return {**data, "planner": planner}, []
 
 
 class Skip(Exception):
@@ -120,7 +136,7 @@ def cross_field_problems(read: Reader, *, late_events_ok: bool = True) -> list[s
     """Every cross-field problem of the scenario ``read`` reads, one line each; an event
     after the scenario's duration is one unless ``late_events_ok``."""
     lines = planner_problems(read) + target_problems(read)
-    lines += _guarded(_xi_robots, read)
+    lines += _guarded(_forcing_robots, read)
     n_robots = _guarded(lambda: [read.count("robots")])
     for k in range(n_robots[0] if n_robots else 0):
         lines += _guarded(_robot_own_gains, read, k)
@@ -149,7 +165,7 @@ def planner_problems(read: Reader) -> list[str]:
 
 def foreign_planner_keys(version: Any, planner: dict[str, Any]) -> list[str]:
     """One line per key of ``planner`` that belongs to another version than ``version``
-    (a key set to None, or xi to {}, counts as absent)."""
+    (a key set to None, or forcing to {}, counts as absent)."""
     if isinstance(version, bool) or not isinstance(version, int) or \
             version not in PLANNER_NEEDS:  # an unhashable version (a list) is no version
         return []
@@ -167,9 +183,9 @@ def _planner_version(read: Reader) -> list[str]:
 
 
 def _planner_forcing(read: Reader) -> list[str]:
-    if read("planner", "version") == 3 and not any(read("planner", "xi").values()):
-        return ["Version 3 needs a nonzero forcing term in planner.xi (with all xi_i = 0 "
-                "the reference stops and the DFL is singular)"]
+    if read("planner", "version") == 3 and not any(read("planner", "forcing").values()):
+        return ["Version 3 needs a nonzero term in planner.forcing (with every forcing "
+                "term 0 the reference stops and the DFL is singular)"]
     return []
 
 
@@ -189,16 +205,16 @@ def _ids(read: Reader) -> list[int]:
     return read.each(("robots",), "id")
 
 
-def _xi_robots(read: Reader) -> list[str]:
+def _forcing_robots(read: Reader) -> list[str]:
     known = set(_ids(read))
     out = []
-    for key in read("planner", "xi"):
+    for key in read("planner", "forcing"):
         try:
             rid = int(key)
         except (TypeError, ValueError):
             continue
         if rid not in known:
-            out.append(f"planner.xi names robot {rid}, which is not in robots")
+            out.append(f"planner.forcing names robot {rid}, which is not in robots")
     return out
 
 

@@ -157,7 +157,7 @@ class _Loop:
         ids = [r.id for r in scenario.robots]
         N = len(ids)
         return cls(scenario, ids,
-                   np.array([scenario.planner.xi.get(rid, 0.0) for rid in ids]),
+                   np.array([scenario.planner.forcing.get(rid, 0.0) for rid in ids]),
                    np.full((N, 3), np.nan), np.zeros(N, dtype=bool), np.zeros(N, dtype=bool),
                    ControllerState(*(np.zeros(N) for _ in range(4))),
                    sorted(scenario.events, key=lambda e: e.time))
