@@ -119,7 +119,24 @@ def test_the_forcing_is_read_from_forcing_or_its_older_key_xi() -> None:
     assert new == old and new.planner.forcing == {1: 0.06}
     assert ec.scenario_from_dict(new.model_dump(mode="python")) == new  # dumps as forcing
     assert PlannerConfig.model_validate(_version3(xi={1: 0.06})["planner"]) == new.planner
+    assert new.replace(planner={"xi": {1: 0.07}}).planner.forcing == {1: 0.07}
     with pytest.raises(ec.ConfigError) as both:
-        ec.scenario_from_dict(_version3(forcing={1: 0.06}, xi={1: 0.06}))
+        ec.scenario_from_dict(_version3(forcing={1: 0.06}, xi={1: 0.05}))
+    assert ec.scenario_from_dict(_version3(forcing={}, xi={1: 0.06})) == new
     assert str(both.value) == ("<dict>: planner: forcing and xi are one key (xi its older "
                                "name); give one")
+
+
+def test_the_localization_mode_is_a_scenario_field_the_run_may_override() -> None:
+    from encircle_core.sim.strategies import LOCALIZATION_MODES
+
+    field = ec.Scenario.model_fields["localization"].annotation.model_fields["mode"]
+    assert set(field.annotation.__args__) == set(LOCALIZATION_MODES)
+    base = ec.load_scenario("paper-fig4").replace(duration=2.0)
+    ideal = base.replace(localization={"mode": "ideal"})
+    assert base.localization.mode == "laser"
+    assert ec.simulate(ideal).localization == "ideal"
+    assert ec.simulate(ideal, localization="laser").localization == "laser"
+    assert ec.simulate(base, localization="ideal").localization == "ideal"
+    with pytest.raises(ec.ConfigError, match="localization.mode"):
+        base.replace(localization={"mode": "gps"})

@@ -125,3 +125,17 @@ def test_every_builtin_scenario_passes_check_in_the_ideal_loop(tmp_path, capsys)
         assert main(["simulate", name, "--localization", "ideal", "--check", "--out",
                      str(tmp_path / name)]) == 0, name
         assert capsys.readouterr().out.splitlines()[-1].startswith("PASS"), name
+
+
+def test_the_scenario_localization_mode_runs_unless_the_flag_overrides_it(tmp_path):
+    text = builtin_text("paper-fig4").replace("duration: 700.0", "duration: 2.0")
+    data = yaml.safe_load(text)
+    data["events"] = [e for e in data["events"] if e["time"] <= 2.0]
+    data["robots"] = [r for r in data["robots"] if r.get("active", True)]
+    data.setdefault("localization", {})["mode"] = "ideal"
+    path = tmp_path / "ideal.yaml"
+    path.write_text(yaml.safe_dump(data))
+    for flags, mode in (([], "ideal"), (["--localization", "laser"], "laser")):
+        out = tmp_path / mode
+        assert main(["simulate", str(path), "--out", str(out), *flags]) == 0
+        assert json.loads((out / "run.json").read_text())["localization"] == mode

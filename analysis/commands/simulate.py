@@ -15,8 +15,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output folder (default runs/<scenario name>)")
-    p.add_argument("--localization", default="laser", choices=("laser", "ideal"),
-                   help="laser: on-board laser, detector and mutual localization (default); "
+    p.add_argument("--localization", default=None, choices=("laser", "ideal"),
+                   help="overrides the scenario's localization.mode (default laser): "
+                        "laser: on-board laser, detector and mutual localization; "
                         "ideal: every robot knows its true pose about the target")
     p.add_argument("--seed", type=int, default=None, help="overrides the scenario's seed")
     p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
@@ -67,10 +68,11 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"{unstable}; lower dt, or pass --allow-unstable-dt to run it anyway")
     if unstable is not None:
         _warn(unstable)
-    if scenario.reference_only and args.localization == "laser":
+    mode = args.localization or scenario.localization.mode
+    if scenario.reference_only and mode == "laser":
         _note("reference_only: the robots ride their references, which need no sensing; "
               "the run is the ideal one")
-    result = simulate(scenario, localization=args.localization, seed=args.seed,
+    result = simulate(scenario, localization=mode, seed=args.seed,
                       duration=args.duration)
     if tolerances is not None:
         result.judge(tolerances)

@@ -34,9 +34,10 @@ def check_run_arguments(scenario: Any, *, localization: Any, seed: Any, duration
     ------
     ConfigError
         One line per wrong argument: a scenario that is neither a :class:`Scenario` nor a
-        name or path (or whose file is invalid), a localization or backend not in
-        ``modes`` / ``backends``, a seed that is not a non-negative integer, a duration
-        that is not a positive finite number of seconds.
+        name or path (or whose file is invalid), a localization (None: the scenario's
+        ``localization.mode``) or backend not in ``modes`` / ``backends``, a seed that is
+        not a non-negative integer, a duration that is not a positive finite number of
+        seconds.
     """
     lines = []
     if isinstance(scenario, str | os.PathLike):
@@ -49,6 +50,8 @@ def check_run_arguments(scenario: Any, *, localization: Any, seed: Any, duration
                      f"{type(scenario).__name__}")
     for name, value, choices in (("localization", localization, modes),
                                  ("backend", backend, backends)):
+        if name == "localization" and value is None:  # the scenario's own mode
+            continue
         if not (isinstance(value, str) and value in choices):
             lines.append(f"unknown {name} {value!r} (choose from {', '.join(choices)})")
     checked_seed = _whole(seed)

@@ -311,6 +311,11 @@ class Scenario(_Model):
         >>> sc.planner.R, sc.planner.Omega, sc.duration
         (0.7, 0.06, 60.0)
         """
+        if isinstance(updates.get("planner"), Mapping):  # xi, the older key, is forcing
+            named, lines = forcing_named({"planner": dict(updates["planner"])})
+            if lines:
+                raise ConfigError(_problem_lines(lines, self.name))
+            updates = {**updates, "planner": named["planner"]}
         return scenario_from_dict(_merged(self, updates), origin=self.name)
 
     def with_gains(self, **gains: float) -> Scenario:

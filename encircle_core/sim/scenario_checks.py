@@ -34,13 +34,15 @@ FORCING_OLD_NAME = "xi"
 def forcing_named(data: Any) -> tuple[Any, list[str]]:
     """The scenario mapping ``data`` with ``planner.xi`` renamed ``planner.forcing`` (the
     forcing terms' older key, which files keep using), and a problem line when both keys
-    are given."""
+    are given different terms (an empty ``forcing``, as a dumped scenario holds, gives way
+    to ``xi``)."""
     planner = data.get("planner") if isinstance(data, dict) else None
     if not isinstance(planner, dict) or FORCING_OLD_NAME not in planner:
         return data, []
-    if "forcing" in planner:
+    if planner.get("forcing") not in (None, {}, planner[FORCING_OLD_NAME]):
         return data, ["planner: forcing and xi are one key (xi its older name); give one"]
-    planner = {("forcing" if k == FORCING_OLD_NAME else k): v for k, v in planner.items()}
+    planner = {("forcing" if k == FORCING_OLD_NAME else k): v for k, v in planner.items()
+               if k != "forcing"}
     return {**data, "planner": planner}, []
 
 

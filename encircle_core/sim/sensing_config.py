@@ -185,8 +185,12 @@ class FramesConfig(_Model):
 
 
 class LocalizationConfig(_Model):
-    """The on-board sensing stack of the laser loop (every key optional)."""
+    """How each robot knows its pose about the target, and the on-board sensing stack of
+    the laser loop (every key optional). ``mode``: ``laser`` (the default; the sections
+    below) or ``ideal`` (the true pose); ``simulate(localization=)`` and ``encircle
+    simulate --localization`` override it."""
 
+    mode: Literal["laser", "ideal"] = "laser"
     laser: LaserConfig = Field(default_factory=LaserConfig)
     detector: DetectorConfig = Field(default_factory=DetectorConfig)
     odometry: OdometryConfig = Field(default_factory=OdometryConfig)

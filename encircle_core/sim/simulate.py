@@ -64,7 +64,7 @@ ENGINE_WORDS = {"numpy": "reference", "compiled": "compiled", "auto": "compiled"
 def simulate(
     scenario: Scenario | str | os.PathLike[str],
     *,
-    localization: str = "laser",
+    localization: str | None = None,
     seed: int | None = None,
     duration: float | None = None,
     backend: str = "compiled",
@@ -77,7 +77,8 @@ def simulate(
     scenario
         A :class:`Scenario`, or a built-in name or YAML path (:func:`load_scenario`).
     localization
-        ``"laser"`` (the default): each robot estimates it with its laser, detector and mutual
+        Overrides the scenario's ``localization.mode`` (whose default is ``"laser"``).
+        ``"laser"``: each robot estimates it with its laser, detector and mutual
         localizer (:mod:`encircle_core.sim.agent`); it stands still until it has an
         estimate (``est_polar`` NaN until then). ``"ideal"``: each robot knows its true
         (rho, gamma, phi) about the target. See :mod:`encircle_core.sim.strategies`.
@@ -117,6 +118,7 @@ def simulate(
     scenario, seed, T = check_run_arguments(scenario, localization=localization, seed=seed,
                                             duration=duration, backend=backend,
                                             modes=LOCALIZATION_MODES, backends=BACKENDS)
+    localization = scenario.localization.mode if localization is None else localization
     rng = np.random.default_rng(seed)
     if (T, seed) != (scenario.duration, scenario.seed):  # (validation is O(n^2) in robots)
         scenario = scenario.replace(duration=T, seed=seed)
