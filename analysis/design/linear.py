@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
+from analysis.proof_gains import proof_gains
 from encircle_core.control.exosystems import PlannerGains, run_exosystem
 from encircle_core.control.geometry import TWO_PI
 from encircle_core.control.ordering import ring_neighbours
@@ -34,12 +35,6 @@ __all__ = ["c2d_vs_implementation", "error_step_response", "implemented_transiti
            "planner_system", "pole_map", "tracker_system"]
 
 
-def _ring_gains(g: PlannerGains) -> ring.Gains:
-    return ring.Gains(K_phi=g.K_phi, Omega=g.Omega if g.Omega is not None else 0.06,
-                      s=g.s if g.s is not None else 10.0,
-                      K_Omega=g.K_Omega if g.K_Omega is not None else 0.25)
-
-
 def planner_system(gains: PlannerGains, n: int, *, reduced: bool = False) -> ct.StateSpace:
     """``e' = A e + u`` with ``A`` of the Appendix, outputs the whole error state.
 
@@ -48,7 +43,7 @@ def planner_system(gains: PlannerGains, n: int, *, reduced: bool = False) -> ct.
     """
     if n < 2:
         raise ConfigError(f"the planner's error dynamics need n >= 2, not {n}")
-    A = ring.error_dynamics(gains.version, n, _ring_gains(gains))
+    A = ring.error_dynamics(gains.version, n, proof_gains(gains))
     if reduced:
         W = ring.subspace_basis(gains.version, n)
         A = W.T @ A @ W
@@ -90,10 +85,10 @@ def error_step_response(gains: PlannerGains, n: int, T: NDArray[np.float64],
 
 
 def _error_state(version: int, phi: NDArray[np.float64], Om: NDArray[np.float64],
-                 xi: NDArray[np.float64]) -> NDArray[np.float64]:
+                 forcing: NDArray[np.float64]) -> NDArray[np.float64]:
     e_phi = ring_neighbours(phi).phase_error
     if version == 3:
-        return np.concatenate([Om + xi - xi.mean(), e_phi])
+        return np.concatenate([Om + forcing - forcing.mean(), e_phi])
     return e_phi
 
 
@@ -112,14 +107,14 @@ def implemented_transition(gains: PlannerGains, n: int, h: float, *,
     """
     rng = rng or np.random.default_rng(0)
     base = TWO_PI * np.arange(n) / n + 0.1 * rng.random()
-    xi = np.zeros(n)
+    forcing = np.zeros(n)
     zero = np.zeros(n)
 
     def err(phi: NDArray[np.float64], Om: NDArray[np.float64]) -> NDArray[np.float64]:
-        return _error_state(gains.version, phi, Om, xi)
+        return _error_state(gains.version, phi, Om, forcing)
 
     def step(phi0: NDArray[np.float64], Om0: NDArray[np.float64]) -> NDArray[np.float64]:
-        out = run_exosystem(phi0, gains, h, 1, xi=xi, Omega0=Om0)
+        out = run_exosystem(phi0, gains, h, 1, forcing=forcing, Omega0=Om0)
         return err(out.phi_r[1], out.Omega_r[1])
 
     e_base, e_next = err(base, zero), step(base, zero)

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from analysis.proof_gains import proof_gains
 from analysis.studies.spectra import spectrum_map
 from encircle_core.control.exosystems import phase_rates
 from encircle_core.control.ordering import RingNeighbours, ring_neighbours
@@ -48,13 +49,9 @@ FLOOR = 1e-8
 
 
 def planner_gains_of(scenario: Scenario) -> ring.Gains:
-    """The scenario's planner gains as :class:`proofs.lyapunov.ring.Gains` (gains another
-    version uses are left at their defaults)."""
-    p = scenario.planner
-    g = ring.Gains()
-    return ring.Gains(K_phi=p.K_phi, Omega=p.Omega if p.Omega is not None else g.Omega,
-                      s=p.s if p.s is not None else g.s,
-                      K_Omega=p.K_Omega if p.K_Omega is not None else g.K_Omega)
+    """The scenario's planner gains as :class:`proofs.lyapunov.ring.Gains`
+    (:func:`analysis.proof_gains.proof_gains`)."""
+    return proof_gains(scenario.planner.gains)
 
 
 def phase_error_norm(run: Run, source: str = "ref") -> NDArray[np.float64]:
@@ -165,14 +162,14 @@ def _planner_with_noise(scenario: Scenario, n: int, noise: NDArray[np.float64], 
     phi = 2 * np.pi * np.arange(n) / n
     Om = np.zeros(n)
     p = scenario.planner
-    xi = np.full(n, np.mean(list(p.xi.values())) if p.xi else 0.0)
+    forcing = np.full(n, np.mean(list(p.forcing.values())) if p.forcing else 0.0)
     z2 = w2 = 0.0
     for k in range(noise.shape[0] * hold):
         w = noise[k // hold]
         nb = ring_neighbours(phi)
         heard = RingNeighbours(nb.succ, nb.pred, nb.gap_ahead + w[nb.succ],
                                nb.gap_behind - w[nb.pred])
-        dphi, dOm = phase_rates(heard, Om, xi, gains)
+        dphi, dOm = phase_rates(heard, Om, forcing, gains)
         phi, Om = phi + dt * dphi, Om + dt * dOm
         z2 += dt * float(np.sum(ring_neighbours(phi).phase_error ** 2))
         w2 += dt * float(np.sum(w**2))

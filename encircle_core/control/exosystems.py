@@ -19,21 +19,45 @@ all versions.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from encircle_core.control.ordering import RingNeighbours
-from encircle_core.errors import ConfigError, require_positive
+from encircle_core.errors import ConfigError
+from encircle_core.parameters import Positive, check_fields
 
 FloatArray = NDArray[np.float64]
 
 
+#: The key each planner version needs (Eqs. (3), (4), (5)-(6)).
+PLANNER_NEEDS = {1: "Omega", 2: "s", 3: "K_Omega"}
+
+
+def version_problems(version: Any, values: dict[str, Any]) -> list[str]:
+    """The planner's checks across fields, one line each: the key ``version`` needs
+    (:data:`PLANNER_NEEDS`) and a nonzero Omega in Version 1 (a standing reference makes
+    the DFL tracker singular). The scenario's checks and :class:`PlannerGains` both run
+    these."""
+    need = PLANNER_NEEDS.get(version) if isinstance(version, int) else None
+    if need is None:
+        return []
+    if values.get(need) is None:
+        return [f"Version {version} needs planner.{need}"]
+    if version == 1 and values["Omega"] == 0:
+        return ["planner.Omega must be nonzero (a standing reference makes the DFL tracker "
+                "singular)"]
+    return []
+
+
 @dataclass(frozen=True)
 class PlannerGains:
-    """Gains of the exosystems.
+    """Gains of the exosystems (their field annotations are the scenario's ``planner``
+    schema, :mod:`encircle_core.parameters`).
 
     Parameters
     ----------
@@ -44,58 +68,64 @@ class PlannerGains:
     K_rho, K_phi
         Radius and phase gains (1/s), Eqs. (2)-(6).
     Omega
-        Angular speed (rad/s), Version 1.
+        Angular speed (rad/s), Version 1 (nonzero).
     s
         Escape window (s), Version 2.
     K_Omega
         Frequency-agreement gain (1/s^2), Version 3.
+
+    Raises
+    ------
+    ConfigError
+        Built with a value out of its domain or without the key its version needs (every
+        problem at once, one line each).
     """
 
-    version: int
-    R: float
-    K_rho: float
-    K_phi: float
+    version: Literal[1, 2, 3]
+    R: Positive
+    K_rho: Positive
+    K_phi: Positive
     Omega: float | None = None
-    s: float | None = None
-    K_Omega: float | None = None
+    s: Positive | None = None
+    K_Omega: Positive | None = None
 
     def __post_init__(self) -> None:
-        if self.version not in (1, 2, 3):
-            raise ConfigError(f"planner version must be 1, 2 or 3, not {self.version!r}")
-        require_positive("planner", self, ("R", "K_rho", "K_phi"))
-        needed = {1: "Omega", 2: "s", 3: "K_Omega"}[self.version]
-        value = getattr(self, needed)
-        if value is None:
-            raise ConfigError(f"planner Version {self.version} needs {needed}")
-        if needed == "Omega":
-            if not np.isfinite(value) or value == 0.0:
-                raise ConfigError(f"Omega must be finite and nonzero, not {value!r}")
-        else:
-            require_positive("planner", self, (needed,))
+        check_fields(self, "planner", version_problems(self.version, vars(self)))
 
     def per_robot(self, **gains: FloatArray) -> PlannerGains:
         """These gains with some of ``K_rho``, ``K_phi``, ``Omega`` given per robot as
         ``(n,)`` arrays (robots running their own gains; every function of this module
-        broadcasts over them). Arrays are checked as the scalars are: positive and finite,
-        Omega finite and nonzero.
+        broadcasts over them). Each distinct value is checked as the scalar is (the same
+        field constraints). Called once per run, when the gains are resolved.
 
         Raises
         ------
         ConfigError
             For another name or a value out of its domain.
         """
-        import copy
-
         new = copy.copy(self)
         for name, value in gains.items():
             if name not in ("K_rho", "K_phi", "Omega"):
                 raise ConfigError(f"planner gain {name!r} cannot be set per robot")
             arr = np.asarray(value, dtype=float)
-            bad = ~np.isfinite(arr) | ((arr == 0) if name == "Omega" else (arr <= 0))
-            if bad.any():
-                raise ConfigError(f"planner {name} per robot must be "
-                                  f"{'finite and nonzero' if name == 'Omega' else 'positive'}"
-                                  f", not {arr[bad][0]!r}")
+            for one in np.unique(arr):
+                try:
+                    dataclasses.replace(self, **{name: float(one)})
+                except ConfigError as exc:
+                    raise ConfigError(f"per robot: {exc}") from None
+            object.__setattr__(new, name, arr)
+        return new
+
+    def columns(self, cols: NDArray[np.int64]) -> PlannerGains:
+        """The gains of the robots ``cols``: per-robot arrays are indexed (their values
+        were checked by :meth:`per_robot`, so not again: this runs every period), the
+        team's scalars pass through."""
+        per = {k: getattr(self, k)[cols] for k in ("K_rho", "K_phi", "Omega")
+               if isinstance(getattr(self, k), np.ndarray)}
+        if not per:
+            return self
+        new = copy.copy(self)
+        for name, arr in per.items():
             object.__setattr__(new, name, arr)
         return new
 
@@ -122,13 +152,13 @@ def radius_step(rho_r: FloatArray, gains: PlannerGains, h: float) -> FloatArray:
 
 
 def phase_rates(
-    nb: RingNeighbours, Omega_r: FloatArray, xi: FloatArray, gains: PlannerGains
+    nb: RingNeighbours, Omega_r: FloatArray, forcing: FloatArray, gains: PlannerGains
 ) -> tuple[FloatArray, FloatArray]:
     """``phi^r'`` and ``Omega^r'`` from the neighbour terms.
 
     Version 1, Eq. (3): ``phi' = Omega + K_phi e``;
     Version 2, Eq. (4): ``phi' = Delta / s + K_phi e``;
-    Version 3, Eqs. (5)-(6): ``Omega' = K_Omega e``, ``phi' = Omega^r + K_phi e + xi``;
+    Version 3, Eqs. (5)-(6): ``Omega' = K_Omega e``, ``phi' = Omega^r + K_phi e + forcing``;
     with ``e_i = phi_bar_i - phi_i``. ``Omega'`` is zero for Versions 1-2.
     """
     e = nb.phase_error
@@ -136,14 +166,14 @@ def phase_rates(
         return gains.Omega + gains.K_phi * e, np.zeros_like(e)
     if gains.version == 2:
         return nb.delta / gains.s + gains.K_phi * e, np.zeros_like(e)
-    return Omega_r + gains.K_phi * e + xi, gains.K_Omega * e
+    return Omega_r + gains.K_phi * e + forcing, gains.K_Omega * e
 
 
 def planner_rates(
     rho_r: FloatArray,
     nb: RingNeighbours,
     Omega_r: FloatArray,
-    xi: FloatArray,
+    forcing: FloatArray,
     gains: PlannerGains,
     neighbour_dphi: tuple[FloatArray, FloatArray] | None = None,
 ) -> PlannerRates:
@@ -156,7 +186,7 @@ def planner_rates(
     rate); ``neighbour_dphi = (dphi_succ, dphi_pred)`` overrides them.
     """
     drho, ddrho = radius_rates(rho_r, gains)
-    dphi, dOmega = phase_rates(nb, Omega_r, xi, gains)
+    dphi, dOmega = phase_rates(nb, Omega_r, forcing, gains)
     if neighbour_dphi is None:
         neighbour_dphi = (dphi.take(nb.succ), dphi.take(nb.pred))
     d_succ, d_pred = neighbour_dphi
@@ -194,7 +224,7 @@ def run_exosystem(
     steps: int,
     *,
     rho0: FloatArray | None = None,
-    xi: FloatArray | None = None,
+    forcing: FloatArray | None = None,
     Omega0: FloatArray | None = None,
 ) -> ExosystemRun:
     """Step the planner alone (Eqs. 2-6, the scheme of the module notes), everyone hearing
@@ -206,7 +236,7 @@ def run_exosystem(
         ``(n,)`` initial reference phases.
     rho0
         ``(n,)`` initial reference radii (default: R).
-    xi
+    forcing
         ``(n,)`` Version 3 forcing terms (default 0).
     Omega0
         ``(n,)`` initial Omega^r (default 0, as in Eq. 5).
@@ -216,12 +246,12 @@ def run_exosystem(
     phi = np.array(phi0, dtype=float)
     n = phi.shape[0]
     rho = np.full(n, gains.R) if rho0 is None else np.array(rho0, dtype=float)
-    xi = np.zeros(n) if xi is None else np.asarray(xi, dtype=float)
+    forcing = np.zeros(n) if forcing is None else np.asarray(forcing, dtype=float)
     Om = np.zeros(n) if Omega0 is None else np.array(Omega0, dtype=float)
     out = {k: np.empty((steps + 1, n)) for k in ("rho", "phi", "Om", "dphi", "e")}
     for k in range(steps + 1):
         nb = ring_neighbours(phi)
-        dphi, dOm = phase_rates(nb, Om, xi, gains)
+        dphi, dOm = phase_rates(nb, Om, forcing, gains)
         out["rho"][k], out["phi"][k], out["Om"][k] = rho, phi, Om
         out["dphi"][k], out["e"][k] = dphi, nb.phase_error
         phi = phi + h * dphi

@@ -18,15 +18,32 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
+from encircle_core.control.exosystems import PLANNER_NEEDS, version_problems
 from encircle_core.sim.scenario_problems import Loc, PathNames, element_model
 
-__all__ = ["PLANNER_KEY_VERSION", "PLANNER_NEEDS", "Reader", "Skip", "cross_field_problems",
-           "foreign_planner_keys", "planner_problems", "target_at", "target_problems"]
+__all__ = ["FORCING_OLD_NAME", "PLANNER_KEY_VERSION", "PLANNER_NEEDS", "Reader", "Skip",
+           "cross_field_problems", "foreign_planner_keys", "forcing_named", "planner_problems",
+           "target_at", "target_problems"]
 
-# The key each planner version needs (Eqs. (3), (4), (5)-(6)), and the version each
-# version-specific key belongs to (xi: the forcing terms of Eq. (6)).
-PLANNER_NEEDS = {1: "Omega", 2: "s", 3: "K_Omega"}
-PLANNER_KEY_VERSION = {"Omega": 1, "s": 2, "K_Omega": 3, "xi": 3}
+# The version each version-specific key belongs to (forcing: the terms of Eq. (6)).
+PLANNER_KEY_VERSION = {"Omega": 1, "s": 2, "K_Omega": 3, "forcing": 3}
+#: The forcing's older key, which scenario files keep using (read as ``forcing``).
+FORCING_OLD_NAME = "xi"
+
+
+def forcing_named(data: Any) -> tuple[Any, list[str]]:
+    """The scenario mapping ``data`` with ``planner.xi`` renamed ``planner.forcing`` (the
+    forcing terms' older key, which files keep using), and a problem line when both keys
+    are given different terms (an empty ``forcing``, as a dumped scenario holds, gives way
+    to ``xi``)."""
+    planner = data.get("planner") if isinstance(data, dict) else None
+    if not isinstance(planner, dict) or FORCING_OLD_NAME not in planner:
+        return data, []
+    if planner.get("forcing") not in (None, {}, planner[FORCING_OLD_NAME]):
+        return data, ["planner: forcing and xi are one key (xi its older name); give one"]
+    planner = {("forcing" if k == FORCING_OLD_NAME else k): v for k, v in planner.items()
+               if k != "forcing"}
+    return {**data, "planner": planner}, []
 
 
 class Skip(Exception):
@@ -121,7 +138,7 @@ def cross_field_problems(read: Reader, *, late_events_ok: bool = True) -> list[s
     """Every cross-field problem of the scenario ``read`` reads, one line each; an event
     after the scenario's duration is one unless ``late_events_ok``."""
     lines = planner_problems(read) + target_problems(read)
-    lines += _guarded(_xi_robots, read)
+    lines += _guarded(_forcing_robots, read)
     n_robots = _guarded(lambda: [read.count("robots")])
     for k in range(n_robots[0] if n_robots else 0):
         lines += _guarded(_robot_own_gains, read, k)
@@ -144,13 +161,13 @@ def planner_problems(read: Reader) -> list[str]:
     planner = read.data.get("planner")
     foreign = foreign_planner_keys(planner.get("version", 1), planner) \
         if isinstance(planner, dict) else []
-    return (_guarded(_planner_needs, read) + foreign
-            + _guarded(_planner_nonzero, read))
+    return (_guarded(_planner_version, read) + foreign
+            + _guarded(_planner_forcing, read))
 
 
 def foreign_planner_keys(version: Any, planner: dict[str, Any]) -> list[str]:
     """One line per key of ``planner`` that belongs to another version than ``version``
-    (a key set to None, or xi to {}, counts as absent)."""
+    (a key set to None, or forcing to {}, counts as absent)."""
     if isinstance(version, bool) or not isinstance(version, int) or \
             version not in PLANNER_NEEDS:  # an unhashable version (a list) is no version
         return []
@@ -159,20 +176,18 @@ def foreign_planner_keys(version: Any, planner: dict[str, Any]) -> list[str]:
             if owner != version and planner.get(key) not in (None, {})]
 
 
-def _planner_needs(read: Reader) -> list[str]:
-    v = read("planner", "version")
-    need = PLANNER_NEEDS[v]
-    return [f"Version {v} needs planner.{need}"] if read("planner", need) is None else []
+def _planner_version(read: Reader) -> list[str]:
+    """The key the version needs and Omega's sign (the checks :class:`PlannerGains` runs
+    when built in Python, :func:`~encircle_core.control.exosystems.version_problems`)."""
+    version = read("planner", "version")
+    return version_problems(version, {PLANNER_NEEDS[version]: read("planner",
+                                                                  PLANNER_NEEDS[version])})
 
 
-def _planner_nonzero(read: Reader) -> list[str]:
-    v = read("planner", "version")
-    if v == 1 and read("planner", "Omega") == 0:
-        return ["planner.Omega must be nonzero (a standing reference makes the DFL tracker "
-                "singular)"]
-    if v == 3 and not any(read("planner", "xi").values()):
-        return ["Version 3 needs a nonzero forcing term in planner.xi (with all xi_i = 0 "
-                "the reference stops and the DFL is singular)"]
+def _planner_forcing(read: Reader) -> list[str]:
+    if read("planner", "version") == 3 and not any(read("planner", "forcing").values()):
+        return ["Version 3 needs a nonzero term in planner.forcing (with every forcing "
+                "term 0 the reference stops and the DFL is singular)"]
     return []
 
 
@@ -192,16 +207,16 @@ def _ids(read: Reader) -> list[int]:
     return read.each(("robots",), "id")
 
 
-def _xi_robots(read: Reader) -> list[str]:
+def _forcing_robots(read: Reader) -> list[str]:
     known = set(_ids(read))
     out = []
-    for key in read("planner", "xi"):
+    for key in read("planner", "forcing"):
         try:
             rid = int(key)
         except (TypeError, ValueError):
             continue
         if rid not in known:
-            out.append(f"planner.xi names robot {rid}, which is not in robots")
+            out.append(f"planner.forcing names robot {rid}, which is not in robots")
     return out
 
 
