@@ -36,7 +36,7 @@ IDEAL_SECONDS = 150.0
 LASER_SECONDS = 60.0
 SPEED_WINDOW = 30.0  # s: the angular speed is the slope over the run's last 30 s
 TRANSIENT = 20.0  # s: the tracker's transient (rate about K_d/2) is over by then
-GAINS = {2: {"s": 20.0}, 3: {"K_Omega": 0.05, "xi": {1: 0.06}}}
+GAINS = {2: {"s": 20.0}, 3: {"K_Omega": 0.05, "forcing": {1: 0.06}}}
 
 
 def _scenario(version: int) -> Any:
@@ -60,7 +60,7 @@ def loop_run(version: int, localization: str) -> dict[str, Any]:
     ph = np.arctan2(rel[..., 1], rel[..., 0])
     order = np.argsort(np.mod(ph[len(ph) // 2], 2 * np.pi))
     p = sc.planner
-    xi = [float(p.xi.get(r.id, 0.0)) for r in sc.robots]
+    xi = [float(p.forcing.get(r.id, 0.0)) for r in sc.robots]
     return {"t": a["t"], "phase": np.unwrap(ph[:, order], axis=0), "dt": float(sc.dt),
             "gains": {"K_phi": p.K_phi, "s": p.s, "K_Omega": p.K_Omega}, "xi": xi,
             "seconds": seconds}

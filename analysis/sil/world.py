@@ -165,7 +165,7 @@ class WorldModel:
         from encircle_core.sim.metrics import run_metrics
 
         sc = self.scenario
-        forcing = np.array([sc.planner.xi.get(rid, 0.0) for rid in self.ids])
+        forcing = np.array([sc.planner.forcing.get(rid, 0.0) for rid in self.ids])
         run = ec.Run(sc, sc.seed, "laser", self.ids, forcing, self.out, self.happened)
         run.metrics = run_metrics(run)
         run.metrics["localization"] = localization_metrics(run,

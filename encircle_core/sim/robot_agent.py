@@ -239,7 +239,7 @@ class Agent(Carrier):
                if isinstance(getattr(gains, k), np.ndarray)}
         gains = gains.per_robot(**per) if per else gains
         control = RobotController(rid, gains, scenario.tracker.gains, scenario.robot.params,
-                                  scenario.dt, scenario.planner.xi.get(rid, 0.0))
+                                  scenario.dt, scenario.planner.forcing.get(rid, 0.0))
         return cls(rid, params, controller=control,
                    scan_period=scan_steps(params, scenario.dt) * scenario.dt)
 
