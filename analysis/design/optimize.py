@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -58,7 +59,13 @@ from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import Scenario
 from proofs.lyapunov.sampled import a_max_closed_form, a_min_closed_form
 
-__all__ = ["DesignError", "DesignOptions", "DesignResult", "design_gains", "team_sizes"]
+__all__ = ["DesignError", "DesignOptions", "DesignResult", "IterationMonitor", "design_gains",
+           "team_sizes"]
+
+#: ``extra(p) -> (objective term, [(constraint, low, high), ...])`` (:func:`design_gains`).
+Extra = Callable[[ca.MX], tuple[Any, list[tuple[Any, float, float]]]]
+#: ``progress(iteration, objective, constraint violation)``.
+Progress = Callable[[int, float, float], None]
 
 #: Default bounds of the decision variables (1/s, 1/s, 1/s^2, 1/s).
 GAIN_BOUNDS: dict[str, tuple[float, float]] = {
@@ -157,6 +164,50 @@ class DesignResult:
                             "bounds": {k: list(v) for k, v in o.bounds.items()}}}
 
 
+class IterationMonitor(ca.Callback):
+    """IPOPT's iteration callback: hands the iteration count, the objective and the largest
+    constraint violation of each iterate to ``report`` (the CLI prints them every few
+    seconds)."""
+
+    def __init__(self, nx: int, low: NDArray[np.float64], high: NDArray[np.float64],
+                 report: Progress) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng = int(nx), len(low)
+        self.low, self.high, self.report = low, high, report
+        self.iteration = 0
+        self.construct("design_progress", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: list[Any]) -> list[Any]:
+        g = np.array(arg[ca.nlpsol_out().index("g")]).ravel()
+        f = float(arg[ca.nlpsol_out().index("f")])
+        viol = float(np.max(np.concatenate([[0.0], self.low - g, g - self.high])))
+        self.report(self.iteration, f, viol)
+        self.iteration += 1
+        return [0]
+
+
 def _first_event(scenario: Scenario) -> float:
     times = [e.time for e in scenario.events if e.time > 0]
     return min([*times, scenario.duration])
@@ -252,7 +303,8 @@ def _predicted(roll: dict[str, NDArray[np.float64]], n: int, band: float = 0.02
 
 
 def design_gains(scenario: Scenario, options: DesignOptions | None = None, *,
-                 start: dict[str, float] | None = None) -> DesignResult:
+                 start: dict[str, float] | None = None, extra: Extra | None = None,
+                 progress: Progress | None = None) -> DesignResult:
     """Design ``K_rho, K_phi, Kp, Kd`` for the first stretch of ``scenario`` (module notes).
 
     Parameters
@@ -265,6 +317,12 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None, *,
     start
         Initial gains by name (default the scenario's own), e.g. a quick design's result
         to warm-start the full one.
+    extra
+        ``extra(p) -> (J_extra, [(g, low, high), ...])`` on the gains ``p`` (casadi MX, in
+        :data:`DESIGN_GAINS` order): a term added to the objective and constraints on the
+        gains (the robust design's steady-state error, :mod:`analysis.design.robust`).
+    progress
+        ``progress(iteration, objective, violation)`` after every IPOPT iteration.
 
     Returns
     -------
@@ -316,6 +374,13 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None, *,
     glo = [np.zeros(nx * nodes), plo, np.full(n, tr.xi_min)]
     ghi = [np.zeros(nx * nodes), phi_, np.full(n, np.inf)]
     J = ca.sum2(L) * norm
+    if extra is not None:
+        J_extra, rows = extra(p)
+        J = J + J_extra
+        for expr, low, high in rows:
+            g.append(expr)
+            glo.append(np.full(expr.shape[0], low, dtype=float).ravel())
+            ghi.append(np.full(expr.shape[0], high, dtype=float).ravel())
     w = ca.vertcat(p, ca.vec(Xn))
     w0 = np.concatenate([x_start, guess["x"][:, per::per].T.ravel()])  # vec is column-major
     wlo = np.concatenate([lo, np.full(len(w0) - 4, -np.inf)])
@@ -325,9 +390,13 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None, *,
                       "acceptable_tol": 1e-6, "mu_strategy": "adaptive", "sb": "yes",
                       "hessian_approximation": o.hessian},
             "print_time": False}
+    glo_all, ghi_all = np.concatenate(glo), np.concatenate(ghi)
+    if progress is not None:
+        monitor = IterationMonitor(w.shape[0], glo_all, ghi_all, progress)
+        opts["iteration_callback"] = monitor
     solver = ca.nlpsol("design", "ipopt", nlp, opts)
     t0 = time.perf_counter()
-    sol = solver(x0=w0, lbx=wlo, ubx=whi, lbg=np.concatenate(glo), ubg=np.concatenate(ghi))
+    sol = solver(x0=w0, lbx=wlo, ubx=whi, lbg=glo_all, ubg=ghi_all)
     elapsed = time.perf_counter() - t0
     stats = solver.stats()
     status = str(stats.get("return_status"))
@@ -342,6 +411,7 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None, *,
     gains_v = np.clip(np.array(sol["x"][:4]).ravel(), lo, hi)
     best = rollout(scenario, model, gains_v, steps)
     pred = _predicted(best, n)
+    pred["band_objective"] = float(best["cost"].sum() * norm)
     gains = {name: float(v) for name, v in zip(DESIGN_GAINS, gains_v, strict=True)}
     return DesignResult(gains, float(sol["f"]), float(own_cost * norm),
                         pred, info, o)

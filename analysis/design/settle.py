@@ -29,8 +29,8 @@ from encircle_core.errors import ConfigError
 from encircle_core.sim.metrics import expected_angular_speed, formation_series
 from encircle_core.sim.run import Run
 
-__all__ = ["QUANTITIES", "first_stretch", "formation_errors", "peak_wheel_speed", "settle_time",
-           "settle_times"]
+__all__ = ["QUANTITIES", "band_settle_time", "first_stretch", "formation_errors",
+           "peak_wheel_speed", "settle_time", "settle_times", "stretch_errors"]
 
 #: The formation quantities, in the order they are reported.
 QUANTITIES = ("radius", "spacing", "phase", "angular_speed")
@@ -51,14 +51,21 @@ def formation_errors(run: Run) -> dict[str, NDArray[np.float64]]:
     """Worst relative error over the robots of each quantity (:data:`QUANTITIES`), per
     sample of :func:`first_stretch`; also ``t``. NaN where a quantity is undefined (the
     angular speed at the first and last samples)."""
-    a = run.arrays
     ks = first_stretch(run)
     if len(ks) < 3:
         raise ConfigError("the run has fewer than 3 samples before its first event")
-    on = a["active"][ks[0]]
+    return stretch_errors(run, ks, int(ks[0]))
+
+
+def stretch_errors(run: Run, ks: NDArray[np.int64], k_team: int
+                   ) -> dict[str, NDArray[np.float64]]:
+    """As :func:`formation_errors` over the samples ``ks``, for the robots active at sample
+    ``k_team`` (the team whose formation is judged)."""
+    a = run.arrays
+    on = a["active"][k_team]
     n = int(on.sum())
     if n < 2:
-        raise ConfigError("settling of a formation needs at least 2 robots active at t = 0")
+        raise ConfigError("settling of a formation needs at least 2 robots active")
     R = run.scenario.planner.R
     s = formation_series(a["t"][ks], a["pose"][ks], a["active"][ks], a["target"][ks])
     rel = a["pose"][ks][..., :2] - a["target"][ks][:, None, :]
@@ -66,7 +73,7 @@ def formation_errors(run: Run) -> dict[str, NDArray[np.float64]]:
     srt = np.sort(phase, axis=1)
     gaps = np.diff(np.concatenate([srt, srt[:, :1] + TWO_PI], axis=1), axis=1)
     chord = 2 * R * np.sin(np.pi / n)
-    w = expected_angular_speed(run, n, int(ks[0]))
+    w = expected_angular_speed(run, n, k_team)
     rate = s["phase_rate"][:, on]
     speed = np.full(len(ks), np.nan)
     ok = np.isfinite(rate).all(axis=1)
@@ -80,7 +87,10 @@ def formation_errors(run: Run) -> dict[str, NDArray[np.float64]]:
     }
 
 
-def _settle(t: NDArray[np.float64], err: NDArray[np.float64], band: float) -> float | None:
+def band_settle_time(t: NDArray[np.float64], err: NDArray[np.float64], band: float
+                     ) -> float | None:
+    """The first instant of ``t`` from which ``err`` (NaN: undefined, skipped) stays within
+    ``band`` up to its last defined sample; None when that sample is outside it."""
     defined = np.isfinite(err)
     if not defined.any():
         return None
@@ -107,7 +117,7 @@ def settle_times(run: Run, band: float = 0.02) -> dict[str, Any]:
         raise ConfigError(f"band must be a fraction in (0, 1), not {band!r}")
     errs = formation_errors(run)
     t = errs["t"]
-    per = {q: _settle(t, errs[q], band) for q in QUANTITIES}
+    per = {q: band_settle_time(t, errs[q], band) for q in QUANTITIES}
     times = list(per.values())
     total = None if any(v is None for v in times) else max(times)  # type: ignore[type-var]
     n = int(run.arrays["active"][first_stretch(run)[0]].sum())

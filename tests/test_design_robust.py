@@ -1,0 +1,176 @@
+"""Robust gain design (analysis.design.robust, noise, paired, laser_validation; `encircle
+design --pareto/--validate`): bad input is one line per problem with nothing written, the
+noise gains agree with matrix powers, the Pareto front is monotone, the paired statistics
+match a hand computation, and the no-worse check flips when the objective is broken."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import encircle_core as ec
+from analysis.campaign.faults import strip_events
+from analysis.cli import main
+from analysis.design.laser_validation import summarize, window_settle_times
+from analysis.design.noise import effective_delay, localization_errors, stated_noise
+from analysis.design.optimize import DesignOptions
+from analysis.design.paired import paired_interval
+from analysis.design.robust import STEADY_QUANTITIES, robust_design, tracker_noise_gains
+
+#: t_{0.975, 3}, from a printed table of Student's t (not from scipy).
+T_975_3 = 3.182446305
+
+
+@pytest.fixture(scope="module")
+def short(tmp_path_factory):
+    """paper-fig4's three robots without events, 40 s, as a scenario file."""
+    import yaml
+
+    data = strip_events(ec.load_scenario("paper-fig4").model_dump(mode="json",
+                                                                  exclude_none=True))
+    data.update(duration=40.0, name="short")
+    path = tmp_path_factory.mktemp("robust") / "short.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _quick(sc):
+    return DesignOptions(h=4 * sc.dt, interval=2.0, horizon=20.0)
+
+
+def test_bad_design_input_is_one_line_per_problem_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "gains.json"
+    argv = ["design", "paper-fig4", "--pareto", "1", "--validate", "0", "--noise", "x",
+            "--workers", "0", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 4 and all(line.startswith("encircle design: error: ") for line in err)
+    assert any("--pareto" in e for e in err) and any("--validate" in e for e in err)
+    assert not any("Traceback" in e for e in err)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_noise_gains_match_matrix_powers_and_the_casadi_expression():
+    import casadi as ca
+
+    h, Kp, Kd, steps = 0.05, 0.7, 1.3, 4000
+    got = tracker_noise_gains(Kp, Kd, h, steps)
+    F = np.array([[1.0, h], [-h * Kp, 1.0 - h * Kd]])
+    want = {k: 0.0 for k in ("ep", "vp", "ev", "vv")}
+    Fk = np.eye(2)
+    for _ in range(steps):
+        want["ep"] += abs(Fk[0, 1] * h * Kp)
+        want["vp"] += abs(Fk[1, 1] * h * Kp)
+        want["ev"] += abs(Fk[0, 1] * h * Kd)
+        want["vv"] += abs(Fk[1, 1] * h * Kd)
+        Fk = F @ Fk
+    kp, kd = ca.MX.sym("kp"), ca.MX.sym("kd")
+    sym = tracker_noise_gains(kp, kd, h, steps)
+    f = ca.Function("g", [kp, kd], [sym[k] for k in want])
+    for k, v in zip(want, f(Kp, Kd), strict=True):
+        assert got[k] == pytest.approx(want[k], rel=1e-12)
+        assert float(v) == pytest.approx(want[k], rel=1e-6)
+    assert got["tail"] < 1e-12
+    # a critically damped tracker follows a position step without overshoot: gain 1
+    assert tracker_noise_gains(1.0, 2.0, 0.01)["ep"] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_effective_delay_adds_the_mean_wait_for_a_lost_message():
+    sc = ec.load_scenario("paper-fig4").replace(radio={"loss": 0.3, "delay": 0.2})
+    assert effective_delay(sc) == pytest.approx(0.2 + 0.05 * 0.3 / 0.7)
+    assert effective_delay(ec.load_scenario("paper-fig4")) == 0.0
+
+
+def test_localization_errors_of_an_ideal_run_are_zero():
+    run = ec.simulate(ec.load_scenario("paper-fig4"), duration=20.0, localization="ideal")
+    pos, head = localization_errors(run, 10.0)
+    assert len(pos) > 100 and np.max(pos) < 1e-9 and np.max(head) < 1e-9
+
+
+@pytest.mark.slow
+def test_pareto_front_is_monotone(short, tmp_path, capsys):
+    out = tmp_path / "gains.json"
+    assert main(["design", str(short), "--quick", "--horizon", "20", "--pareto", "3",
+                 "--noise", "0.001,0.015", "--quiet", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "design" not in captured.err  # --quiet: no progress lines
+    front = json.loads((tmp_path / "gains-pareto.json").read_text())["front"]
+    assert len(front) == 3 and (tmp_path / "gains-pareto.png").stat().st_size > 0
+    band = [d["band_objective"] for d in front]
+    index = [d["steady_index"] for d in front]
+    assert all(b1 >= b0 - 1e-6 for b0, b1 in zip(band, band[1:], strict=False)), band
+    assert all(i1 <= i0 + 1e-6 for i0, i1 in zip(index, index[1:], strict=False)), index
+    assert index[-1] < index[0]  # the weight buys a lower steady-state error
+
+
+def test_paired_interval_is_the_hand_computed_paired_t():
+    designed, hand = [3.0, 5.0, 4.0, 9.0], [2.0, 3.0, 1.0, 5.0]  # differences 1, 2, 3, 4
+    c = paired_interval(designed, hand)
+    sd = math.sqrt(((1 - 2.5) ** 2 + (2 - 2.5) ** 2 + (3 - 2.5) ** 2 + (4 - 2.5) ** 2) / 3)
+    half = T_975_3 * sd / 2.0
+    assert c["mean"] == pytest.approx(2.5) and c["sd"] == pytest.approx(sd)
+    assert c["low"] == pytest.approx(2.5 - half, rel=1e-8)
+    assert c["high"] == pytest.approx(2.5 + half, rel=1e-8)
+
+
+def _rows(settle_delta, radius_delta):
+    rows = []
+    for seed, base in enumerate([40.0, 50.0, 45.0, 55.0]):
+        for label, sign in (("hand-picked", 0.0), ("designed", 1.0)):
+            w = {"start": 170.0, "end": 200.0, "n": 3, "settled": True,
+                 "settle_time": base + sign * settle_delta[seed],
+                 "radius": 0.004 + sign * radius_delta[seed], "spacing": 0.004,
+                 "angular_speed": 0.01}
+            rows.append({"label": label, "seed": seed, "windows": [w]})
+    return rows[::-1]  # pairing is by seed, not by order
+
+
+def test_verdict_is_computed_from_the_intervals():
+    ok = summarize(_rows([-20, -25, -18, -30], [0.0, 0.001, -0.001, 0.0]))
+    assert ok["verdict"]["pass"], ok["verdict"]
+    assert ok["windows"][0]["settle_time"]["mean"] == pytest.approx(-23.25)
+    late = summarize(_rows([-20, 5, -18, 10], [0.0, 0.0, 0.0, 0.0]))
+    assert not late["verdict"]["pass"] and "settle time" in late["verdict"]["reasons"][0]
+    worse = summarize(_rows([-20, -25, -18, -30], [0.002, 0.003, 0.002, 0.0025]))
+    assert not worse["verdict"]["pass"] and "radius" in worse["verdict"]["reasons"][0]
+
+
+def test_window_settle_time_counts_from_the_stretch_start():
+    sc = ec.load_scenario("paper-fig4").replace(duration=260.0)
+    run = ec.simulate(sc, localization="ideal")
+    wins = window_settle_times(run)
+    assert [w["stretch_start"] for w in wins] == [0.0, 200.0]
+    assert all(w["settled"] and 0 < w["settle_time"] < w["end"] - w["stretch_start"]
+               for w in wins)
+    first = wins[0]
+    from analysis.design.settle import settle_times
+
+    assert first["settle_time"] == pytest.approx(settle_times(run)["settle_time"])
+
+
+@pytest.mark.slow
+def test_no_worse_check_flips_when_the_objective_is_broken(monkeypatch):
+    """The design keeps every predicted steady-state error at most the hand-picked one; a
+    model that hands the optimizer the negated angular-speed error (so it maximizes it)
+    makes the independent numpy check fail."""
+    sc = ec.load_scenario("paper-fig4")
+    noise = stated_noise(sc, 0.001, 0.015)
+    good = robust_design(sc, noise, _quick(sc), weight=1.0)
+    assert all(good.steady[q] <= good.steady_hand_picked[q] * (1 + 1e-6)
+               for q in STEADY_QUANTITIES)
+    import analysis.design.robust as robust
+
+    honest = robust.steady_errors
+
+    def broken(scenario, noise_, gains, steps=None):
+        out = honest(scenario, noise_, gains, steps)
+        if not isinstance(gains["Kp"], float):  # the optimizer's symbols only
+            out["angular_speed"] = -out["angular_speed"]
+        return out
+
+    monkeypatch.setattr(robust, "steady_errors", broken)
+    bad = robust_design(sc, noise, _quick(sc), weight=1.0)
+    assert bad.steady["angular_speed"] > bad.steady_hand_picked["angular_speed"] * 1.01
