@@ -146,7 +146,7 @@ def test_design_bad_input_one_line(capsys, tmp_path):
 def test_design_not_converging_exit_1(capsys, tmp_path):
     out = tmp_path / "g.json"
     err = _one_line_error(capsys, ["design", "paper-fig4", "--quick", "--max-iter", "2",
-                                   "--out", str(out)], status=1)
+                                   "--quiet", "--out", str(out)], status=1)
     assert "did not converge" in err and "Maximum_Iterations_Exceeded" in err
     assert not out.exists()
 

@@ -166,9 +166,13 @@ def _nominal(scenario: Any, opts: Any, args: Any) -> tuple[dict[str, Any], dict[
 
 
 def _robust(scenario: Any, opts: Any, args: Any) -> tuple[dict[str, Any], dict[str, float]]:
+    from analysis.design.model import ring_order
     from analysis.design.noise import measured_noise, parse_noise, stated_noise
+    from analysis.design.optimize import check_options
     from analysis.design.robust import pareto_weights, robust_design
 
+    ring_order(scenario)  # unsupported scenario or options: refused before the laser run
+    check_options(scenario, opts)
     stated = parse_noise(args.noise)
     noise = (measured_noise(scenario, args.noise_seconds) if stated is None
              else stated_noise(scenario, *stated))
@@ -240,7 +244,8 @@ def _validate(scenario: Any, gains: dict[str, float], args: Any) -> int:
     from encircle_core.io import write_json_atomic
 
     summary = validate_in_laser_loop(scenario, gains, list(range(args.validate)),
-                                     executor=args.executor, workers=args.workers)
+                                     executor=args.executor, workers=args.workers,
+                                     progress=not args.quiet)
     out = Path(args.out)
     js = write_json_atomic(out.with_name(f"{out.stem}-validation.json"), summary)
     fig = plot_validation(summary, out.with_name(f"{out.stem}-validation.png"))

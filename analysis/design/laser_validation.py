@@ -109,10 +109,10 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def validate_in_laser_loop(scenario: Any, gains: dict[str, float], seeds: list[int], *,
                            executor: str = "processes", workers: int | None = 1,
-                           scheduler: str | None = None, band: float = 0.02
-                           ) -> dict[str, Any]:
+                           scheduler: str | None = None, band: float = 0.02,
+                           progress: bool = False) -> dict[str, Any]:
     """Run both gain sets over ``seeds`` on the campaign's executors and summarize them;
-    also the runs' rows and the wall and CPU seconds."""
+    also the runs' rows and the wall and CPU seconds. ``progress``: a bar on stderr."""
     from analysis.campaign.executors import map_tasks
 
     data = scenario.model_dump(mode="json", exclude_none=True)
@@ -120,7 +120,7 @@ def validate_in_laser_loop(scenario: Any, gains: dict[str, float], seeds: list[i
              for s in seeds for lab in LABELS]
     t0 = time.perf_counter()
     rows, where = map_tasks(run_one, tasks, executor=executor, workers=workers,
-                            scheduler=scheduler, desc="laser runs")
+                            scheduler=scheduler, desc="laser runs", progress=progress)
     wall = time.perf_counter() - t0
     out = summarize(rows)
     out.update({"scenario": scenario.name, "gains": {"designed": dict(gains),

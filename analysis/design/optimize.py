@@ -245,7 +245,9 @@ def _kphi_bounds(scenario: Scenario, lo: float, hi: float) -> tuple[float, float
     return lo, hi, notes
 
 
-def _check_options(scenario: Scenario, o: DesignOptions) -> tuple[float, int, int]:
+def check_options(scenario: Scenario, o: DesignOptions) -> tuple[float, int, int]:
+    """The period, the periods per shooting interval and the nodes of ``o`` for
+    ``scenario``; ConfigError for options that do not fit it."""
     h = scenario.dt if o.h is None else o.h
     for name, val in (("h", h), ("interval", o.interval), ("max_turn_rate", o.max_turn_rate)):
         if not (isinstance(val, int | float) and math.isfinite(val) and val > 0):
@@ -336,7 +338,7 @@ def design_gains(scenario: Scenario, options: DesignOptions | None = None, *,
         When IPOPT does not converge (its status is in the message).
     """
     o = options or DesignOptions()
-    h, per, nodes = _check_options(scenario, o)
+    h, per, nodes = check_options(scenario, o)
     o = replace(o, h=h, horizon=nodes * per * h)
     model = build_model(scenario, h, o.objective)
     n = model.n

@@ -19,9 +19,12 @@ error a heading error makes at the reference speed):
 The design minimizes ``J = J_band + weight * mean_q(ss_q / ss_q,hand)`` (the steady-state
 index: 1 for the hand-picked gains, whatever the scale of the bound) under the wheel and
 turn-rate limits, the sampled-data bound on ``K_phi dt``, the tracker's sampled stability
-at ``dt`` (Jury: ``dt Kp < Kd`` and ``4 - 2 dt Kd + dt^2 Kp > 0``) and ``ss_q <= ss_q,hand``
-for every quantity (no worse than the hand-picked gains by the model; they are a feasible
-point, so the problem always has one).
+at ``dt`` (Jury: ``dt Kp < Kd`` and ``4 - 2 dt Kd + dt^2 Kp > 0``), a tracker that does not
+overshoot (``Kd^2 >= 4 Kp``, damping at least 1: the position channel's gain is then
+exactly 1, and its sum has no kink for IPOPT to stall on) and ``ss_q <= 1.05 ss_q,hand``
+for the radius and the angular speed (the spacing's bound is the radius' times a
+constant; no worse than the hand-picked gains by the model, within
+:data:`NO_WORSE_SLACK`). Hand-picked gains that respect these are a feasible point.
 ``--pareto K`` sweeps ``weight`` over K values: the front of the time outside the band
 against the steady-state index.
 """
@@ -53,6 +56,9 @@ STEADY_QUANTITIES = ("radius", "spacing", "angular_speed")
 GAIN_HORIZON = 150.0
 #: Lower bound of Kd in the robust design [1/s]: keeps the truncated sums' tail negligible.
 KD_MIN = 0.3
+#: The designed gains' predicted steady-state errors may exceed the hand-picked ones' by
+#: this fraction (far below the seed-to-seed spread of the laser loop's, about 30%).
+NO_WORSE_SLACK = 0.05
 #: ``|x|`` as ``sqrt(x^2 + eps^2) - eps`` in the optimizer: at most eps off per term.
 SMOOTH_ABS = 1e-9
 
@@ -192,7 +198,11 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
         ss = steady_errors(scenario, noise, sym)
         term = weight * sum(ss[q] / ss_hand[q] for q in STEADY_QUANTITIES) / len(
             STEADY_QUANTITIES)
-        rows = [(ss[q] - ss_hand[q], -math.inf, 0.0) for q in STEADY_QUANTITIES]
+        # the spacing's bound is the radius' times a constant: one constraint for both
+        # (two identical rows break IPOPT's constraint qualification: it did not converge)
+        rows = [(ss[q] - (1 + NO_WORSE_SLACK) * ss_hand[q], -math.inf, 0.0)
+                for q in ("radius", "angular_speed")]
+        rows.append((sym["Kd"] ** 2 - 4 * sym["Kp"], 0.0, math.inf))  # damping >= 1
         rows.append((sym["Kd"] - dt * sym["Kp"], 1e-6, math.inf))
         rows.append((4 - 2 * dt * sym["Kd"] + dt * dt * sym["Kp"], 1e-6, math.inf))
         return term, rows
