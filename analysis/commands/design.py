@@ -55,6 +55,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--validate", type=int, default=None, metavar="SEEDS",
                    help="run the designed and hand-picked gains in the laser loop over "
                         "seeds 0..SEEDS-1 and compare them per window")
+    p.add_argument("--validate-duration", type=float, default=None, metavar="SECONDS",
+                   help="length of the validation's runs (default the scenario's; later "
+                        "events dropped)")
     p.add_argument("--workers", type=int, default=1, metavar="N",
                    help="processes (or Dask workers) of the validation (default 1)")
     p.add_argument("--executor", default="processes", choices=("processes", "dask"),
@@ -83,6 +86,9 @@ def _problems(args: argparse.Namespace) -> list[str]:
     if args.validate is not None and args.validate < 2:
         out.append(f"--validate must be at least 2 seeds (a paired interval needs 2), not "
                    f"{args.validate}")
+    vd = args.validate_duration
+    if vd is not None and not (math.isfinite(vd) and vd > 30):
+        out.append(f"--validate-duration must exceed the 30 s steady-state window, not {vd}")
     if args.workers < 1:
         out.append(f"--workers must be at least 1, not {args.workers}")
     if args.check and args.validate is None:
@@ -245,7 +251,8 @@ def _validate(scenario: Any, gains: dict[str, float], args: Any) -> int:
 
     summary = validate_in_laser_loop(scenario, gains, list(range(args.validate)),
                                      executor=args.executor, workers=args.workers,
-                                     progress=not args.quiet)
+                                     progress=not args.quiet,
+                                     duration=args.validate_duration)
     out = Path(args.out)
     js = write_json_atomic(out.with_name(f"{out.stem}-validation.json"), summary)
     fig = plot_validation(summary, out.with_name(f"{out.stem}-validation.png"))
@@ -257,8 +264,9 @@ def _validate(scenario: Any, gains: dict[str, float], args: Any) -> int:
 
 def validation_lines(summary: dict[str, Any]) -> list[str]:
     """The printed table: per window and metric the paired mean difference and interval."""
-    lines = [f"laser validation of {summary['scenario']}, seeds {summary['seeds'][0]}-"
-             f"{summary['seeds'][-1]} ({summary['method']}; designed - hand-picked), "
+    lines = [f"laser validation of {summary['scenario']} ({summary['duration']:g} s), "
+             f"seeds {summary['seeds'][0]}-{summary['seeds'][-1]} ({summary['method']}; "
+             f"designed - hand-picked), "
              f"{summary['wall_s']:.0f} s wall, {summary['cpu_s']:.0f} s CPU:"]
     for w in summary["windows"]:
         parts = []

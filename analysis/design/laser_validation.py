@@ -110,12 +110,18 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def validate_in_laser_loop(scenario: Any, gains: dict[str, float], seeds: list[int], *,
                            executor: str = "processes", workers: int | None = 1,
                            scheduler: str | None = None, band: float = 0.02,
-                           progress: bool = False) -> dict[str, Any]:
+                           progress: bool = False, duration: float | None = None
+                           ) -> dict[str, Any]:
     """Run both gain sets over ``seeds`` on the campaign's executors and summarize them;
-    also the runs' rows and the wall and CPU seconds. ``progress``: a bar on stderr."""
+    also the runs' rows and the wall and CPU seconds. ``progress``: a bar on stderr;
+    ``duration``: the runs' length (default the scenario's; events after it dropped)."""
     from analysis.campaign.executors import map_tasks
 
     data = scenario.model_dump(mode="json", exclude_none=True)
+    if duration is not None:
+        data["duration"] = float(duration)
+        data["events"] = [e for e in data.get("events", []) if e["time"] <= duration]
+        ec.scenario_from_dict(data, origin="the validation's scenario")  # refused here
     tasks = [ValidationTask(data, None if lab == "hand-picked" else dict(gains), lab, s, band)
              for s in seeds for lab in LABELS]
     t0 = time.perf_counter()
@@ -125,7 +131,7 @@ def validate_in_laser_loop(scenario: Any, gains: dict[str, float], seeds: list[i
     out = summarize(rows)
     out.update({"scenario": scenario.name, "gains": {"designed": dict(gains),
                                                      "hand-picked": _own_gains(scenario)},
-                "runs": rows, "executor": where, "wall_s": wall,
+                "duration": data["duration"], "runs": rows, "executor": where, "wall_s": wall,
                 "cpu_s": float(sum(r["cpu_s"] for r in rows))})
     return out
 
