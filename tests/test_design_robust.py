@@ -174,3 +174,25 @@ def test_no_worse_check_flips_when_the_objective_is_broken(monkeypatch):
     monkeypatch.setattr(robust, "steady_errors", broken)
     bad = robust_design(sc, noise, _quick(sc), weight=1.0)
     assert bad.steady["angular_speed"] > bad.steady_hand_picked["angular_speed"] * 1.01
+
+
+def test_report_shows_stored_validations_with_their_verdicts(tmp_path, monkeypatch):
+    """The report's design section reads the stored validations (none run in the build)
+    and states each verdict as its intervals give it."""
+    import analysis.report.design as section
+    from analysis.report.base import Context
+
+    stored = tmp_path / "stored"
+    stored.mkdir()
+    for name, rows in (("good", _rows([-20, -25, -18, -30], [0.0, 0.001, -0.001, 0.0])),
+                       ("worse", _rows([-20, -25, -18, -30], [0.002, 0.003, 0.002, 0.0025]))):
+        summary = summarize(rows)
+        summary.update(scenario=name, wall_s=1.0, cpu_s=1.0,
+                       gains={"designed": {"K_rho": 0.3}, "hand-picked": {"K_rho": 0.1}})
+        (stored / f"{name}.json").write_text(json.dumps(summary))
+    monkeypatch.setattr(section, "VALIDATIONS", stored)
+    md, figs, errors = section.laser_validations(Context(tmp_path / "report", quick=True))
+    text = "\n".join(md)
+    assert "**good**" in text and "**worse**" in text and len(figs) == 2 and not errors
+    good, worse = text.split("**worse**")
+    assert "**PASS**" in good and "**FAIL**" in worse and "radius error worse" in worse
