@@ -44,10 +44,10 @@ def _quick(sc):
 def test_bad_design_input_is_one_line_per_problem_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "gains.json"
     argv = ["design", "paper-fig4", "--pareto", "1", "--validate", "0", "--noise", "x",
-            "--workers", "0", "--out", str(out)]
+            "--workers", "0", "--validate-duration", "10", "--out", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 4 and all(line.startswith("encircle design: error: ") for line in err)
+    assert len(err) == 5 and all(line.startswith("encircle design: error: ") for line in err)
     assert any("--pareto" in e for e in err) and any("--validate" in e for e in err)
     assert not any("Traceback" in e for e in err)
     assert list(tmp_path.iterdir()) == []
