@@ -202,9 +202,20 @@ def _pareto(scenario: Any, one: Any, weights: list[float], args: Any) -> dict[st
     from analysis.design.robust_figures import plot_pareto
     from encircle_core.io import write_json_atomic
 
+    # continuation both ways: each weight started from its neighbour's optimum, first by
+    # increasing, then by decreasing weight, keeping the lower objective (a single forward
+    # pass left weight 0 at a worse local optimum than weight 30: a non-monotone front)
+    designs: list[Any] = []
+    for k, w in enumerate(weights):
+        designs.append(one(w, f"pareto {k + 1}/{len(weights)} ",
+                           designs[-1].result.gains if designs else None))
+    for k in reversed(range(len(weights) - 1)):
+        again = one(weights[k], f"pareto {k + 1}/{len(weights)} back ",
+                    designs[k + 1].result.gains)
+        if again.result.objective < designs[k].result.objective:
+            designs[k] = again
     front: list[dict[str, Any]] = []
-    for k, w in enumerate(weights):  # each started from the previous optimum (continuation)
-        d = one(w, f"pareto {k + 1}/{len(weights)} ", front[-1]["gains"] if front else None)
+    for k, (w, d) in enumerate(zip(weights, designs, strict=True)):
         front.append({"weight": w, "gains": d.result.gains,
                       "band_objective": d.result.predicted["band_objective"],
                       "settle_time": d.result.predicted["settle_time"],
