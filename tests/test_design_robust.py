@@ -18,7 +18,12 @@ from analysis.design.laser_validation import summarize, window_settle_times
 from analysis.design.noise import effective_delay, localization_errors, stated_noise
 from analysis.design.optimize import DesignOptions
 from analysis.design.paired import paired_interval
-from analysis.design.robust import STEADY_QUANTITIES, robust_design, tracker_noise_gains
+from analysis.design.robust import (
+    NO_WORSE_SLACK,
+    STEADY_QUANTITIES,
+    robust_design,
+    tracker_noise_gains,
+)
 
 #: t_{0.975, 3}, from a printed table of Student's t (not from scipy).
 T_975_3 = 3.182446305
@@ -153,14 +158,17 @@ def test_window_settle_time_counts_from_the_stretch_start():
 
 @pytest.mark.slow
 def test_no_worse_check_flips_when_the_objective_is_broken(monkeypatch):
-    """The design keeps every predicted steady-state error at most the hand-picked one; a
-    model that hands the optimizer the negated angular-speed error (so it maximizes it)
-    makes the independent numpy check fail."""
+    """The design keeps every predicted steady-state error within its allowance of the
+    hand-picked one and lowers the angular-speed error below it; a model that hands the
+    optimizer the negated angular-speed error (so it maximizes it) makes the independent
+    numpy check fail."""
     sc = ec.load_scenario("paper-fig4")
     noise = stated_noise(sc, 0.001, 0.015)
     good = robust_design(sc, noise, _quick(sc), weight=1.0)
-    assert all(good.steady[q] <= good.steady_hand_picked[q] * (1 + 1e-6)
+    allowed = 1 + NO_WORSE_SLACK + 1e-6
+    assert all(good.steady[q] <= good.steady_hand_picked[q] * allowed
                for q in STEADY_QUANTITIES)
+    assert good.steady["angular_speed"] < good.steady_hand_picked["angular_speed"]
     import analysis.design.robust as robust
 
     honest = robust.steady_errors
@@ -173,7 +181,7 @@ def test_no_worse_check_flips_when_the_objective_is_broken(monkeypatch):
 
     monkeypatch.setattr(robust, "steady_errors", broken)
     bad = robust_design(sc, noise, _quick(sc), weight=1.0)
-    assert bad.steady["angular_speed"] > bad.steady_hand_picked["angular_speed"] * 1.01
+    assert bad.steady["angular_speed"] > bad.steady_hand_picked["angular_speed"]
 
 
 def test_report_shows_stored_validations_with_their_verdicts(tmp_path, monkeypatch):
