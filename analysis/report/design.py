@@ -73,7 +73,8 @@ def laser_validations(ctx: Context) -> tuple[list[str], list[Path], list[str]]:
         summary = json.loads(f.read_text())
         v = summary["verdict"]
         g = ", ".join(f"{k}={val:.3g}" for k, val in summary["gains"]["designed"].items())
-        md += [f"**{summary['scenario']}**, seeds {summary['seeds'][0]}-{summary['seeds'][-1]}"
+        md += [f"**{summary['scenario']}** ({summary.get('duration', 0):g} s runs), seeds "
+               f"{summary['seeds'][0]}-{summary['seeds'][-1]}"
                f" ({summary['method']}; designed - hand-picked, errors in % of the expected "
                f"value), designed gains {g}; {summary['wall_s']:.0f} s wall, "
                f"{summary['cpu_s']:.0f} s CPU: **{'PASS' if v['pass'] else 'FAIL'}**"
