@@ -2,7 +2,9 @@
 
 Each claim runs its version through the implementation (``ec.simulate``: planner, flatness
 map, DFL, unicycle, wheel saturation, sampling at dt), the ideal loop (the compiled
-kernel) and, briefly, the laser loop (the numpy controller with the real sensor), and
+kernel) and, briefly, the laser loop run on the numpy control period (``backend=
+"reference"``, with the real sensor), so that each implementation of the period is in a
+loop, and
 holds two measurements to predictions derived in the group ring (:mod:`proofs.groupring`)
 from the version's asserted phase law:
 
@@ -55,7 +57,9 @@ def loop_run(version: int, localization: str) -> dict[str, Any]:
 
     sc = _scenario(version)
     seconds = IDEAL_SECONDS if localization == "ideal" else LASER_SECONDS
-    a = ec.simulate(sc, localization=localization, duration=seconds, seed=0).arrays
+    backend = "compiled" if localization == "ideal" else "reference"
+    a = ec.simulate(sc, localization=localization, duration=seconds, seed=0,
+                    backend=backend).arrays
     rel = a["pose"][..., :2] - a["target"][:, None, :]
     ph = np.arctan2(rel[..., 1], rel[..., 0])
     order = np.argsort(np.mod(ph[len(ph) // 2], 2 * np.pi))

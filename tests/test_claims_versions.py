@@ -56,6 +56,6 @@ def test_version_2_term_negated_in_the_numpy_exosystem_refutes() -> None:
 @pytest.mark.slow
 def test_version_2_term_negated_in_the_compiled_kernel_refutes() -> None:
     # every kernel recompiles from the mutated source in an empty numba cache
-    rec = _plant("encircle_core/kernel/control.py", "delta / params[P_S]",
-                 "-delta / params[P_S]", "dphi[i] = delta / params[P_S]")
+    rec = _plant("encircle_core/kernel/control.py", "delta / p[P_S]",
+                 "-delta / p[P_S]", "dphi[i] = delta / p[P_S] + K_phi * e")
     assert rec["claim_outcomes"] == {"v2-closed-loop": "confirmed -> refuted"}
