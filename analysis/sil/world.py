@@ -22,6 +22,7 @@ from encircle_core.control.geometry import wrap_angle
 from encircle_core.localization.se2 import compose3
 from encircle_core.sim.estimation_metrics import localization_metrics
 from encircle_core.sim.runfile import empty_arrays
+from encircle_core.sim.scenario import event_record, pop_due_events
 
 __all__ = ["WorldModel"]
 
@@ -70,16 +71,14 @@ class WorldModel:
 
     def _events(self, k: int) -> None:
         t = k * self.scenario.dt
-        while self.pending and self.pending[0].time <= t + 1e-9:
-            ev = self.pending.pop(0)
+        for ev in pop_due_events(self.pending, t):
             c = self.ids.index(ev.robot)
             if ev.kind == "join":
                 self.pose[c] = self.scenario.robots[c].pose if ev.pose is None else ev.pose
                 self.active[c] = True
             else:
                 self.active[c], self.pose[c] = False, np.nan
-            self.happened.append({"time": round(t, 9), "kind": ev.kind, "robot": ev.robot,
-                                  "scheduled": ev.time})
+            self.happened.append(event_record(ev, t))
         for rid in self.lost:
             c = self.ids.index(rid)
             if self.active[c]:

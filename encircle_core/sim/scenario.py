@@ -53,9 +53,10 @@ from encircle_core.sim.scenario_yaml import (
 )
 from encircle_core.sim.sensing_config import BurstConfig, LocalizationConfig, WorldConfig
 
-__all__ = ["GAIN_NAMES", "MAX_PROBLEMS", "MAX_SCENARIO_BYTES", "MAX_YAML_DEPTH",
+__all__ = ["EVENT_SLACK", "GAIN_NAMES", "MAX_PROBLEMS", "MAX_SCENARIO_BYTES", "MAX_YAML_DEPTH",
            "MAX_YAML_NODES", "PARAMETER_NAMES", "Scenario", "builtin_names", "builtin_text",
-           "load_scenario", "parse_scenario", "scenario_from_dict"]
+           "event_record", "load_scenario", "parse_scenario", "pop_due_events",
+           "scenario_from_dict"]
 
 #: Gains by their scenario names, and the section that holds each (the names a gains
 #: file of ``encircle design`` may hold).
@@ -241,6 +242,25 @@ class Event(_Model):
     kind: Literal["join", "kidnap"]
     robot: Annotated[int, Field(ge=0)]
     pose: Vec3 | None = None
+
+
+#: An event is due at a step's time ``k dt`` when ``time <= k dt + EVENT_SLACK`` (the
+#: slack absorbs the rounding of ``k dt``; the loop and every process that replays it use it).
+EVENT_SLACK = 1e-9
+
+
+def pop_due_events(pending: list[Event], t: float) -> list[Event]:
+    """Remove from ``pending`` (sorted by time) and return the events due at time ``t``."""
+    due = []
+    while pending and pending[0].time <= t + EVENT_SLACK:
+        due.append(pending.pop(0))
+    return due
+
+
+def event_record(event: Event, t: float) -> dict[str, Any]:
+    """What ``run.events`` keeps of ``event``, which happened at step time ``t``."""
+    return {"time": round(t, 9), "kind": event.kind, "robot": event.robot,
+            "scheduled": event.time}
 
 
 class Scenario(_Model):

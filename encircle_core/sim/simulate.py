@@ -40,7 +40,13 @@ from encircle_core.sim.radio_ideal import radio_neighbours
 from encircle_core.sim.recorder import Recorder, target_path
 from encircle_core.sim.run import Run
 from encircle_core.sim.run_arguments import check_run_arguments
-from encircle_core.sim.scenario import Event, Scenario
+from encircle_core.sim.scenario import (
+    EVENT_SLACK,
+    Event,
+    Scenario,
+    event_record,
+    pop_due_events,
+)
 from encircle_core.sim.strategies import (
     LOCALIZATION_MODES,
     Belief,
@@ -169,21 +175,20 @@ class _Loop:
         return World(self.pose, self.active, np.array([target[0], target[1], 0.0]))
 
     def next_event_step(self, k: int, steps: int) -> int:
-        """The first step after ``k`` at which an event is due (``time <= j dt + 1e-9``,
-        the test of :func:`_apply_events`), or ``steps + 1`` when none is."""
+        """The first step after ``k`` at which an event is due (``time <= j dt +
+        EVENT_SLACK``, the test of :func:`pop_due_events`), or ``steps + 1`` when none is."""
         if not self.pending:
             return steps + 1
         dt, time = self.scenario.dt, self.pending[0].time
-        j = max(k + 1, int(np.floor((time - 1e-9) / dt)) - 1)
-        while not time <= j * dt + 1e-9:
+        j = max(k + 1, int(np.floor((time - EVENT_SLACK) / dt)) - 1)
+        while not time <= j * dt + EVENT_SLACK:
             j += 1
         return min(j, steps + 1)
 
 
 def _apply_events(st: _Loop, t: float, loc: Localization, radio: PhaseRadio) -> None:
     """Joins and kidnaps due at ``t`` (a joining robot appears at its scenario pose)."""
-    while st.pending and st.pending[0].time <= t + 1e-9:
-        ev = st.pending.pop(0)
+    for ev in pop_due_events(st.pending, t):
         c = st.ids.index(ev.robot)
         if ev.kind == "join":
             st.pose[c] = st.scenario.robots[c].pose if ev.pose is None else ev.pose
@@ -195,8 +200,7 @@ def _apply_events(st: _Loop, t: float, loc: Localization, radio: PhaseRadio) -> 
             st.pose[c] = np.nan
             loc.leave(c)
             radio.forget(c)
-        st.happened.append({"time": round(t, 9), "kind": ev.kind, "robot": ev.robot,
-                            "scheduled": ev.time})
+        st.happened.append(event_record(ev, t))
 
 
 def _start_exosystems(st: _Loop, cols: NDArray[np.int64], polar: NDArray[np.float64]) -> None:
