@@ -60,7 +60,8 @@ def test_our_detector_finds_the_irsim_markers_where_they_are(short_run):
     carriers = [r.id for r in peer.scenario.robots] + [TARGET]
     found = 0
     for row, rid in enumerate(carriers):
-        det = agents.scans[rid][agents.last_scan[rid]][0]
+        carrier = agents.carriers[rid]  # each carrier's own software and scans
+        det = carrier.detections[carrier.last_scan]
         others = np.delete(centres, row, axis=0)
         seen = transform(inverse(poses[row]), others)  # the others' markers in rid's frame
         for p in det.points:
@@ -134,3 +135,18 @@ def test_example_writes_the_run_and_its_figures(tmp_path, capsys):
         assert (tmp_path / "out" / name).is_file(), name
     assert example.main([str(tmp_path / "bad"), "--duration", "-1"]) == 2
     assert not (tmp_path / "bad").exists()
+
+
+def test_irsims_robots_are_driven_by_one_agent_each():
+    peer = prepare_irsim(without_events(ec.load_scenario("paper-fig4")), duration=2.0)
+    run = run_prepared(peer)
+    agents = peer.localization.agents.agents
+    assert sorted(agents) == [r.id for r in peer.scenario.robots]
+    assert all(type(a) is ec.Agent for a in agents.values())
+    assert len({id(a) for a in agents.values()}) == len(agents)
+    # each agent localized from its own IR-SIM scans: its belief is the one recorded
+    est = run.arrays["est_polar"][-1]
+    for col, rid in enumerate(run.ids):
+        pose = agents[rid].pose_in_target_frame()
+        assert pose is not None and np.allclose(polar_of_pose(pose)[[0, 2]],
+                                                est[col, [0, 2]], atol=1e-9)

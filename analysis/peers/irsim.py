@@ -21,7 +21,7 @@ from encircle_core.errors import ConfigError, SimulationError
 from encircle_core.sim.agent import TARGET, AgentParams
 from encircle_core.sim.run import Run
 from encircle_core.sim.scenario import Scenario
-from encircle_core.sim.strategies import LaserLocalization
+from encircle_core.sim.strategies import TeamLocalization
 
 __all__ = ["IrsimWorld", "IrsimLocalization", "PeerRun", "peer_problems", "prepare_irsim",
            "run_irsim", "run_prepared", "without_events", "TOLERANCE"]
@@ -164,10 +164,11 @@ class IrsimWorld:
         return out
 
 
-class IrsimLocalization(LaserLocalization):
-    """Our laser strategy with IR-SIM's lidar for its ray caster: at each scan every
-    carrier's IR-SIM ranges go to ``Agents.read_scans`` (detector, then the mutual
-    localizer); the odometry is IR-SIM's true motion with our noise model."""
+class IrsimLocalization(TeamLocalization):
+    """Our robots' agents (``ec.Agent``, batched by :class:`~encircle_core.sim.team.Team`)
+    with IR-SIM's lidar for their ray caster: at each scan every carrier's IR-SIM ranges
+    go to ``Team.read_scans``, which hands each agent its own scan (detector, then its
+    mutual localizer); the odometry is IR-SIM's true motion with our noise model."""
 
     def __init__(self, scenario: Scenario, ids: list[int], params: AgentParams,
                  rng: np.random.Generator, world: IrsimWorld) -> None:
