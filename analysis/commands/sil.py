@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         scenario, seed, duration = check_run_arguments(
             args.scenario, localization="laser", seed=seed, duration=duration,
-            engine="auto", modes=("laser",), engines=("auto",))
+            backend="compiled", modes=("laser",), backends=("compiled",))
         scenario = scenario.replace(duration=duration, seed=seed)
     except ConfigError as exc:
         problems.extend(str(exc).splitlines())
