@@ -12,20 +12,49 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
+import numbers
 import typing
+from collections.abc import Callable, Mapping
 from typing import Annotated, Any
 
-from annotated_types import Ge, Gt
-from pydantic import BaseModel, ConfigDict, ValidationError, create_model
+from annotated_types import Ge, Gt, Le, Lt
+from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError, create_model
 
 from encircle_core.errors import ConfigError
 
-__all__ = ["NonNegative", "Positive", "check_fields", "field_problems_of", "section_fields"]
+__all__ = ["NUMPY_INTEGERS", "Count", "NonNegative", "NonNegativeInteger", "OpenProbability",
+           "Positive", "Probability", "RightAngle", "UnitInterval", "check_fields",
+           "field_problems_of", "finite_numbers", "section_fields"]
+
+
+def _plain_integer(value: Any) -> Any:
+    """A numpy integer as the Python int it holds (a bool stays a bool, which an integer
+    field refuses); anything else unchanged."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool | int):
+        return int(value)
+    return value
+
 
 #: A positive number (finite: every model refuses NaN and infinities).
 Positive = Annotated[float, Gt(0)]
 #: A number >= 0.
 NonNegative = Annotated[float, Ge(0)]
+#: The last annotation of an integer field: a numpy integer counts (a bool or a float does
+#: not). Last, so that the bounds before it stay the schema's ``minimum``.
+NUMPY_INTEGERS = BeforeValidator(_plain_integer)
+#: An integer >= 0.
+NonNegativeInteger = Annotated[int, Ge(0), NUMPY_INTEGERS]
+#: An integer >= 1 (a number of scans, beams, hits).
+Count = Annotated[int, Ge(1), NUMPY_INTEGERS]
+#: A probability in [0, 1) (certain failure excluded).
+Probability = Annotated[float, Ge(0), Lt(1)]
+#: A probability in (0, 1).
+OpenProbability = Annotated[float, Gt(0), Lt(1)]
+#: A number in [0, 1].
+UnitInterval = Annotated[float, Ge(0), Le(1)]
+#: An angle in (0, pi/2] [rad] (an incidence off a face's normal).
+RightAngle = Annotated[float, Gt(0), Le(math.pi / 2)]
 
 _CONFIG = ConfigDict(strict=True, allow_inf_nan=False, arbitrary_types_allowed=True)
 
@@ -36,24 +65,34 @@ def _hints(cls: type) -> dict[str, Any]:
     return {f.name: hints[f.name] for f in dataclasses.fields(cls) if f.init}
 
 
-def section_fields(cls: type, defaults: dict[str, Any] | None = None
+def section_fields(cls: type, defaults: dict[str, Any] | None = None, *,
+                   keys: Mapping[str, str] | None = None, optional: bool = False
                    ) -> dict[str, tuple[Any, Any]]:
-    """``{name: (annotation, default)}`` of the dataclass ``cls``, for
+    """``{key: (annotation, default)}`` of the dataclass ``cls``, for
     :func:`pydantic.create_model`: a scenario section whose keys, domains and defaults are
     the dataclass's own (``defaults`` adds or overrides defaults, e.g. the planner's
-    ``version``; a field without one is required)."""
+    ``version``; a field without one is required).
+
+    ``keys`` (``{key: field}``, in the section's order) takes some fields only, under a
+    key of the section's own (the odometry's ``rel_xy`` is ``odo_rel_xy``); ``optional``
+    makes every key ``None`` by default, which means the dataclass default (a sensing
+    section names only what it changes)."""
     defaults = defaults or {}
+    hints = _hints(cls)
+    by_name = {f.name: f for f in dataclasses.fields(cls) if f.init}
     out = {}
-    for f in dataclasses.fields(cls):
-        if not f.init:
+    for key, name in (keys or {n: n for n in by_name}).items():
+        f = by_name[name]
+        if optional:
+            out[key] = (hints[name] | None, None)
             continue
-        if f.name in defaults:
-            default = defaults[f.name]
+        if name in defaults:
+            default = defaults[name]
         elif f.default is not dataclasses.MISSING:
             default = f.default
         else:
             default = ...
-        out[f.name] = (_hints(cls)[f.name], default)
+        out[key] = (hints[name], default)
     return out
 
 
@@ -64,9 +103,11 @@ def _checker(cls: type) -> type[BaseModel]:
     return create_model(f"{cls.__name__}Check", __config__=_CONFIG, **fields)
 
 
-def field_problems_of(obj: Any, owner: str) -> list[str]:
+def field_problems_of(obj: Any, owner: str, *, invalid: set[str] | None = None
+                      ) -> list[str]:
     """One line per field of the dataclass instance ``obj`` outside its annotated domain,
-    each ``"<owner>.<field>: <pydantic's message> (got <value>)"``."""
+    each ``"<owner>.<field>: <pydantic's message> (got <value>)"``; the names of those
+    fields are added to ``invalid`` when it is given."""
     values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj) if f.init}
     try:
         _checker(type(obj)).model_validate(values)
@@ -75,15 +116,32 @@ def field_problems_of(obj: Any, owner: str) -> list[str]:
         for err in exc.errors(include_url=False):
             path = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function"))
             field = path.split(".")[0]
+            if invalid is not None:
+                invalid.add(field)
             lines.append(f"{owner}.{field}: {err['msg'][0].lower()}{err['msg'][1:]} "
                          f"(got {values.get(field)!r})")
         return list(dict.fromkeys(lines))
     return []
 
 
-def check_fields(obj: Any, owner: str, extra: list[str] | None = None) -> None:
-    """Raise :class:`ConfigError` listing every problem of ``obj`` at once (its fields'
-    domains, then ``extra``: the caller's checks across fields), one line each."""
-    lines = field_problems_of(obj, owner) + list(extra or [])
+def finite_numbers(*values: Any) -> bool:
+    """Whether every value is a finite real number (a rule across fields reads only these;
+    the field checks report the others)."""
+    return all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+               for v in values)
+
+
+def check_fields(obj: Any, owner: str, extra: list[str] | None = None, *,
+                 rule: Callable[[Mapping[str, Any], str], list[str]] | None = None) -> None:
+    """Raise :class:`ConfigError` listing every problem of ``obj`` at once, one line each:
+    its fields' domains, then ``rule``'s lines (the class's rule across fields, given the
+    valid fields only, as the scenario's pass skips a value a field error reports), then
+    ``extra``."""
+    invalid: set[str] = set()
+    lines = field_problems_of(obj, owner, invalid=invalid)
+    if rule is not None:
+        lines += rule({f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)
+                       if f.init and f.name not in invalid}, owner)
+    lines += list(extra or [])
     if lines:
         raise ConfigError("\n".join(lines))

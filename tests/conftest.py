@@ -56,6 +56,29 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
 
 
+@pytest.fixture
+def checks_during(monkeypatch: pytest.MonkeyPatch) -> Any:
+    """``checks_during(run)``: how many dataclass field checks ``run()`` makes (the
+    parameter layer's, :func:`encircle_core.parameters.field_problems_of`)."""
+    import encircle_core.parameters as parameters
+
+    calls: list[str] = []
+    real = parameters.field_problems_of
+
+    def counting(obj: Any, owner: str, **keywords: Any) -> list[str]:
+        calls.append(owner)
+        return real(obj, owner, **keywords)
+
+    monkeypatch.setattr(parameters, "field_problems_of", counting)
+
+    def count(run: Any) -> int:
+        calls.clear()
+        run()
+        return len(calls)
+
+    return count
+
+
 @dataclass
 class QuickReport:
     """The quick report built once: its folder, and each notebook as it was executed for

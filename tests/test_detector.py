@@ -132,7 +132,7 @@ def test_nees_test_detects_a_wrong_covariance(rng):
 @pytest.mark.parametrize("kw", [{"jump": 0.0}, {"min_width": 0.5}, {"min_points": 0},
                                 {"max_incidence": 2.0}, {"cov_floor": -1.0}])
 def test_bad_parameters(kw):
-    with pytest.raises(ConfigError, match="detector"):
+    with pytest.raises(ConfigError, match=f"DetectorParams.{next(iter(kw))}"):
         DetectorParams(**kw)
 
 

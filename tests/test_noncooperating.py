@@ -79,21 +79,21 @@ def test_before_the_lock_the_better_supported_candidate_wins():
 
 
 def test_bad_identification_parameters():
-    with pytest.raises(ConfigError, match="target identification gate"):
+    with pytest.raises(ConfigError, match="TargetParams.gate: "):
         TargetParams(gate=0.0)
-    with pytest.raises(ConfigError, match="min_hits"):
+    with pytest.raises(ConfigError, match="TargetParams.min_hits: "):
         TargetParams(min_hits=0)
-    with pytest.raises(ConfigError, match="outlier_views"):
+    with pytest.raises(ConfigError, match="TargetParams.outlier_views: "):
         TargetParams(outlier_views=0)
     from encircle_core.localization.phase_frames import FrameParams
 
-    with pytest.raises(ConfigError, match="phase frames tol"):
+    with pytest.raises(ConfigError, match="FrameParams.tol: "):
         FrameParams(tol=-1.0)
-    with pytest.raises(ConfigError, match="phase frames agree"):
+    with pytest.raises(ConfigError, match="FrameParams.agree: "):
         FrameParams(agree=float("nan"))
-    with pytest.raises(ConfigError, match="target identification q "):
+    with pytest.raises(ConfigError, match="TargetParams.q: "):
         TargetParams(q=float("inf"))
-    with pytest.raises(ConfigError, match="lock_scans"):
+    with pytest.raises(ConfigError, match="FrameParams.lock_scans: "):
         FrameParams(lock_scans=0)
 
 

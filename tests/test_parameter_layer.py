@@ -12,7 +12,6 @@ import pytest
 from pydantic import ValidationError
 
 import encircle_core as ec
-import encircle_core.parameters as parameters
 from encircle_core.control.dfl import TrackerGains
 from encircle_core.control.exosystems import PlannerGains
 from encircle_core.control.unicycle import RobotParams
@@ -85,24 +84,14 @@ def test_per_robot_values_are_refused_as_the_scalars_are() -> None:
     assert str(per_robot.value) == f"per robot: {scalar.value}"
 
 
-def test_per_robot_gains_are_checked_once_per_run_not_every_period(monkeypatch) -> None:
+def test_per_robot_gains_are_checked_once_per_run_not_every_period(checks_during) -> None:
     sc = ec.load_scenario("paper-fig4").replace(
         events=[], robots=[{"id": 1, "pose": [1.2, 0.4, 2.5], "planner": {"K_phi": 0.12}},
                            {"id": 2, "pose": [-1.0, 0.9, 0.0]},
                            {"id": 3, "pose": [-0.5, -1.3, 1.0]}])
-    calls = []
-    real = parameters.field_problems_of
-
-    def counting(obj, owner):
-        calls.append(owner)
-        return real(obj, owner)
-
-    monkeypatch.setattr(parameters, "field_problems_of", counting)
-    counts = []
-    for duration in (2.0, 20.0):
-        calls.clear()
-        ec.simulate(sc.replace(duration=duration), localization="ideal", backend="reference")
-        counts.append(len(calls))
+    counts = [checks_during(lambda d=duration: ec.simulate(
+        sc.replace(duration=d), localization="ideal", backend="reference"))
+        for duration in (2.0, 20.0)]
     assert counts[0] == counts[1] > 0  # 8x the periods, not one check more
 
 

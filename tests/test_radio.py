@@ -93,5 +93,5 @@ def test_dp_inside_dc_check():
 @pytest.mark.parametrize("kw", [{"comm_range": 0.0}, {"loss_prob": 1.0},
                                 {"delay_steps": -1}, {"hold_steps": 0}])
 def test_bad_parameters(kw):
-    with pytest.raises(ConfigError, match="radio"):
+    with pytest.raises(ConfigError, match=f"RadioParams.{next(iter(kw))}: "):
         RadioParams(**kw)

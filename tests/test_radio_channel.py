@@ -64,7 +64,7 @@ def test_gilbert_elliott_bursts():
 
 @pytest.mark.parametrize("kw", [{"loss": 1.0}, {"loss": -0.1}, {"delay_steps": -1}])
 def test_bad_channel_parameters(kw):
-    with pytest.raises(ConfigError, match="radio"):
+    with pytest.raises(ConfigError, match=f"ChannelParams.{next(iter(kw))}: "):
         ChannelParams(**kw)
 
 

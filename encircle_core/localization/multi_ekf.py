@@ -65,6 +65,14 @@ from encircle_core.localization.se2 import (
     rot,
 )
 from encircle_core.localization.visibility import occluded
+from encircle_core.parameters import (
+    NonNegative,
+    OpenProbability,
+    Positive,
+    Probability,
+    RightAngle,
+    check_fields,
+)
 from encircle_core.sensing.detector import Detections
 from encircle_core.sensing.perception import PerceptionSet
 
@@ -115,57 +123,29 @@ class MultiEKFParams:
     """
 
     offset: float = 0.0
-    gate: float = 13.82
-    p_detect: float = 0.9
-    clutter_density: float = 1.0
-    prune_weight: float = 1e-3
-    merge_distance: float = 0.05
-    merge_angle: float = 0.05
-    odo_floor_xy: float = 1e-4
-    odo_rel_xy: float = 0.05
-    odo_floor_theta: float = 1e-4
-    odo_rel_theta: float = 0.05
-    odo_theta_per_m: float = 0.05
+    gate: Positive = 13.82
+    p_detect: OpenProbability = 0.9
+    clutter_density: Positive = 1.0
+    prune_weight: Probability = 1e-3
+    merge_distance: Positive = 0.05
+    merge_angle: Positive = 0.05
+    odo_floor_xy: NonNegative = 1e-4
+    odo_rel_xy: NonNegative = 0.05
+    odo_floor_theta: NonNegative = 1e-4
+    odo_rel_theta: NonNegative = 0.05
+    odo_theta_per_m: NonNegative = 0.05
     perception: PerceptionSet = field(default_factory=PerceptionSet)
-    max_incidence: float = float(np.deg2rad(80.0))
+    max_incidence: RightAngle = float(np.deg2rad(80.0))
     marker_yaw: float = 0.0
     occlusion: bool = True
-    other_sigma: float = 0.02
-    marker_half_width: float = 0.06
-    occluder_radius: float = 0.065
-    occlusion_depth: float = 0.15
-    occlusion_pad: float = float(np.deg2rad(240.0) / 682 * 2)
+    other_sigma: NonNegative = 0.02
+    marker_half_width: Positive = 0.06
+    occluder_radius: Positive = 0.065
+    occlusion_depth: NonNegative = 0.15
+    occlusion_pad: NonNegative = float(np.deg2rad(240.0) / 682 * 2)
 
     def __post_init__(self) -> None:
-        def number(key: str) -> float:
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v):
-                raise ConfigError(f"multi-EKF {key} must be a finite number, got {v!r}")
-            return float(v)
-
-        number("offset")
-        number("marker_yaw")
-        if not 0 < number("max_incidence") <= np.pi / 2:
-            raise ConfigError(f"multi-EKF max_incidence must be in (0, pi/2], got "
-                              f"{self.max_incidence}")
-        if not isinstance(self.occlusion, bool):
-            raise ConfigError(f"multi-EKF occlusion must be true or false, got "
-                              f"{self.occlusion!r}")
-        for key in ("gate", "clutter_density", "merge_distance", "merge_angle",
-                    "marker_half_width", "occluder_radius"):
-            if number(key) <= 0:
-                raise ConfigError(f"multi-EKF {key} must be positive, got {getattr(self, key)}")
-        for key in ("odo_floor_xy", "odo_rel_xy", "odo_floor_theta", "odo_rel_theta",
-                    "odo_theta_per_m", "occlusion_depth", "occlusion_pad", "other_sigma"):
-            if number(key) < 0:
-                raise ConfigError(f"multi-EKF {key} must be >= 0, got {getattr(self, key)}")
-        if not 0 < number("p_detect") < 1:
-            raise ConfigError(f"multi-EKF p_detect must be in (0, 1), got {self.p_detect}")
-        if not 0 <= number("prune_weight") < 1:
-            raise ConfigError(f"multi-EKF prune_weight must be in [0, 1), got "
-                              f"{self.prune_weight}")
-        if not isinstance(self.perception, PerceptionSet):
-            raise ConfigError("multi-EKF perception must be a PerceptionSet")
+        check_fields(self, "MultiEKFParams")
 
 
 def odometry_cov(u: ArrayLike, params: MultiEKFParams) -> NDArray[np.float64]:

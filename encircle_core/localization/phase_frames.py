@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from encircle_core.errors import ConfigError, require_positive
+from encircle_core.parameters import Count, Positive, UnitInterval, check_fields
 
 __all__ = ["FrameParams", "FrameLocks", "consensus", "angle_diff"]
 
@@ -55,19 +55,13 @@ class FrameParams:
         The weight (of the filter's normalized weights) the offered hypothesis must have.
     """
 
-    tol: float = 0.06
-    agree: float = 0.3
-    lock_scans: int = 20
-    dominance: float = 0.8
+    tol: Positive = 0.06
+    agree: Positive = 0.3
+    lock_scans: Count = 20
+    dominance: UnitInterval = 0.8
 
     def __post_init__(self) -> None:
-        require_positive("phase frames", self, ("tol", "agree"))
-        if not (isinstance(self.lock_scans, int | np.integer) and self.lock_scans >= 1):
-            raise ConfigError(f"phase frames lock_scans must be an integer >= 1, got "
-                              f"{self.lock_scans}")
-        if not (0 <= self.dominance <= 1):
-            raise ConfigError(f"phase frames dominance must be in [0, 1], got "
-                              f"{self.dominance}")
+        check_fields(self, "FrameParams")
 
 
 @dataclass

@@ -48,6 +48,7 @@ from encircle_core.control.geometry import wrap_angle
 from encircle_core.errors import ConfigError
 from encircle_core.kernel.localization import register_kernel
 from encircle_core.localization.se2 import rot
+from encircle_core.parameters import NonNegative, NonNegativeInteger, Positive, check_fields
 from encircle_core.sensing.detector import Detections
 
 __all__ = ["RegistrationParams", "Hypothesis", "two_point_pose", "two_point_cov",
@@ -84,29 +85,16 @@ class RegistrationParams:
     """
 
     offset: float = 0.0
-    pair_gate: float = 10.83
-    gate: float = 13.82
-    min_score: int = 0
-    score_slack: int = 1
-    merge_distance: float = 0.05
-    merge_angle: float = 0.05
-    cov_floor: tuple[float, float, float] = (1e-3, 1e-3, 1e-3)
+    pair_gate: Positive = 10.83
+    gate: Positive = 13.82
+    min_score: NonNegativeInteger = 0
+    score_slack: NonNegativeInteger = 1
+    merge_distance: Positive = 0.05
+    merge_angle: Positive = 0.05
+    cov_floor: tuple[NonNegative, NonNegative, NonNegative] = (1e-3, 1e-3, 1e-3)
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.offset):
-            raise ConfigError(f"registration offset must be finite, got {self.offset}")
-        for key in ("pair_gate", "gate", "merge_distance", "merge_angle"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
-                raise ConfigError(f"registration {key} must be positive and finite, got {v!r}")
-        for key in ("min_score", "score_slack"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= 0):
-                raise ConfigError(f"registration {key} must be an integer >= 0, got {v!r}")
-        f = np.asarray(self.cov_floor, dtype=float)
-        if f.shape != (3,) or not np.all(np.isfinite(f) & (f >= 0)):
-            raise ConfigError(f"registration cov_floor must be 3 finite values >= 0, got "
-                              f"{self.cov_floor!r}")
+        check_fields(self, "RegistrationParams")
 
 
 @dataclass(frozen=True)

@@ -12,13 +12,15 @@ parameter of :class:`TargetParams`, are in ``docs/architecture.md``, "A silent t
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Annotated
 
 import numpy as np
+from annotated_types import Gt, Le
 from numpy.typing import ArrayLike, NDArray
 
-from encircle_core.errors import ConfigError, require_positive
 from encircle_core.localization.registration import marker_predictions
 from encircle_core.localization.se2 import compose, inverse, transform
+from encircle_core.parameters import Count, NonNegative, Positive, check_fields
 
 __all__ = ["TargetParams", "Track", "TargetTracker", "unexplained"]
 
@@ -28,42 +30,28 @@ class TargetParams:
     """Parameters of the identification (m, scans); the choices behind each are in
     ``docs/architecture.md``, "A silent target"."""
 
-    explain_radius: float = 0.08
-    gate: float = 0.15
-    q: float = 0.0005
-    q_rel_xy: float = 0.05
-    q_rel_theta: float = 0.05
-    q_theta_per_m: float = 0.05
-    r: float = 0.01
-    r_teammate: float = 0.03
-    min_hits: int = 20
-    min_support: int = 1
-    support_scans: int = 20
-    forget_scans: int = 100
-    keep_locked_scans: int = 600
-    still_slack: float = 0.03
-    max_drift: float = 0.0002
-    confirm_travel: float = 0.1
-    chi2_gate: float = 11.8
-    outlier_views: int = 8
-    views_gain: float = 0.2
+    explain_radius: Positive = 0.08
+    gate: Positive = 0.15
+    q: Positive = 0.0005
+    q_rel_xy: Positive = 0.05
+    q_rel_theta: Positive = 0.05
+    q_theta_per_m: Positive = 0.05
+    r: Positive = 0.01
+    r_teammate: Positive = 0.03
+    min_hits: Count = 20
+    min_support: Count = 1
+    support_scans: Count = 20
+    forget_scans: Count = 100
+    keep_locked_scans: Count = 600
+    still_slack: Positive = 0.03
+    max_drift: Positive = 0.0002
+    confirm_travel: NonNegative = 0.1
+    chi2_gate: Positive = 11.8
+    outlier_views: Count = 8
+    views_gain: Annotated[float, Gt(0), Le(1)] = 0.2
 
     def __post_init__(self) -> None:
-        if not (0 < self.views_gain <= 1):
-            raise ConfigError(f"target identification views_gain must be in (0, 1], got "
-                              f"{self.views_gain}")
-        if not (np.isfinite(self.confirm_travel) and self.confirm_travel >= 0):
-            raise ConfigError(f"target identification confirm_travel must be >= 0, got "
-                              f"{self.confirm_travel}")
-        require_positive("target identification", self, (
-            "explain_radius", "gate", "q", "r", "r_teammate", "still_slack", "max_drift",
-            "chi2_gate", "q_rel_xy", "q_rel_theta", "q_theta_per_m"))
-        for key in ("min_hits", "min_support", "support_scans", "forget_scans",
-                    "keep_locked_scans", "outlier_views"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | np.integer) and v >= 1):
-                raise ConfigError(f"target identification {key} must be an integer >= 1, "
-                                  f"got {v}")
+        check_fields(self, "TargetParams")
 
 
 @dataclass(eq=False)

@@ -31,16 +31,27 @@ in front of both neighbours), too far or in the blind zone, or right in front of
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Annotated, Any, NamedTuple
 
 import numpy as np
+from annotated_types import Gt, Lt
 from numpy.typing import ArrayLike, NDArray
 
-from encircle_core.errors import ConfigError
+from encircle_core.parameters import (
+    Count,
+    NonNegative,
+    Positive,
+    RightAngle,
+    check_fields,
+    finite_numbers,
+)
 from encircle_core.sensing.laser import LaserParams
 
-__all__ = ["DetectorParams", "Detections", "Features", "extract_features", "detect"]
+__all__ = ["DetectorParams", "detector_problems", "Detections", "Features", "extract_features",
+           "detect"]
 
 
 @dataclass(frozen=True)
@@ -71,37 +82,28 @@ class DetectorParams:
         Standard deviation of an isotropic floor added to every covariance.
     """
 
-    jump: float = 0.05
-    breakpoint_angle: float = float(np.deg2rad(10.0))
-    min_width: float = 0.01
-    max_width: float = 0.12
-    width_tolerance: float = 0.03
-    min_points: int = 2
-    max_incidence: float = float(np.deg2rad(80.0))
-    marker_thickness: float = 0.003
-    cov_floor: float = 0.0003
+    jump: Positive = 0.05
+    breakpoint_angle: Annotated[float, Gt(0), Lt(math.pi / 2)] = float(np.deg2rad(10.0))
+    min_width: NonNegative = 0.01
+    max_width: Positive = 0.12
+    width_tolerance: NonNegative = 0.03
+    min_points: Count = 2
+    max_incidence: RightAngle = float(np.deg2rad(80.0))
+    marker_thickness: NonNegative = 0.003
+    cov_floor: NonNegative = 0.0003
 
     def __post_init__(self) -> None:
-        for key in ("jump", "max_width"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"detector {key} must be positive, got {v}")
-        for key in ("min_width", "width_tolerance", "marker_thickness", "cov_floor"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v >= 0):
-                raise ConfigError(f"detector {key} must be >= 0, got {v}")
-        if self.min_width > self.max_width:
-            raise ConfigError(f"detector min_width ({self.min_width}) exceeds max_width "
-                              f"({self.max_width})")
-        if not (0 < self.max_incidence <= np.pi / 2):
-            raise ConfigError(f"detector max_incidence must be in (0, pi/2], got "
-                              f"{self.max_incidence}")
-        if not (0 < self.breakpoint_angle < np.pi / 2):
-            raise ConfigError(f"detector breakpoint_angle must be in (0, pi/2), got "
-                              f"{self.breakpoint_angle}")
-        if not (isinstance(self.min_points, int | np.integer) and self.min_points >= 1):
-            raise ConfigError(f"detector min_points must be an integer >= 1, got "
-                              f"{self.min_points}")
+        check_fields(self, "DetectorParams", rule=detector_problems)
+
+
+def detector_problems(values: Mapping[str, Any], owner: str) -> list[str]:
+    """The detector's rule across fields, one line: ``min_width <= max_width``
+    (:class:`DetectorParams` and the scenario's ``localization.detector`` run it; a value
+    left out of ``values`` is the field checks' to report)."""
+    lo, hi = values.get("min_width"), values.get("max_width")
+    if finite_numbers(lo, hi) and lo > hi:
+        return [f"{owner}.min_width ({lo}) exceeds max_width ({hi})"]
+    return []
 
 
 class Detections(NamedTuple):

@@ -14,18 +14,29 @@ which gives occlusion for free; a robot's own marker is excluded (it is in the b
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Annotated, Any
 
 import numpy as np
+from annotated_types import Ge, Gt, Lt
 from numpy.typing import ArrayLike, NDArray
 
-from encircle_core.errors import ConfigError
+from encircle_core.parameters import (
+    NUMPY_INTEGERS,
+    NonNegative,
+    Positive,
+    Probability,
+    check_fields,
+    finite_numbers,
+)
 from encircle_core.sensing.perception import PerceptionSet
 from encircle_core.sensing.raycast import cast_rays
 from encircle_core.sensing.scene import Scene
 
-__all__ = ["LaserParams", "true_ranges", "add_noise", "scan"]
+__all__ = ["LaserParams", "laser_problems", "true_ranges", "add_noise", "scan"]
 
 
 @dataclass(frozen=True)
@@ -51,31 +62,17 @@ class LaserParams:
         Probability that a beam returns an invalid reading (``nan``), independently.
     """
 
-    n_beams: int = 683
-    fov: float = float(np.deg2rad(240.0))
-    rate_hz: float = 10.0
-    min_range: float = 0.02
-    max_range: float = 2.0
-    range_sigma: float = 0.01
-    range_sigma_rel: float = 0.0
-    dropout_prob: float = 0.01
+    n_beams: Annotated[int, Ge(2), NUMPY_INTEGERS] = 683
+    fov: Annotated[float, Gt(0), Lt(2 * math.pi)] = float(np.deg2rad(240.0))
+    rate_hz: Positive = 10.0
+    min_range: NonNegative = 0.02
+    max_range: Positive = 2.0
+    range_sigma: NonNegative = 0.01
+    range_sigma_rel: NonNegative = 0.0
+    dropout_prob: Probability = 0.01
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.n_beams, int | np.integer) and self.n_beams >= 2):
-            raise ConfigError(f"laser n_beams must be an integer >= 2, got {self.n_beams}")
-        if not (0 < self.fov < 2 * np.pi):
-            raise ConfigError(f"laser fov must be in (0, 2 pi), got {self.fov}")
-        if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
-            raise ConfigError(f"laser rate_hz must be positive, got {self.rate_hz}")
-        if not (0 <= self.min_range < self.max_range < np.inf):
-            raise ConfigError(f"laser ranges must satisfy 0 <= min_range < max_range < inf, "
-                              f"got min_range={self.min_range}, max_range={self.max_range}")
-        for key in ("range_sigma", "range_sigma_rel"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v >= 0):
-                raise ConfigError(f"laser {key} must be >= 0, got {v}")
-        if not (0 <= self.dropout_prob < 1):
-            raise ConfigError(f"laser dropout_prob must be in [0, 1), got {self.dropout_prob}")
+        check_fields(self, "LaserParams", rule=laser_problems)
 
     @cached_property
     def beam_angles(self) -> NDArray[np.float64]:
@@ -98,6 +95,16 @@ class LaserParams:
         """The sector the laser covers, as a :class:`PerceptionSet`."""
         return PerceptionSet(radius=self.max_range, half_angle=self.fov / 2,
                              min_range=self.min_range)
+
+
+def laser_problems(values: Mapping[str, Any], owner: str) -> list[str]:
+    """The laser's rule across fields, one line: ``min_range < max_range``
+    (:class:`LaserParams` and the scenario's ``localization.laser`` run it). A value left
+    out of ``values`` or outside its own domain is the field checks' to report."""
+    lo, hi = values.get("min_range"), values.get("max_range")
+    if finite_numbers(lo, hi) and lo >= hi:
+        return [f"{owner}.min_range ({lo}) must be below max_range ({hi})"]
+    return []
 
 
 def true_ranges(poses: ArrayLike, scene: Scene, params: LaserParams = LaserParams(),

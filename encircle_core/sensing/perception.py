@@ -13,15 +13,38 @@ reference point, see :mod:`.scene`). Units: m, rad.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Annotated, Any
 
 import numpy as np
+from annotated_types import Ge, Gt, Le
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.control.geometry import wrap_angle
-from encircle_core.errors import ConfigError
+from encircle_core.parameters import NonNegative, Positive, check_fields, finite_numbers
 
-__all__ = ["PerceptionSet"]
+__all__ = ["PerceptionSet", "perception_problems"]
+
+#: A bearing in [-pi, pi] [rad].
+Bearing = Annotated[float, Ge(-math.pi), Le(math.pi)]
+
+
+def perception_problems(values: Mapping[str, Any], owner: str) -> list[str]:
+    """The perception set's rules across fields, one line each: ``min_range < radius`` and
+    ``lo < hi`` for every blind sector (values outside their own domains are left to the
+    field checks, as are those left out of ``values``)."""
+    lines = []
+    lo, hi = values.get("min_range"), values.get("radius")
+    if finite_numbers(lo, hi) and lo >= hi:
+        lines.append(f"{owner}.min_range ({lo}) must be below radius ({hi})")
+    sectors = values.get("blind_sectors")
+    for k, sector in enumerate(sectors if isinstance(sectors, tuple) else ()):
+        if isinstance(sector, tuple) and len(sector) == 2 and finite_numbers(*sector) \
+                and sector[0] >= sector[1]:
+            lines.append(f"{owner}.blind_sectors[{k}]: {sector} is not an interval lo < hi")
+    return lines
 
 
 @dataclass(frozen=True)
@@ -46,24 +69,13 @@ class PerceptionSet:
     is inside, matching the laser's outermost beams at +-120 deg.
     """
 
-    radius: float = 2.0
-    half_angle: float = float(np.deg2rad(120.0))
-    min_range: float = 0.02
-    blind_sectors: tuple[tuple[float, float], ...] = ()
+    radius: Positive = 2.0
+    half_angle: Annotated[float, Gt(0), Le(math.pi)] = float(np.deg2rad(120.0))
+    min_range: NonNegative = 0.02
+    blind_sectors: tuple[tuple[Bearing, Bearing], ...] = ()
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.radius) and self.radius > 0):
-            raise ConfigError(f"perception radius must be positive and finite, got {self.radius}")
-        if not (0 < self.half_angle <= np.pi):
-            raise ConfigError(f"perception half_angle must be in (0, pi], got {self.half_angle}")
-        if not (0 <= self.min_range < self.radius):
-            raise ConfigError(
-                f"perception min_range must be in [0, radius), got {self.min_range}"
-            )
-        for lo, hi in self.blind_sectors:
-            if not (-np.pi <= lo < hi <= np.pi):
-                raise ConfigError(f"perception blind_sectors entry ({lo}, {hi}) is not an "
-                                  "interval lo < hi within [-pi, pi]")
+        check_fields(self, "PerceptionSet", rule=perception_problems)
 
     @property
     def central_angle(self) -> float:

@@ -34,6 +34,15 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, shortest_path
 
 from encircle_core.errors import ConfigError
+from encircle_core.parameters import (
+    Count,
+    NonNegativeInteger,
+    OpenProbability,
+    Positive,
+    Probability,
+    UnitInterval,
+    check_fields,
+)
 from encircle_core.sensing.perception import PerceptionSet
 
 __all__ = ["RadioParams", "Message", "Radio", "link_graph", "reachability",
@@ -62,24 +71,16 @@ class RadioParams:
         Relay within connected components (True) or reach direct neighbours only.
     """
 
-    comm_range: float = 3.0
-    loss_prob: float = 0.0
-    delay_steps: int = 0
-    hop_delay_steps: int = 0
-    jitter_steps: int = 0
-    hold_steps: int = 1
+    comm_range: Positive = 3.0
+    loss_prob: Probability = 0.0
+    delay_steps: NonNegativeInteger = 0
+    hop_delay_steps: NonNegativeInteger = 0
+    jitter_steps: NonNegativeInteger = 0
+    hold_steps: Count = 1
     multihop: bool = True
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.comm_range) and self.comm_range > 0):
-            raise ConfigError(f"radio comm_range must be positive, got {self.comm_range}")
-        if not (0 <= self.loss_prob < 1):
-            raise ConfigError(f"radio loss_prob must be in [0, 1), got {self.loss_prob}")
-        for key, low in (("delay_steps", 0), ("hop_delay_steps", 0), ("jitter_steps", 0),
-                         ("hold_steps", 1)):
-            v = getattr(self, key)
-            if not (isinstance(v, int | np.integer) and v >= low):
-                raise ConfigError(f"radio {key} must be an integer >= {low}, got {v}")
+        check_fields(self, "RadioParams")
 
 
 class Message(NamedTuple):
@@ -272,18 +273,13 @@ class ChannelParams:
         probability in the bad state. None: independent losses.
     """
 
-    loss: float = 0.0
-    delay_steps: int = 0
-    timeout_steps: int = 0
-    burst: tuple[float, float, float] | None = None
+    loss: Probability = 0.0
+    delay_steps: NonNegativeInteger = 0
+    timeout_steps: NonNegativeInteger = 0
+    burst: tuple[Probability, OpenProbability, UnitInterval] | None = None
 
     def __post_init__(self) -> None:
-        if not (0 <= self.loss < 1):
-            raise ConfigError(f"radio loss must be in [0, 1), got {self.loss}")
-        for key in ("delay_steps", "timeout_steps"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | np.integer) and v >= 0):
-                raise ConfigError(f"radio {key} must be an integer >= 0, got {v}")
+        check_fields(self, "ChannelParams")
 
 
 class Channel:

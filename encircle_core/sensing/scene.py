@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.errors import ConfigError
+from encircle_core.parameters import Positive, check_fields
 
 __all__ = ["MarkerParams", "Scene", "rectangles", "box_walls", "square_posts",
            "scene_segments", "KIND_MARKER", "KIND_WALL", "KIND_POST", "ENVIRONMENT"]
@@ -61,19 +62,13 @@ class MarkerParams:
         square spans the robot's width (face-on when seen from ahead or behind).
     """
 
-    width: float = 0.12
-    thickness: float = 0.003
+    width: Positive = 0.12
+    thickness: Positive = 0.003
     offset: float = -0.05
     yaw: float = 0.0
 
     def __post_init__(self) -> None:
-        for key in ("width", "thickness"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"marker {key} must be positive and finite, got {v}")
-        for key in ("offset", "yaw"):
-            if not np.isfinite(getattr(self, key)):
-                raise ConfigError(f"marker {key} must be finite, got {getattr(self, key)}")
+        check_fields(self, "MarkerParams")  # offset and yaw: finite, as every number
 
     def centres(self, poses: ArrayLike) -> NDArray[np.float64]:
         """World positions ``(N, 2)`` of the marker centres of carriers at ``poses (N, 3)``."""

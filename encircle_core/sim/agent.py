@@ -59,15 +59,17 @@ Odometry
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Annotated, Any, Literal, NamedTuple
 
 import numpy as np
+from annotated_types import Gt, Lt
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.multi_ekf import MultiEKFParams
 from encircle_core.localization.phase_frames import FrameParams
 from encircle_core.localization.registration import RegistrationParams
 from encircle_core.localization.target import TargetParams
+from encircle_core.parameters import NonNegative, NonNegativeInteger, Probability, check_fields
 from encircle_core.sensing.detector import DetectorParams
 from encircle_core.sensing.laser import LaserParams
 from encircle_core.sensing.scene import MarkerParams
@@ -132,16 +134,19 @@ class AgentParams:
     marker: MarkerParams = field(default_factory=MarkerParams)
     registration: RegistrationParams = field(default_factory=_default_registration)
     ekf: MultiEKFParams = field(default_factory=_default_ekf)
-    odo_rel_xy: float = 0.02
-    odo_rel_theta: float = 0.02
-    odo_theta_per_m: float = 0.02
-    odo_bias: float = 0.0
+    odo_rel_xy: NonNegative = 0.02
+    odo_rel_theta: NonNegative = 0.02
+    odo_theta_per_m: NonNegative = 0.02
+    odo_bias: Annotated[float, Gt(-1), Lt(1)] = 0.0
     track_robots: bool = True
-    spawn_weight: float = 0.01
-    respawn_every: int = 10
-    backend: str = "compiled"
+    spawn_weight: Probability = 0.01
+    respawn_every: NonNegativeInteger = 10
+    backend: Literal["compiled", "reference"] = "compiled"
     target: TargetParams = field(default_factory=TargetParams)
     frames: FrameParams = field(default_factory=FrameParams)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "AgentParams")
 
 
 class WorldBodies(NamedTuple):

@@ -34,7 +34,7 @@ from encircle_core.control.dfl import TrackerGains
 from encircle_core.control.exosystems import PlannerGains
 from encircle_core.control.unicycle import RobotParams
 from encircle_core.errors import ConfigError
-from encircle_core.parameters import section_fields
+from encircle_core.parameters import Probability, section_fields
 from encircle_core.sim.builtin import builtin_names, builtin_text
 from encircle_core.sim.scenario_checks import (
     Reader,
@@ -44,7 +44,7 @@ from encircle_core.sim.scenario_checks import (
     target_at,
     target_problems,
 )
-from encircle_core.sim.scenario_problems import field_problems
+from encircle_core.sim.scenario_problems import CHECKS_OUTSIDE, checked_outside, field_problems
 from encircle_core.sim.scenario_yaml import (
     MAX_SCENARIO_BYTES,
     MAX_YAML_DEPTH,
@@ -73,15 +73,6 @@ Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
 MAX_PROBLEMS = 20
 """Most problems listed for one scenario (the last line says how many more there are)."""
-# The validation context under which the models leave their cross-field checks to
-# scenario_from_dict, which runs them on the raw mapping beside the field errors.
-_CHECKS_OUTSIDE = {"cross_field_checks": "outside"}
-
-
-def _checked_outside(info: ValidationInfo) -> bool:
-    return bool(info.context) and info.context.get("cross_field_checks") == "outside"
-
-
 def _raise_problems(lines: list[str]) -> None:
     if lines:
         raise ValueError("\n".join(lines))  # one line per problem (field_problems splits)
@@ -123,7 +114,7 @@ class _PlannerSection(_Model):
 
     @model_validator(mode="after")
     def _version_fields(self, info: ValidationInfo) -> _PlannerSection:
-        if not _checked_outside(info):
+        if not checked_outside(info):
             _raise_problems(planner_problems(Reader({"planner": self.model_dump()}, set(),
                                                     Scenario)))
         return self
@@ -180,7 +171,7 @@ class RadioConfig(_Model):
 
     range: Pos = 3.0
     multihop: bool = True
-    loss: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    loss: Probability = 0.0
     delay: NonNeg = 0.0
     burst: BurstConfig | None = None
     timeout: NonNeg | None = None
@@ -207,7 +198,7 @@ class TargetConfig(_Model):
 
     @model_validator(mode="after")
     def _times_increase(self, info: ValidationInfo) -> TargetConfig:
-        if not _checked_outside(info):
+        if not checked_outside(info):
             _raise_problems(target_problems(Reader({"target": self.model_dump()}, set(),
                                                    Scenario)))
         return self
@@ -287,7 +278,7 @@ class Scenario(_Model):
 
     @model_validator(mode="after")
     def _consistent(self, info: ValidationInfo) -> Scenario:
-        if not _checked_outside(info):
+        if not checked_outside(info):
             _raise_problems(cross_field_problems(Reader(self.model_dump(), set(), Scenario)))
         return self
 
@@ -450,7 +441,7 @@ def scenario_from_dict(data: dict[str, Any], origin: str = "<dict>", *,
         raise ConfigError(_problem_lines(renamed, origin))
     scenario = None
     try:
-        scenario = Scenario.model_validate(data, context=_CHECKS_OUTSIDE)
+        scenario = Scenario.model_validate(data, context=CHECKS_OUTSIDE)
         lines, bad = [], set()
     except ValidationError as exc:
         lines, bad = field_problems(exc, data, Scenario)

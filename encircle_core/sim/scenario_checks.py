@@ -20,6 +20,7 @@ from pydantic import BaseModel
 
 from encircle_core.control.exosystems import PLANNER_NEEDS, version_problems
 from encircle_core.sim.scenario_problems import Loc, PathNames, element_model
+from encircle_core.sim.sensing_config import SECTION_RULES, section_rule_problems
 
 __all__ = ["FORCING_OLD_NAME", "PLANNER_KEY_VERSION", "PLANNER_NEEDS", "Reader", "Skip",
            "cross_field_problems", "foreign_planner_keys", "forcing_named", "planner_problems",
@@ -152,7 +153,16 @@ def cross_field_problems(read: Reader, *, late_events_ok: bool = True) -> list[s
             lines += _guarded(_event_in_time, read, k)
     lines += _guarded(_event_sequence, read)
     lines += _guarded(_placement, read)
+    for section in SECTION_RULES:
+        lines += _guarded(_sensing_rule, read, section)
     return lines
+
+
+def _sensing_rule(read: Reader, section: str) -> list[str]:
+    """The rule across fields of ``localization.<section>``, the dataclass's own, on the
+    keys given and the defaults of those left out."""
+    keys = SECTION_RULES[section][0]
+    return section_rule_problems(section, {k: read("localization", section, k) for k in keys})
 
 
 def planner_problems(read: Reader) -> list[str]:

@@ -14,11 +14,22 @@ import typing
 from collections import Counter
 from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, ValidationError, ValidationInfo
 
-__all__ = ["PathNames", "element_model", "field_problems", "short_value"]
+__all__ = ["CHECKS_OUTSIDE", "PathNames", "checked_outside", "element_model",
+           "field_problems", "short_value"]
 
 Loc = tuple[Any, ...]
+
+#: The validation context under which the models leave their cross-field checks to
+#: ``scenario_from_dict``, which runs them on the raw mapping beside the field errors.
+CHECKS_OUTSIDE = {"cross_field_checks": "outside"}
+
+
+def checked_outside(info: ValidationInfo) -> bool:
+    """Whether a model's validator should leave its cross-field checks to the scenario's
+    pass (the validation runs under :data:`CHECKS_OUTSIDE`)."""
+    return bool(info.context) and info.context.get("cross_field_checks") == "outside"
 
 
 class PathNames:

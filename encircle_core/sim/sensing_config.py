@@ -23,24 +23,29 @@ Choices
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+import dataclasses
+import functools
+from collections.abc import Callable, Mapping
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, create_model, model_validator
 
-if TYPE_CHECKING:
-    from encircle_core.sim.agent import AgentParams
+from encircle_core.localization.multi_ekf import MultiEKFParams
+from encircle_core.localization.phase_frames import FrameParams
+from encircle_core.localization.registration import RegistrationParams
+from encircle_core.localization.target import TargetParams
+from encircle_core.parameters import OpenProbability, Probability, UnitInterval, section_fields
+from encircle_core.sensing.detector import DetectorParams, detector_problems
+from encircle_core.sensing.laser import LaserParams, laser_problems
+from encircle_core.sim.agent import AgentParams
+from encircle_core.sim.scenario_problems import checked_outside
 
 __all__ = ["LaserConfig", "DetectorConfig", "OdometryConfig", "RegistrationConfig",
            "FilterConfig", "IdentificationConfig", "FramesConfig", "LocalizationConfig",
-           "ClutterSpec", "FalseFeatureSpec", "WorldConfig", "BurstConfig", "agent_params"]
+           "ClutterSpec", "FalseFeatureSpec", "WorldConfig", "BurstConfig", "SECTION_RULES",
+           "agent_params", "section_rule_problems"]
 
-Pos = Annotated[float, Field(gt=0)]
-NonNeg = Annotated[float, Field(ge=0)]
-Prob = Annotated[float, Field(ge=0, lt=1)]
-OpenProb = Annotated[float, Field(gt=0, lt=1)]
-Angle = Annotated[float, Field(gt=0, le=3.141592653589793 / 2)]
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
-Count = Annotated[int, Field(ge=1)]
 
 
 class _Model(BaseModel):
@@ -51,137 +56,112 @@ class _Model(BaseModel):
         return {k: v for k, v in self.model_dump().items() if v is not None}
 
 
-class LaserConfig(_Model):
-    """:class:`~encircle_core.sensing.LaserParams`; ``period`` [s] = 1 / rate."""
-
-    n_beams: Annotated[int, Field(ge=2)] | None = None
-    fov: Annotated[float, Field(gt=0, le=6.283185307179586)] | None = None
-    period: Pos | None = None
-    min_range: NonNeg | None = None
-    max_range: Pos | None = None
-    range_sigma: NonNeg | None = None
-    range_sigma_rel: NonNeg | None = None
-    dropout_prob: Prob | None = None
-
-    @model_validator(mode="after")
-    def _ranges(self) -> LaserConfig:
-        lo, hi = self.min_range, self.max_range
-        if lo is not None and hi is not None and lo >= hi:
-            raise ValueError(f"localization.laser.min_range ({lo}) must be below max_range "
-                             f"({hi})")
-        return self
+def _keys(cls: type, leave_out: tuple[str, ...] = (), **renamed: str) -> dict[str, str]:
+    """``{key: field}`` of the dataclass ``cls`` in its order, without ``leave_out`` (the
+    parameters a scenario does not set) and with ``renamed`` keys (``key=field``)."""
+    key_of = {field: key for key, field in renamed.items()}
+    return {key_of.get(f.name, f.name): f.name for f in dataclasses.fields(cls)
+            if f.init and f.name not in leave_out}
 
 
-class DetectorConfig(_Model):
-    """:class:`~encircle_core.sensing.DetectorParams` (m, rad)."""
+def _section(name: str, doc: str, *parts: tuple[type, dict[str, str]],
+             rule: str | None = None, **extra: Any) -> Any:
+    """A sensing section whose optional keys are the dataclasses' fields (``parts``: each
+    dataclass with its ``{key: field}``), plus ``extra`` fields; ``doc`` is its docstring
+    (the schema page's description). With ``rule`` (a key of :data:`SECTION_RULES`), the
+    section's rule across fields runs when the section is validated by itself (inside a
+    scenario, the scenario's cross-field pass runs it beside the field errors)."""
+    fields: dict[str, Any] = {}
+    for cls, keys in parts:
+        fields.update(section_fields(cls, keys=keys, optional=True))
+    validators = {}
+    if rule is not None:
+        def check(self: BaseModel, info: ValidationInfo) -> BaseModel:
+            if not checked_outside(info):
+                lines = section_rule_problems(rule, self.model_dump())
+                if lines:
+                    raise ValueError("\n".join(lines))  # one line per problem
+            return self
 
-    jump: Pos | None = None
-    breakpoint_angle: Annotated[float, Field(gt=0, lt=3.141592653589793 / 2)] | None = None
-    min_width: NonNeg | None = None
-    max_width: Pos | None = None
-    width_tolerance: NonNeg | None = None
-    min_points: Annotated[int, Field(ge=1)] | None = None
-    max_incidence: Angle | None = None
-    cov_floor: NonNeg | None = None
-
-    @model_validator(mode="after")
-    def _widths(self) -> DetectorConfig:
-        lo, hi = self.min_width, self.max_width
-        if lo is not None and hi is not None and lo > hi:
-            raise ValueError(f"localization.detector.min_width ({lo}) exceeds max_width "
-                             f"({hi})")
-        return self
+        validators["_rule"] = model_validator(mode="after")(check)
+    return create_model(name, __base__=_Model, __module__=__name__, __doc__=doc,
+                        __validators__=validators, **fields, **extra)
 
 
-class OdometryConfig(_Model):
+@functools.cache
+def _defaults() -> AgentParams:
+    return AgentParams()
+
+
+#: The sections' rules across fields: ``{section: (keys read, rule, AgentParams
+#: attribute with the defaults)}``; each rule is the dataclass's own, so the scenario and
+#: the dataclass refuse the same values.
+SECTION_RULES: dict[str, tuple[tuple[str, ...], Callable[[Mapping[str, Any], str], list[str]],
+                               str]] = {
+    "laser": (("min_range", "max_range"), laser_problems, "laser"),
+    "detector": (("min_width", "max_width"), detector_problems, "detector"),
+}
+
+
+def section_rule_problems(section: str, given: Mapping[str, Any]) -> list[str]:
+    """The rule of ``localization.<section>`` (:data:`SECTION_RULES`) on the keys ``given``
+    (None or left out: the default the run takes), one line per problem."""
+    keys, rule, attribute = SECTION_RULES[section]
+    default = getattr(_defaults(), attribute)
+    values = {k: getattr(default, k) if given.get(k) is None else given[k] for k in keys}
+    return rule(values, f"localization.{section}")
+
+
+#: The section keys that are not their field's name: ``period`` [s] takes ``rate_hz``'s
+#: domain (a positive period is a positive rate; :func:`agent_params` inverts it), the
+#: odometry's keys are the agent's ``odo_*`` fields.
+_LASER_KEYS = _keys(LaserParams, period="rate_hz")
+_ODOMETRY_KEYS = {key: f"odo_{key}" for key in ("rel_xy", "rel_theta", "theta_per_m", "bias")}
+#: The filter keys that are the agent's own (the rest are the multi-EKF's).
+_AGENT_FILTER_KEYS = ("spawn_weight", "respawn_every", "track_robots", "backend")
+
+LaserConfig = _section(
+    "LaserConfig",
+    """:class:`~encircle_core.sensing.LaserParams`; ``period`` [s] = 1 / rate.""",
+    (LaserParams, _LASER_KEYS), rule="laser")
+DetectorConfig = _section(
+    "DetectorConfig",
+    """:class:`~encircle_core.sensing.DetectorParams` (m, rad).""",
+    (DetectorParams, _keys(DetectorParams, ("marker_thickness",))), rule="detector")
+OdometryConfig = _section(
+    "OdometryConfig",
     """Odometry actually applied: noise std ``rel_xy * d`` (x, y) and ``rel_theta *
     |dtheta| + theta_per_m * d`` (heading), d the distance travelled; ``bias`` a fractional
-    scale error (see the module notes)."""
-
-    rel_xy: NonNeg | None = None
-    rel_theta: NonNeg | None = None
-    theta_per_m: NonNeg | None = None
-    bias: Annotated[float, Field(gt=-1, lt=1)] | None = None
-
-
-class RegistrationConfig(_Model):
+    scale error (see the module notes).""",
+    (AgentParams, _ODOMETRY_KEYS))
+RegistrationConfig = _section(
+    "RegistrationConfig",
     """:class:`~encircle_core.localization.RegistrationParams` (the marker offset is the
-    marker's)."""
-
-    pair_gate: Pos | None = None
-    gate: Pos | None = None
-    min_score: Annotated[int, Field(ge=0)] | None = None
-    score_slack: Annotated[int, Field(ge=0)] | None = None
-    merge_distance: Pos | None = None
-    merge_angle: Pos | None = None
-
-
-class FilterConfig(_Model):
+    marker's).""",
+    (RegistrationParams, _keys(RegistrationParams, ("offset", "cov_floor"))))
+FilterConfig = _section(
+    "FilterConfig",
     """The multi-EKF (:class:`~encircle_core.localization.MultiEKFParams`: its odometry
     model is what the filter assumes; the occlusion model of its visibility prediction),
     the registration, how often registrations are spawned into a running bank, and the
     implementation (``backend``: ``compiled``, batched over every filter of a scan in one
-    numba call, or ``reference``, the plain numpy filters one by one)."""
-
-    gate: Pos | None = None
-    p_detect: OpenProb | None = None
-    clutter_density: Pos | None = None
-    prune_weight: Prob | None = None
-    merge_distance: Pos | None = None
-    merge_angle: Pos | None = None
-    odo_floor_xy: NonNeg | None = None
-    odo_rel_xy: NonNeg | None = None
-    odo_floor_theta: NonNeg | None = None
-    odo_rel_theta: NonNeg | None = None
-    odo_theta_per_m: NonNeg | None = None
-    occlusion: bool | None = None
-    other_sigma: Pos | None = None
-    marker_half_width: Pos | None = None
-    occluder_radius: Pos | None = None
-    occlusion_depth: Pos | None = None
-    occlusion_pad: NonNeg | None = None
-    registration: RegistrationConfig = Field(default_factory=RegistrationConfig)
-    spawn_weight: Prob | None = None
-    respawn_every: Annotated[int, Field(ge=0)] | None = None
-    track_robots: bool | None = None
-    backend: Literal["compiled", "reference"] | None = None
-
-
-class IdentificationConfig(_Model):
+    numba call, or ``reference``, the plain numpy filters one by one).""",
+    (MultiEKFParams, _keys(MultiEKFParams, ("offset", "perception", "max_incidence",
+                                            "marker_yaw"))),
+    registration=(RegistrationConfig, Field(default_factory=RegistrationConfig)),
+    **section_fields(AgentParams, keys={k: k for k in _AGENT_FILTER_KEYS}, optional=True))
+IdentificationConfig = _section(
+    "IdentificationConfig",
     """A silent target's identification
     (:class:`~encircle_core.localization.target.TargetParams`: lengths in m, counts in
-    scans; its module notes say what each does)."""
-
-    explain_radius: Pos | None = None
-    gate: Pos | None = None
-    q: Pos | None = None
-    q_rel_xy: Pos | None = None
-    q_rel_theta: Pos | None = None
-    q_theta_per_m: Pos | None = None
-    r: Pos | None = None
-    r_teammate: Pos | None = None
-    min_hits: Count | None = None
-    min_support: Count | None = None
-    support_scans: Count | None = None
-    forget_scans: Count | None = None
-    keep_locked_scans: Count | None = None
-    still_slack: Pos | None = None
-    max_drift: Pos | None = None
-    confirm_travel: NonNeg | None = None
-    chi2_gate: Pos | None = None
-    outlier_views: Count | None = None
-    views_gain: Annotated[float, Field(gt=0, le=1)] | None = None
-
-
-class FramesConfig(_Model):
+    scans; its module notes say what each does).""",
+    (TargetParams, _keys(TargetParams)))
+FramesConfig = _section(
+    "FramesConfig",
     """The phase frames locked about a silent target
     (:class:`~encircle_core.localization.phase_frames.FrameParams`: ``tol`` [m], ``agree``
-    [rad], ``lock_scans`` [scans], ``dominance`` a filter weight)."""
-
-    tol: Pos | None = None
-    agree: Pos | None = None
-    lock_scans: Count | None = None
-    dominance: Annotated[float, Field(ge=0, le=1)] | None = None
+    [rad], ``lock_scans`` [scans], ``dominance`` a filter weight).""",
+    (FrameParams, _keys(FrameParams)))
 
 
 class LocalizationConfig(_Model):
@@ -227,9 +207,9 @@ class BurstConfig(_Model):
     switching with ``p_good_to_bad`` and ``p_bad_to_good`` per control step; a message is
     lost with ``radio.loss`` in the good state and ``loss_bad`` in the bad one."""
 
-    p_good_to_bad: Prob
-    p_bad_to_good: OpenProb
-    loss_bad: Annotated[float, Field(ge=0, le=1)]
+    p_good_to_bad: Probability
+    p_bad_to_good: OpenProbability
+    loss_bad: UnitInterval
 
 
 def agent_params(cfg: LocalizationConfig | None) -> AgentParams:
@@ -237,9 +217,7 @@ def agent_params(cfg: LocalizationConfig | None) -> AgentParams:
     :class:`~encircle_core.sim.agent.AgentParams` (keys left out keep the defaults)."""
     from dataclasses import replace
 
-    from encircle_core.sim.agent import AgentParams
-
-    base = AgentParams()
+    base = _defaults()
     if cfg is None:
         return base
     laser = cfg.laser.given()
@@ -247,9 +225,8 @@ def agent_params(cfg: LocalizationConfig | None) -> AgentParams:
         laser["rate_hz"] = 1.0 / laser.pop("period")
     f = cfg.filter.given()
     f.pop("registration")
-    own = {k: f.pop(k) for k in ("spawn_weight", "respawn_every", "track_robots", "backend")
-           if k in f}
-    odo = {f"odo_{k}": v for k, v in cfg.odometry.given().items()}
+    own = {k: f.pop(k) for k in _AGENT_FILTER_KEYS if k in f}
+    odo = {_ODOMETRY_KEYS[k]: v for k, v in cfg.odometry.given().items()}
     return replace(base, laser=replace(base.laser, **laser),
                    detector=replace(base.detector, **cfg.detector.given()),
                    registration=replace(base.registration, **cfg.filter.registration.given()),
