@@ -3,9 +3,13 @@ a silent target's identification and phase frames) and
 ``world`` (extra bodies in the scans), and ``radio``'s loss and delay.
 
 These pydantic models are the schema (validated like the rest of the scenario, one-line
-errors); :func:`agent_params` is the one mapping onto the dataclass parameters of the
-sensing and localization code (:class:`~encircle_core.sim.agent.AgentParams`). A key left
-out keeps the dataclass default, so the defaults live in one place (the dataclasses).
+errors). The ``localization`` sections are generated from the fields of the dataclasses
+the sensing and localization code takes (:func:`~encircle_core.parameters.section_fields`),
+so a key and its field read one statement of their domain, and a section's rule across
+fields is the dataclass's own (:data:`SECTION_RULES`); :func:`agent_params` is the one
+mapping onto those dataclasses (:class:`~encircle_core.sim.agent.AgentParams`). A key left
+out (None) keeps the dataclass default, so the defaults live in one place (the
+dataclasses; docs/architecture.md, "Configuration: one layer").
 
 Choices
 -------
