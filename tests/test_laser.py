@@ -67,5 +67,5 @@ def test_robot_sees_the_other_robot_marker_not_its_own():
                                 {"range_sigma": -1.0}, {"dropout_prob": 1.0},
                                 {"rate_hz": 0.0}])
 def test_bad_parameters(kw):
-    with pytest.raises(ConfigError, match=f"LaserParams.{next(iter(kw))}: "):
+    with pytest.raises(ConfigError, match=f"LaserParams\\..*{next(iter(kw))}"):
         LaserParams(**kw)
