@@ -4,6 +4,9 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 BIN := $(VENV)/bin
+# the tests on every core (pytest-xdist); the users of a shared session fixture stay on one
+# worker (tests/conftest.py). PARALLEL= runs them in one process.
+PARALLEL ?= -n auto --dist loadgroup
 
 help:
 	@echo "make test          install everything (.venv), ruff, the test suite"
@@ -24,13 +27,13 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP)
 	$(BIN)/ruff check .
-	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest $(PARALLEL)
 
 # the edit-test loop: lint, then every test not marked slow (make test runs them all)
 .PHONY: check
 check: $(STAMP)
 	$(BIN)/ruff check .
-	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -m "not slow" -q
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest $(PARALLEL) -m "not slow" -q
 
 report: $(STAMP)
 	$(BIN)/encircle report --out reports

@@ -125,9 +125,19 @@ SLOW_FIXTURES = frozenset({
 })
 
 
+#: Session fixtures built once per process: under pytest-xdist every test that uses one
+#: runs on the same worker (``--dist loadgroup``), so each is still built once per run.
+SHARED_FIXTURES = ("quick_report", "claims_with_mutants")
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Mark slow every test that uses one of :data:`SLOW_FIXTURES` (``make check`` leaves
-    them out; ``make test`` runs them)."""
+    them out; ``make test`` runs them), and group the users of each of
+    :data:`SHARED_FIXTURES` on one worker."""
     for item in items:
-        if SLOW_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+        names = getattr(item, "fixturenames", ())
+        if SLOW_FIXTURES.intersection(names):
             item.add_marker(pytest.mark.slow)
+        shared = [name for name in SHARED_FIXTURES if name in names]
+        if shared:
+            item.add_marker(pytest.mark.xdist_group(shared[0]))
