@@ -49,3 +49,19 @@ def test_monte_carlo_below_and_near_the_bound(version):
     assert best <= gamma * (1 + 1e-3)
     assert best >= 0.8 * gamma
     assert mc["white"] < mc["sinusoid"]  # broadband noise is attenuated
+
+
+def test_lowpass_inputs_are_first_order_filtered_white_noise():
+    # x_{i+1} = (1 - a) x_i + 3 a w_i with a = hold/tau: the lag-one regression recovers
+    # 1 - a and the innovations are white with standard deviation 3 a, for each tau
+    tau, hold = np.array([2.0, 8.0]), 0.1
+    x = l2gain.lowpass_noise(np.random.default_rng(4), tau, hold, 6000, 3)
+    for k, t in enumerate(tau):
+        a = hold / t
+        prev, nxt = x[:-1, k].ravel(), x[1:, k].ravel()
+        slope = prev @ nxt / (prev @ prev)
+        innovations = nxt - (1 - a) * prev
+        assert abs(slope - (1 - a)) < 0.2 * a
+        assert abs(np.std(innovations) / (3 * a) - 1) < 0.05
+        lag = innovations[3:] @ innovations[:-3] / (innovations @ innovations)
+        assert abs(lag) < 0.05

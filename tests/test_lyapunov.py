@@ -102,6 +102,19 @@ def test_block_check_rejects_foreign_blocks():
     assert not check.check_blocks(c.A_blocks, c.P_blocks, c.alpha, 2, 50, other)["ok"]
 
 
+
+@pytest.mark.parametrize(("version", "n"), [(3, 6), (3, 12), (2, 8), (3, 40)])
+def test_block_certificates_meet_their_normalisation(version, n):
+    # solve_blocks solves Q_k >= I (the 2 x 2 cone x + z >= ||(x - z, 2 y)||) and returns
+    # P_k = T_k Q_k T_k: undo the balancing and hold Q_k - I >= 0 to the solver's tolerance
+    Ab = ring.mode_blocks(version, n, G)
+    _, T, _ = sdp.balance(Ab)
+    hi = 1.02 * float(np.min(-np.max(np.linalg.eigvals(Ab).real, axis=1)))
+    alpha, Pb, _ = sdp.solve_blocks(Ab, hi)
+    Q = Pb / (T[:, :, None] * T[:, None, :])
+    assert np.min(np.linalg.eigvalsh(Q)) >= 1 - 1e-6
+    assert 0.99 * ring.exact_rate(version, n, G) <= alpha <= ring.exact_rate(version, n, G)
+
 @pytest.fixture(scope="module")
 def family_v3():
     return alln.family(3, G)

@@ -116,6 +116,15 @@ def test_module_maps_are_computed_from_the_code() -> None:
     direct = mapping.tests_for("encircle_core/control/flatness.py", direct_only=True)
     assert "tests/test_flatness.py" in direct
     assert set(direct) < set(mapping.tests_for("encircle_core/control/flatness.py"))
+    # a name taken from a package reaches its defining module directly (MultiEKF from
+    # encircle_core.localization), and one kernel module reaches all (numba inlines)
+    ekf = mapping.tests_for("encircle_core/localization/multi_ekf.py", direct_only=True)
+    assert "tests/test_multi_ekf.py" in ekf
+    assert "encircle_core/localization/multi_ekf.py" not in \
+        mapping._imports_of("tests/test_multi_ekf.py")
+    kernel = mapping.tests_for("encircle_core/kernel/control.py", direct_only=True)
+    assert "tests/test_kernel.py" in kernel
+    assert "tests/test_scene.py" not in kernel
     files = {"a": ["proofs/ordering.py"], "b": ["encircle_core/kernel/ideal_loop.py"],
              "c": ["proofs/dfl.py"]}
     assert mapping.claims_for("proofs/ordering.py", files) == ["a"]

@@ -146,3 +146,40 @@ def test_exact_lyapunov_check_accepts_exactly_the_rates_its_matrix_certifies() -
         check = lyapunov_exact
         assert check(Pf, Kp, Kd, 0.05, 0.999 * certified, lam)["continuous_lyapunov"]
         assert not check(Pf, Kp, Kd, 0.05, 1.001 * certified, lam)["continuous_lyapunov"]
+
+
+def test_the_lowpass_slip_is_killed_by_the_filter_test() -> None:
+    # proofs/lyapunov/l2gain.py: (hold/tau) * (3 w - x) -> (hold/tau) / (3 w - x) in the
+    # Monte Carlo's low-pass inputs survived: the bound stays a (weaker) lower bound
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site
+    from analysis.mutate.runner import run_mutant
+
+    rel = "proofs/lyapunov/l2gain.py"
+    site = find_site((ROOT / rel).read_text(), "arithmetic",
+                     "(hold / tau)[:, None] * (rng.standard_normal((len(tau), n)) * 3 - x)",
+                     "(hold / tau)[:, None] / (rng.standard_normal((len(tau), n)) * 3 - x)",
+                     "x = x + (hold / tau)")
+    test = "tests/test_l2gain.py::test_lowpass_inputs_are_first_order_filtered_white_noise"
+    rec = run_mutant({"file": rel, "site": site.as_dict(), "claims": [], "baseline": {},
+                      "tests": [test], "numba": False, "test_timeout": 300.0})
+    assert rec["killed_by_tests"] == [test]
+
+
+def test_both_slips_of_the_block_normalisation_are_killed_by_its_test() -> None:
+    # proofs/lyapunov/sdp.py, _blocks_lmi: P >= I as the cone p + r - 2 >= ||(p - r, 2 q)||;
+    # either 2 -> 1 leaves the certified rates as they were (a P that meets the LMI below
+    # the exact rate is positive definite, and its multiples meet either normalisation)
+    # but returns blocks that break the normalisation P_k >= I the function states
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site
+    from analysis.mutate.runner import run_mutant
+
+    rel = "proofs/lyapunov/sdp.py"
+    line = "cons = [cp.SOC(p + r - 2, cp.vstack([p - r, 2 * q]), axis=0),"
+    test = "tests/test_lyapunov.py::test_block_certificates_meet_their_normalisation"
+    for nth in (0, 1):
+        site = find_site((ROOT / rel).read_text(), "constant", "2", "1", line, nth)
+        rec = run_mutant({"file": rel, "site": site.as_dict(), "claims": [], "baseline": {},
+                          "tests": [test], "numba": False, "test_timeout": 300.0})
+        assert rec["killed_by_tests"] and rec["killed_by_tests"][0].startswith(test)

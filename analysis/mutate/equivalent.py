@@ -29,13 +29,6 @@ EQUIVALENT: dict[tuple[str, ...], str] = {
     ("encircle_core/kernel/ring.py", "return -1, -1", "sign", "-1", "1", 1):
         "_first_link's second -1 (the pair's j when no pair is found) made 1: the only "
         "caller, cell_components, discards it (i, _ = _first_link(...)) and tests i >= 0",
-    ("proofs/lyapunov/sdp.py",
-     "cons = [cp.SOC(p + r - 2, cp.vstack([p - r, 2 * q]), axis=0),", "constant", "2", "1",
-     0):
-        "P >= I becomes P >= I/2 in the 2 x 2 block LMIs, which are homogeneous in P: if P "
-        "meets P >= I/2 with margin eps, 2P meets P >= I with margin 2 eps >= eps, and "
-        "conversely; so the feasible rates, which the bisection and every verdict use, are "
-        "the same (only the scale of the returned P may differ)",
 }
 
 

@@ -111,14 +111,56 @@ def import_closure(rel: str, root: Path = ROOT) -> frozenset[str]:
     return frozenset(seen)
 
 
+@cache
+def _reexports(package_rel: str, root: Path = ROOT) -> dict[str, str]:
+    """``{name: defining file}`` of a package's ``__init__``: the names it imports from a
+    repository module and those of its lazy export table (a dict of name -> module)."""
+    files = _module_files(root)
+    here = module_name(package_rel).split(".")
+    out: dict[str, str] = {}
+    for node in ast.walk(ast.parse((root / package_rel).read_text())):
+        if isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            if node.level:  # relative to the package itself
+                base = here[: len(here) - (node.level - 1)]
+                mod = ".".join([*base, node.module] if node.module else base)
+            for alias in node.names:
+                if mod in files:
+                    out[alias.asname or alias.name] = files[mod]
+        elif isinstance(node, ast.Dict):
+            for key, value in zip(node.keys, node.values, strict=True):
+                if isinstance(key, ast.Constant) and isinstance(value, ast.Constant) and \
+                        isinstance(key.value, str) and value.value in files:
+                    out[key.value] = files[value.value]
+    return out
+
+
+@cache
+def direct_imports(rel: str, root: Path = ROOT) -> frozenset[str]:
+    """The repository files ``rel`` imports, with the defining file of each name it takes
+    from a package (``from encircle_core.localization import MultiEKF`` reaches
+    ``multi_ekf.py`` as directly as importing it by its path); a test importing one kernel
+    module reaches all of them (numba inlines across the kernel's files)."""
+    files = _module_files(root)
+    out = set(_imports_of(rel, root))
+    for node in ast.walk(ast.parse((root / rel).read_text())):
+        if isinstance(node, ast.ImportFrom) and not node.level and node.module in files \
+                and files[node.module].endswith("__init__.py"):
+            provided = _reexports(files[node.module], root)
+            out.update(provided[a.name] for a in node.names if a.name in provided)
+    if any(f.startswith(KERNEL) for f in out):
+        out.update(f for f in files.values() if f.startswith(KERNEL))
+    return frozenset(out)
+
+
 def tests_for(target: str, root: Path = ROOT, direct_only: bool = False) -> list[str]:
     """Test files whose import closure holds ``target``; those importing it directly
-    first (they are the likeliest to fail fast), each group by name; with
-    ``direct_only`` (quick mode) only those."""
+    (:func:`direct_imports`) first (they are the likeliest to fail fast), each group by
+    name; with ``direct_only`` (quick mode) only those."""
     direct, indirect = [], []
     for path in sorted((root / "tests").glob("test_*.py")):
         rel = path.relative_to(root).as_posix()
-        if target in _imports_of(rel, root):
+        if target in direct_imports(rel, root):
             direct.append(rel)
         elif not direct_only and target in import_closure(rel, root):
             indirect.append(rel)

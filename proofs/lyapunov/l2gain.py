@@ -86,6 +86,20 @@ def v1_gain_closed_form(n: int) -> float:
     return float(np.max(np.abs(np.cos(2 * np.pi * k / n))))
 
 
+def lowpass_noise(rng: np.random.Generator, tau: np.ndarray, hold: float, steps: int,
+                  n: int) -> np.ndarray:
+    """First-order low-pass of white noise (standard deviation 3), one time constant
+    ``tau`` per sample, stepped every ``hold`` s: ``x_{i+1} = x_i + (hold/tau)(3 w_i - x_i)``
+    from a standard normal ``x_0``; shape ``(steps, len(tau), n)``. The Monte Carlo's
+    slow inputs, which approach the gain's peak at low frequency."""
+    out = np.zeros((steps, len(tau), n))
+    x = rng.standard_normal((len(tau), n))
+    for i in range(steps):
+        x = x + (hold / tau)[:, None] * (rng.standard_normal((len(tau), n)) * 3 - x)
+        out[i] = x
+    return out
+
+
 def monte_carlo_gain(version: int, n: int, gains: ring.Gains, rng: np.random.Generator, *,
                      samples: int = 64, horizon: float = 200.0, dt: float = 0.02,
                      hold: float = 0.1) -> dict[str, float]:
@@ -104,11 +118,7 @@ def monte_carlo_gain(version: int, n: int, gains: ring.Gains, rng: np.random.Gen
     nb = steps // per + 1
     white = rng.standard_normal((nb, samples, n))
     tau = np.exp(rng.uniform(np.log(1.0), np.log(200.0), samples))
-    lp = np.zeros((nb, samples, n))
-    x = rng.standard_normal((samples, n))
-    for i in range(nb):  # first-order low-pass of white noise, random time constant
-        x = x + (hold / tau)[:, None] * (rng.standard_normal((samples, n)) * 3 - x)
-        lp[i] = x
+    lp = lowpass_noise(rng, tau, hold, nb, n)
     t = np.arange(nb) * hold
     om = np.exp(rng.uniform(np.log(1e-2), np.log(3.0), samples))
     pat = rng.standard_normal((samples, n)) + 1j * rng.standard_normal((samples, n))
