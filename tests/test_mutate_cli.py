@@ -38,9 +38,26 @@ def test_a_small_run_writes_the_documented_file(tmp_path: Path,
         assert {"file", "line", "operator", "original", "replacement", "killed_by_claims",
                 "killed_by_tests", "equivalent"} <= set(m)
         assert m["file"] == "proofs/ordering.py"
-        assert set(m["claims_run"]) == {"order-v1", "order-v2"}
+        # cheapest first, ended by the first kill; the tests only when no claim killed
+        assert set(m["claims_run"]) <= {"order-v1", "order-v2"}
+        assert m["claims_run"] and (m["killed_by_claims"] == m["claims_run"][-1:] or
+                                    set(m["claims_run"]) == {"order-v1", "order-v2"})
+        assert not (m["killed_by_claims"] and m["tests_run"])
     live = [m for m in doc["mutants"] if not m["equivalent"]]
     killed = [m for m in live if m["killed_by_claims"] or m["killed_by_tests"]]
     assert doc["score_all"] == (round(len(killed) / len(live), 4) if live else None)
     assert len(doc["survivors"]) == len(live) - len(killed)
     assert "proofs/ordering.py" in capsys.readouterr().out
+
+
+def test_the_claim_worker_stops_at_the_first_kill() -> None:
+    from analysis.mutate.worker import run_spec
+
+    ids = ["eq2-radius", "prop1"]
+    same = run_spec({"claims": ids})
+    assert list(same) == ids and all(r["status"] == "ok" for r in same.values())
+    expected = {cid: same[cid]["verdict"] for cid in ids}
+    assert list(run_spec({"claims": ids, "expected": expected})) == ids
+    # the first verdict differing from the expected one decides: prop1 is not run
+    wrong = {**expected, "eq2-radius": "refuted"}
+    assert list(run_spec({"claims": ids, "expected": wrong})) == ["eq2-radius"]

@@ -7,8 +7,10 @@ module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import
 (``-x``: the first failure kills). The working tree is never written. A claim kills the
 mutant when its verdict differs from the baseline's, or its check crashes or overruns
 its timeout (five times its baseline seconds plus 5 s, at least 10 s; 180 s more when
-the kernels recompile); a test kills it when it fails (a failing test is re-run once on
-the unmutated code, and does not count if it fails there too). Mutants run on local
+the kernels recompile); the claims run cheapest first and the first kill ends them, and
+the tests run only on a mutant no claim killed (either decides both scores). A test
+kills it when it fails (a failing test is re-run once on the
+unmutated code, and does not count if it fails there too). Mutants run on local
 processes or on Dask (:func:`analysis.campaign.executors.map_tasks`); each is
 independent, so the records do not depend on the executor (timeouts are wall-clock).
 """
@@ -110,11 +112,14 @@ def _run(cmd: list[str], env: dict[str, str], timeout: float) -> tuple[int | Non
         return None, out
 
 
-def _claims(timeouts: dict[str, float], hard: float, env: dict[str, str], tmp: Path
-            ) -> tuple[dict[str, Any] | None, str]:
+def _claims(timeouts: dict[str, float], hard: float, env: dict[str, str], tmp: Path,
+            expected: dict[str, str] | None = None) -> tuple[dict[str, Any] | None, str]:
     spec, out = tmp / "claims-spec.json", tmp / "claims-out.json"
     out.unlink(missing_ok=True)
-    spec.write_text(json.dumps({"claims": list(timeouts), "timeouts": timeouts}))
+    doc: dict[str, Any] = {"claims": list(timeouts), "timeouts": timeouts}
+    if expected is not None:
+        doc["expected"] = expected
+    spec.write_text(json.dumps(doc))
     rc, text = _run([sys.executable, "-m", "analysis.mutate.worker", str(spec), str(out)],
                     env, hard)
     if rc == 0 and out.is_file():
@@ -211,7 +216,9 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             extra["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
         env = _env(extra, [str(tmp)])
         base = task["baseline"]
-        ids = list(task["claims"])
+        # cheapest first: the worker stops at the first kill (analysis.mutate.worker)
+        ids = sorted(task["claims"], key=lambda cid: base[cid]["seconds"])
+        claims_start = time.perf_counter()
         if ids:
             # a fresh numba cache recompiles the kernels (about 35 s) in whichever claim
             # first runs one: each may take that long on top
@@ -219,22 +226,31 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) + compile_s
                          for cid in ids}
             hard = sum(per_claim.values()) + 30.0
-            res, text = _claims(per_claim, hard, env, tmp)
+            res, text = _claims(per_claim, hard, env, tmp,
+                                {cid: base[cid]["verdict"] for cid in ids})
             if res is None:
                 rec["killed_by_claims"] = ids
                 rec["claims_note"] = "the claim worker died or overran: " + \
                     " ".join(text.split()[-30:])
             else:
+                rec["claims_run"] = [cid for cid in ids if cid in res]
                 rec["killed_by_claims"] = [
-                    cid for cid in ids if res[cid]["status"] != "ok"
+                    cid for cid in rec["claims_run"] if res[cid]["status"] != "ok"
                     or res[cid]["verdict"] != base[cid]["verdict"]]
                 rec["claim_outcomes"] = {cid: f"{base[cid]['verdict']} -> " + (
                     res[cid]["verdict"] if res[cid]["status"] == "ok" else res[cid]["status"])
                     for cid in rec["killed_by_claims"]}
-        failed, timed_out = _tests(list(task["tests"]), env, task["test_timeout"])
-        rec["killed_by_tests"] = failed
-        if timed_out:
-            rec["tests_timed_out"] = True
+        rec["claims_seconds"] = round(time.perf_counter() - claims_start, 1)
+        tests_start = time.perf_counter()
+        if rec["killed_by_claims"] and not task.get("tests_after_kill", False):
+            # a claim decided the mutant; the tests would not change either score
+            rec["tests_run"] = []
+        else:
+            failed, timed_out = _tests(list(task["tests"]), env, task["test_timeout"])
+            rec["killed_by_tests"] = failed
+            if timed_out:
+                rec["tests_timed_out"] = True
+        rec["tests_seconds"] = round(time.perf_counter() - tests_start, 1)
     rec["seconds"] = round(time.perf_counter() - start, 1)
     return rec
 

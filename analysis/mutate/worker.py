@@ -1,9 +1,12 @@
 """``python -m analysis.mutate.worker SPEC OUT``: run claims by id in this process.
 
-``SPEC`` is a JSON file ``{"claims": [ids], "timeouts": {id: seconds}}``; ``OUT`` receives
-``{id: {"verdict", "status", "seconds"}}``. Each check runs once on its asserted statement
-(no audit, no record cache: a mutant must be computed), under a per-claim alarm; a check
-that overruns it is recorded ``status: "timeout"``.
+``SPEC`` is a JSON file ``{"claims": [ids], "timeouts": {id: seconds}}``, optionally with
+``"expected": {id: verdict}``; ``OUT`` receives ``{id: {"verdict", "status", "seconds"}}``.
+Each check runs once on its asserted statement (no audit, no record cache: a mutant must be
+computed), under a per-claim alarm; a check that overruns it is recorded ``status:
+"timeout"``. With ``expected`` (a mutant's run: the unmutated verdicts), the worker stops
+at the first claim that crashes, overruns or gives another verdict: one kill decides the
+mutant, and the claims after it are left out of ``OUT``.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
 
     by_id = {c.id: c for c in all_claims(SIM_CLAIMS)}
     timeouts = spec.get("timeouts", {})
+    expected = spec.get("expected")
     out: dict[str, Any] = {}
     signal.signal(signal.SIGALRM, _alarm)
     for cid in spec["claims"]:
@@ -49,6 +53,9 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
             signal.setitimer(signal.ITIMER_REAL, 0)
         row["seconds"] = round(time.perf_counter() - start, 3)
         out[cid] = row
+        if expected is not None and (row["status"] != "ok" or
+                                     row["verdict"] != expected[cid]):
+            break
     return out
 
 
