@@ -38,6 +38,9 @@ def test_a_small_run_writes_the_documented_file(tmp_path: Path,
         assert {"file", "line", "operator", "original", "replacement", "killed_by_claims",
                 "killed_by_tests", "equivalent"} <= set(m)
         assert m["file"] == "proofs/ordering.py"
+        if m["equivalent"]:  # --quick does not run a recorded equivalent mutant
+            assert m["not_run"] and not m["claims_run"] and not m["tests_run"]
+            continue
         # cheapest first, ended by the first kill; the tests only when no claim killed
         assert set(m["claims_run"]) <= {"order-v1", "order-v2"}
         assert m["claims_run"] and (m["killed_by_claims"] == m["claims_run"][-1:] or

@@ -152,3 +152,14 @@ def test_scores_leave_equivalent_mutants_out() -> None:
     assert doc["score_claims"] == round(1 / 3, 4) and doc["score_all"] == round(2 / 3, 4)
     assert doc["per_module"]["b.py"]["score_all"] is None
     assert [s["file"] for s in doc["survivors"]] == ["a.py"]
+
+
+def test_a_mutants_claims_run_cheapest_first_with_each_group_together() -> None:
+    from analysis.mutate.runner import cheapest_first
+
+    base = {"a": {"seconds": 5.0}, "b": {"seconds": 1.0}, "g1": {"seconds": 0.5},
+            "g2": {"seconds": 9.0}, "c": {"seconds": 2.0}}
+    groups = {"g1": "run", "g2": "run", "a": None, "b": None, "c": None}
+    # the group (9.5 s) goes last and keeps its registry order, so g1 pays its shared run
+    assert cheapest_first(["g1", "a", "b", "g2", "c"], groups, base) == \
+        ["b", "c", "a", "g1", "g2"]

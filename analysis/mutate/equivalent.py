@@ -29,6 +29,11 @@ EQUIVALENT: dict[tuple[str, ...], str] = {
     ("encircle_core/kernel/ring.py", "return -1, -1", "sign", "-1", "1", 1):
         "_first_link's second -1 (the pair's j when no pair is found) made 1: the only "
         "caller, cell_components, discards it (i, _ = _first_link(...)) and tests i >= 0",
+    ("proofs/lyapunov/l2gain.py", "nb = steps // per + 1", "constant", "1", "2"):
+        "monte_carlo_gain draws one more hold block of white noise than its loop reads (the "
+        "block index k // per <= (steps - 1) // per < steps // per + 1); each family has its "
+        "own generator and numpy fills the array in order, so the blocks read, the other "
+        "families and the returned ratios are the same numbers",
 }
 
 

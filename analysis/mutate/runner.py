@@ -7,7 +7,8 @@ module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import
 (``-x``: the first failure kills). The working tree is never written. A claim kills the
 mutant when its verdict differs from the baseline's, or its check crashes or overruns
 its timeout (five times its baseline seconds plus 5 s, at least 10 s; 180 s more when
-the kernels recompile); the claims run cheapest first and the first kill ends them, and
+the kernels recompile); the claims run cheapest first (a group together, as in the
+baseline) and the first kill ends them, and
 the tests run only on a mutant no claim killed (either decides both scores). A test
 kills it when it fails (a failing test is re-run once on the
 unmutated code, and does not count if it fails there too). Mutants run on local
@@ -216,8 +217,7 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             extra["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
         env = _env(extra, [str(tmp)])
         base = task["baseline"]
-        # cheapest first: the worker stops at the first kill (analysis.mutate.worker)
-        ids = sorted(task["claims"], key=lambda cid: base[cid]["seconds"])
+        ids = list(task["claims"])  # in the order given (cheapest_first)
         claims_start = time.perf_counter()
         if ids:
             # a fresh numba cache recompiles the kernels (about 35 s) in whichever claim
@@ -253,6 +253,28 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
         rec["tests_seconds"] = round(time.perf_counter() - tests_start, 1)
     rec["seconds"] = round(time.perf_counter() - start, 1)
     return rec
+
+
+def cheapest_first(ids: Sequence[str], groups: dict[str, str | None],
+                   base: dict[str, Any]) -> list[str]:
+    """``ids`` ordered for a mutant's claim worker, which stops at the first kill: lone
+    claims and groups by their baseline seconds, cheapest first, each group's claims
+    together in registry order (``ids``' order), as the baseline ran them, so that the
+    claim computing a group's shared run (and its timeout) is the same one."""
+    units: dict[str, list[str]] = {}
+    for cid in ids:
+        units.setdefault(groups.get(cid) or "\0" + cid, []).append(cid)
+    ordered = sorted(units.values(), key=lambda u: sum(base[c]["seconds"] for c in u))
+    return [cid for unit in ordered for cid in unit]
+
+
+def _unrun(task: dict[str, Any]) -> dict[str, Any]:
+    """The record of a mutant left unrun (recorded equivalent, ``--quick``)."""
+    site = Site(**task["site"])
+    return {"file": task["file"], "line": site.line, "operator": site.operator,
+            "original": site.original, "replacement": site.replacement,
+            "killed_by_claims": [], "killed_by_tests": [], "equivalent": None,
+            "claims_run": [], "tests_run": [], "seconds": 0.0, "not_run": True}
 
 
 def rank_on_line(rel: str, site: Site) -> int:
@@ -327,7 +349,9 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
     from analysis.commands.verify import SIM_CLAIMS
     from proofs.registry import all_claims
 
-    files_by_claim = mapping.claim_files(c for c in all_claims(SIM_CLAIMS) if c.id in base)
+    claims = [c for c in all_claims(SIM_CLAIMS) if c.id in base]
+    files_by_claim = mapping.claim_files(claims)
+    groups = {c.id: c.group for c in claims}
     test_timeout = options.test_timeout or (90.0 if options.quick else 600.0)
     tasks, records = [], []
     for rel, site in chosen:
@@ -335,13 +359,20 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
         why = why_equivalent(rel, line, site.operator, site.original, site.replacement,
                              rank_on_line(rel, site))
         task = {"file": rel, "site": site.as_dict(),
-                "claims": mapping.claims_for(rel, files_by_claim),
+                "claims": cheapest_first(mapping.claims_for(rel, files_by_claim), groups,
+                                         base),
                 "tests": mapping.tests_for(rel, direct_only=options.quick),
                 "numba": mapping.numba_sensitive(rel), "test_timeout": test_timeout}
         task["baseline"] = {cid: base[cid] for cid in task["claims"]}
         tasks.append((task, why))
-    results, where = map_tasks(run_mutant, [t for t, _ in tasks], executor=options.executor,
-                               workers=workers, progress=progress, desc="mutants")
+    # --quick leaves the recorded equivalent mutants unrun (they leave the scores either
+    # way); the full run runs them, so that a kill shows an argument wrong
+    run_now = [t for t, why in tasks if not (options.quick and why)]
+    computed, where = map_tasks(run_mutant, run_now, executor=options.executor,
+                                workers=workers, progress=progress, desc="mutants")
+    done = iter(computed)
+    results = [next(done) if not (options.quick and why) else _unrun(task)
+               for task, why in tasks]
     verdict_of: dict[str, bool] = {}
     broken: set[str] = set()
     for (_task, why), rec in zip(tasks, results, strict=True):

@@ -116,12 +116,14 @@ def monte_carlo_gain(version: int, n: int, gains: ring.Gains, rng: np.random.Gen
     steps = int(round(horizon / dt))
     per = int(round(hold / dt))
     nb = steps // per + 1
-    white = rng.standard_normal((nb, samples, n))
-    tau = np.exp(rng.uniform(np.log(1.0), np.log(200.0), samples))
-    lp = lowpass_noise(rng, tau, hold, nb, n)
+    # one generator per family: the draws of one do not depend on another's size
+    white_rng, lowpass_rng, sine_rng = rng.spawn(3)
+    white = white_rng.standard_normal((nb, samples, n))
+    tau = np.exp(lowpass_rng.uniform(np.log(1.0), np.log(200.0), samples))
+    lp = lowpass_noise(lowpass_rng, tau, hold, nb, n)
     t = np.arange(nb) * hold
-    om = np.exp(rng.uniform(np.log(1e-2), np.log(3.0), samples))
-    pat = rng.standard_normal((samples, n)) + 1j * rng.standard_normal((samples, n))
+    om = np.exp(sine_rng.uniform(np.log(1e-2), np.log(3.0), samples))
+    pat = sine_rng.standard_normal((samples, n)) + 1j * sine_rng.standard_normal((samples, n))
     sine = (pat[None] * np.exp(1j * om[None, :, None] * t[:, None, None])).real
     out = {}
     for name, W in (("white", white), ("lowpass", lp), ("sinusoid", sine)):
