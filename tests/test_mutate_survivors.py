@@ -183,3 +183,30 @@ def test_both_slips_of_the_block_normalisation_are_killed_by_its_test() -> None:
         rec = run_mutant({"file": rel, "site": site.as_dict(), "claims": [], "baseline": {},
                           "tests": [test], "numba": False, "test_timeout": 300.0})
         assert rec["killed_by_tests"] and rec["killed_by_tests"][0].startswith(test)
+
+
+def test_the_extra_white_noise_block_returns_the_same_ratios() -> None:
+    # proofs/lyapunov/l2gain.py: nb = steps // per + 2 is recorded equivalent; with one
+    # generator per noise family the mutant must return exactly the original's numbers
+    import sys
+    import types
+
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site, mutate_source
+    from proofs.lyapunov import l2gain, ring
+
+    rel = "proofs/lyapunov/l2gain.py"
+    source = (ROOT / rel).read_text()
+    site = find_site(source, "constant", "1", "2", "nb = steps // per + 1")
+    mutant = types.ModuleType("l2gain_mutant")
+    sys.modules[mutant.__name__] = mutant
+    try:
+        exec(compile(mutate_source(source, site.index, site.operator, site.variant),
+                     rel, "exec"), mutant.__dict__)
+        for version in (1, 3):
+            args = (version, 5, ring.Gains())
+            kwargs = {"samples": 4, "horizon": 12.0, "dt": 0.05}
+            assert mutant.monte_carlo_gain(*args, np.random.default_rng(2), **kwargs) == \
+                l2gain.monte_carlo_gain(*args, np.random.default_rng(2), **kwargs)
+    finally:
+        del sys.modules[mutant.__name__]
