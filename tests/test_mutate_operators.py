@@ -116,6 +116,15 @@ def test_module_maps_are_computed_from_the_code() -> None:
     direct = mapping.tests_for("encircle_core/control/flatness.py", direct_only=True)
     assert "tests/test_flatness.py" in direct
     assert set(direct) < set(mapping.tests_for("encircle_core/control/flatness.py"))
+    # a name taken from a package reaches its defining module directly (MultiEKF from
+    # encircle_core.localization), and one kernel module reaches all (numba inlines)
+    ekf = mapping.tests_for("encircle_core/localization/multi_ekf.py", direct_only=True)
+    assert "tests/test_multi_ekf.py" in ekf
+    assert "encircle_core/localization/multi_ekf.py" not in \
+        mapping._imports_of("tests/test_multi_ekf.py")
+    kernel = mapping.tests_for("encircle_core/kernel/control.py", direct_only=True)
+    assert "tests/test_kernel.py" in kernel
+    assert "tests/test_scene.py" not in kernel
     files = {"a": ["proofs/ordering.py"], "b": ["encircle_core/kernel/ideal_loop.py"],
              "c": ["proofs/dfl.py"]}
     assert mapping.claims_for("proofs/ordering.py", files) == ["a"]
@@ -143,3 +152,14 @@ def test_scores_leave_equivalent_mutants_out() -> None:
     assert doc["score_claims"] == round(1 / 3, 4) and doc["score_all"] == round(2 / 3, 4)
     assert doc["per_module"]["b.py"]["score_all"] is None
     assert [s["file"] for s in doc["survivors"]] == ["a.py"]
+
+
+def test_a_mutants_claims_run_cheapest_first_with_each_group_together() -> None:
+    from analysis.mutate.runner import cheapest_first
+
+    base = {"a": {"seconds": 5.0}, "b": {"seconds": 1.0}, "g1": {"seconds": 0.5},
+            "g2": {"seconds": 9.0}, "c": {"seconds": 2.0}}
+    groups = {"g1": "run", "g2": "run", "a": None, "b": None, "c": None}
+    # the group (9.5 s) goes last and keeps its registry order, so g1 pays its shared run
+    assert cheapest_first(["g1", "a", "b", "g2", "c"], groups, base) == \
+        ["b", "c", "a", "g1", "g2"]

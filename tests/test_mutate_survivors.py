@@ -146,3 +146,67 @@ def test_exact_lyapunov_check_accepts_exactly_the_rates_its_matrix_certifies() -
         check = lyapunov_exact
         assert check(Pf, Kp, Kd, 0.05, 0.999 * certified, lam)["continuous_lyapunov"]
         assert not check(Pf, Kp, Kd, 0.05, 1.001 * certified, lam)["continuous_lyapunov"]
+
+
+def test_the_lowpass_slip_is_killed_by_the_filter_test() -> None:
+    # proofs/lyapunov/l2gain.py: (hold/tau) * (3 w - x) -> (hold/tau) / (3 w - x) in the
+    # Monte Carlo's low-pass inputs survived: the bound stays a (weaker) lower bound
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site
+    from analysis.mutate.runner import run_mutant
+
+    rel = "proofs/lyapunov/l2gain.py"
+    site = find_site((ROOT / rel).read_text(), "arithmetic",
+                     "(hold / tau)[:, None] * (rng.standard_normal((len(tau), n)) * 3 - x)",
+                     "(hold / tau)[:, None] / (rng.standard_normal((len(tau), n)) * 3 - x)",
+                     "x = x + (hold / tau)")
+    test = "tests/test_l2gain.py::test_lowpass_inputs_are_first_order_filtered_white_noise"
+    rec = run_mutant({"file": rel, "site": site.as_dict(), "claims": [], "baseline": {},
+                      "tests": [test], "numba": False, "test_timeout": 300.0})
+    assert rec["killed_by_tests"] == [test]
+
+
+def test_both_slips_of_the_block_normalisation_are_killed_by_its_test() -> None:
+    # proofs/lyapunov/sdp.py, _blocks_lmi: P >= I as the cone p + r - 2 >= ||(p - r, 2 q)||;
+    # either 2 -> 1 leaves the certified rates as they were (a P that meets the LMI below
+    # the exact rate is positive definite, and its multiples meet either normalisation)
+    # but returns blocks that break the normalisation P_k >= I the function states
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site
+    from analysis.mutate.runner import run_mutant
+
+    rel = "proofs/lyapunov/sdp.py"
+    line = "cons = [cp.SOC(p + r - 2, cp.vstack([p - r, 2 * q]), axis=0),"
+    test = "tests/test_lyapunov.py::test_block_certificates_meet_their_normalisation"
+    for nth in (0, 1):
+        site = find_site((ROOT / rel).read_text(), "constant", "2", "1", line, nth)
+        rec = run_mutant({"file": rel, "site": site.as_dict(), "claims": [], "baseline": {},
+                          "tests": [test], "numba": False, "test_timeout": 300.0})
+        assert rec["killed_by_tests"] and rec["killed_by_tests"][0].startswith(test)
+
+
+def test_the_extra_white_noise_block_returns_the_same_ratios() -> None:
+    # proofs/lyapunov/l2gain.py: nb = steps // per + 2 is recorded equivalent; with one
+    # generator per noise family the mutant must return exactly the original's numbers
+    import sys
+    import types
+
+    from analysis.mutate.mapping import ROOT
+    from analysis.mutate.operators import find_site, mutate_source
+    from proofs.lyapunov import l2gain, ring
+
+    rel = "proofs/lyapunov/l2gain.py"
+    source = (ROOT / rel).read_text()
+    site = find_site(source, "constant", "1", "2", "nb = steps // per + 1")
+    mutant = types.ModuleType("l2gain_mutant")
+    sys.modules[mutant.__name__] = mutant
+    try:
+        exec(compile(mutate_source(source, site.index, site.operator, site.variant),
+                     rel, "exec"), mutant.__dict__)
+        for version in (1, 3):
+            args = (version, 5, ring.Gains())
+            kwargs = {"samples": 4, "horizon": 12.0, "dt": 0.05}
+            assert mutant.monte_carlo_gain(*args, np.random.default_rng(2), **kwargs) == \
+                l2gain.monte_carlo_gain(*args, np.random.default_rng(2), **kwargs)
+    finally:
+        del sys.modules[mutant.__name__]

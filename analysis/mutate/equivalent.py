@@ -29,13 +29,11 @@ EQUIVALENT: dict[tuple[str, ...], str] = {
     ("encircle_core/kernel/ring.py", "return -1, -1", "sign", "-1", "1", 1):
         "_first_link's second -1 (the pair's j when no pair is found) made 1: the only "
         "caller, cell_components, discards it (i, _ = _first_link(...)) and tests i >= 0",
-    ("proofs/lyapunov/sdp.py",
-     "cons = [cp.SOC(p + r - 2, cp.vstack([p - r, 2 * q]), axis=0),", "constant", "2", "1",
-     0):
-        "P >= I becomes P >= I/2 in the 2 x 2 block LMIs, which are homogeneous in P: if P "
-        "meets P >= I/2 with margin eps, 2P meets P >= I with margin 2 eps >= eps, and "
-        "conversely; so the feasible rates, which the bisection and every verdict use, are "
-        "the same (only the scale of the returned P may differ)",
+    ("proofs/lyapunov/l2gain.py", "nb = steps // per + 1", "constant", "1", "2"):
+        "monte_carlo_gain draws one more hold block of white noise than its loop reads (the "
+        "block index k // per <= (steps - 1) // per < steps // per + 1); each family has its "
+        "own generator and numpy fills the array in order, so the blocks read, the other "
+        "families and the returned ratios are the same numbers",
 }
 
 

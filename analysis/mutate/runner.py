@@ -7,8 +7,11 @@ module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import
 (``-x``: the first failure kills). The working tree is never written. A claim kills the
 mutant when its verdict differs from the baseline's, or its check crashes or overruns
 its timeout (five times its baseline seconds plus 5 s, at least 10 s; 180 s more when
-the kernels recompile); a test kills it when it fails (a failing test is re-run once on
-the unmutated code, and does not count if it fails there too). Mutants run on local
+the kernels recompile); the claims run cheapest first (a group together, as in the
+baseline) and the first kill ends them, and
+the tests run only on a mutant no claim killed (either decides both scores). A test
+kills it when it fails (a failing test is re-run once on the
+unmutated code, and does not count if it fails there too). Mutants run on local
 processes or on Dask (:func:`analysis.campaign.executors.map_tasks`); each is
 independent, so the records do not depend on the executor (timeouts are wall-clock).
 """
@@ -110,11 +113,14 @@ def _run(cmd: list[str], env: dict[str, str], timeout: float) -> tuple[int | Non
         return None, out
 
 
-def _claims(timeouts: dict[str, float], hard: float, env: dict[str, str], tmp: Path
-            ) -> tuple[dict[str, Any] | None, str]:
+def _claims(timeouts: dict[str, float], hard: float, env: dict[str, str], tmp: Path,
+            expected: dict[str, str] | None = None) -> tuple[dict[str, Any] | None, str]:
     spec, out = tmp / "claims-spec.json", tmp / "claims-out.json"
     out.unlink(missing_ok=True)
-    spec.write_text(json.dumps({"claims": list(timeouts), "timeouts": timeouts}))
+    doc: dict[str, Any] = {"claims": list(timeouts), "timeouts": timeouts}
+    if expected is not None:
+        doc["expected"] = expected
+    spec.write_text(json.dumps(doc))
     rc, text = _run([sys.executable, "-m", "analysis.mutate.worker", str(spec), str(out)],
                     env, hard)
     if rc == 0 and out.is_file():
@@ -211,7 +217,8 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             extra["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
         env = _env(extra, [str(tmp)])
         base = task["baseline"]
-        ids = list(task["claims"])
+        ids = list(task["claims"])  # in the order given (cheapest_first)
+        claims_start = time.perf_counter()
         if ids:
             # a fresh numba cache recompiles the kernels (about 35 s) in whichever claim
             # first runs one: each may take that long on top
@@ -219,24 +226,55 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) + compile_s
                          for cid in ids}
             hard = sum(per_claim.values()) + 30.0
-            res, text = _claims(per_claim, hard, env, tmp)
+            res, text = _claims(per_claim, hard, env, tmp,
+                                {cid: base[cid]["verdict"] for cid in ids})
             if res is None:
                 rec["killed_by_claims"] = ids
                 rec["claims_note"] = "the claim worker died or overran: " + \
                     " ".join(text.split()[-30:])
             else:
+                rec["claims_run"] = [cid for cid in ids if cid in res]
                 rec["killed_by_claims"] = [
-                    cid for cid in ids if res[cid]["status"] != "ok"
+                    cid for cid in rec["claims_run"] if res[cid]["status"] != "ok"
                     or res[cid]["verdict"] != base[cid]["verdict"]]
                 rec["claim_outcomes"] = {cid: f"{base[cid]['verdict']} -> " + (
                     res[cid]["verdict"] if res[cid]["status"] == "ok" else res[cid]["status"])
                     for cid in rec["killed_by_claims"]}
-        failed, timed_out = _tests(list(task["tests"]), env, task["test_timeout"])
-        rec["killed_by_tests"] = failed
-        if timed_out:
-            rec["tests_timed_out"] = True
+        rec["claims_seconds"] = round(time.perf_counter() - claims_start, 1)
+        tests_start = time.perf_counter()
+        if rec["killed_by_claims"] and not task.get("tests_after_kill", False):
+            # a claim decided the mutant; the tests would not change either score
+            rec["tests_run"] = []
+        else:
+            failed, timed_out = _tests(list(task["tests"]), env, task["test_timeout"])
+            rec["killed_by_tests"] = failed
+            if timed_out:
+                rec["tests_timed_out"] = True
+        rec["tests_seconds"] = round(time.perf_counter() - tests_start, 1)
     rec["seconds"] = round(time.perf_counter() - start, 1)
     return rec
+
+
+def cheapest_first(ids: Sequence[str], groups: dict[str, str | None],
+                   base: dict[str, Any]) -> list[str]:
+    """``ids`` ordered for a mutant's claim worker, which stops at the first kill: lone
+    claims and groups by their baseline seconds, cheapest first, each group's claims
+    together in registry order (``ids``' order), as the baseline ran them, so that the
+    claim computing a group's shared run (and its timeout) is the same one."""
+    units: dict[str, list[str]] = {}
+    for cid in ids:
+        units.setdefault(groups.get(cid) or "\0" + cid, []).append(cid)
+    ordered = sorted(units.values(), key=lambda u: sum(base[c]["seconds"] for c in u))
+    return [cid for unit in ordered for cid in unit]
+
+
+def _unrun(task: dict[str, Any]) -> dict[str, Any]:
+    """The record of a mutant left unrun (recorded equivalent, ``--quick``)."""
+    site = Site(**task["site"])
+    return {"file": task["file"], "line": site.line, "operator": site.operator,
+            "original": site.original, "replacement": site.replacement,
+            "killed_by_claims": [], "killed_by_tests": [], "equivalent": None,
+            "claims_run": [], "tests_run": [], "seconds": 0.0, "not_run": True}
 
 
 def rank_on_line(rel: str, site: Site) -> int:
@@ -311,7 +349,9 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
     from analysis.commands.verify import SIM_CLAIMS
     from proofs.registry import all_claims
 
-    files_by_claim = mapping.claim_files(c for c in all_claims(SIM_CLAIMS) if c.id in base)
+    claims = [c for c in all_claims(SIM_CLAIMS) if c.id in base]
+    files_by_claim = mapping.claim_files(claims)
+    groups = {c.id: c.group for c in claims}
     test_timeout = options.test_timeout or (90.0 if options.quick else 600.0)
     tasks, records = [], []
     for rel, site in chosen:
@@ -319,13 +359,20 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
         why = why_equivalent(rel, line, site.operator, site.original, site.replacement,
                              rank_on_line(rel, site))
         task = {"file": rel, "site": site.as_dict(),
-                "claims": mapping.claims_for(rel, files_by_claim),
+                "claims": cheapest_first(mapping.claims_for(rel, files_by_claim), groups,
+                                         base),
                 "tests": mapping.tests_for(rel, direct_only=options.quick),
                 "numba": mapping.numba_sensitive(rel), "test_timeout": test_timeout}
         task["baseline"] = {cid: base[cid] for cid in task["claims"]}
         tasks.append((task, why))
-    results, where = map_tasks(run_mutant, [t for t, _ in tasks], executor=options.executor,
-                               workers=workers, progress=progress, desc="mutants")
+    # --quick leaves the recorded equivalent mutants unrun (they leave the scores either
+    # way); the full run runs them, so that a kill shows an argument wrong
+    run_now = [t for t, why in tasks if not (options.quick and why)]
+    computed, where = map_tasks(run_mutant, run_now, executor=options.executor,
+                                workers=workers, progress=progress, desc="mutants")
+    done = iter(computed)
+    results = [next(done) if not (options.quick and why) else _unrun(task)
+               for task, why in tasks]
     verdict_of: dict[str, bool] = {}
     broken: set[str] = set()
     for (_task, why), rec in zip(tasks, results, strict=True):
