@@ -206,6 +206,38 @@ def test_the_compiled_period_is_the_reference_period_at_random_states():
                 assert np.allclose(np.asarray(w), np.asarray(g), atol=1e-12, rtol=0), version
 
 
+@pytest.mark.parametrize("spread", [0.5, 4.0])
+@pytest.mark.parametrize("multihop", [True, False])
+def test_ring_and_period_in_one_call_is_the_period_on_the_disc_ring(spread, multihop):
+    # the loop's step with the ideal radio: the ring from the disc, then the period, bit
+    # for bit (spread 0.5: everyone within range; 4.0: the disc splits the team)
+    from encircle_core.control.controller import ControllerState
+    from encircle_core.control.exosystems import PlannerGains
+    from encircle_core.kernel.control import pack_params
+    from encircle_core.sim.radio_ideal import radio_neighbours
+
+    rng = np.random.default_rng(11)
+    sc = load_scenario("paper-fig4")
+    n = 7
+    gains = PlannerGains(version=1, R=0.5, K_rho=0.1, K_phi=0.1, Omega=0.06)
+    params = pack_params(gains, sc.tracker.gains, sc.robot.params, 0.05, n)
+    split = 0
+    for _ in range(20):
+        state = ControllerState(rng.uniform(0.3, 2.0, n), rng.uniform(-7, 7, n),
+                                rng.uniform(-0.1, 0.1, n), rng.uniform(0.01, 0.3, n))
+        pose = np.column_stack([rng.uniform(-2, 2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        world = rng.uniform(-spread, spread, (n, 2))
+        forcing = rng.uniform(-0.1, 0.1, n)
+        nb = radio_neighbours(state.phi_r, world, 3.0, multihop)
+        split += bool((nb.gap_ahead == 2 * np.pi).any())
+        want = kernel_period.control_step_compiled(state, pose, nb, forcing, params)
+        got = kernel_period.ring_step_compiled(state, pose, world, 3.0, multihop, forcing,
+                                               params)
+        for w, g in zip(want, got, strict=True):
+            assert np.array_equal(np.asarray(w), np.asarray(g))
+    assert (split > 0) == (spread > 1.0)  # the wide layouts left robots alone
+
+
 angle = st.floats(-np.pi, np.pi)
 
 

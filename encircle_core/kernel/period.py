@@ -31,7 +31,7 @@ from encircle_core.kernel.control import (
 )
 from encircle_core.kernel.ring import radio_ring
 
-__all__ = ["advance", "control_step_compiled", "period"]
+__all__ = ["advance", "control_step_compiled", "period", "ring_period", "ring_step_compiled"]
 
 # rows of the period's output
 V, OMEGA, DRHO, DDRHO, DPHI, DDPHI, DOMEGA, RHO_NEXT, PHI_NEXT, OMEGA_NEXT, XI_NEXT = range(11)
@@ -80,6 +80,40 @@ def control_step_compiled(state: ControllerState, rel_pose: NDArray[np.float64],
            np.asarray(nb.gap_ahead, dtype=float), np.asarray(nb.gap_behind, dtype=float),
            np.asarray(d_succ, dtype=float), np.asarray(d_pred, dtype=float),
            np.asarray(forcing, dtype=float), params, out)
+    rates = PlannerRates(out[DRHO], out[DDRHO], out[DPHI], out[DDPHI], out[DOMEGA])
+    nxt = ControllerState(out[RHO_NEXT], out[PHI_NEXT], out[OMEGA_NEXT], out[XI_NEXT])
+    return ControlOutput(out[V], out[OMEGA], rates, nxt)
+
+
+@njit(cache=True)
+def ring_period(xw, yw, rho_r, phi_r, Om, xi, x, y, theta, forcing, params, radio_range,
+                multihop, out, succ, pred, gap_ahead, gap_behind):
+    """The ring from the radio disc (:func:`~encircle_core.kernel.ring.radio_ring`, world
+    positions ``xw, yw``) and then :func:`period` with this period's own rates: one call
+    for a step of the ideal radio."""
+    radio_ring(xw, yw, phi_r, radio_range, multihop, succ, pred, gap_ahead, gap_behind)
+    none = np.empty(0)
+    period(rho_r, phi_r, Om, xi, x, y, theta, succ, pred, gap_ahead, gap_behind, none, none,
+           forcing, params, out)
+
+
+def ring_step_compiled(state: ControllerState, rel_pose: NDArray[np.float64],
+                       positions: NDArray[np.float64], radio_range: float, multihop: bool,
+                       forcing: NDArray[np.float64], params: NDArray[np.float64]
+                       ) -> ControlOutput:
+    """:func:`control_step_compiled` on the ring of the ideal radio among the world
+    ``positions (m, 2)`` (what :func:`encircle_core.sim.radio_ideal.radio_neighbours`
+    gives), ring and period in one compiled call."""
+    m = len(rel_pose)
+    out = np.empty((N_OUT, m))
+    succ, pred = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    gap_ahead, gap_behind = np.empty(m), np.empty(m)
+    ring_period(np.ascontiguousarray(positions[:, 0], dtype=float),
+                np.ascontiguousarray(positions[:, 1], dtype=float),
+                *(np.ascontiguousarray(a, dtype=float) for a in state),
+                *(np.ascontiguousarray(rel_pose[:, c]) for c in range(3)),
+                np.asarray(forcing, dtype=float), params, float(radio_range),
+                bool(multihop), out, succ, pred, gap_ahead, gap_behind)
     rates = PlannerRates(out[DRHO], out[DDRHO], out[DPHI], out[DDPHI], out[DOMEGA])
     nxt = ControllerState(out[RHO_NEXT], out[PHI_NEXT], out[OMEGA_NEXT], out[XI_NEXT])
     return ControlOutput(out[V], out[OMEGA], rates, nxt)

@@ -64,3 +64,17 @@ class ControlPeriod:
 
         return control_step_compiled(state, rel_pose, nb, forcing, self.params[cols],
                                      heard_dphi)
+
+    def with_ideal_ring(self, cols: NDArray[np.int64], state: ControllerState,
+                        rel_pose: NDArray[np.float64], positions: NDArray[np.float64],
+                        forcing: NDArray[np.float64], radio_range: float, multihop: bool
+                        ) -> ControlOutput:
+        """The compiled period on the ideal radio's ring among the world ``positions``
+        ``(m, 2)``, both in one call (the compiled backend only: the reference takes
+        the ring from :func:`~encircle_core.sim.radio_ideal.radio_neighbours`)."""
+        if self.params is None:
+            raise ValueError("with_ideal_ring is the compiled backend's")
+        from encircle_core.kernel.period import ring_step_compiled
+
+        return ring_step_compiled(state, rel_pose, positions, radio_range, multihop,
+                                  forcing, self.params[cols])

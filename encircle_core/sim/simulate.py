@@ -344,8 +344,13 @@ def _one_step(st: _Loop, k: int, steps: int, loc: Localization, path: NDArray[np
     v, omega = np.zeros(N), np.zeros(N)
     res = None
     if len(idx):
-        nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r, loc.phase_rotations(idx))
-        res = period(idx, sub, rel, nb, st.forcing[idx], heard_dphi)
+        rotations = loc.phase_rotations(idx)
+        if radio.ideal and rotations is None and period.params is not None:
+            res = period.with_ideal_ring(idx, sub, rel, st.pose[idx, :2], st.forcing[idx],
+                                         scenario.radio.range, scenario.radio.multihop)
+        else:
+            nb, heard_dphi = radio.neighbours(k, st.pose, idx, sub.phi_r, rotations)
+            res = period(idx, sub, rel, nb, st.forcing[idx], heard_dphi)
         v[idx], omega[idx] = res.v, res.omega
         radio.sent_rates(k, idx, res.rates.dphi)
     before = World(st.pose.copy(), st.active.copy(), world.target) if loc.odometric \
