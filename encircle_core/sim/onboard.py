@@ -21,7 +21,8 @@ Filters under delay and loss
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,9 +41,10 @@ from encircle_core.sim.agent import NO_BODIES, TARGET, AgentParams, WorldBodies,
 if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
 
-__all__ = ["Localizer", "Agents", "SensorTap", "fold", "scene_of"]
+__all__ = ["Localizer", "Agents", "SensorTap", "deliver_lossy", "fold", "scene_of"]
 
 _ZERO = np.zeros(3)
+_Message = TypeVar("_Message")
 
 
 def fold(increments: list[NDArray[np.float64]]) -> NDArray[np.float64]:
@@ -65,6 +67,43 @@ def scene_of(scanners: NDArray[np.float64], bodies: WorldBodies, marker: MarkerP
         return scene_segments(carriers, marker)
     return scene_segments(carriers, marker, posts=bodies.posts,
                           post_side=bodies.post_sides, post_yaw=bodies.post_yaws)
+
+
+def deliver_lossy(channel: Channel, stations: dict[int, int], rng: np.random.Generator,
+                  k: int, carriers: list[int], hears: NDArray[np.bool_],
+                  now: dict[int, _Message], sent: dict[int, dict[int, _Message]],
+                  receivers: Iterable[int]) -> dict[int, dict[int, _Message]]:
+    """What every receiver holds at step ``k`` over the lossy, delayed ``channel``.
+
+    ``now`` (sender -> its message at step k) is kept in ``sent`` (sender -> step ->
+    message, in place) as long as the channel can still deliver it; the channel steps on
+    who reaches whom (``hears (C, C)`` in the carriers' order, from a talking sender),
+    drawing its losses from ``rng``; each receiver holds, of every sender it heard, the
+    message of the step the channel says it holds.
+    """
+    keep = channel.params.delay_steps + channel.params.timeout_steps + 1
+    for c, msg in now.items():
+        st = sent.setdefault(c, {})
+        st[k] = msg
+        st.pop(k - keep - 1, None)
+    n = channel.n
+    reach = np.zeros((n, n), dtype=bool)
+    col = [stations[c] for c in carriers]
+    talk = np.array([c in now for c in carriers])
+    reach[np.ix_(col, col)] = hears & talk[None, :]
+    held, heard = channel.step(k, reach, rng)
+    out = {}
+    for i in receivers:
+        si = stations[i]
+        got = {}
+        for j in now:
+            sj = stations[j]
+            if j != i and heard[si, sj]:
+                msg = sent.get(j, {}).get(int(held[si, sj]))
+                if msg is not None:
+                    got[j] = msg
+        out[i] = got
+    return out
 
 
 class SensorTap(Protocol):
@@ -293,26 +332,8 @@ class Agents:
                 self.held[i] = {j: now[j] for j in talking
                                 if j != i and hears[ri, row[j]]}
             return
-        keep = self.channel.params.delay_steps + self.channel.params.timeout_steps + 1
-        for c in talking:
-            st = self.states.setdefault(c, {})
-            st[k] = now[c]
-            st.pop(k - keep - 1, None)
-        n = self.channel.n
-        reach = np.zeros((n, n), dtype=bool)
-        col = [self.stations[c] for c in carriers]
-        talk = np.array([c in now for c in carriers])
-        sub = hears & talk[None, :]
-        reach[np.ix_(col, col)] = sub
-        held, heard = self.channel.step(k, reach, self.rng)
-        for i in self.localizers:
-            si = self.stations[i]
-            got = {}
-            for j in talking:
-                sj = self.stations[j]
-                if j != i and heard[si, sj] and held[si, sj] in self.states.get(j, {}):
-                    got[j] = self.states[j][int(held[si, sj])]
-            self.held[i] = got
+        self.held.update(deliver_lossy(self.channel, self.stations, self.rng, k, carriers,
+                                       hears, now, self.states, self.localizers))
 
     def _increments(self, c: int, f: int, m: int) -> NDArray[np.float64] | None:
         """U_c(f+1) (+) ... (+) U_c(m) from c's scan history (None if some are gone)."""

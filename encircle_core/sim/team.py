@@ -21,7 +21,7 @@ from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import detect
 from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, noisy_increments
 from encircle_core.sim.messages import Broadcast
-from encircle_core.sim.onboard import SensorTap
+from encircle_core.sim.onboard import SensorTap, deliver_lossy
 from encircle_core.sim.robot_agent import Agent, Carrier
 from encircle_core.sim.sensor_world import cast_scans
 
@@ -115,27 +115,9 @@ class Team:
                 hi = heard[row[i]]
                 agent.held = {j: now[j] for j in talking if j != i and hi[row[j]]}
             return
-        keep = self.channel.params.delay_steps + self.channel.params.timeout_steps + 1
-        for c in talking:
-            st = self.sent.setdefault(c, {})
-            st[k] = now[c]
-            st.pop(k - keep - 1, None)
-        n = self.channel.n
-        reach = np.zeros((n, n), dtype=bool)
-        col = [self.stations[c] for c in carriers]
-        talk = np.array([c in now for c in carriers])
-        reach[np.ix_(col, col)] = hears & talk[None, :]
-        held, heard = self.channel.step(k, reach, self.rng)
-        for i, agent in self.agents.items():
-            si = self.stations[i]
-            got = {}
-            for j in talking:
-                sj = self.stations[j]
-                if j != i and heard[si, sj]:
-                    msg = self.sent.get(j, {}).get(int(held[si, sj]))
-                    if msg is not None:
-                        got[j] = msg
-            agent.held = got
+        for i, got in deliver_lossy(self.channel, self.stations, self.rng, k, carriers,
+                                    hears, now, self.sent, self.agents).items():
+            self.agents[i].held = got
 
     def localize(self, targets_only: bool = False) -> None:
         """Every agent's filter steps in one batch, then every agent's registrations."""
