@@ -69,3 +69,40 @@ def test_robot_sees_the_other_robot_marker_not_its_own():
 def test_bad_parameters(kw):
     with pytest.raises(ConfigError, match="laser"):
         LaserParams(**kw)
+
+
+@pytest.mark.parametrize("kw", [{}, {"range_sigma_rel": 0.01, "dropout_prob": 0.2},
+                                {"min_range": 0.5, "dropout_prob": 0.0}])
+def test_the_compiled_sensor_model_is_add_noise(kw):
+    # the same draws in the same order and the same numbers, bit for bit (inf, nan kept)
+    from encircle_core.sensing.compiled import add_noise_compiled
+
+    params = LaserParams(**kw)
+    true = np.random.default_rng(4).uniform(0.0, 2.5, (5, params.n_beams))
+    true[:, ::7] = np.inf
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    want, got = add_noise(true, params, a), add_noise_compiled(true, params, b)
+    assert np.array_equal(want, got, equal_nan=True)
+    assert np.isnan(got).any() and np.isinf(got).any()
+    assert a.random() == b.random()  # the generators stand at the same state
+
+
+@pytest.mark.parametrize("carriers", [3, 5, 20])
+def test_the_compiled_marker_scan_is_the_scan_of_the_marker_scene(carriers):
+    # scene, cast and noise compiled against scene_segments, scan_compiled; 20 carriers
+    # take the many-marker route of scene_segments
+    from encircle_core.sensing import MarkerParams
+    from encircle_core.sensing.compiled import marker_scan_compiled, scan_compiled
+
+    params, marker = LaserParams(), MarkerParams()
+    pose_rng = np.random.default_rng(carriers)
+    markers = np.column_stack([pose_rng.uniform(-1.5, 1.5, (carriers, 2)),
+                               pose_rng.uniform(-np.pi, np.pi, carriers)])
+    scanners = markers[:carriers - 1]  # the last carrier is silent
+    a, b = np.random.default_rng(2), np.random.default_rng(2)
+    want = scan_compiled(scanners, scene_segments(markers, marker), params, a)
+    got = marker_scan_compiled(scanners, markers, marker, params, b)
+    assert np.array_equal(want, got, equal_nan=True)
+    assert np.isfinite(got).sum() > 10  # markers were seen
+    with pytest.raises(ConfigError, match="finite"):
+        marker_scan_compiled(scanners, np.full((2, 3), np.nan), marker, params, b)

@@ -18,11 +18,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from encircle_core.errors import ConfigError
 from encircle_core.sensing.detector import Detections, DetectorParams
 from encircle_core.sensing.laser import LaserParams, add_noise
-from encircle_core.sensing.scene import Scene
+from encircle_core.sensing.scene import _FEW, MarkerParams, Scene, scene_segments
 
-__all__ = ["cast_rays_compiled", "detect_compiled", "scan_compiled"]
+__all__ = ["add_noise_compiled", "cast_rays_compiled", "detect_compiled", "marker_scan_compiled",
+           "scan_compiled"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -102,6 +104,102 @@ def scan_compiled(poses: ArrayLike, scene: Scene, params: LaserParams,
     r = cast_rays_compiled(p[:, :2], p[:, 2], params.beam_angles, scene.segments,
                            params.max_range, owner=scene.owner, exclude=own)
     return add_noise(r, params, rng)
+
+
+@njit(cache=True)
+def _sensor_model(r, z, u, sigma, sigma_rel, max_range, min_range, dropout):
+    """:func:`.laser.add_noise` on ``r`` given its draws: ``z`` the standard normals,
+    ``u`` the uniforms (the same arithmetic, element by element)."""
+    out = np.empty_like(r)
+    for i in range(r.shape[0]):
+        for b in range(r.shape[1]):
+            ri = r[i, b]
+            s = sigma + sigma_rel * (ri if np.isfinite(ri) else 0.0)
+            o = ri + s * z[i, b]
+            if o > max_range:
+                o = np.inf
+            if o < min_range or u[i, b] < dropout:
+                o = np.nan
+            out[i, b] = o
+    return out
+
+
+def add_noise_compiled(ranges: ArrayLike, params: LaserParams, rng: np.random.Generator
+                       ) -> NDArray[np.float64]:
+    """:func:`.laser.add_noise` of ``ranges (R, B)``, compiled: the same two draws from
+    ``rng`` in the same order (the normals, then the uniforms), the same numbers."""
+    r = np.asarray(ranges, dtype=float)
+    z = rng.standard_normal(r.shape)
+    u = rng.random(r.shape)
+    shape = r.shape
+    rows = r.reshape(-1, shape[-1]) if r.ndim else r.reshape(1, 1)
+    out = _sensor_model(rows, z.reshape(rows.shape), u.reshape(rows.shape),
+                        float(params.range_sigma), float(params.range_sigma_rel),
+                        float(params.max_range), float(params.min_range),
+                        float(params.dropout_prob))
+    return out.reshape(shape)
+
+
+@njit(cache=True)
+def _marker_segments(p, offset, hx, hy, yaw):
+    """The markers' four sides ``(4 N, 2, 2)`` of carriers at ``p (N, 3)``, as
+    :func:`.scene.scene_segments` builds them for a few carriers."""
+    n = p.shape[0]
+    segs = np.empty((4 * n, 2, 2))
+    cx4, cy4 = np.empty(4), np.empty(4)
+    for i in range(n):
+        cx = p[i, 0] + offset * math.cos(p[i, 2])
+        cy = p[i, 1] + offset * math.sin(p[i, 2])
+        w = p[i, 2] + yaw
+        cw, sw = math.cos(w), math.sin(w)
+        for k in range(4):
+            sx = 1.0 if k == 0 or k == 3 else -1.0
+            sy = 1.0 if k < 2 else -1.0
+            cx4[k] = cx + cw * (sx * hx) - sw * (sy * hy)
+            cy4[k] = cy + sw * (sx * hx) + cw * (sy * hy)
+        for k in range(4):
+            segs[4 * i + k, 0, 0], segs[4 * i + k, 0, 1] = cx4[k], cy4[k]
+            segs[4 * i + k, 1, 0], segs[4 * i + k, 1, 1] = cx4[(k + 1) % 4], cy4[(k + 1) % 4]
+    return segs
+
+
+@njit(cache=True)
+def _marker_cast(p, markers, offset, hx, hy, yaw, a, max_range):
+    """True ranges of the carriers at ``p (C, 3)`` over the markers of ``markers (M, 3)``
+    (the scanners first, each skipping its own), as :func:`cast_rays_compiled` casts on
+    that scene."""
+    segs = _marker_segments(markers, offset, hx, hy, yaw)
+    owner = np.empty(segs.shape[0], dtype=np.int64)
+    for k in range(segs.shape[0]):
+        owner[k] = k // 4
+    exclude = np.arange(p.shape[0])
+    pad = 0.0
+    for b in range(1, a.shape[0]):
+        pad = max(pad, a[b] - a[b - 1])
+    o = np.empty((p.shape[0], 2))
+    h = np.empty(p.shape[0])
+    for r in range(p.shape[0]):
+        o[r, 0], o[r, 1], h[r] = p[r, 0], p[r, 1], p[r, 2]
+    return _cast(o, h, a, segs, owner, exclude, True, max_range, pad + 1e-9)[0]
+
+
+def marker_scan_compiled(poses: ArrayLike, markers: ArrayLike, marker: MarkerParams,
+                         params: LaserParams, rng: np.random.Generator
+                         ) -> NDArray[np.float64]:
+    """:func:`.laser.scan` of the carriers at ``poses (C, 3)`` over the scene of the
+    markers of ``markers (M, 3)`` (``scene_segments(markers, marker)``: no walls or
+    posts; the scanners first), the scene, the cast and the sensor model compiled, the
+    same draws from ``rng``."""
+    p = np.ascontiguousarray(poses, dtype=float).reshape(-1, 3)
+    m = np.ascontiguousarray(markers, dtype=float).reshape(-1, 3)
+    if m.shape[0] > _FEW:  # scene_segments builds many markers with numpy's cos and sin
+        return scan_compiled(p, scene_segments(m, marker), params, rng)
+    if not np.isfinite(m).all():
+        raise ConfigError("scene poses must be finite")
+    a = np.ascontiguousarray(params.beam_angles, dtype=float)
+    ranges = _marker_cast(p, m, float(marker.offset), marker.thickness / 2,
+                          marker.width / 2, float(marker.yaw), a, float(params.max_range))
+    return add_noise_compiled(ranges, params, rng)
 
 
 @njit(cache=True)

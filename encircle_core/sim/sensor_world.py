@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.se2 import relative_pose_rows
-from encircle_core.sensing.compiled import scan_compiled
+from encircle_core.sensing.compiled import marker_scan_compiled, scan_compiled
 from encircle_core.sensing.laser import scan
 from encircle_core.sim.agent import AgentParams, WorldBodies, noisy_increments, scan_steps
 from encircle_core.sim.onboard import scene_of
@@ -31,6 +31,8 @@ def cast_scans(poses: ArrayLike, silent: ArrayLike | None, bodies: WorldBodies,
     as ``params.backend`` says (the same draws)."""
     p = np.asarray(poses, dtype=float).reshape(-1, 3)
     markers = p if silent is None else np.vstack([p, silent])
+    if params.backend == "compiled" and not len(bodies.posts):
+        return marker_scan_compiled(p, markers, params.marker, params.laser, rng)
     cast = scan_compiled if params.backend == "compiled" else scan
     return cast(p, scene_of(markers, bodies, params.marker), params.laser, rng)
 
