@@ -358,6 +358,11 @@ class Agent(Carrier):
         """The own pose ``(x, y, theta)`` in the target's frame: the inverse of the
         dominant hypothesis on the target, moved by both carriers' motion since the
         filter's scan; None without a filter on the target."""
+        q = self.pose_in_target_frame3()
+        return None if q is None else np.array(q)
+
+    def pose_in_target_frame3(self) -> Pose3 | None:
+        """:meth:`pose_in_target_frame` as a tuple of floats (the team stacks them)."""
         bank = self.localizer.filters.get(TARGET)
         if bank is None:
             return None
@@ -382,8 +387,7 @@ class Agent(Carrier):
         a_i = ZERO_POSE if own_fold is None else _then_folded(*own_fold, self.partial)
         a_t = ZERO_POSE if their_fold is None else _then_folded(
             *their_fold, msg.partial)  # type: ignore[union-attr]
-        q = inverse3(compose3(compose3(inverse3(a_i), est), a_t))
-        return np.array(q)
+        return inverse3(compose3(compose3(inverse3(a_i), est), a_t))
 
     def hypotheses(self) -> int:
         """How many hypotheses its filters hold in all."""

@@ -320,12 +320,8 @@ class TeamLocalization(LaserLocalization):
                     self.dominance.record(dom, *self._truth[m])
 
     def believe(self, world: World, cols: NDArray[np.int64]) -> Belief:
-        est = np.full((len(cols), 3), np.nan)
         rids = [self.ids[c] for c in cols]
-        for r, rid in enumerate(rids):
-            q = self.agents.pose_in_target_frame(rid)
-            if q is not None:
-                est[r] = q
+        est = self.agents.poses_in_target_frame(rids)
         return Belief(est, polar_of_pose(est), None, self.agents.hypothesis_counts(rids))
 
     def odometry(self, before: World, after: World) -> None:

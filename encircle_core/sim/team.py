@@ -11,6 +11,7 @@ A silent target runs on the reference.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,6 +30,8 @@ if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
 
 __all__ = ["Team"]
+
+_NO_POSE = (math.nan, math.nan, math.nan)
 
 
 class Team:
@@ -157,3 +160,13 @@ class Team:
         """Robot ``rid``'s estimate of its own pose in the target's frame."""
         agent = self.agents.get(rid)
         return None if agent is None else agent.pose_in_target_frame()
+
+    def poses_in_target_frame(self, rids: list[int]) -> NDArray[np.float64]:
+        """``(n, 3)`` robots ``rids``' estimates of their poses in the target's frame
+        (NaN rows: no estimate), stacked once."""
+        rows = []
+        for rid in rids:
+            agent = self.agents.get(rid)
+            q = None if agent is None else agent.pose_in_target_frame3()
+            rows.append(_NO_POSE if q is None else q)
+        return np.array(rows, dtype=float).reshape(-1, 3)
