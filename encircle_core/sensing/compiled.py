@@ -36,10 +36,9 @@ def _cast(o, h, a, seg, own, exc, use_owner, max_range, pad):
     index = np.full((n_r, n_b), -1, dtype=np.int64)
     dx = np.empty(n_b)
     dy = np.empty(n_b)
+    known = np.zeros(n_b, dtype=np.bool_)  # beam directions are computed on first use
     for r in range(n_r):
-        for b in range(n_b):
-            ang = h[r] + a[b]
-            dx[b], dy[b] = math.cos(ang), math.sin(ang)
+        known[:] = False
         for k in range(n_s):
             if use_owner and own[k] == exc[r]:
                 continue
@@ -66,6 +65,10 @@ def _cast(o, h, a, seg, own, exc, use_owner, max_range, pad):
                 i0 = np.searchsorted(a, lo + shift, side="left")
                 i1 = np.searchsorted(a, hi + shift, side="right")
                 for b in range(i0, i1):
+                    if not known[b]:
+                        ang = h[r] + a[b]
+                        dx[b], dy[b] = math.cos(ang), math.sin(ang)
+                        known[b] = True
                     den = dx[b] * ey - dy[b] * ex
                     if den == 0.0:
                         continue
