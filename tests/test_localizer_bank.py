@@ -288,3 +288,17 @@ def test_pack_params_orders_the_kernel_vector():
     assert v.shape == (kernel.N_PARAMS,) and blind.shape == (0, 2)
     assert v[kernel.K_PD] == 0.5 and v[kernel.K_OFFSET] == OFFSET
     assert v[kernel.K_OCC] == 1.0 and v[kernel.K_COSINC] == pytest.approx(np.cos(EKF.max_incidence))
+
+
+def test_the_bank_step_stacks_detections_of_any_empty_shape_as_rows():
+    # the detectors' (k, 2) rows pass as they are; an empty block of another rank, or
+    # integer points, are reshaped and cast as before
+    from encircle_core.localization.bank import _stacked, _starts
+
+    rows = [np.arange(6.0).reshape(3, 2), np.zeros((0, 2)), np.ones((1, 2))]
+    for blocks in (rows, rows + [np.zeros(0)], [np.zeros(0), np.zeros(0)],
+                   [np.arange(4).reshape(2, 2)]):
+        want = np.concatenate([b.reshape(-1, 2) for b in blocks], dtype=float)
+        got = _stacked(blocks, (2,))
+        assert got.dtype == np.float64 and np.array_equal(got, want)
+    assert _starts([3, 0, 2]).tolist() == [0, 3, 3, 5] and _starts([]).tolist() == [0]

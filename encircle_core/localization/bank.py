@@ -37,6 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
 from functools import lru_cache
+from itertools import accumulate
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -191,8 +192,8 @@ def _bank_step_compiled(fs: Sequence[MultiEKF], obs: NDArray[np.int64],
     p = np.concatenate([f.P for f in fs])
     lw = np.concatenate([f.logw for f in fs])
     dstart = _starts([len(d.points) for d in detections])
-    dp = np.concatenate([d.points.reshape(-1, 2) for d in detections], dtype=float)
-    dc = np.concatenate([d.covs.reshape(-1, 2, 2) for d in detections], dtype=float)
+    dp = _stacked([d.points for d in detections], (2,))
+    dc = _stacked([d.covs for d in detections], (2, 2))
     xo, po, lwo, fo, _ = kernel.bank_step(x, p, lw, fstart, obs, car, u, dp, dc, dstart,
                                           prm, blind)
     for n, f in enumerate(fs):
@@ -201,9 +202,21 @@ def _bank_step_compiled(fs: Sequence[MultiEKF], obs: NDArray[np.int64],
 
 
 def _starts(sizes: Sequence[int]) -> NDArray[np.int64]:
-    """``[0, s0, s0 + s1, ...]``: where each block of ``sizes`` starts, and the end."""
-    out = np.zeros(len(sizes) + 1, dtype=np.int64)
-    np.cumsum(sizes, out=out[1:])
+    """``[0, s0, s0 + s1, ...]``: where each block of ``sizes`` starts, and the end (summed
+    on Python ints: cheaper than numpy's for a scan's few dozen blocks)."""
+    return np.array([0, *accumulate(sizes)], dtype=np.int64)
+
+
+def _stacked(blocks: Sequence[NDArray[np.float64]], row: tuple[int, ...]
+             ) -> NDArray[np.float64]:
+    """The ``blocks`` stacked as float rows of shape ``row``: as given when they are
+    (the detectors' output), else each reshaped and cast first."""
+    try:
+        out = np.concatenate(blocks)
+    except ValueError:  # an empty block of another rank among them
+        out = None
+    if out is None or out.shape[1:] != row or out.dtype != np.float64:
+        out = np.concatenate([b.reshape(-1, *row) for b in blocks], dtype=float)
     return out
 
 
