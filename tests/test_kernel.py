@@ -305,3 +305,19 @@ def test_phases_a_rounding_apart_give_one_ring_in_both_backends():
                                         "Omega": 0.25},
                  tracker={"Kp": 1.0, "Kd": 1.0}, robots=robots, events=[], record_every=5)
     assert_same_run(sc, 60.0)
+
+
+def test_the_compiled_polar_state_is_polar_of_pose():
+    # the beliefs' (rho, gamma, phi) in the laser loop, NaN rows (no belief yet) kept; to
+    # 1e-12, as atan2 and hypot may come from another library than numpy's
+    from encircle_core.control.geometry import polar_of_pose
+    from encircle_core.kernel.control import polar_of_pose_compiled
+
+    rng = np.random.default_rng(5)
+    pose = np.column_stack([rng.normal(0, 1.5, (500, 2)), rng.uniform(-7, 7, 500)])
+    pose[::9] = np.nan
+    pose[1] = [0.0, 0.0, np.pi]  # at the target, and theta on the wrap
+    want, got = polar_of_pose(pose), polar_of_pose_compiled(pose)
+    assert np.array_equal(np.isnan(want), np.isnan(got)) and np.isnan(got).any()
+    assert np.allclose(want, got, atol=1e-12, rtol=0, equal_nan=True)
+    assert polar_of_pose_compiled(np.zeros((0, 3))).shape == (0, 3)

@@ -63,6 +63,27 @@ def wrap_angle(a: float) -> float:
 
 
 @njit(cache=True)
+def polar_rows(pose, out):
+    """:func:`encircle_core.control.geometry.polar_of_pose` about the origin of ``pose
+    (n, 3)`` into ``out (n, 3)``, row by row (NaN rows give NaN rows)."""
+    for i in range(pose.shape[0]):
+        x, y = pose[i, 0], pose[i, 1]
+        phi = np.arctan2(y, x)
+        out[i, 0] = np.hypot(x, y)
+        out[i, 1] = wrap_angle(phi + PI - pose[i, 2])
+        out[i, 2] = phi
+
+
+def polar_of_pose_compiled(pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``polar_of_pose(pose)`` of ``(n, 3)`` poses, compiled (the elementary functions
+    LLVM's, see the module notes)."""
+    p = np.ascontiguousarray(pose, dtype=float).reshape(-1, 3)
+    out = np.empty(p.shape)
+    polar_rows(p, out)
+    return out
+
+
+@njit(cache=True)
 def wrap_2pi(a: float) -> float:
     """To [0, 2 pi), as :func:`encircle_core.control.geometry.wrap_2pi`."""
     w = a - TWO_PI * np.floor(a * INV_TWO_PI)

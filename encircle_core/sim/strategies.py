@@ -322,7 +322,13 @@ class TeamLocalization(LaserLocalization):
     def believe(self, world: World, cols: NDArray[np.int64]) -> Belief:
         rids = [self.ids[c] for c in cols]
         est = self.agents.poses_in_target_frame(rids)
-        return Belief(est, polar_of_pose(est), None, self.agents.hypothesis_counts(rids))
+        if self.agents.params.backend == "compiled":
+            from encircle_core.kernel.control import polar_of_pose_compiled
+
+            polar = polar_of_pose_compiled(est)
+        else:
+            polar = polar_of_pose(est)
+        return Belief(est, polar, None, self.agents.hypothesis_counts(rids))
 
     def odometry(self, before: World, after: World) -> None:
         carriers, on = self._step
