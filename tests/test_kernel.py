@@ -321,3 +321,17 @@ def test_the_compiled_polar_state_is_polar_of_pose():
     assert np.array_equal(np.isnan(want), np.isnan(got)) and np.isnan(got).any()
     assert np.allclose(want, got, atol=1e-12, rtol=0, equal_nan=True)
     assert polar_of_pose_compiled(np.zeros((0, 3))).shape == (0, 3)
+
+
+def test_the_compiled_motion_is_the_unicycle_step():
+    # the laser loop's motion with the compiled backend, omega = 0 and v = 0 included
+    from encircle_core.control.unicycle import unicycle_step
+    from encircle_core.kernel.control import unicycle_step_compiled
+
+    rng = np.random.default_rng(8)
+    pose = np.column_stack([rng.normal(0, 2, (400, 2)), rng.uniform(-np.pi, np.pi, 400)])
+    v, omega = rng.uniform(-0.3, 0.3, 400), rng.uniform(-2, 2, 400)
+    omega[::5], v[::7] = 0.0, 0.0
+    want, got = unicycle_step(pose, v, omega, 0.05), unicycle_step_compiled(pose, v, omega, 0.05)
+    assert np.allclose(want, got, atol=1e-12, rtol=0)
+    assert not np.allclose(got, pose, atol=1e-6)  # they moved

@@ -84,6 +84,24 @@ def polar_of_pose_compiled(pose: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 @njit(cache=True)
+def _unicycle_rows(pose, v, omega, h, out):
+    for i in range(pose.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = unicycle_step(pose[i, 0], pose[i, 1], pose[i, 2],
+                                                        v[i], omega[i], h)
+
+
+def unicycle_step_compiled(pose: NDArray[np.float64], v: NDArray[np.float64],
+                           omega: NDArray[np.float64], h: float) -> NDArray[np.float64]:
+    """:func:`encircle_core.control.unicycle.unicycle_step` of ``(n, 3)`` poses,
+    compiled (the simulation loop's motion with the compiled backend)."""
+    p = np.ascontiguousarray(pose, dtype=float).reshape(-1, 3)
+    out = np.empty(p.shape)
+    _unicycle_rows(p, np.ascontiguousarray(v, dtype=float).reshape(-1),
+                   np.ascontiguousarray(omega, dtype=float).reshape(-1), float(h), out)
+    return out
+
+
+@njit(cache=True)
 def wrap_2pi(a: float) -> float:
     """To [0, 2 pi), as :func:`encircle_core.control.geometry.wrap_2pi`."""
     w = a - TWO_PI * np.floor(a * INV_TWO_PI)

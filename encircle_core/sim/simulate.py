@@ -265,6 +265,10 @@ def _run_loop(scenario: Scenario, loc: Localization, rng: np.random.Generator,
                        np.arange(steps + 1) * dt)
     blocks = (period.params is not None and type(loc) is IdealLocalization and radio.ideal
               and motion is unicycle_step and not scenario.reference_only)
+    if motion is unicycle_step and period.params is not None:
+        from encircle_core.kernel.control import unicycle_step_compiled
+
+        motion = unicycle_step_compiled
     for c, r in enumerate(scenario.robots):
         if r.active:
             st.pose[c], st.active[c] = r.pose, True
