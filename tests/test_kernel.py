@@ -206,6 +206,38 @@ def test_the_compiled_period_is_the_reference_period_at_random_states():
                 assert np.allclose(np.asarray(w), np.asarray(g), atol=1e-12, rtol=0), version
 
 
+@pytest.mark.parametrize("spread", [0.5, 4.0])
+@pytest.mark.parametrize("multihop", [True, False])
+def test_ring_and_period_in_one_call_is_the_period_on_the_disc_ring(spread, multihop):
+    # the loop's step with the ideal radio: the ring from the disc, then the period, bit
+    # for bit (spread 0.5: everyone within range; 4.0: the disc splits the team)
+    from encircle_core.control.controller import ControllerState
+    from encircle_core.control.exosystems import PlannerGains
+    from encircle_core.kernel.control import pack_params
+    from encircle_core.sim.radio_ideal import radio_neighbours
+
+    rng = np.random.default_rng(11)
+    sc = load_scenario("paper-fig4")
+    n = 7
+    gains = PlannerGains(version=1, R=0.5, K_rho=0.1, K_phi=0.1, Omega=0.06)
+    params = pack_params(gains, sc.tracker.gains, sc.robot.params, 0.05, n)
+    split = 0
+    for _ in range(20):
+        state = ControllerState(rng.uniform(0.3, 2.0, n), rng.uniform(-7, 7, n),
+                                rng.uniform(-0.1, 0.1, n), rng.uniform(0.01, 0.3, n))
+        pose = np.column_stack([rng.uniform(-2, 2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        world = rng.uniform(-spread, spread, (n, 2))
+        forcing = rng.uniform(-0.1, 0.1, n)
+        nb = radio_neighbours(state.phi_r, world, 3.0, multihop)
+        split += bool((nb.gap_ahead == 2 * np.pi).any())
+        want = kernel_period.control_step_compiled(state, pose, nb, forcing, params)
+        got = kernel_period.ring_step_compiled(state, pose, world, 3.0, multihop, forcing,
+                                               params)
+        for w, g in zip(want, got, strict=True):
+            assert np.array_equal(np.asarray(w), np.asarray(g))
+    assert (split > 0) == (spread > 1.0)  # the wide layouts left robots alone
+
+
 angle = st.floats(-np.pi, np.pi)
 
 
@@ -273,3 +305,33 @@ def test_phases_a_rounding_apart_give_one_ring_in_both_backends():
                                         "Omega": 0.25},
                  tracker={"Kp": 1.0, "Kd": 1.0}, robots=robots, events=[], record_every=5)
     assert_same_run(sc, 60.0)
+
+
+def test_the_compiled_polar_state_is_polar_of_pose():
+    # the beliefs' (rho, gamma, phi) in the laser loop, NaN rows (no belief yet) kept; to
+    # 1e-12, as atan2 and hypot may come from another library than numpy's
+    from encircle_core.control.geometry import polar_of_pose
+    from encircle_core.kernel.control import polar_of_pose_compiled
+
+    rng = np.random.default_rng(5)
+    pose = np.column_stack([rng.normal(0, 1.5, (500, 2)), rng.uniform(-7, 7, 500)])
+    pose[::9] = np.nan
+    pose[1] = [0.0, 0.0, np.pi]  # at the target, and theta on the wrap
+    want, got = polar_of_pose(pose), polar_of_pose_compiled(pose)
+    assert np.array_equal(np.isnan(want), np.isnan(got)) and np.isnan(got).any()
+    assert np.allclose(want, got, atol=1e-12, rtol=0, equal_nan=True)
+    assert polar_of_pose_compiled(np.zeros((0, 3))).shape == (0, 3)
+
+
+def test_the_compiled_motion_is_the_unicycle_step():
+    # the laser loop's motion with the compiled backend, omega = 0 and v = 0 included
+    from encircle_core.control.unicycle import unicycle_step
+    from encircle_core.kernel.control import unicycle_step_compiled
+
+    rng = np.random.default_rng(8)
+    pose = np.column_stack([rng.normal(0, 2, (400, 2)), rng.uniform(-np.pi, np.pi, 400)])
+    v, omega = rng.uniform(-0.3, 0.3, 400), rng.uniform(-2, 2, 400)
+    omega[::5], v[::7] = 0.0, 0.0
+    want, got = unicycle_step(pose, v, omega, 0.05), unicycle_step_compiled(pose, v, omega, 0.05)
+    assert np.allclose(want, got, atol=1e-12, rtol=0)
+    assert not np.allclose(got, pose, atol=1e-6)  # they moved

@@ -11,6 +11,7 @@ A silent target runs on the reference.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -21,7 +22,7 @@ from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import detect
 from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, noisy_increments
 from encircle_core.sim.messages import Broadcast
-from encircle_core.sim.onboard import SensorTap
+from encircle_core.sim.onboard import SensorTap, deliver_lossy
 from encircle_core.sim.robot_agent import Agent, Carrier
 from encircle_core.sim.sensor_world import cast_scans
 
@@ -29,6 +30,8 @@ if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
 
 __all__ = ["Team"]
+
+_NO_POSE = (math.nan, math.nan, math.nan)
 
 
 class Team:
@@ -115,27 +118,9 @@ class Team:
                 hi = heard[row[i]]
                 agent.held = {j: now[j] for j in talking if j != i and hi[row[j]]}
             return
-        keep = self.channel.params.delay_steps + self.channel.params.timeout_steps + 1
-        for c in talking:
-            st = self.sent.setdefault(c, {})
-            st[k] = now[c]
-            st.pop(k - keep - 1, None)
-        n = self.channel.n
-        reach = np.zeros((n, n), dtype=bool)
-        col = [self.stations[c] for c in carriers]
-        talk = np.array([c in now for c in carriers])
-        reach[np.ix_(col, col)] = hears & talk[None, :]
-        held, heard = self.channel.step(k, reach, self.rng)
-        for i, agent in self.agents.items():
-            si = self.stations[i]
-            got = {}
-            for j in talking:
-                sj = self.stations[j]
-                if j != i and heard[si, sj]:
-                    msg = self.sent.get(j, {}).get(int(held[si, sj]))
-                    if msg is not None:
-                        got[j] = msg
-            agent.held = got
+        for i, got in deliver_lossy(self.channel, self.stations, self.rng, k, carriers,
+                                    hears, now, self.sent, self.agents).items():
+            self.agents[i].held = got
 
     def localize(self, targets_only: bool = False) -> None:
         """Every agent's filter steps in one batch, then every agent's registrations."""
@@ -175,3 +160,13 @@ class Team:
         """Robot ``rid``'s estimate of its own pose in the target's frame."""
         agent = self.agents.get(rid)
         return None if agent is None else agent.pose_in_target_frame()
+
+    def poses_in_target_frame(self, rids: list[int]) -> NDArray[np.float64]:
+        """``(n, 3)`` robots ``rids``' estimates of their poses in the target's frame
+        (NaN rows: no estimate), stacked once."""
+        rows = []
+        for rid in rids:
+            agent = self.agents.get(rid)
+            q = None if agent is None else agent.pose_in_target_frame3()
+            rows.append(_NO_POSE if q is None else q)
+        return np.array(rows, dtype=float).reshape(-1, 3)
