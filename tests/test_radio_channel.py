@@ -128,3 +128,24 @@ def test_bad_radio_values_exit_2_with_one_line(tmp_path, capsys):
         got = err.strip().splitlines()
         assert len(got) == lines and all(key in line for line in got), err
         assert "Traceback" not in err and not (tmp_path / "o").exists()
+
+
+def test_ideal_radio_with_phase_frames_carries_the_broadcast_rates():
+    """A silent target's robots go through the channel even with the ideal radio (their
+    phases are rotated into each other's frames): the neighbours' rates they hear are the
+    ones sent with the phases, not 0 (which biased phi^r'' by -K_phi Omega)."""
+    from encircle_core.sim.phase_radio import PhaseRadio
+
+    radio = load_scenario("noncooperating").radio
+    assert radio.ideal
+    pr = PhaseRadio(radio, 3, 0.05, np.random.default_rng(0))
+    idx = np.arange(3)
+    pose = np.array([[0.5, 0.0, 0.0], [-0.25, 0.43, 0.0], [-0.25, -0.43, 0.0]])
+    phases = np.array([0.0, 2.1, 4.2])
+    rates = np.array([0.061, 0.059, 0.060])
+    rot = np.zeros((3, 3))
+    pr.neighbours(0, pose, idx, phases, rot)
+    pr.sent_rates(0, idx, rates)
+    nb, (succ_rate, pred_rate) = pr.neighbours(1, pose, idx, phases + 0.003, rot)
+    np.testing.assert_array_equal(succ_rate, rates[nb.succ])
+    np.testing.assert_array_equal(pred_rate, rates[nb.pred])

@@ -133,8 +133,13 @@ class PhaseRadio:
         return nb, (D[diag, nb.succ], D[diag, nb.pred])
 
     def sent_rates(self, k: int, idx: NDArray[np.int64], dphi: NDArray[np.float64]) -> None:
-        """The rates ``dphi (n,)`` computed at step ``k`` go with the phases of step k+1."""
-        if not self.ideal:
+        """The rates ``dphi (n,)`` computed at step ``k`` go with the phases of step k+1.
+
+        Kept whenever the phases go through the channel, the ideal radio with phase frames
+        (a silent target) included: without them every heard rate was 0 and the
+        feed-forward phi^r'' of Version 1 was ``-K_phi Omega`` on the splay state.
+        """
+        if self.channel is not None:
             slot = (k + 1) % self.H
             self.dphi[slot] = np.nan
             self.dphi[slot, idx] = dphi
