@@ -15,7 +15,13 @@ import encircle_core as ec
 from analysis.campaign.faults import strip_events
 from analysis.cli import main
 from analysis.design.laser_validation import summarize, window_settle_times
-from analysis.design.noise import effective_delay, localization_errors, stated_noise
+from analysis.design.noise import (
+    delay_slowdown,
+    delayed_ring_rate,
+    effective_delay,
+    localization_errors,
+    stated_noise,
+)
 from analysis.design.optimize import DesignOptions
 from analysis.design.paired import paired_interval
 from analysis.design.robust import (
@@ -87,6 +93,86 @@ def test_effective_delay_adds_the_mean_wait_for_a_lost_message():
     sc = ec.load_scenario("paper-fig4").replace(radio={"loss": 0.3, "delay": 0.2})
     assert effective_delay(sc) == pytest.approx(0.2 + 0.05 * 0.3 / 0.7)
     assert effective_delay(ec.load_scenario("paper-fig4")) == 0.0
+
+
+def _splay(K_phi, duration, **radio):
+    """paper-fig4's three robots started on the circle at the splay state, heading along
+    it, with ``radio`` and ``K_phi``."""
+    sc = ec.load_scenario("paper-fig4")
+    R = sc.planner.R
+    robots = [{"id": i + 1, "pose": [R * math.cos(a), R * math.sin(a), a + math.pi / 2],
+               "active": True} for i, a in enumerate((0.0, 2 * math.pi / 3, 4 * math.pi / 3))]
+    return sc.replace(radio={**sc.radio.model_dump(), **radio}, duration=duration,
+                      events=[], robots=robots).with_gains(K_phi=K_phi)
+
+
+@pytest.mark.parametrize("loss, rel", [(0.0, 1e-5), (0.3, 2e-3)])
+def test_delayed_ring_turns_at_the_exact_slowdown(loss, rel):
+    """The ideal loop's ring, phases 0.2 s old (and a lossy channel's mean extra wait),
+    turns at Omega / (1 + K_phi d): at K_phi = 0.5 the first-order Omega (1 - K_phi d)
+    is 1.1% off, far outside the tolerance."""
+    sc = _splay(0.5, 60.0, loss=loss, delay=0.2)
+    run = ec.simulate(sc, localization="ideal", seed=3)
+    a = run.arrays
+    phase = np.unwrap(np.arctan2(a["pose"][..., 1], a["pose"][..., 0]), axis=0)
+    late = a["t"] >= 20.0
+    rate = np.polyfit(a["t"][late], phase[late].mean(axis=1), 1)[0]
+    d = effective_delay(sc)
+    assert rate == pytest.approx(delayed_ring_rate(sc), rel=rel)
+    assert rate != pytest.approx(sc.planner.Omega * (1 - 0.5 * d), rel=5e-3)
+    assert delay_slowdown(0.5, d) == pytest.approx(1 - delayed_ring_rate(sc) / 0.06)
+    assert delayed_ring_rate(_splay(0.5, 60.0)) == sc.planner.Omega  # ideal radio
+
+
+def test_settle_time_is_against_the_delayed_loops_steady_state():
+    """With phases 0.2 s old the ring turns 2.2% slow, beyond the 2% band, so against
+    Omega the angular speed never settles; against the delayed steady state it does,
+    and the window's steady-state error still counts the bias against Omega."""
+    sc = _splay(0.1, 60.0, delay=0.2)
+    run = ec.simulate(sc, localization="ideal")
+    (win,) = window_settle_times(run)
+    assert win["settle_angular_speed"] == pytest.approx(0.06 / (1 + 0.1 * 0.2))
+    assert win["settled"] and win["settle_time"] < 30.0
+    assert win["angular_speed"] == pytest.approx(0.02 / 1.02, rel=1e-2)
+
+
+def test_delay_bias_is_the_exact_slowdown_apart():
+    """The design's angular-speed model adds the exact slowdown, and returns it apart."""
+    from analysis.design.robust import steady_errors
+
+    sc = strip_events_scenario(radio={"loss": 0.3, "delay": 0.2})
+    noise = stated_noise(sc, 0.00188, 0.0032)
+    d = effective_delay(sc)
+    for K_phi in (0.1, 0.148):
+        gains = {"K_rho": 0.1, "K_phi": K_phi, "Kp": 1.0, "Kd": 2.0}
+        ss = steady_errors(sc, noise, gains)
+        assert ss["delay_bias"] == pytest.approx(K_phi * d / (1 + K_phi * d), rel=1e-12)
+        without = steady_errors(sc, stated_noise(sc, 0.0, 0.0), gains)
+        assert without["angular_speed"] == pytest.approx(ss["delay_bias"], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_delay_bias_is_capped_at_the_hand_picked_one():
+    """Under a delay the design may not raise the exact bias (K_phi at most the
+    hand-picked 0.1; without the cap it chose 0.148 on the lossy paper-fig4), while the
+    noise part is still traded (here lowered)."""
+    sc = strip_events_scenario(radio={"loss": 0.3, "delay": 0.2})
+    noise = stated_noise(sc, 0.00188, 0.0032)
+    got = robust_design(sc, noise, _quick(sc), weight=1.0)
+    assert got.result.gains["K_phi"] <= 0.1 * (1 + 1e-6)
+    assert got.steady["delay_bias"] <= got.steady_hand_picked["delay_bias"] * (1 + 1e-6)
+    noise_part = {k: v["angular_speed"] - v["delay_bias"]
+                  for k, v in (("designed", got.steady), ("hand", got.steady_hand_picked))}
+    assert noise_part["designed"] < noise_part["hand"]
+
+
+def strip_events_scenario(**changes):
+    """paper-fig4's three robots without events, 40 s, with ``changes``."""
+    data = strip_events(ec.load_scenario("paper-fig4").model_dump(mode="json",
+                                                                  exclude_none=True))
+    radio = {**data["radio"], **changes.pop("radio", {})}
+    data.update(duration=40.0, name="short", radio=radio, **changes)
+    return ec.scenario_from_dict(data, origin="the test's scenario")
 
 
 def test_localization_errors_of_an_ideal_run_are_zero():

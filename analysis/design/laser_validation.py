@@ -10,6 +10,14 @@ the window's end stays within the 2% band until the stretch ends
 (:func:`analysis.design.settle.stretch_errors`). A stretch that never settles counts its
 whole length (a censored value, flagged ``settled: false`` per run), so not settling is
 the worst a run can do.
+
+The angular speed settles to the steady state its own loop predicts: with a radio delay,
+Version 1's ring turns at ``Omega / (1 + K_phi d)``
+(:func:`analysis.design.noise.delayed_ring_rate`), a bias no gains of the tracker can
+remove (2.2% for the hand-picked K_phi = 0.1 at the effective 0.221 s of ``loss: 0.3,
+delay: 0.2``, beyond the 2% band). The settle time is the convergence to that steady
+state (each gain set with its own K_phi, by the same rule); the window's steady-state
+errors stay against the paper's Omega, so the bias is counted there.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from typing import Any
 import numpy as np
 
 import encircle_core as ec
+from analysis.design.noise import delayed_ring_rate
 from analysis.design.paired import paired_interval, verdict
 from analysis.design.settle import QUANTITIES, band_settle_time, stretch_errors
 
@@ -49,8 +58,10 @@ class ValidationTask:
 
 def window_settle_times(run: Any, band: float = 0.02) -> list[dict[str, Any]]:
     """Per steady-state window of ``run.metrics``: the settle time of its stretch (module
-    notes), whether it settled, and the window's steady-state errors."""
+    notes: the angular speed against the delayed loop's steady state), whether it
+    settled, and the window's steady-state errors."""
     t = run.arrays["t"]
+    settle_rate = delayed_ring_rate(run.scenario)
     events = sorted(float(e["time"]) for e in run.events)
     out = []
     for w in run.metrics["windows"]:
@@ -59,12 +70,13 @@ def window_settle_times(run: Any, band: float = 0.02) -> list[dict[str, Any]]:
         k_end = int(np.flatnonzero(t <= w["end"] + 1e-9)[-1])
         ks = np.flatnonzero((t >= start - 1e-9) & (t <= w["end"] + 1e-9)) if not before else (
             np.flatnonzero((t > start + 1e-9) & (t <= w["end"] + 1e-9)))
-        errs = stretch_errors(run, ks, k_end)
+        errs = stretch_errors(run, ks, k_end, settle_rate)
         per = [band_settle_time(errs["t"], errs[q], band) for q in QUANTITIES]
         settled = all(v is not None for v in per)
         settle = max(per) - start if settled else float(w["end"] - start)  # type: ignore
         out.append({"start": w["start"], "end": w["end"], "n": w["n"], "stretch_start": start,
                     "settle_time": float(settle), "settled": settled,
+                    "settle_angular_speed": settle_rate,
                     **{q: float(w[key]) for q, key in STEADY_KEYS.items()}})
     return out
 

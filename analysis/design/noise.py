@@ -22,7 +22,8 @@ import numpy as np
 from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import Scenario
 
-__all__ = ["NoiseModel", "effective_delay", "measured_noise", "stated_noise", "parse_noise"]
+__all__ = ["NoiseModel", "delay_slowdown", "delayed_ring_rate", "effective_delay",
+           "measured_noise", "stated_noise", "parse_noise"]
 
 #: Quantile of the measured errors taken as their size.
 QUANTILE = 0.99  # reported beside the RMS
@@ -71,6 +72,25 @@ def effective_delay(scenario: Scenario) -> float:
     radio = scenario.radio
     loss = float(radio.loss or 0.0)
     return float(radio.delay or 0.0) + scenario.dt * loss / (1.0 - loss)
+
+
+def delay_slowdown(K_phi: Any, delay: float) -> Any:
+    """Relative slowdown ``K_phi d / (1 + K_phi d)`` of Version 1's ring with phases ``d``
+    old (floats or casadi symbols): on the splay state every robot holds its neighbours
+    ``w d`` behind, so ``phi_bar_i - phi_i = -w d`` and ``w = Omega + K_phi (phi_bar_i -
+    phi_i)`` gives ``w = Omega / (1 + K_phi d)``; the explicit Euler step keeps it, the
+    consensus term being linear in the held phases (a random age enters by its mean)."""
+    return K_phi * delay / (1.0 + K_phi * delay)
+
+
+def delayed_ring_rate(scenario: Scenario) -> float | None:
+    """The angular speed Version 1's ring settles to with the scenario's radio and its
+    K_phi, ``Omega (1 - delay_slowdown)`` (:func:`delay_slowdown`); None for Versions 2
+    and 3, whose delayed steady state is not derived here."""
+    pl = scenario.planner
+    if pl.version != 1:
+        return None
+    return float(pl.Omega) * (1.0 - delay_slowdown(float(pl.K_phi), effective_delay(scenario)))
 
 
 def stated_noise(scenario: Scenario, position: float, heading: float) -> NoiseModel:

@@ -13,8 +13,9 @@ error a heading error makes at the reference speed):
   error ``e'`` (the ISS gains of :mod:`proofs.closed_loop_iss`, tracker channel);
 * radius: ``(G[e,p] W_p + G[e,v] W_v) / R``; spacing: twice that over ``2 R sin(pi/n)``
   times R (two robots' errors add); angular speed: ``(G[e',p] W_p + G[e',v] W_v) / (R
-  |Omega|)`` plus the delay's slowdown ``K_phi d`` (Version 1 turns at ``Omega (1 - K_phi
-  d)``).
+  |Omega|)`` plus the delay's slowdown ``K_phi d / (1 + K_phi d)`` (Version 1 turns at
+  ``Omega / (1 + K_phi d)``, :func:`analysis.design.noise.delay_slowdown`), returned apart
+  as ``delay_bias`` too.
 
 The design minimizes ``J = J_band + weight * mean_q(ss_q / ss_q,hand)`` (the steady-state
 index: 1 for the hand-picked gains, whatever the scale of the bound) under the wheel and
@@ -22,9 +23,12 @@ turn-rate limits, the sampled-data bound on ``K_phi dt``, the tracker's sampled 
 at ``dt`` (Jury: ``dt Kp < Kd`` and ``4 - 2 dt Kd + dt^2 Kp > 0``), a tracker that does not
 overshoot (``Kd^2 >= 4 Kp``, damping at least 1: the position channel's gain is then
 exactly 1, and its sum has no kink for IPOPT to stall on) and ``ss_q <= 1.05 ss_q,hand``
-for the radius and the angular speed (the spacing's bound is the radius' times a
-constant; no worse than the hand-picked gains by the model, within
-:data:`NO_WORSE_SLACK`). Hand-picked gains that respect these are a feasible point.
+for the radius and the noise part of the angular speed (the spacing's bound is the radius'
+times a constant; no worse than the hand-picked gains by the model, within
+:data:`NO_WORSE_SLACK`), and, with a delay, the exact delay bias no larger than the
+hand-picked gains' (so ``K_phi`` at most theirs): the bias is exact and the noise part a
+conservative bound, and a sum of the two let the design trade a real bias for a bound's
+reduction. Hand-picked gains that respect these are a feasible point.
 ``--pareto K`` sweeps ``weight`` over K values: the front of the time outside the band
 against the steady-state index.
 """
@@ -42,7 +46,7 @@ import casadi as ca
 import numpy as np
 
 from analysis.design.model import DESIGN_GAINS
-from analysis.design.noise import NoiseModel
+from analysis.design.noise import NoiseModel, delay_slowdown
 from analysis.design.optimize import DesignOptions, DesignResult, design_gains
 from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import Scenario
@@ -114,7 +118,8 @@ def _symbolic_gains(h: float, steps: int) -> ca.Function:
 def steady_errors(scenario: Scenario, noise: NoiseModel, gains: dict[str, Any],
                   steps: int | None = None) -> dict[str, Any]:
     """Predicted steady-state relative errors (module notes) of ``radius``, ``spacing`` and
-    ``angular_speed`` for ``gains`` (floats or casadi symbols, by :data:`DESIGN_GAINS`)."""
+    ``angular_speed`` for ``gains`` (floats or casadi symbols, by :data:`DESIGN_GAINS`),
+    and ``delay_bias``, the angular speed's exact part."""
     pl = scenario.planner
     n = sum(r.active for r in scenario.robots)
     R = pl.R
@@ -124,9 +129,9 @@ def steady_errors(scenario: Scenario, noise: NoiseModel, gains: dict[str, Any],
     pos = G["ep"] * W_p + G["ev"] * W_v
     vel = G["vp"] * W_p + G["vv"] * W_v
     chord = 2 * R * math.sin(math.pi / n)
-    delay_bias = gains["K_phi"] * noise.delay if pl.version == 1 else 0.0
+    delay_bias = delay_slowdown(gains["K_phi"], noise.delay) if pl.version == 1 else 0.0
     return {"radius": pos / R, "spacing": 2 * pos / chord,
-            "angular_speed": vel / (R * abs(rate)) + delay_bias}
+            "angular_speed": vel / (R * abs(rate)) + delay_bias, "delay_bias": delay_bias}
 
 
 def _hand_picked(scenario: Scenario) -> dict[str, float]:
@@ -200,8 +205,11 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
             STEADY_QUANTITIES)
         # the spacing's bound is the radius' times a constant: one constraint for both
         # (two identical rows break IPOPT's constraint qualification: it did not converge)
-        rows = [(ss[q] - (1 + NO_WORSE_SLACK) * ss_hand[q], -math.inf, 0.0)
-                for q in ("radius", "angular_speed")]
+        rows = [(ss["radius"] - (1 + NO_WORSE_SLACK) * ss_hand["radius"], -math.inf, 0.0),
+                (ss["angular_speed"] - ss["delay_bias"] - (1 + NO_WORSE_SLACK) * (
+                    ss_hand["angular_speed"] - ss_hand["delay_bias"]), -math.inf, 0.0)]
+        if ss_hand["delay_bias"] > 0:  # exact: no allowance
+            rows.append((ss["delay_bias"] - ss_hand["delay_bias"], -math.inf, 0.0))
         rows.append((sym["Kd"] ** 2 - 4 * sym["Kp"], 0.0, math.inf))  # damping >= 1
         rows.append((sym["Kd"] - dt * sym["Kp"], 1e-6, math.inf))
         rows.append((4 - 2 * dt * sym["Kd"] + dt * dt * sym["Kp"], 1e-6, math.inf))

@@ -57,10 +57,11 @@ def formation_errors(run: Run) -> dict[str, NDArray[np.float64]]:
     return stretch_errors(run, ks, int(ks[0]))
 
 
-def stretch_errors(run: Run, ks: NDArray[np.int64], k_team: int
-                   ) -> dict[str, NDArray[np.float64]]:
+def stretch_errors(run: Run, ks: NDArray[np.int64], k_team: int,
+                   angular_speed: float | None = None) -> dict[str, NDArray[np.float64]]:
     """As :func:`formation_errors` over the samples ``ks``, for the robots active at sample
-    ``k_team`` (the team whose formation is judged)."""
+    ``k_team`` (the team whose formation is judged); the angular speed against
+    ``angular_speed`` when given (default: the paper's value)."""
     a = run.arrays
     on = a["active"][k_team]
     n = int(on.sum())
@@ -73,7 +74,7 @@ def stretch_errors(run: Run, ks: NDArray[np.int64], k_team: int
     srt = np.sort(phase, axis=1)
     gaps = np.diff(np.concatenate([srt, srt[:, :1] + TWO_PI], axis=1), axis=1)
     chord = 2 * R * np.sin(np.pi / n)
-    w = expected_angular_speed(run, n, k_team)
+    w = expected_angular_speed(run, n, k_team) if angular_speed is None else angular_speed
     rate = s["phase_rate"][:, on]
     speed = np.full(len(ks), np.nan)
     ok = np.isfinite(rate).all(axis=1)
