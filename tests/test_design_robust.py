@@ -166,6 +166,28 @@ def test_delay_bias_is_capped_at_the_hand_picked_one():
     assert noise_part["designed"] < noise_part["hand"]
 
 
+def test_an_optimum_above_the_hand_picked_gains_is_refused(monkeypatch):
+    """The hand-picked gains are feasible with steady-state index 1: IPOPT ending above
+    their objective (band term + weight) left their basin, and the design says so."""
+    import analysis.design.robust as robust
+    from analysis.design.optimize import DesignError, DesignResult
+
+    sc = ec.load_scenario("paper-fig4")
+    hand = {"K_rho": 0.1, "K_phi": 0.1, "Kp": 1.0, "Kd": 2.0}
+
+    def solved(objective):
+        def fake(scenario, options, **kwargs):
+            return DesignResult(dict(hand), objective, 1.5, {}, {}, options)
+        return fake
+
+    noise = stated_noise(sc, 0.001, 0.015)
+    monkeypatch.setattr(robust, "design_gains", solved(1.5 + 2.0 + 1e-3))
+    with pytest.raises(DesignError, match="above the hand-picked"):
+        robust_design(sc, noise, _quick(sc), weight=2.0)
+    monkeypatch.setattr(robust, "design_gains", solved(1.5 + 2.0))
+    assert robust_design(sc, noise, _quick(sc), weight=2.0).steady_index == pytest.approx(1)
+
+
 def strip_events_scenario(**changes):
     """paper-fig4's three robots without events, 40 s, with ``changes``."""
     data = strip_events(ec.load_scenario("paper-fig4").model_dump(mode="json",

@@ -47,7 +47,7 @@ import numpy as np
 
 from analysis.design.model import DESIGN_GAINS
 from analysis.design.noise import NoiseModel, delay_slowdown
-from analysis.design.optimize import DesignOptions, DesignResult, design_gains
+from analysis.design.optimize import DesignError, DesignOptions, DesignResult, design_gains
 from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import Scenario
 
@@ -186,7 +186,8 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
         For a negative weight, or hand-picked gains outside the tracker's sampled
         stability (no finite steady-state bound to be no worse than).
     DesignError
-        When IPOPT does not converge.
+        When IPOPT does not converge, or converges above the hand-picked gains'
+        objective (a feasible point).
     """
     if not (math.isfinite(weight) and weight >= 0):
         raise ConfigError(f"design weight must be a non-negative number, not {weight!r}")
@@ -219,6 +220,14 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
     bounds = {**options.bounds, "Kd": (max(lo_kd, KD_MIN), hi_kd)}
     res = design_gains(scenario, replace(options, bounds=bounds), start=start, extra=extra,
                        progress=progress)
+    # the hand-picked gains are feasible, with steady-state index 1: an optimum above
+    # them is a worse basin IPOPT wandered into (noncooperating, noise 2.104 mm and
+    # 3.531 mrad: 3.137 against 2.887), not a design
+    at_hand = res.objective_start + weight
+    if res.objective > at_hand + 1e-6 * max(1.0, abs(at_hand)) + options.tol:
+        raise DesignError(f"IPOPT ended at objective {res.objective:.4g}, above the "
+                          f"hand-picked gains' {at_hand:.4g} (a feasible point): a local "
+                          f"optimum worse than the start, not a design")
     steady = {q: float(v) for q, v in steady_errors(scenario, noise, res.gains).items()}
     return RobustDesign(res, float(weight), steady, ss_hand)
 
