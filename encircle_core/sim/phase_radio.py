@@ -11,9 +11,9 @@ Choices
 -------
 * A robot orders the phases it *holds*: the newest received from each sender it still
   hears (``radio.timeout``), as sent, with no extrapolation over the delay. With a delay d
-  every robot sees its neighbours ``Omega d`` behind, so on the splay state ``phi_bar_i -
-  phi_i = -Omega d`` for all i and Version 1's ring turns at ``Omega (1 - K_phi d)``
-  instead of Omega (a 2 % slowdown for K_phi = 0.1 1/s, d = 0.2 s).
+  every robot sees its neighbours ``w d`` behind (w the ring's rate), so on the splay
+  state ``phi_bar_i - phi_i = -w d`` for all i and Version 1's ring turns at ``w = Omega /
+  (1 + K_phi d)`` instead of Omega (a 2 % slowdown for K_phi = 0.1 1/s, d = 0.2 s).
 * The neighbours' rates in phi^r'' (the tracker's feed-forward) are the broadcast ones; a
   rate not received yet (the first message of a robot) is replaced by the receiver's own
   last rate (0 in its first step).
