@@ -66,7 +66,11 @@ def laser_validations(ctx: Context) -> tuple[list[str], list[Path], list[str]]:
     if not files:
         return [missing_note("laser-loop validation", f"no stored validation in "
                              f"{VALIDATIONS.name}/")], [], []
-    md, figs = ["### In the laser loop (stored validations)", ""], []
+    md, figs = ["### In the laser loop (stored validations)", "",
+                "Settle time: until every formation quantity stays within 2%, the angular "
+                "speed against the steady state its own loop predicts (Omega / (1 + K_phi "
+                "d) with a radio delay d, each gain set with its K_phi); the steady-state "
+                "errors against the paper's values.", ""], []
     header = ("window", "n", "settled (designed/hand)", "settle time [s]", "radius [%]",
               "spacing [%]", "angular speed [%]")
     for f in files:
