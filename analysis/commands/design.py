@@ -184,9 +184,11 @@ def _robust(scenario: Any, opts: Any, args: Any) -> tuple[dict[str, Any], dict[s
              else stated_noise(scenario, *stated))
     print(f"designing against: {noise.describe()}")
 
-    def one(weight: float, label: str, start: dict[str, float] | None = None) -> Any:
+    def one(weight: float, label: str, start: dict[str, float] | None = None,
+            refuse_worse: bool = True) -> Any:
         return _design(scenario, opts, args, label, lambda o, s, p: robust_design(
-            scenario, noise, o, weight=weight, start=s or start, progress=p))
+            scenario, noise, o, weight=weight, start=s or start, progress=p,
+            refuse_worse=refuse_worse))
 
     best = one(args.weight, "")
     _print_result(best.result)
@@ -208,10 +210,10 @@ def _pareto(scenario: Any, one: Any, weights: list[float], args: Any) -> dict[st
     designs: list[Any] = []
     for k, w in enumerate(weights):
         designs.append(one(w, f"pareto {k + 1}/{len(weights)} ",
-                           designs[-1].result.gains if designs else None))
+                           designs[-1].result.gains if designs else None, False))
     for k in reversed(range(len(weights) - 1)):
         again = one(weights[k], f"pareto {k + 1}/{len(weights)} back ",
-                    designs[k + 1].result.gains)
+                    designs[k + 1].result.gains, False)
         if again.result.objective < designs[k].result.objective:
             designs[k] = again
     front: list[dict[str, Any]] = []

@@ -175,10 +175,12 @@ class RobustDesign:
 
 def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions, *,
                   weight: float = 1.0, band: float = 0.02, start: dict[str, float] | None = None,
-                  progress: Callable[[int, float, float], None] | None = None
-                  ) -> RobustDesign:
+                  progress: Callable[[int, float, float], None] | None = None,
+                  refuse_worse: bool = True) -> RobustDesign:
     """Design the gains against ``noise`` (module notes); ``weight`` >= 0 prices the
-    steady-state term against the time outside the band.
+    steady-state term against the time outside the band; ``refuse_worse``: an optimum
+    above the hand-picked gains' objective is an error (the Pareto sweep's forward pass
+    keeps it, for its backward pass to replace).
 
     Raises
     ------
@@ -186,8 +188,8 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
         For a negative weight, or hand-picked gains outside the tracker's sampled
         stability (no finite steady-state bound to be no worse than).
     DesignError
-        When IPOPT does not converge, or converges above the hand-picked gains'
-        objective (a feasible point).
+        When IPOPT does not converge, or (``refuse_worse``) converges above the
+        hand-picked gains' objective (a feasible point).
     """
     if not (math.isfinite(weight) and weight >= 0):
         raise ConfigError(f"design weight must be a non-negative number, not {weight!r}")
@@ -224,7 +226,7 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
     # them is a worse basin IPOPT wandered into (noncooperating, noise 2.104 mm and
     # 3.531 mrad: 3.137 against 2.887), not a design
     at_hand = res.objective_start + weight
-    if res.objective > at_hand + 1e-6 * max(1.0, abs(at_hand)) + options.tol:
+    if refuse_worse and res.objective > at_hand + 1e-6 * max(1.0, abs(at_hand)) + options.tol:
         raise DesignError(f"IPOPT ended at objective {res.objective:.4g}, above the "
                           f"hand-picked gains' {at_hand:.4g} (a feasible point): a local "
                           f"optimum worse than the start, not a design")
