@@ -89,7 +89,7 @@ def _loop(backend, steps, occlusion, loss, calls):
         agents.localize()
         assert len(calls) == n + 1  # one batch per localize, as the loop runs it
         yield agents
-        agents.odometry(CARRIERS, u)
+        agents.odometry(CARRIERS, u, DT)
 
 
 def _filters(agents):

@@ -1,6 +1,7 @@
 """``encircle sil --lockstep``: the robots' software in OS processes over Zenoh gives the
-numbers of the same loop in one process exactly, and that loop differs from
-``ec.simulate`` only by what the wire rounds (float32 scan ranges, odometry as a twist)."""
+numbers of ``ec.simulate`` bit for bit (and of the same loop in one process), because the
+simulator's sensors report what the messages carry: float32 scan ranges, the odometry as
+a twist over the period."""
 
 from __future__ import annotations
 
@@ -9,12 +10,16 @@ import pytest
 from sil_support import three_robots
 
 import encircle_core as ec
-from analysis.sil import codec
 from analysis.sil.reference import run_in_process
 from analysis.sil.supervisor import run_sil
+from encircle_core.sensing import laser
+from encircle_core.sim import onboard, team
+from encircle_core.sim.agent import noisy_increments
 
 pytestmark = pytest.mark.slow
 KEYS = ("pose", "active", "target", "est_polar", "ref", "cmd", "Omega_r", "hypotheses")
+JOIN_AND_KIDNAP = [{"time": 1.0, "kind": "join", "robot": 4},
+                   {"time": 2.0, "kind": "kidnap", "robot": 1}]
 
 
 def _same(a: ec.Run, b: ec.Run) -> None:
@@ -23,20 +28,32 @@ def _same(a: ec.Run, b: ec.Run) -> None:
     assert a.events == b.events
 
 
-def test_lockstep_over_processes_equals_the_loop_in_one_process() -> None:
+def _gap(a: ec.Run, b: ec.Run) -> float:
+    """The largest difference of the positions and the estimates."""
+    return max(float(np.nanmax(np.abs(a.arrays[k] - b.arrays[k]))) for k in ("pose", "est_polar"))
+
+
+def test_lockstep_over_processes_equals_simulate() -> None:
     sc = three_robots(3.0)
     run = run_sil(sc)
     assert np.isfinite(run.arrays["est_polar"]).any()  # the robots localized
     assert np.abs(run.arrays["cmd"][np.isfinite(run.arrays["cmd"])]).max() > 0.01  # and drove
+    _same(run, ec.simulate(sc))
     _same(run, run_in_process(sc))
 
 
-def test_lockstep_with_a_join_and_a_kidnap_equals_the_loop_in_one_process() -> None:
-    sc = three_robots(3.0, [{"time": 1.0, "kind": "join", "robot": 4},
-                            {"time": 2.0, "kind": "kidnap", "robot": 1}])
+def test_lockstep_with_a_join_and_a_kidnap_equals_simulate() -> None:
+    sc = three_robots(3.0, JOIN_AND_KIDNAP)
     run = run_sil(sc)
     assert [e["kind"] for e in run.events] == ["join", "kidnap"]
-    _same(run, run_in_process(sc))
+    _same(run, ec.simulate(sc))
+
+
+def test_the_loop_in_one_process_equals_simulate_over_60_s() -> None:
+    """Long enough for detections and dominant hypotheses to flip (where a rounding left
+    on one side only grew to millimetres)."""
+    sc = three_robots(60.0)
+    _same(run_in_process(sc), ec.simulate(sc))
 
 
 def test_another_seed_gives_other_numbers() -> None:
@@ -46,30 +63,22 @@ def test_another_seed_gives_other_numbers() -> None:
     assert np.nanmax(np.abs(a.arrays["est_polar"] - b.arrays["est_polar"])) > 1e-6
 
 
-def test_the_loop_differs_from_simulate_by_the_wire_rounding_only(monkeypatch) -> None:
-    sc = three_robots(2.0)
-    truth = ec.simulate(sc)
-    rounded = run_in_process(sc)
-    gap = np.nanmax(np.abs(rounded.arrays["pose"] - truth.arrays["pose"]))
-    assert 0 < gap < 1e-5  # float32 ranges: measured 8e-8 m over 3 s
-    exact: dict[bytes, object] = {}
-    encode_scan, encode_odometry = codec.encode_scan, codec.encode_odometry
+def test_without_either_rounding_in_simulate_the_runs_differ(monkeypatch) -> None:
+    """The equality rests on both roundings: simulate with float64 ranges, or with the
+    plain odometry reading, is no longer the wire's run (measured gaps: docs/architecture.md,
+    "Software in the loop")."""
+    sc = three_robots(5.0)  # the plain reading first shows in an estimate at 2.7 s
+    wire = run_in_process(sc)
+    with monkeypatch.context() as m:
+        m.setattr(laser, "float32_ranges", lambda r: r)
+        float64_ranges = ec.simulate(sc)
+    with monkeypatch.context() as m:
+        def plain(u, params, rng, dt):
+            return noisy_increments(u, params, rng)
 
-    def keep_scan(k, dt_ns, cid, ranges, laser):
-        data = encode_scan(k, dt_ns, cid, ranges, laser)
-        exact[data] = (k, np.array(ranges, dtype=float))
-        return data
-
-    def keep_odometry(k, dt_ns, dt, cid, pose, step):
-        data = encode_odometry(k, dt_ns, dt, cid, pose, step)
-        exact[data] = (k, tuple(float(x) for x in step))
-        return data
-
-    monkeypatch.setattr(codec, "encode_scan", keep_scan)
-    monkeypatch.setattr(codec, "encode_odometry", keep_odometry)
-    monkeypatch.setattr(codec, "decode_scan", lambda data, *_: exact[data])
-    monkeypatch.setattr(codec, "decode_odometry", lambda data, *_: exact[data])
-    unrounded = run_in_process(sc)
-    for k in KEYS:
-        np.testing.assert_allclose(unrounded.arrays[k], truth.arrays[k], rtol=0, atol=1e-9,
-                                   err_msg=k)
+        m.setattr(team, "odometry_readings", plain)
+        m.setattr(onboard, "odometry_readings", plain)
+        plain_odometry = ec.simulate(sc)
+    assert _gap(wire, float64_ranges) > 0
+    assert _gap(wire, plain_odometry) > 0
+    _same(wire, ec.simulate(sc))  # and with both back, the same bits

@@ -8,8 +8,11 @@ import pytest
 
 import encircle_core as ec
 from analysis.sil import codec
+from encircle_core.localization.se2 import relative_pose_rows
 from encircle_core.sensing.detector import Detections
-from encircle_core.sensing.laser import LaserParams
+from encircle_core.sensing.laser import LaserParams, add_noise
+from encircle_core.sim.agent import noisy_increments, twist_of_reading
+from encircle_core.sim.sensing_config import agent_params
 
 DT_NS = 50_000_000
 
@@ -71,12 +74,43 @@ def test_a_scan_round_trips_at_float32() -> None:
     assert 0 < np.abs(back[finite] - r[finite]).max() < 2.0 * 2**-24
 
 
+def test_a_simulated_scan_crosses_the_wire_bit_for_bit() -> None:
+    """The laser model's readings are float32 values: the LaserScan carries them exactly."""
+    laser = LaserParams()
+    true = np.random.default_rng(0).uniform(0.0, 2.5, (1, laser.n_beams))
+    r = add_noise(true, laser, np.random.default_rng(1))[0]
+    assert np.isinf(r).any() and np.isnan(r).any()
+    k, back = codec.decode_scan(codec.encode_scan(20, DT_NS, 1, r, laser), DT_NS, laser.n_beams)
+    np.testing.assert_array_equal(back, r)
+    finite = np.isfinite(r)
+    assert r[finite].min() >= laser.min_range and r[finite].max() <= laser.max_range
+
+
 def test_an_odometry_reading_round_trips_to_rounding() -> None:
     u = np.array([0.0123, -0.0004, 0.0031])
     pose = np.array([1.0, 2.0, 0.5])
-    k, back = codec.decode_odometry(codec.encode_odometry(3, DT_NS, 0.05, 2, pose, u), DT_NS, 0.05)
+    twist = twist_of_reading(u, 0.05)
+    k, back = codec.decode_odometry(codec.encode_odometry(3, DT_NS, 2, pose, twist), DT_NS, 0.05)
     assert k == 3
     np.testing.assert_allclose(back, u, rtol=1e-15, atol=0)
+
+
+def test_the_wire_gives_the_odometry_readings_of_the_simulation_loop() -> None:
+    """What the world publishes decodes to the bits the loop's agents read (the one
+    conversion on both sides), over many draws; the plain reading differs by ulps."""
+    sc = ec.load_scenario("paper-fig4")
+    before = np.random.default_rng(2).uniform(-1, 1, (4000, 3))
+    after = before + np.random.default_rng(3).normal(0, 0.01, before.shape)
+    twists = ec.SensorWorld(sc).twists(before, after)
+    readings = ec.SensorWorld(sc).odometry(before, after)
+    plain = noisy_increments(relative_pose_rows(before, after), agent_params(sc.localization),
+                             np.random.default_rng(sc.seed))
+    pose = np.zeros(3)
+    back = np.array([codec.decode_odometry(codec.encode_odometry(1, DT_NS, 0, pose, t), DT_NS,
+                                           sc.dt)[1] for t in twists])
+    np.testing.assert_array_equal(back, readings)
+    np.testing.assert_allclose(plain, readings, rtol=1e-15, atol=0)
+    assert (plain != readings).any()
 
 
 def test_a_payload_claiming_another_sender_is_refused() -> None:

@@ -22,7 +22,7 @@ import numpy as np
 from analysis.ros import messages as msg
 from analysis.ros.bagfile import load_reporting, require_rosbags, target_problems, write_bag
 from analysis.ros.record import SensorRecord, replay
-from encircle_core.sim.agent import TARGET
+from encircle_core.sim.agent import TARGET, twist_of_reading
 from encircle_core.sim.run import Run, load_run
 
 __all__ = ["SCENARIO_TOPIC", "Exported", "export_run", "run_messages", "step_ns"]
@@ -131,4 +131,4 @@ def _sensors(run: Run, record: SensorRecord, dt_ns: int,
         t_ns = k * dt_ns
         per_step.setdefault(k, []).append(
             (msg.robot_topic(_rid(c), "odom"), msg.ODOM, t_ns,
-             msg.odometry(t_ns, _rid(c), pose, step, run.scenario.dt)))
+             msg.odometry(t_ns, _rid(c), pose, twist_of_reading(step, run.scenario.dt))))

@@ -103,14 +103,14 @@ def laser_scan(t_ns: int, frame: str, ranges: NDArray[np.float64], angle_min: fl
 
 
 def odometry(t_ns: int, rid: int | None, pose: NDArray[np.float64],
-             step: NDArray[np.float64], dt: float) -> Any:
-    """An ``Odometry``: ``pose (3,)`` the odometric pose in ``robot_<id>/odom``, and as
-    twist the last control step's reading ``step (3,)`` over ``dt`` (in the body frame);
-    covariances zero (not estimated)."""
+             twist: NDArray[np.float64]) -> Any:
+    """An ``Odometry``: ``pose (3,)`` the odometric pose in ``robot_<id>/odom``, and
+    ``twist (3,)`` ``(vx, vy, omega)`` the last control step's reading over its period
+    (in the body frame; :func:`encircle_core.sim.agent.twist_of_reading`); covariances
+    zero (not estimated)."""
     zeros = np.zeros(36)
     pwc = _t("geometry_msgs/msg/PoseWithCovariance")(pose=_pose(*pose), covariance=zeros)
-    tw = _t(TWIST)(linear=_vector(step[0] / dt, step[1] / dt),
-                   angular=_vector(z=step[2] / dt))
+    tw = _t(TWIST)(linear=_vector(twist[0], twist[1]), angular=_vector(z=twist[2]))
     twc = _t("geometry_msgs/msg/TwistWithCovariance")(twist=tw, covariance=zeros.copy())
     return _t(ODOM)(header=_header(t_ns, robot_frame(rid, "odom")),
                     child_frame_id=robot_frame(rid), pose=pwc, twist=twc)

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from analysis.ros import messages as ros
 from encircle_core.sensing.detector import Detections
-from encircle_core.sim.agent import TARGET
+from encircle_core.sim.agent import TARGET, reading_of_twist
 from encircle_core.sim.agent_control import PhaseMessage
 from encircle_core.sim.robot_agent import Broadcast
 
@@ -142,20 +142,21 @@ def decode_scan(data: bytes, dt_ns: int, beams: int) -> tuple[int, NDArray[np.fl
     return _step_of_stamp(msg.header.stamp, dt_ns), np.asarray(msg.ranges, dtype=float)
 
 
-def encode_odometry(k: int, dt_ns: int, dt: float, cid: int, pose: NDArray[np.float64],
-                    step: NDArray[np.float64]) -> bytes:
-    """``nav_msgs/msg/Odometry`` at step ``k``: the odometric pose and, as its twist, the
-    last period's reading over ``dt``."""
-    msg = ros.odometry(k * dt_ns, None if cid == TARGET else cid, pose, step, dt)
+def encode_odometry(k: int, dt_ns: int, cid: int, pose: NDArray[np.float64],
+                    twist: NDArray[np.float64]) -> bytes:
+    """``nav_msgs/msg/Odometry`` at step ``k``: the odometric pose and the twist of the
+    last period (:meth:`encircle_core.sim.sensor_world.SensorWorld.twists`)."""
+    msg = ros.odometry(k * dt_ns, None if cid == TARGET else cid, pose, twist)
     return _serialize(msg, ros.ODOM)
 
 
 def decode_odometry(data: bytes, dt_ns: int, dt: float) -> tuple[int, tuple[float, ...]]:
-    """The step and the reading ``(dx, dy, dtheta)`` over the last period (twist times
-    ``dt``)."""
+    """The step and the reading ``(dx, dy, dtheta)`` over the last period (the twist
+    times ``dt``, :func:`~encircle_core.sim.agent.reading_of_twist`: the bits the
+    simulation loop's agents get)."""
     msg = _deserialize(data, ros.ODOM)
     tw = msg.twist.twist
-    reading = (tw.linear.x * dt, tw.linear.y * dt, tw.angular.z * dt)
+    reading = tuple(reading_of_twist([tw.linear.x, tw.linear.y, tw.angular.z], dt).tolist())
     if not all(np.isfinite(reading)):
         raise WireError("an odometry reading that is not finite")
     return _step_of_stamp(msg.header.stamp, dt_ns), reading

@@ -20,6 +20,7 @@ import encircle_core as ec
 from analysis.sil import codec
 from encircle_core.control.geometry import wrap_angle
 from encircle_core.localization.se2 import compose3
+from encircle_core.sim.agent import reading_of_twist
 from encircle_core.sim.estimation_metrics import localization_metrics
 from encircle_core.sim.runfile import empty_arrays
 from encircle_core.sim.scenario import event_record, pop_due_events
@@ -49,7 +50,7 @@ class WorldModel:
         self.out = empty_arrays(self.steps, sc.record_every, sc.dt, len(self.ids))
         self.recorded = set(range(0, self.steps + 1, sc.record_every))
         self.odometric: dict[int, tuple[float, float, float]] = {}
-        self.readings: dict[int, np.ndarray] = {}
+        self.twists: dict[int, np.ndarray] = {}
         self.carriers: list[int] = []
         self._was: set[int] = set()
         self._poses = np.zeros((0, 3))
@@ -109,10 +110,9 @@ class WorldModel:
             if scans is not None:
                 out.append((codec.key(cid, "scan"),
                             codec.encode_scan(k, self.dt_ns, cid, scans[n], laser)))
-            if cid in self.readings:
+            if cid in self.twists:
                 out.append((codec.key(cid, "odom"), codec.encode_odometry(
-                    k, self.dt_ns, self.scenario.dt, cid, np.array(self.odometric[cid]),
-                    self.readings[cid])))
+                    k, self.dt_ns, cid, np.array(self.odometric[cid]), self.twists[cid])))
         self.carriers, self._poses, self._on = carriers, poses, on
         clock = codec.StepClock(k, tuple(robots), False)
         out.append((codec.STEP_KEY, codec.encode_step(clock, self.dt_ns)))
@@ -133,12 +133,13 @@ class WorldModel:
             return
         self.pose[on] = ec.unicycle_step(self.pose[on], v[on], omega[on], self.scenario.dt)
         after = np.vstack([self.pose[on], self._target(k + 1)])
-        readings = self.sensors.odometry(self._poses, after)
-        self.readings = dict(zip(self.carriers, readings, strict=True))
-        for cid, u in self.readings.items():
+        twists = self.sensors.twists(self._poses, after)
+        self.twists = dict(zip(self.carriers, twists, strict=True))
+        readings = reading_of_twist(twists, self.scenario.dt)
+        for cid, u in zip(self.carriers, readings.tolist(), strict=True):
             start = self.odometric.get(cid, (0.0, 0.0, 0.0)) if cid in self._was else \
                 (0.0, 0.0, 0.0)
-            self.odometric[cid] = compose3(start, tuple(u.tolist()))
+            self.odometric[cid] = compose3(start, tuple(u))
         self._was = set(self.carriers)
 
     def _record(self, k: int, reports: Mapping[int, codec.AgentReport], v: np.ndarray,

@@ -8,6 +8,9 @@ Conventions for the values:
 * ``inf``: no return within ``max_range`` (a "max-range" reading);
 * ``nan``: an invalid reading: a dropout, or a return closer than ``min_range``.
 
+Finite readings are float32 values (in float64 arrays), as a ROS 2 ``LaserScan`` carries
+them.
+
 The true ranges come from exact ray casting (:func:`.raycast.cast_rays`) against the scene,
 which gives occlusion for free; a robot's own marker is excluded (it is in the blind zone).
 """
@@ -25,7 +28,7 @@ from encircle_core.sensing.perception import PerceptionSet
 from encircle_core.sensing.raycast import cast_rays
 from encircle_core.sensing.scene import Scene
 
-__all__ = ["LaserParams", "true_ranges", "add_noise", "scan"]
+__all__ = ["LaserParams", "true_ranges", "float32_ranges", "add_noise", "scan"]
 
 
 @dataclass(frozen=True)
@@ -130,6 +133,12 @@ def true_ranges(poses: ArrayLike, scene: Scene, params: LaserParams = LaserParam
                      return_index=return_index)
 
 
+def float32_ranges(ranges: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``ranges`` rounded to float32 and held as float64 (``inf`` and ``nan`` kept): the
+    values a ``LaserScan`` carries."""
+    return ranges.astype(np.float32).astype(np.float64)
+
+
 def add_noise(ranges: ArrayLike, params: LaserParams, rng: np.random.Generator
               ) -> NDArray[np.float64]:
     """Apply the sensor model to true ranges: Gaussian noise, limits and dropouts.
@@ -145,13 +154,15 @@ def add_noise(ranges: ArrayLike, params: LaserParams, rng: np.random.Generator
 
     Returns
     -------
-    Measured ranges with the conventions of this module. A noisy reading above
-    ``max_range`` becomes ``inf`` (the range limit is applied to the measurement), one
-    below ``min_range`` becomes ``nan``.
+    Measured ranges with the conventions of this module, float32 values (held as
+    float64): a laser driver reports a ``LaserScan``'s float32 ranges, so the simulated
+    readings are what such a message carries. A noisy reading above ``max_range`` becomes
+    ``inf`` (the range limit is applied to the measurement), one below ``min_range``
+    becomes ``nan``.
     """
     r = np.asarray(ranges, dtype=float)
     sigma = params.range_sigma + params.range_sigma_rel * np.where(np.isfinite(r), r, 0.0)
-    noisy = r + sigma * rng.standard_normal(r.shape)
+    noisy = float32_ranges(r + sigma * rng.standard_normal(r.shape))
     out = np.where(noisy > params.max_range, np.inf, noisy)
     bad = (out < params.min_range) | (rng.random(r.shape) < params.dropout_prob)
     out[bad] = np.nan

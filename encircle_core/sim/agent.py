@@ -50,7 +50,9 @@ Odometry
     The increment over a step (end pose in the start frame) plus Gaussian noise with
     standard deviations ``rel_xy * d`` (position) and ``rel_theta * |dtheta| +
     theta_per_m * d`` (heading), d the distance travelled: noise grows with distance and
-    a standing carrier's odometry is exact; ``odo_bias`` scales the reading. The filters
+    a standing carrier's odometry is exact; ``odo_bias`` scales the reading. The reading
+    is reported as a twist over the period and read back (times ``dt``), as a ROS 2
+    ``Odometry`` carries it (a few ulps; :func:`odometry_readings`). The filters
     assume the larger default model of :class:`~encircle_core.localization.MultiEKFParams`.
     Every parameter can be set in the scenario's ``localization`` section
     (:mod:`encircle_core.sim.sensing_config`).
@@ -73,7 +75,8 @@ from encircle_core.sensing.laser import LaserParams
 from encircle_core.sensing.scene import MarkerParams
 
 __all__ = ["TARGET", "AgentParams", "WorldBodies", "NO_BODIES", "world_bodies",
-           "noisy_increments", "scan_steps"]
+           "noisy_increments", "twist_of_reading", "reading_of_twist", "odometry_twists",
+           "odometry_readings", "scan_steps"]
 
 TARGET = -1
 """Carrier id of the target (robot ids are >= 0)."""
@@ -193,6 +196,32 @@ def noisy_increments(u: ArrayLike, params: AgentParams, rng: np.random.Generator
     sigma = np.empty(u.shape)
     sigma[:, 0], sigma[:, 1], sigma[:, 2] = sxy, sxy, sth
     return read + sigma * rng.standard_normal(u.shape)
+
+
+def twist_of_reading(reading: ArrayLike, dt: float) -> NDArray[np.float64]:
+    """The twist an odometry reports for a period's reading ``(dx, dy, dtheta)``: the
+    reading over ``dt`` (what a ROS 2 ``Odometry`` message carries)."""
+    return np.asarray(reading, dtype=float) / dt
+
+
+def reading_of_twist(twist: ArrayLike, dt: float) -> NDArray[np.float64]:
+    """The period's reading a receiver takes from a twist: the twist times ``dt``."""
+    return np.asarray(twist, dtype=float) * dt
+
+
+def odometry_twists(u: ArrayLike, params: AgentParams, rng: np.random.Generator, dt: float
+                    ) -> NDArray[np.float64]:
+    """``(n, 3)`` the twists the odometry reports over a period ``dt`` of the true
+    increments ``u (n, 3)`` (:func:`noisy_increments` over ``dt``)."""
+    return twist_of_reading(noisy_increments(u, params, rng), dt)
+
+
+def odometry_readings(u: ArrayLike, params: AgentParams, rng: np.random.Generator, dt: float
+                      ) -> NDArray[np.float64]:
+    """``(n, 3)`` the readings a carrier's software takes over a period ``dt``: the
+    reported twists times ``dt``, so that the loop's agents get the bits a ROS 2
+    ``Odometry`` message gives (docs/architecture.md, "Software in the loop")."""
+    return reading_of_twist(odometry_twists(u, params, rng, dt), dt)
 
 
 def scan_steps(params: AgentParams, dt: float) -> int:

@@ -35,7 +35,7 @@ from encircle_core.sensing.compiled import detect_compiled, scan_compiled
 from encircle_core.sensing.detector import Detections, detect
 from encircle_core.sensing.laser import scan
 from encircle_core.sensing.scene import MarkerParams, Scene, scene_segments
-from encircle_core.sim.agent import NO_BODIES, TARGET, AgentParams, WorldBodies, noisy_increments
+from encircle_core.sim.agent import NO_BODIES, TARGET, AgentParams, WorldBodies, odometry_readings
 
 if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
@@ -219,7 +219,7 @@ class Agents:
         if self.channel is not None and rid in self.stations:
             self.channel.forget(self.stations[rid])
 
-    def odometry(self, carriers: list[int], true_increments: ArrayLike) -> None:
+    def odometry(self, carriers: list[int], true_increments: ArrayLike, dt: float) -> None:
         """Read every carrier's odometry over a control step (accumulated until its scan).
 
         Parameters
@@ -228,8 +228,11 @@ class Agents:
             Ids of the carriers (robots, then :data:`TARGET`), in the rows' order.
         true_increments
             ``(C, 3)`` true increments (end pose in the start frame).
+        dt
+            The control period [s] (the reading travels as a twist over it).
         """
-        self.read_odometry(carriers, noisy_increments(true_increments, self.params, self.rng))
+        self.read_odometry(carriers, odometry_readings(true_increments, self.params, self.rng,
+                                                       dt))
 
     def read_odometry(self, carriers: list[int], readings: NDArray[np.float64]) -> None:
         """Accumulate the odometry ``readings (C, 3)`` of one control step (what

@@ -15,7 +15,13 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.localization.se2 import relative_pose_rows
 from encircle_core.sensing.compiled import scan_compiled
 from encircle_core.sensing.laser import scan
-from encircle_core.sim.agent import AgentParams, WorldBodies, noisy_increments, scan_steps
+from encircle_core.sim.agent import (
+    AgentParams,
+    WorldBodies,
+    odometry_twists,
+    reading_of_twist,
+    scan_steps,
+)
 from encircle_core.sim.onboard import scene_of
 
 if TYPE_CHECKING:
@@ -45,6 +51,7 @@ class SensorWorld:
 
         self.params = agent_params(scenario.localization)
         self.bodies = world_bodies(scenario)
+        self.dt = scenario.dt
         self.every = scan_steps(self.params, scenario.dt)
         self.rng = np.random.default_rng(scenario.seed if seed is None else seed)
 
@@ -54,7 +61,14 @@ class SensorWorld:
             return None
         return cast_scans(poses, None, self.bodies, self.params, self.rng)
 
+    def twists(self, before: ArrayLike, after: ArrayLike) -> NDArray[np.float64]:
+        """``(C, 3)`` the twists the carriers' odometry reports over a step from world
+        poses ``before`` to ``after`` (what an ``Odometry`` message carries)."""
+        return odometry_twists(relative_pose_rows(before, after), self.params, self.rng,
+                               self.dt)
+
     def odometry(self, before: ArrayLike, after: ArrayLike) -> NDArray[np.float64]:
         """``(C, 3)`` the carriers' odometry readings over a step from world poses
-        ``before`` to ``after``."""
-        return noisy_increments(relative_pose_rows(before, after), self.params, self.rng)
+        ``before`` to ``after``: :meth:`twists` times ``dt``, the readings the loop's
+        agents get."""
+        return reading_of_twist(self.twists(before, after), self.dt)

@@ -166,6 +166,7 @@ class LaserLocalization:
 
         self.ids = ids
         self.radio = scenario.radio
+        self.dt = scenario.dt
         self.scan_every = scan_steps(params, scenario.dt)
         channel = None if self.radio.ideal else radio_channel(self.radio, len(ids) + 1,
                                                              scenario.dt)
@@ -258,7 +259,7 @@ class LaserLocalization:
     def odometry(self, before: World, after: World) -> None:
         carriers, p0 = self._carriers(before)
         _, p1 = self._carriers(World(after.pose, before.active, after.target))
-        self.agents.odometry(carriers, relative_pose(p0, p1))
+        self.agents.odometry(carriers, relative_pose(p0, p1), self.dt)
 
     def metrics(self, run: Run) -> dict[str, Any]:
         """Estimation errors (:func:`~encircle_core.sim.estimation_metrics.localization_metrics`)
@@ -332,7 +333,7 @@ class TeamLocalization(LaserLocalization):
         carriers, on = self._step
         p0 = before.pose[on].tolist() + [before.target.tolist()]
         p1 = after.pose[on].tolist() + [after.target.tolist()]
-        self.agents.odometry(carriers, relative_pose_rows(p0, p1))
+        self.agents.odometry(carriers, relative_pose_rows(p0, p1), self.dt)
 
 
 def make_localization(mode: str, scenario: Scenario, ids: list[int],

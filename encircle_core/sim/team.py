@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.localization.bank import Advance, advance_filters
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import detect
-from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, noisy_increments
+from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, odometry_readings
 from encircle_core.sim.messages import Broadcast
 from encircle_core.sim.onboard import SensorTap
 from encircle_core.sim.robot_agent import Agent, Carrier
@@ -74,10 +74,11 @@ class Team:
             got = self.carriers[c] = Carrier(c, self.params, self.history)
         return got
 
-    def odometry(self, carriers: list[int], true_increments: ArrayLike) -> None:
-        """Every carrier reads its odometry over a control step (noise from the run's
-        generator, one draw for all)."""
-        self.read_odometry(carriers, noisy_increments(true_increments, self.params, self.rng))
+    def odometry(self, carriers: list[int], true_increments: ArrayLike, dt: float) -> None:
+        """Every carrier reads its odometry over a control step of ``dt`` s (noise from
+        the run's generator, one draw for all; the reading as a twist over ``dt``)."""
+        self.read_odometry(carriers, odometry_readings(true_increments, self.params, self.rng,
+                                                       dt))
 
     def read_odometry(self, carriers: list[int], readings: NDArray[np.float64]) -> None:
         """The odometry ``readings (C, 3)`` of one control step, carrier by carrier."""
