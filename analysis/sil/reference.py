@@ -1,8 +1,8 @@
 """The SIL's lockstep loop in one process, without the middleware: the same world and
 nodes exchanging the same encoded payloads by function calls (docs/architecture.md,
-"Software in the loop"). The processes over Zenoh must give its numbers exactly; it
-differs from ``ec.simulate`` only by what the wire rounds (float32 scan ranges, the
-odometry as a twist over ``dt``)."""
+"Software in the loop"). The processes over Zenoh must give its numbers exactly, and so
+must ``ec.simulate``, whose sensors report what the payloads carry (float32 scan ranges,
+the odometry as a twist over ``dt``)."""
 
 from __future__ import annotations
 
