@@ -1,11 +1,12 @@
 """`encircle localize`: the detector and mutual localizer run offline on an exported
 laser run's scans and odometry reproduce that run's estimates.
 
-Not bit for bit: the bag's ranges are float32 (a LaserScan's type), about 1.2e-7 m of
-rounding at the 2 m range limit, and the detector's marker centres average such ranges;
-the estimates agree to 1e-6 (m and rad; measured below 5e-8), with the same steps
-with and without an estimate and the same hypothesis counts (the same discrete
-decisions). Odometry round-trips through float64 poses and quaternions (1e-16)."""
+The bag's ranges are the run's (the laser's readings are float32 values, a LaserScan's
+type); the odometry is taken back from float64 poses and quaternions, so not bit for
+bit: the estimates agree to 1e-12 (m and rad; measured below 1.2e-14), with the same
+steps with and without an estimate and the same hypothesis counts (the same discrete
+decisions). Without the scenario the beam angles come from the scans' float32 angles
+(1e-6)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ from analysis.ros.bagfile import write_bag
 from encircle_core.control.geometry import wrap_angle
 from encircle_core.sim.scenario import scenario_from_dict
 
-TOL = 1e-6
+TOL = 1e-12
+SCAN_ANGLES_TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +110,7 @@ def test_a_bag_without_a_scenario_localizes_with_the_scans_geometry(laser_bag):
     est, hyp, want, want_hyp = _at_run_steps(root, run, "est-users")
     # the beam angles now come from the float32 angle_min / angle_max: a few 1e-8 rad
     assert np.array_equal(np.isnan(est), np.isnan(want))
-    assert _max_error(est, want) <= TOL
+    assert _max_error(est, want) <= SCAN_ANGLES_TOL
     info = json.loads((root / "est-users" / "estimates.json").read_text())
     assert info["parameters"] == "defaults, laser from scans"
 
