@@ -8,7 +8,8 @@ the world's first step; then per step: sense and broadcast, wait for the broadca
 everyone taking part (or their process gone), plan and send its phase, wait for the
 phases, act, send ``cmd_vel`` and its telemetry. In real time each wait ends at its share
 of the step's wall-clock period at the latest, and the robot plans and acts on the newest
-message it holds from each teammate. A payload it cannot
+message it holds from each teammate of that step or before (a robot behind the world
+does not use a message of a step it has not reached). A payload it cannot
 read, or that claims another sender than its key's, is logged and ignored. It exits at
 the world's stop, or when the world is gone (its parent dies: the kernel sends it
 SIGTERM).
@@ -26,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["main", "hello_payload", "read_hello"]
+__all__ = ["main", "hello_payload", "read_hello", "Held"]
 
 #: Longest wait [s] for a teammate's message within a step before going on without it.
 PEER_WAIT = 30.0
@@ -64,6 +65,45 @@ def read_hello(data: bytes) -> tuple[str, set[str]]:
         raise codec.WireError(f"not a hello: {type(exc).__name__}") from None
 
 
+class Held:
+    """Each sender's messages by step: for step ``k`` a robot takes the sender's message
+    of step ``k`` exactly (lockstep) or the newest of step ``k`` or before (real time).
+
+    A robot behind the world still processes its steps in order; a teammate's message of
+    a later step refers to a scan the robot has not read yet (it has no detections of its
+    own at that scan to register against), so it is not the one to use for step ``k``.
+    """
+
+    def __init__(self) -> None:
+        self.by_sender: dict[int, dict[int, Any]] = {}
+
+    def keep(self, k: int, sender: int, msg: Any) -> None:
+        """Hold ``sender``'s message of step ``k`` (a later one of the same step replaces
+        it)."""
+        self.by_sender.setdefault(sender, {})[k] = msg
+
+    def of_step(self, k: int) -> dict[int, Any]:
+        """The messages of step ``k``, by sender."""
+        return {c: steps[k] for c, steps in self.by_sender.items() if k in steps}
+
+    def newest_until(self, k: int) -> dict[int, Any]:
+        """Each sender's newest message of step ``k`` or before."""
+        out = {}
+        for c, steps in self.by_sender.items():
+            s = max((s for s in steps if s <= k), default=None)
+            if s is not None:
+                out[c] = steps[s]
+        return out
+
+    def forget_before(self, k: int) -> None:
+        """Drop what no step from ``k`` on can use: a sender's messages before ``k``
+        except the newest of them."""
+        for steps in self.by_sender.values():
+            older = [s for s in steps if s < k]
+            for s in sorted(older)[:-1]:
+                del steps[s]
+
+
 class _Buffers:
     """What the subscriptions delivered, by step."""
 
@@ -71,20 +111,16 @@ class _Buffers:
         self.clocks: dict[int, Any] = {}
         self.scans: dict[int, Any] = {}
         self.odometry: dict[int, tuple[float, ...]] = {}
-        self.broadcasts: dict[int, dict[int, Any]] = {}
-        self.phases: dict[int, dict[int, Any]] = {}
+        self.broadcasts = Held()
+        self.phases = Held()
         self.heard: set[str] = set()
-        self.newest_broadcast: dict[int, tuple[int, Any]] = {}
-        self.newest_phase: dict[int, tuple[int, Any]] = {}
-
-    def keep(self, newest: dict[int, tuple[int, Any]], k: int, sender: int, msg: Any) -> None:
-        if sender not in newest or newest[sender][0] <= k:
-            newest[sender] = (k, msg)
 
     def forget_before(self, k: int) -> None:
-        for d in (self.scans, self.odometry, self.broadcasts, self.phases):
+        for d in (self.scans, self.odometry):
             for s in [s for s in d if s < k]:
                 del d[s]
+        self.broadcasts.forget_before(k)
+        self.phases.forget_before(k)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -139,12 +175,10 @@ def main(argv: list[str] | None = None) -> int:
             elif key_expr.endswith("/radio/broadcast"):
                 k, b = codec.decode_broadcast(data, key_expr)
                 buf.heard.add(codec.carrier_name(b.sender))
-                buf.broadcasts.setdefault(k, {})[b.sender] = b
-                buf.keep(buf.newest_broadcast, k, b.sender, b)
+                buf.broadcasts.keep(k, b.sender, b)
             elif key_expr.endswith("/radio/phase"):
                 k, sender, phase = codec.decode_phase(data, key_expr)
-                buf.phases.setdefault(k, {})[sender] = phase
-                buf.keep(buf.newest_phase, k, sender, phase)
+                buf.phases.keep(k, sender, phase)
         except codec.WireError as exc:
             log(me, f"ignored a message on {key_expr}: {exc}")
 
@@ -210,21 +244,22 @@ class _Waits:
 def _robot_rounds(k: int, clock: Any, node: Any, buf: _Buffers, box: Any, pub: dict[str, Any],
                   handle: Any, gone: Any, wait: _Waits) -> None:
     """Rounds 2 and 3 of a robot's step: plan on the broadcasts, act on the phases (this
-    step's in lockstep; the newest held of each teammate in real time)."""
+    step's in lockstep; in real time each teammate's newest of this step or before, as
+    :class:`Held` gives)."""
     import encircle_core as ec
 
     others = [c for c in [*clock.active, ec.TARGET] if c != node.cid]
-    box.until(lambda: all(c in buf.broadcasts.get(k, {}) or gone(c) for c in others),
+    inbox_of = buf.broadcasts.of_step if wait.lockstep else buf.broadcasts.newest_until
+    box.until(lambda: all(c in buf.broadcasts.of_step(k) or gone(c) for c in others),
               handle, wait(0.5))
-    held = buf.broadcasts.get(k, {}) if wait.lockstep else \
-        {c: m for c, (_, m) in buf.newest_broadcast.items()}
-    pub["radio/phase"].put(node.plan(k, [held[c] for c in others if c in held]))
+    inbox = inbox_of(k)
+    pub["radio/phase"].put(node.plan(k, [inbox[c] for c in others if c in inbox]))
     peers = [r for r in clock.active if r != node.cid]
-    box.until(lambda: all(r in buf.phases.get(k, {}) or gone(r) for r in peers),
+    phases_of = buf.phases.of_step if wait.lockstep else buf.phases.newest_until
+    box.until(lambda: all(r in buf.phases.of_step(k) or gone(r) for r in peers),
               handle, wait(0.75))
-    heard = buf.phases.get(k, {}) if wait.lockstep else \
-        {r: m for r, (_, m) in buf.newest_phase.items()}
-    twist, report = node.act(k, {r: heard[r] for r in peers if r in heard})
+    phases = phases_of(k)
+    twist, report = node.act(k, {r: phases[r] for r in peers if r in phases})
     pub["cmd_vel"].put(twist)
     pub["agent_state"].put(report)
 
