@@ -112,13 +112,14 @@ def scan_compiled(poses: ArrayLike, scene: Scene, params: LaserParams,
 @njit(cache=True)
 def _sensor_model(r, z, u, sigma, sigma_rel, max_range, min_range, dropout):
     """:func:`.laser.add_noise` on ``r`` given its draws: ``z`` the standard normals,
-    ``u`` the uniforms (the same arithmetic, element by element)."""
+    ``u`` the uniforms (the same arithmetic, element by element, the reading rounded to
+    float32 as there)."""
     out = np.empty_like(r)
     for i in range(r.shape[0]):
         for b in range(r.shape[1]):
             ri = r[i, b]
             s = sigma + sigma_rel * (ri if np.isfinite(ri) else 0.0)
-            o = ri + s * z[i, b]
+            o = np.float64(np.float32(ri + s * z[i, b]))  # a LaserScan's float32
             if o > max_range:
                 o = np.inf
             if o < min_range or u[i, b] < dropout:
