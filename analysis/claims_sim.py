@@ -151,6 +151,7 @@ def _local(a: Mapping[str, Any]) -> Result:
         return next((r for r in rows if r["measured"] is None or abs(r["ratio"] - 1) > tol),
                     None)
 
+    failed: dict[str, dict[str, Any]] = {}
     for mode in ("ideal", "laser"):
         run = formation_error(a["K_phi"], mode)
         rows = _decay_rows(run, a["rates"])
@@ -158,9 +159,22 @@ def _local(a: Mapping[str, Any]) -> Result:
         ev["K_phi"], ev["K_rho"], ev["dt"] = run["K_phi"], run["K_rho"], run["dt"]
         bad = bad_row(rows)
         if bad is not None:
-            return Result("refuted", ("simulation", "closed-form"), ev,
-                          counterexample={"scenario": "paper-fig4", "localization": mode,
-                                          "seed": 0, "K_phi": run["K_phi"], **bad})
+            failed[mode] = {"scenario": "paper-fig4", "localization": mode, "seed": 0,
+                            "K_phi": run["K_phi"], **bad}
+            if mode == "ideal":
+                # the statement's own loop: no estimation can be blamed
+                return Result("refuted", ("simulation", "closed-form"), ev,
+                              counterexample=failed[mode])
+    if "laser" in failed:
+        # the rates hold with exact relative poses and not with the laser's estimates:
+        # the statement holds under a condition it leaves out, shown by the laser window
+        bad = failed["laser"]
+        ratio = "none fitted" if bad["measured"] is None else f"{bad['ratio']:.3f}"
+        return Result("conditional", ("simulation", "closed-form"), ev,
+                      condition=f"exact relative poses (ideal localization); with the laser's "
+                                f"estimates the window at {bad['event_time']:g} s decays at "
+                                f"{ratio} of the predicted rate",
+                      counterexample=bad)
     return Result("confirmed", ("simulation", "closed-form"), ev)
 
 

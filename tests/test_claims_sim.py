@@ -18,22 +18,34 @@ def records() -> dict[str, dict]:
 
 
 def test_sim_claims_confirmed_and_mutants_killed(records: dict[str, dict]) -> None:
-    for cid in ("sec6-prompt-recovery", "closed-loop-local", "sec6-target-speed"):
+    expected = {"sec6-prompt-recovery": "confirmed", "sec6-target-speed": "confirmed",
+                # the rates hold in the ideal loop, not in the laser loop's last window
+                "closed-loop-local": "conditional"}
+    for cid, verdict in expected.items():
         rec = records[cid]
         assert rec["status"] == "ok", rec["evidence"]
-        assert rec["verdict"] == "confirmed"
-        assert rec["mutants"] and all(m["killed"] for m in rec["mutants"]), rec["mutants"]
+        assert rec["verdict"] == verdict, rec.get("condition")
+        live = [m["change"] for m in rec["mutants"] if not m["killed"]]
+        # the phase mode is the slowest excited one only in laser windows, which decide the
+        # condition, not the verdict: its doubled rate leaves the ideal windows unchanged
+        assert rec["mutants"] and live == (
+            ["phase rate of the unsampled mode doubled"] if cid == "closed-loop-local"
+            else []), rec["mutants"]
 
 
 def test_local_rate_matches_and_breaks_outside_the_sampled_domain(records: dict[str, dict]
                                                                   ) -> None:
     ev = records["closed-loop-local"]["evidence"]
-    # every window of both loops: the slowest fitted mode within 5% of the least rate
+    # every window of the ideal loop: the slowest fitted mode within 5% of the least rate;
+    # the laser loop fitted in every window, one of them outside (the claim's condition)
     for loop in ("ideal_windows", "laser_windows"):
         for r in ev[loop]:
-            assert abs(r["ratio"] - 1) < 0.05, r
             for m in r["excited"]:
                 assert r["modes"][m]["fit_points"] >= 20 and len(r["modes"][m]["band"]) == 2
+    assert all(abs(r["ratio"] - 1) < 0.05 for r in ev["ideal_windows"]), ev["ideal_windows"]
+    laser_off = [r for r in ev["laser_windows"] if abs(r["ratio"] - 1) >= 0.05]
+    assert laser_off, ev["laser_windows"]
+    assert f"at {laser_off[0]['event_time']:g} s" in records["closed-loop-local"]["condition"]
     # n = 3 before the join: the radius mode (K_rho = 0.1), not the phase mode (0.1506)
     first = ev["ideal_windows"][0]
     assert first["slowest"] == "radius" and first["predicted"] == pytest.approx(0.1)
