@@ -260,3 +260,20 @@ def test_compiled_registration_equals_the_reference(rng):
             assert np.allclose(g.cov, w.cov, rtol=1e-7, atol=1e-12)
         n_hyps += len(want)
     assert n_hyps > 20
+
+
+def test_read_only_detections_use_the_compiled_signature_of_writable_ones(rng):
+    """A received message's arrays are read-only; the compiled registration must not meet
+    them as a new numba signature (compiled at run time in every process that does)."""
+    from encircle_core.kernel.localization import register_kernel
+    from encircle_core.localization.registration import register_compiled
+
+    pts = rng.uniform(-1, 1, (4, 2))
+    covs = np.tile(np.eye(2) * 1e-4, (4, 1, 1))
+    register_compiled(pts, covs, pts + 0.1, covs)
+    known = len(register_kernel.signatures)
+    frozen = [a.copy() for a in (pts, covs, pts + 0.1, covs)]
+    for a in frozen:
+        a.setflags(write=False)
+    register_compiled(*frozen)
+    assert len(register_kernel.signatures) == known

@@ -12,7 +12,7 @@ from sil_support import three_robots
 import encircle_core as ec
 from analysis.sil.reference import run_in_process
 from analysis.sil.supervisor import run_sil
-from encircle_core.sensing import laser
+from encircle_core.sensing import compiled, laser
 from encircle_core.sim import onboard, team
 from encircle_core.sim.agent import noisy_increments
 
@@ -71,6 +71,9 @@ def test_without_either_rounding_in_simulate_the_runs_differ(monkeypatch) -> Non
     wire = run_in_process(sc)
     with monkeypatch.context() as m:
         m.setattr(laser, "float32_ranges", lambda r: r)
+        # the compiled scans' sensor model is add_noise's twin (tested bit for bit against
+        # it): add_noise in its place, so the rounding taken out reaches the loop
+        m.setattr(compiled, "add_noise_compiled", laser.add_noise)
         float64_ranges = ec.simulate(sc)
     with monkeypatch.context() as m:
         def plain(u, params, rng, dt):

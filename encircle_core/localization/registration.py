@@ -194,8 +194,10 @@ def marker_predictions(q: ArrayLike, offset: float = 0.0
 
 def _as_detections(points: ArrayLike, covs: ArrayLike, name: str
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    p = np.asarray(points, dtype=float).reshape(-1, 2)
-    c = np.asarray(covs, dtype=float).reshape(-1, 2, 2)
+    # writable copies: a read-only array (a received message's) is another numba signature,
+    # compiled at run time in every process that meets it
+    p = np.array(points, dtype=float).reshape(-1, 2)
+    c = np.array(covs, dtype=float).reshape(-1, 2, 2)
     if len(p) != len(c):
         raise ConfigError(f"{name}: {len(p)} points but {len(c)} covariances")
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(c))):
