@@ -14,7 +14,9 @@ sources (:func:`check_workers`), with a time limit: a worker that cannot import 
 runs other code than this process (whose runs would differ), is one line naming it, not
 a hang or a traceback. A worker that dies mid-task is the scheduler's to handle: it
 reruns the task elsewhere (up to ``distributed.scheduler.allowed-failures`` times), and
-as a run depends on its task alone the result is the same.
+as a run depends on its task alone the result is the same. The cluster's own logs are
+kept to CRITICAL: a task's error reaches this process through its future, and at shutdown
+a worker's last heartbeat to the closed scheduler would otherwise print a traceback.
 """
 
 from __future__ import annotations
@@ -156,7 +158,7 @@ def _dask(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int, schedule
         if scheduler is None:
             cluster = LocalCluster(n_workers=min(workers, max(len(tasks), 1)), processes=True,
                                    threads_per_worker=1, dashboard_address=":0",
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.CRITICAL)
             client = Client(cluster)
         else:
             try:
