@@ -300,11 +300,16 @@ def _gain_mismatch(data: dict[str, Any], rng: np.random.Generator, level: float)
 FAULTS: dict[str, Fault] = {f.name: f for f in (
     Fault("kidnap", "robots are removed at 30-45% of the run", "robots removed", "count",
           1, _kidnap),
-    Fault("join", "a new robot joins at 30-45% of the run from a free spot",
+    Fault("join", "a new robot joins at 30-45% of the run from a free spot, any heading. "
+          "It localizes only when it and the target see each other at the join (the "
+          "localizer does not chain through teammates). Measured, laser loop, paper-fig4 "
+          "200 s, 100 seeds: 52% recover; 47 of 51 with that mutual view, 5 of 49 without",
           "its start distance from the target", "m", 1.5, _join),
     Fault("kidnap-relocate", "a robot is removed at 30-45% of the run and put back "
           "elsewhere (1.35-1.65 m from the target, any heading): its teammates' filters on "
-          "it are stale",
+          "it are stale. As for join, it localizes again only when it and the target see "
+          "each other. Measured (100 seeds): 49% recover; 40 of 44 with that view, 9 of 56 "
+          "without",
           "time away", "s", 1.0, _kidnap_relocate),
     Fault("short-radio", "radio range cut to a multiple of the splay chord 2R sin(pi/n) "
           "from the start (below 1 the ring cannot close; in the laser loop a robot that "
@@ -322,8 +327,9 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
           "probability", 0.1, _dropout, needs=("localization.laser.dropout_prob",),
           laser_only=True),
     Fault("odometry-bias", "every odometry is scaled wrongly, from the start (the filters "
-          "do not know it). Measured, laser loop, paper-fig4 200 s: 0.005 and 0.01 recover "
-          "in 4 of 4 seeds, 0.02 in 0 of 2 (errors 2-9%: a biased prediction between scans)",
+          "do not know it). Measured, laser loop, paper-fig4 200 s: 0.0025 recovers in 40 of "
+          "40 seeds, 0.005 in 29 of 40, 0.01 in 75 of 100, 0.02 in 1 of 40; the failures "
+          "hold a steady error just above the 2% band (2.4-2.9% at 0.005), not a loss",
           "fractional scale error", "fraction", 0.01, _odometry_bias,
           needs=("localization.odometry.bias",), laser_only=True),
     Fault("clutter", "objects stand 2-4 R from the target, alternately a robot-sized body "

@@ -19,7 +19,13 @@ import numpy as np
 
 from analysis.campaign.criteria import judge
 from analysis.campaign.executors import map_tasks
-from analysis.campaign.faults import check_supported, get_fault, jitter_start, strip_events
+from analysis.campaign.faults import (
+    Injection,
+    check_supported,
+    get_fault,
+    jitter_start,
+    strip_events,
+)
 from analysis.campaign.sweep import check_sweep, set_key
 from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import Scenario, scenario_from_dict
@@ -47,16 +53,21 @@ class Task:
     sweep_value: float | None = None
 
 
-def one_run(task: Task) -> tuple[dict[str, Any], float]:
-    """Simulate ``task``; returns its row of ``results.csv`` and its wall-clock seconds."""
-    t0 = time.perf_counter()
+def injected(task: Task) -> tuple[Injection, Scenario]:
+    """The fault of ``task`` applied to its base (the run's draws, in the run's order),
+    and the scenario it gives."""
     rng = np.random.default_rng(task.seed)
     data = copy.deepcopy(task.base)
     if task.sweep_key is not None:
         data = set_key(data, task.sweep_key, task.sweep_value)
-    fault = get_fault(task.fault)
-    inj = fault.apply(jitter_start(data, rng), rng, task.level)
-    sc = scenario_from_dict(inj.data, origin=f"{task.fault} seed {task.seed}")
+    inj = get_fault(task.fault).apply(jitter_start(data, rng), rng, task.level)
+    return inj, scenario_from_dict(inj.data, origin=f"{task.fault} seed {task.seed}")
+
+
+def one_run(task: Task) -> tuple[dict[str, Any], float]:
+    """Simulate ``task``; returns its row of ``results.csv`` and its wall-clock seconds."""
+    t0 = time.perf_counter()
+    inj, sc = injected(task)
     run = simulate(sc, localization=task.localization, seed=task.seed)
     out = judge(run.arrays, sc.planner.R, inj.time, task.tol, task.hold)
     row = {"seed": task.seed, "fault": task.fault, "level": task.level,

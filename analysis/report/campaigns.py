@@ -164,6 +164,7 @@ def build(ctx: Context) -> SectionResult:
           _below_sentence(stats),
           "### Failed seeds",
           failed_seeds(rows_by_fault, size),
+          *join_views(jobs, rows_by_fault),
           image(ctx, rec_png, "recovery times per fault"),
           "### Target-speed breakdown",
           table(("target speed / robot speed", "runs", "success rate", "median recovery [s]",
@@ -198,6 +199,32 @@ def failed_seeds(rows_by_fault: dict[str, list[dict[str, Any]]], size: Size) -> 
                 lines.append(f"- `{name}` seed {r['seed']} (final errors: {errs}): "
                              f"`{rerun_command(name, r['seed'], size)}`")
     return "\n".join(lines) if lines else "Every run of every fault succeeded."
+
+
+def join_views(jobs: dict[str, list[Any]], rows_by_fault: dict[str, list[dict[str, Any]]]
+               ) -> list[str]:
+    """For the faults that put a robot in by a join, its runs and failures by whether it
+    and the target saw each other at the join (:mod:`analysis.campaign.visibility`):
+    a heading and a table, or nothing when no such fault ran."""
+    from analysis.campaign.visibility import CASES, view_table
+
+    found = [(name, view_table(jobs[name], rows)) for name, rows in rows_by_fault.items()]
+    found = [(name, t) for name, t in found if t]
+    if not found:
+        return []
+    body = [(name, case, runs, failed) for name, t in found for case, runs, failed in t]
+    mutual = sum(f for _, c, _, f in body if c == CASES[0])
+    failed = sum(f for *_, f in body)
+    return ["### Why (re)joining robots fail",
+            "A robot gets its pose in the target's frame only from its own filter on the "
+            "target, which starts from a registration of the two scans: the robot and the "
+            "target must see each other (range and field of view of the laser, at the "
+            "join). The paper's localizer works within a weakly connected subnet of the "
+            "detection graph, through teammates; this one does not (docs/architecture.md, "
+            "\"Campaigns at scale\").",
+            table(("fault", "at the join", "runs", "failed"), body),
+            f"Of the {failed} failed runs of these faults, {failed - mutual} began without "
+            "that mutual view."]
 
 
 def _below_sentence(stats: list[tuple]) -> str:
