@@ -149,3 +149,28 @@ def test_the_message_definitions_are_kept_as_msg_files() -> None:
     for name in codec.MESSAGE_TYPES:
         text = (codec.MSG_DIR / f"{name}.msg").read_text()
         assert "std_msgs/Header header" in text or "builtin_interfaces/Time" in text
+
+
+def test_a_broadcast_whose_increments_do_not_span_its_scans_is_refused() -> None:
+    store = codec.typestore()
+    msg = store.deserialize_cdr(codec.encode_broadcast(1, DT_NS, _broadcast(1)),
+                                codec.MESSAGE_TYPES["Broadcast"])
+    msg.increments = msg.increments[:-3]
+    bad = bytes(store.serialize_cdr(msg, codec.MESSAGE_TYPES["Broadcast"]))
+    with pytest.raises(codec.WireError, match="carries 2 of them"):
+        codec.decode_broadcast(bad, "robot_1/radio/broadcast")
+
+
+def test_a_missed_scan_restarts_what_a_carrier_sends() -> None:
+    """A real-time step whose scan came too late is skipped; the increments sent after it
+    start at the next scan, so a teammate never reads past the end of them."""
+    carrier = ec.Carrier.from_scenario(ec.load_scenario("paper-fig4"), 1)
+    none = Detections(np.zeros((0, 2)), np.zeros((0, 2, 2)))
+    for m in (0, 1, 2, 4, 5):
+        carrier.read_odometry((0.01, 0.0, 0.001))
+        carrier.read_detections(m, none)
+        b = carrier.broadcast()
+        assert len(b.increments) == b.scan - b.first + 1
+        codec.decode_broadcast(codec.encode_broadcast(m, DT_NS, b), "robot_1/radio/broadcast")
+    assert (b.first, b.scan) == (4, 5)
+    assert b.increment(3, 0) is None

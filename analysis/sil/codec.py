@@ -194,6 +194,9 @@ def decode_broadcast(data: bytes, key_expr: str) -> tuple[int, Broadcast]:
                         f"covariance numbers and {len(incs)} increment numbers")
     if not (np.isfinite(points).all() and np.isfinite(covs).all() and np.isfinite(incs).all()):
         raise WireError(f"{key_expr}: a broadcast with numbers that are not finite")
+    if len(incs) // 3 != int(msg.scan) - int(msg.first) + 1:
+        raise WireError(f"{key_expr}: a broadcast of scan {msg.scan} with increments from "
+                        f"scan {msg.first} carries {len(incs) // 3} of them")
     det = Detections(points.reshape(k, 2), covs.reshape(k, 2, 2)) if msg.has_detections \
         else None
     increments = tuple(tuple(row) for row in incs.reshape(-1, 3).tolist())

@@ -75,14 +75,21 @@ class Carrier:
 
     def read_detections(self, m: int, det: Detections) -> None:
         """Keep scan ``m``'s detections with the odometry accumulated since the previous
-        scan (``U(m)``), and forget scan ``m - history``."""
+        scan (``U(m)``), and forget scan ``m - history``. After a missed scan (a real-time
+        step whose scan came too late) the increments start again at ``m``: the ones
+        before cannot be composed across the gap, so what it sends stays ``U(first..m)``
+        without a hole."""
+        if m != self.last_scan + 1:
+            self.increments.clear()
+            for s in [s for s in self.detections if s <= m - self.history]:
+                del self.detections[s]
         self.detections[m] = det
         self.increments[m] = ZERO_POSE if self.partial is None else self.partial
         self.partial = None
         self.detections.pop(m - self.history, None)
         self.increments.pop(m - self.history, None)
         self.last_scan = m
-        # scans come one by one, oldest first: the dict holds first..m in order
+        # the dict holds first..m in order (restarted at a gap)
         self._sent = (next(iter(self.increments)), tuple(self.increments.values()))
 
     def read_scan(self, m: int, ranges: ArrayLike) -> Detections:
