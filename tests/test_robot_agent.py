@@ -95,11 +95,29 @@ def test_the_batched_team_gives_the_reference_numbers(changes) -> None:
     assert np.isfinite(runs["team"]["est_polar"]).any()
 
 
-def test_a_silent_target_runs_on_the_reference() -> None:
+@pytest.mark.slow
+@pytest.mark.parametrize("changes", [
+    {"duration": 150.0, "seed": 5},
+    {"duration": 60.0, "radio": {"loss": 0.3, "delay": 0.2},
+     "events": [{"time": 20.0, "kind": "join", "robot": 4},
+                {"time": 40.0, "kind": "kidnap", "robot": 2}]},
+], ids=["150s", "lossy-delayed-radio-join-and-kidnap"])
+def test_the_batched_team_gives_the_reference_numbers_with_a_silent_target(changes) -> None:
+    """The silent target's software (identification, phase frames) on the agents gives
+    the shared-state reference's numbers."""
+    runs = _both(load_scenario("noncooperating").replace(**changes))
+    for key, ref in runs["reference"].items():
+        np.testing.assert_array_equal(runs["team"][key], ref, err_msg=key)
+    identified = np.isfinite(runs["team"]["est_polar"][-1, :, 0])
+    assert identified.sum() >= 2  # robots locked on the target: the frames were in use
+
+
+def test_a_silent_target_runs_on_the_batched_team_or_the_reference() -> None:
     sc = load_scenario("noncooperating")
-    loc = make_localization("laser", sc, [r.id for r in sc.robots],
-                            np.random.default_rng(0), "team")
-    assert type(loc) is LaserLocalization
+    ids = [r.id for r in sc.robots]
+    team = make_localization("laser", sc, ids, np.random.default_rng(0), "team")
+    reference = make_localization("laser", sc, ids, np.random.default_rng(0), "reference")
+    assert type(team) is TeamLocalization and type(reference) is LaserLocalization
 
 
 def test_an_unknown_onboard_is_a_config_error() -> None:

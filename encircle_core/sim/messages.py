@@ -7,10 +7,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import NDArray
+
 from encircle_core.localization.se2 import Pose3
 from encircle_core.sensing.detector import Detections
 
-__all__ = ["Broadcast", "PhaseMessage", "Command", "Message", "STOP"]
+__all__ = ["Broadcast", "PhaseMessage", "FrameMessage", "Command", "Message", "STOP"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,36 @@ class PhaseMessage:
     phase: float
     Omega_r: float
     forcing: float
+
+
+@dataclass(frozen=True, eq=False)
+class FrameMessage:
+    """What a robot tells its teammates about its odometric frame F with a silent
+    target: what the phase frames (the rotation of each teammate's F into one's own)
+    are estimated from.
+
+    Attributes
+    ----------
+    sender
+        Robot id.
+    target
+        ``(2,)`` its locked target's position in F (None before it has locked on one).
+    first
+        Scan index of ``odometric[0]``.
+    odometric
+        Its odometric poses ``Q(first) .. Q(last scan)`` (its pose in F at each scan),
+        the last ``history`` of them.
+    """
+
+    sender: int
+    target: NDArray[np.float64] | None
+    first: int
+    odometric: tuple[Pose3, ...]
+
+    def odometric_at(self, s: int) -> Pose3 | None:
+        """``Q(s)`` if this message carries it, else None."""
+        at = s - self.first
+        return self.odometric[at] if 0 <= at < len(self.odometric) else None
 
 
 @dataclass(frozen=True)

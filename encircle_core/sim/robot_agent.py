@@ -24,12 +24,21 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.errors import ConfigError
 from encircle_core.localization.bank import Advance, advance_filters
-from encircle_core.localization.se2 import Pose3, compose3, inverse3
+from encircle_core.localization.phase_frames import FrameLocks, consensus
+from encircle_core.localization.se2 import Pose3, compose3, inverse, inverse3, transform
+from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import Detections, detect
 from encircle_core.sim.agent import TARGET, AgentParams, scan_steps
 from encircle_core.sim.agent_control import RobotController
-from encircle_core.sim.messages import STOP, Broadcast, Command, Message, PhaseMessage
+from encircle_core.sim.messages import (
+    STOP,
+    Broadcast,
+    Command,
+    FrameMessage,
+    Message,
+    PhaseMessage,
+)
 from encircle_core.sim.onboard import Localizer
 
 if TYPE_CHECKING:
@@ -216,7 +225,8 @@ class Agent(Carrier):
 
     def __init__(self, rid: int, params: AgentParams, history: int = 20,
                  controller: RobotController | None = None,
-                 scan_period: float | None = None) -> None:
+                 scan_period: float | None = None, target: TargetParams | None = None,
+                 lag: int = 0) -> None:
         super().__init__(rid, params, history, scan_period)
         self.localizer = Localizer(params)
         self.held: dict[int, Broadcast] = {}
@@ -225,6 +235,16 @@ class Agent(Carrier):
         #: the increments behind the pose in the target's frame, kept until a scan or a
         #: filter step changes them (the key, the sender's increments, own, the sender's)
         self._scans_since: tuple | None = None  # type: ignore[type-arg]
+        #: a silent target's software (None while the target cooperates): the candidate
+        #: tracks, the phase-frame locks, the odometric pose Q at each scan kept, the
+        #: teammates' views by scan, the filter scan last offered per teammate
+        self.tracker = None if target is None else TargetTracker(target, params.marker.offset)
+        self.frames = None if target is None else FrameLocks(params.frames)
+        self.lag = lag
+        self.odometric: dict[int, Pose3] = {}
+        self.views: dict[int, dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]]] = {}
+        self.offered: dict[int, int] = {}
+        self._frame_sent: tuple[int, tuple[Pose3, ...]] = (0, ())
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, rid: int) -> Agent:
@@ -344,8 +364,12 @@ class Agent(Carrier):
     def register(self, news: Sequence[tuple[int, int, Detections, Detections, bool]]
                  ) -> None:
         """Register (or respawn into) the filters of the news, after the filter steps."""
+        loc = self.localizer
         for j, m, own, det_j, respawn in news:
-            self.localizer.register(j, m, own, det_j, respawn)
+            loc.register(j, m, own, det_j, respawn)
+            if self.tracker is not None and loc.at.get(j) == m and \
+                    loc.travel.get(j, 0.0) >= self.tracker.params.confirm_travel:
+                self.views.setdefault(m, {})[j] = (loc.filters[j].dominant()[0], det_j.points)
 
     def localize(self) -> None:
         """Bring the filters up to the news held (:meth:`news`, the filter steps, then
@@ -392,3 +416,124 @@ class Agent(Carrier):
     def hypotheses(self) -> int:
         """How many hypotheses its filters hold in all."""
         return sum(len(f.x) for f in self.localizer.filters.values())
+
+    # --- a silent target (docs/architecture.md, "One robot's software") -------------
+
+    def read_detections(self, m: int, det: Detections) -> None:
+        """As :meth:`Carrier.read_detections`; with a silent target also the odometric
+        pose ``Q(m) = Q(previous scan) (+) U(m)`` (``U(m)`` alone when the previous scan
+        is gone), over the last ``history`` scans."""
+        last = self.last_scan
+        super().read_detections(m, det)
+        if self.tracker is None:
+            return
+        q = self.odometric
+        prev = q.get(last)
+        u = self.increments[m]
+        q[m] = u if prev is None else compose3(prev, u)
+        q.pop(m - self.history, None)
+        self._frame_sent = (next(iter(q)), tuple(q.values()))
+
+    def identify(self) -> None:
+        """Update the candidate tracks with the scan its teammates' views have reached
+        (its latest, or ``lag`` scans back under radio delay), then forget older views
+        (:class:`~encircle_core.localization.target.TargetTracker`)."""
+        if self.tracker is None:
+            return
+        m = self.last_scan - self.lag
+        own = self.detections.get(m)
+        q = self.odometric.get(m)
+        if own is None or q is None:
+            return
+        views = self.views
+        self.tracker.update(m, self.id, np.array(q), own.points, views.pop(m, {}))
+        for old in [s for s in views if s < m]:
+            del views[old]
+
+    def target(self) -> NDArray[np.float64] | None:
+        """The locked silent target's position in its odometric frame F, or None."""
+        return None if self.tracker is None else self.tracker.target()
+
+    def odometric_pose(self) -> Pose3 | None:
+        """Its pose now in its odometric frame F (its pose at its join), None before a
+        scan."""
+        q = self.odometric.get(self.last_scan)
+        if q is None:
+            return None
+        return q if self.partial is None else compose3(q, self.partial)
+
+    def pose_about_silent_target3(self) -> Pose3 | None:
+        """Its pose in its target frame (F's axes, centred at the identified target) as
+        floats, None before it has locked on a target."""
+        tgt = self.target()
+        q = self.odometric_pose()
+        if tgt is None or q is None:
+            return None
+        return (q[0] - float(tgt[0]), q[1] - float(tgt[1]), q[2])
+
+    def frame_message(self) -> FrameMessage:
+        """What it tells its teammates for the phase frames: its target in F and its
+        odometric poses over the scans it keeps."""
+        first, poses = self._frame_sent
+        tgt = self.target()
+        if tgt is not None:
+            tgt.setflags(write=False)
+        return FrameMessage(self.id, tgt, first, poses)
+
+    def offer_rotations(self, teammates: Mapping[int, FrameMessage]) -> None:
+        """One estimate of ``R_ij`` per teammate j per new scan of its filter on j to its
+        locks: ``theta(Q_i) + theta(X_ij) - theta(Q_j)``, ``X_ij`` the heaviest
+        hypothesis that maps j's target onto its own within ``tol``, if it weighs at
+        least ``dominance`` (else a miss). ``teammates``: the frame messages of the
+        robots it converts phases for (in their order), its own among them."""
+        tgt = self.target()
+        if self.frames is None or tgt is None or self.tracker is None:
+            return
+        prm, loc, locks = self.params.frames, self.localizer, self.frames
+        for j, msg in teammates.items():
+            f = loc.at.get(j)
+            if j == self.id or f is None or msg.target is None or self.offered.get(j) == f:
+                continue
+            self.offered[j] = f
+            qa, qb = self.odometric.get(f), msg.odometric_at(f)
+            if qa is None or qb is None or \
+                    loc.travel.get(j, 0.0) < self.tracker.params.confirm_travel:
+                continue
+            qa_, qb_ = np.array(qa), np.array(qb)
+            p_a = transform(inverse(qa_), tgt)
+            p_b = transform(inverse(qb_), msg.target)
+            bank = loc.filters[j]
+            hyps = bank.x
+            miss = np.linalg.norm(transform(hyps, p_b) - p_a, axis=-1)
+            ok = np.flatnonzero(miss <= prm.tol)
+            if not len(ok):
+                locks.miss(j)
+                continue
+            k = ok[np.argmax(bank.weights[ok])]
+            if bank.weights[k] < prm.dominance:
+                locks.miss(j)
+                continue
+            locks.offer(j, float(qa_[2] + hyps[k, 2] - qb_[2]))
+
+    def locks(self) -> dict[int, float]:
+        """A copy of its locked rotations ``{j: R_ij}`` (what it tells its teammates)."""
+        return {} if self.frames is None else dict(self.frames.locked)
+
+    def rotations(self, teammates_locks: Mapping[int, Mapping[int, float]]
+                  ) -> dict[int, float]:
+        """``{j: R_ij}``: the rotation of every teammate's odometric frame in its own
+        that the most paths of locks agree on
+        (:func:`~encircle_core.localization.phase_frames.consensus`), from its locks and
+        ``teammates_locks`` (those of the teammates it hears that have a target); its
+        own lock is corrected where strictly more paths disagree with it."""
+        if self.frames is None or self.target() is None:
+            return {}
+        locks = {k: v for k, v in teammates_locks.items() if k != self.id}
+        locks[self.id] = self.frames.locked  # consensus corrects its own in place
+        return consensus(self.id, locks, self.params.frames.agree)
+
+    def forget(self, rid: int) -> None:
+        """Teammate ``rid`` left or joined again: its odometric frame is a new one."""
+        if self.frames is not None:
+            self.frames.drop(rid)
+        self.offered.pop(rid, None)

@@ -11,11 +11,9 @@ answers :meth:`Localization.believe` and is told what happens through its hooks
 ``laser``
     Each robot estimates it with its laser, detector and mutual localizer
     (:mod:`encircle_core.sim.agent`); it has no belief (NaN) until its filter on the target
-    has a hypothesis. With a cooperating target the robots' agents run batched
-    (:class:`TeamLocalization`); the reference,
-    :class:`LaserLocalization` on the shared-state
-    :class:`~encircle_core.sim.onboard.Agents`, gives the same numbers and runs the
-    silent target.
+    has a hypothesis. The robots' agents run batched (:class:`TeamLocalization`), for a
+    cooperating and for a silent target; the reference, :class:`LaserLocalization` on
+    the shared-state :class:`~encircle_core.sim.onboard.Agents`, gives the same numbers.
 """
 
 from __future__ import annotations
@@ -275,8 +273,8 @@ class LaserLocalization:
 
 class TeamLocalization(LaserLocalization):
     """:class:`LaserLocalization` on the batched agents
-    (:class:`~encircle_core.sim.team.Team`), for a cooperating target: the same numbers
-    with fewer array operations per step. The carriers of a step are stacked once, the
+    (:class:`~encircle_core.sim.team.Team`), for a cooperating or a silent target: the
+    same numbers with fewer array operations per step. The carriers of a step are stacked once, the
     disc is skipped when the team fits in a box within range (everyone hears everyone,
     the disc's own answer), relative poses are taken row by row on floats
     (:func:`~encircle_core.localization.se2.relative_pose_rows`, the same numbers), and
@@ -289,7 +287,8 @@ class TeamLocalization(LaserLocalization):
                  channel: Channel | None, stations: dict[int, int], lag: int) -> Team:
         from encircle_core.sim.team import Team
 
-        return Team(params, rng, bodies, channel, stations)
+        return Team(params, rng, bodies, channel, stations,
+                    target=None if self.cooperating else params.target, lag=lag)
 
     def _hears(self, positions: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Everyone hears everyone when the carriers fit in a box whose diagonal is
@@ -306,7 +305,8 @@ class TeamLocalization(LaserLocalization):
         self._step = (carriers, world.active.nonzero()[0])
         scanning = k % self.scan_every == 0
         if scanning:
-            self.scan(carriers, poses, None)
+            self.scan(carriers, poses,
+                      None if self.cooperating else self._silent_target(world.target))
         self.agents.exchange(k, carriers, carriers, self._hears(poses[:, :2]))
         localized = scanning or self.agents.channel is not None
         if localized:
@@ -319,30 +319,36 @@ class TeamLocalization(LaserLocalization):
             for m, dom in sorted(self.agents.new_dominants(self._seen).items()):
                 if m in self._truth:
                     self.dominance.record(dom, *self._truth[m])
+        if not self.cooperating:
+            self.agents.identify(scanning)
 
     def believe(self, world: World, cols: NDArray[np.int64]) -> Belief:
         rids = [self.ids[c] for c in cols]
-        est = self.agents.poses_in_target_frame(rids)
+        est = self.agents.poses_in_target_frame(rids) if self.cooperating else \
+            self.agents.poses_about_silent_target(rids)
         if self.agents.params.backend == "compiled":
             from encircle_core.kernel.control import polar_of_pose_compiled
 
             polar = polar_of_pose_compiled(est)
         else:
             polar = polar_of_pose(est)
-        return Belief(est, polar, None, self.agents.hypothesis_counts(rids))
+        frame = None if self.cooperating else self.start_heading[cols]
+        return Belief(est, polar, frame, self.agents.hypothesis_counts(rids))
 
     def odometry(self, before: World, after: World) -> None:
         carriers, on = self._step
-        p0 = before.pose[on].tolist() + [before.target.tolist()]
-        p1 = after.pose[on].tolist() + [after.target.tolist()]
+        p0, p1 = before.pose[on].tolist(), after.pose[on].tolist()
+        if self.cooperating:
+            p0.append(before.target.tolist())
+            p1.append(after.target.tolist())
         self.agents.odometry(carriers, relative_pose_rows(p0, p1), self.dt)
 
 
 def make_localization(mode: str, scenario: Scenario, ids: list[int],
                       rng: np.random.Generator, onboard: str = "team") -> Localization:
     """The strategy named ``mode`` (one of :data:`LOCALIZATION_MODES`) for ``scenario``;
-    for the laser, ``onboard`` (one of :data:`ONBOARD`) picks the batched agents (a
-    cooperating target; a silent one runs on the reference) or the reference.
+    for the laser, ``onboard`` (one of :data:`ONBOARD`) picks the batched agents or the
+    reference.
 
     Raises
     ------
@@ -357,7 +363,7 @@ def make_localization(mode: str, scenario: Scenario, ids: list[int],
         from encircle_core.sim.sensing_config import agent_params
 
         params = agent_params(scenario.localization)
-        if onboard == "team" and scenario.target.cooperating:
+        if onboard == "team":
             return TeamLocalization(scenario, ids, params, rng)
         return LaserLocalization(scenario, ids, params, rng)
     raise ConfigError(f"unknown localization {mode!r} "

@@ -4,9 +4,10 @@ target, stepped together (one ray cast, one detector call and one filter-bank ca
 everyone), with the simulated radio between them.
 
 :class:`Team` answers what :class:`~encircle_core.sim.onboard.Agents` (the reference)
-answers for a cooperating target, with the same numbers (tested over whole runs); the
-agents share nothing mutable, only the radio (the world's) passes their broadcasts.
-A silent target runs on the reference.
+answers, for a cooperating or a silent target, with the same numbers (tested over whole
+runs); the agents share nothing mutable, only the radio (the world's) passes their
+broadcasts, and with a silent target their frame messages and locks (as the reference
+reads them: current, within the step).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from encircle_core.sim.robot_agent import Agent, Carrier
 from encircle_core.sim.sensor_world import cast_scans
 
 if TYPE_CHECKING:
+    from encircle_core.localization.target import TargetParams
     from encircle_core.sensing.radio import Channel
 
 __all__ = ["Team"]
@@ -37,14 +39,20 @@ _NO_POSE = (math.nan, math.nan, math.nan)
 class Team:
     """The agents of all robots and the target's carrier, with the radio.
 
-    Parameters are those of :class:`~encircle_core.sim.onboard.Agents` (a cooperating
-    target: no identification).
+    Parameters are those of :class:`~encircle_core.sim.onboard.Agents` (``target``
+    None: the target cooperates; otherwise each agent identifies it with these
+    parameters, ``lag`` scans back).
     """
 
     def __init__(self, params: AgentParams, rng: np.random.Generator,
                  bodies: WorldBodies = NO_BODIES, channel: Channel | None = None,
-                 stations: dict[int, int] | None = None, history: int = 20) -> None:
+                 stations: dict[int, int] | None = None, history: int = 20,
+                 target: TargetParams | None = None, lag: int = 0) -> None:
         self.params = params
+        self.target_params = target
+        self.lag = lag
+        #: the last phase frames (their inputs' key, the rotations): the reference's cache
+        self._rotations: tuple[tuple, NDArray[np.float64]] | None = None  # type: ignore[type-arg]
         self.rng = rng
         self.bodies = bodies
         self.channel = channel
@@ -59,7 +67,8 @@ class Team:
     def join(self, rid: int) -> None:
         """Robot ``rid`` starts (again) with a fresh agent."""
         self.leave(rid)
-        self.agents[rid] = self.carriers[rid] = Agent(rid, self.params, self.history)
+        self.agents[rid] = self.carriers[rid] = Agent(rid, self.params, self.history,
+                                                      target=self.target_params, lag=self.lag)
 
     def leave(self, rid: int) -> None:
         """Robot ``rid`` is removed from the world (its messages in flight with it)."""
@@ -68,6 +77,8 @@ class Team:
         self.agents.pop(rid, None)
         self.carriers.pop(rid, None)
         self.sent.pop(rid, None)
+        for agent in self.agents.values():
+            agent.forget(rid)
         if self.channel is not None and rid in self.stations:
             self.channel.forget(self.stations[rid])
 
@@ -150,7 +161,47 @@ class Team:
         return out
 
     def identify(self, scanned: bool) -> None:
-        """Nothing to identify: the target cooperates."""
+        """Silent target: at a scan every agent updates its candidate tracks
+        (:meth:`~encircle_core.sim.robot_agent.Agent.identify`); nothing otherwise."""
+        if not scanned:
+            return
+        for agent in self.agents.values():
+            agent.identify()
+
+    def frame_rotations(self, rids: list[int]) -> NDArray[np.float64]:
+        """``(n, n)`` orientation of robot b's odometric frame in robot a's (NaN when a
+        cannot tell), as :meth:`~encircle_core.sim.onboard.Agents.frame_rotations`:
+        every agent offers its locks its estimates from the robots' frame messages, then
+        in the robots' order each takes the consensus of its locks and those of the
+        teammates it hears (as they stand then: an earlier robot's correction of its own
+        lock is seen by the later ones). Unchanged inputs give the last answer (the
+        reference's cache, which skips the consensus and its corrections)."""
+        agents = [self.agents[i] for i in rids]
+        sent = {i: a.frame_message() for i, a in zip(rids, agents, strict=True)}
+        for a in agents:
+            a.offer_rotations(sent)
+        has = [sent[i].target is not None for i in rids]
+        key = (tuple(rids), tuple(not h for h in has), tuple(tuple(a.held) for a in agents),
+               tuple(-1 if a.frames is None else a.frames.version for a in agents))
+        if self._rotations is not None and self._rotations[0] == key:
+            return self._rotations[1].copy()
+        n = len(rids)
+        out = np.full((n, n), np.nan)
+        col = {i: b for b, i in enumerate(rids)}
+        for a, (i, agent) in enumerate(zip(rids, agents, strict=True)):
+            out[a, a] = 0.0
+            if not has[a]:
+                continue
+            heard = agent.held
+            got = agent.rotations({k: self.agents[k].locks() for k, h in zip(rids, has,
+                                                                           strict=True)
+                                   if h and k != i and k in heard})
+            for j, value in got.items():
+                b = col.get(j)
+                if b is not None and b != a:
+                    out[a, b] = value
+        self._rotations = (key, out.copy())
+        return out
 
     def hypothesis_counts(self, rids: list[int]) -> NDArray[np.float64]:
         """``(n,)`` how many hypotheses each robot's filters hold in all."""
@@ -169,5 +220,15 @@ class Team:
         for rid in rids:
             agent = self.agents.get(rid)
             q = None if agent is None else agent.pose_in_target_frame3()
+            rows.append(_NO_POSE if q is None else q)
+        return np.array(rows, dtype=float).reshape(-1, 3)
+
+    def poses_about_silent_target(self, rids: list[int]) -> NDArray[np.float64]:
+        """``(n, 3)`` robots ``rids``' poses in their target frames (NaN rows: none yet),
+        stacked once."""
+        rows = []
+        for rid in rids:
+            agent = self.agents.get(rid)
+            q = None if agent is None else agent.pose_about_silent_target3()
             rows.append(_NO_POSE if q is None else q)
         return np.array(rows, dtype=float).reshape(-1, 3)
