@@ -63,6 +63,24 @@ def test_a_hand_loop_over_three_agents_reproduces_simulate() -> None:
 
 
 @pytest.mark.slow
+def test_a_hand_loop_over_agents_with_their_own_gains_reproduces_simulate() -> None:
+    """Robots with their own planner gains: each agent computes its neighbours' phase
+    rates with the neighbours' gains (their phase messages carry them), as the loop's
+    batch does."""
+    sc = _three_robots(30.0)
+    own = [{"K_phi": 0.3}, {"Omega": 0.1, "K_rho": 0.2}, None]
+    sc = sc.replace(robots=[{"id": r.id, "pose": list(r.pose), "planner": g}
+                            for r, g in zip(sc.robots, own, strict=True)])
+    poses, agents = _hand_loop(sc)
+    run = ec.simulate(sc)
+    assert all(a.belief is not None for a in agents)
+    np.testing.assert_array_equal(poses, run.arrays["pose"])
+    same = ec.simulate(sc.replace(robots=[{"id": r.id, "pose": list(r.pose)}
+                                          for r in sc.robots]))
+    assert np.abs(same.arrays["pose"] - run.arrays["pose"]).max() > 1e-3  # the gains act
+
+
+@pytest.mark.slow
 def test_a_hand_loop_with_another_seed_differs() -> None:
     """The comparison above can fail: another seed's sensing gives other poses."""
     sc = _three_robots(15.0)

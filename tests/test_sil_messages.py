@@ -149,3 +149,17 @@ def test_the_message_definitions_are_kept_as_msg_files() -> None:
     for name in codec.MESSAGE_TYPES:
         text = (codec.MSG_DIR / f"{name}.msg").read_text()
         assert "std_msgs/Header header" in text or "builtin_interfaces/Time" in text
+
+
+def test_robots_with_their_own_gains_are_refused_by_the_sil_in_one_line() -> None:
+    """The wire's phase messages carry no gains, so a robot could not take its
+    neighbours' own phase gains: the SIL says so rather than run other numbers."""
+    from analysis.sil.supervisor import supported
+
+    sc = ec.load_scenario("paper-fig4")
+    assert supported(sc) == []
+    own = sc.replace(robots=[{"id": r.id, "pose": list(r.pose), "active": r.active,
+                              "planner": {"K_phi": 0.3} if r.id == 1 else None}
+                             for r in sc.robots])
+    lines = supported(own)
+    assert len(lines) == 1 and "own planner gains" in lines[0] and "\n" not in lines[0]

@@ -49,6 +49,9 @@ def supported(scenario: ec.Scenario) -> list[str]:
                    "cooperating target's carrier")
     if not scenario.radio.ideal:
         out.append("radio loss or delay: the SIL's radio is the middleware")
+    if any(r.planner is not None for r in scenario.robots):
+        out.append("robots with their own planner gains (robots[].planner): the SIL's "
+                   "phase messages carry no gains")
     if scenario.reference_only:
         out.append("reference_only: the robots ride their references, no software runs")
     return out

@@ -7,11 +7,13 @@ It runs :func:`~encircle_core.control.controller.control_step` for its robot alo
 (its own and the teammates' it hears): with the ideal radio every robot of a connected
 component holds the same phases, so each computes the same ring and the same rates as
 the loop's batch over all robots (:mod:`encircle_core.sim.simulate`), and the numbers are
-the same. Neighbours' rates use the robot's own planner gains (the team's).
+the same. Neighbours' rates use the neighbours' phase gains (``K_phi``, ``Omega``), which
+their phase messages carry: robots may run their own (``robots[].planner``).
 """
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 
 import numpy as np
@@ -41,6 +43,9 @@ class RobotController:
         self.forcing = float(forcing)
         self.state: ControllerState | None = None
         self._fresh = False
+        #: its own phase gains, as its messages carry them
+        self._K_phi = _own(gains.K_phi)
+        self._Omega = None if gains.Omega is None else _own(gains.Omega)
 
     def start(self, polar: NDArray[np.float64]) -> None:
         """Start the exosystem at the belief ``polar = (rho, gamma, phi)``: ``rho^r = rho``,
@@ -59,7 +64,20 @@ class RobotController:
         if self.state is None:
             return None
         return PhaseMessage(self.id, float(self.state.phi_r[0]), float(self.state.Omega_r[0]),
-                            self.forcing)
+                            self.forcing, self._K_phi, self._Omega)
+
+    def _ring_gains(self, held: Sequence[PhaseMessage]) -> PlannerGains:
+        """Its gains, with the phase gains of ``held`` (in their order) as per-robot
+        arrays when some sender's differ from its own (a message without them: its own)."""
+        kp = [self._K_phi if m.K_phi is None else m.K_phi for m in held]
+        om = [self._Omega if m.Omega is None else m.Omega for m in held]
+        if all(k == self._K_phi for k in kp) and all(o == self._Omega for o in om):
+            return self.gains
+        new = copy.copy(self.gains)
+        object.__setattr__(new, "K_phi", np.array(kp, dtype=float))
+        if self._Omega is not None:
+            object.__setattr__(new, "Omega", np.array(om, dtype=float))
+        return new
 
     def _ring(self, phases: Sequence[PhaseMessage]
               ) -> tuple[RingNeighbours, tuple[NDArray[np.float64], NDArray[np.float64]]]:
@@ -69,7 +87,7 @@ class RobotController:
         a = [m.sender for m in held].index(self.id)
         nb = ring_neighbours(np.array([m.phase for m in held]))
         dphi, _ = phase_rates(nb, np.array([m.Omega_r for m in held]),
-                              np.array([m.forcing for m in held]), self.gains)
+                              np.array([m.forcing for m in held]), self._ring_gains(held))
         own = RingNeighbours(np.zeros(1, dtype=np.intp), np.zeros(1, dtype=np.intp),
                              nb.gap_ahead[a:a + 1], nb.gap_behind[a:a + 1])
         return own, (dphi[nb.succ[a:a + 1]], dphi[nb.pred[a:a + 1]])
@@ -91,3 +109,8 @@ class RobotController:
                            self.robot, self.dt, dphi)
         self.state = out.next_state
         return Command(float(out.v[0]), float(out.omega[0]))
+
+
+def _own(gain: float | NDArray[np.float64]) -> float:
+    """A robot's own gain: the team's scalar, or its entry of a per-robot ``(1,)``."""
+    return float(np.asarray(gain, dtype=float).reshape(-1)[0])

@@ -66,12 +66,17 @@ class PhaseMessage:
         Its ``Omega^r`` now [rad/s] (Version 3's agreement state; 0 otherwise).
     forcing
         Its Version 3 forcing term [rad/s] (0 otherwise).
+    K_phi, Omega
+        Its own phase gain [1/s] and Version 1 angular speed [rad/s], which its phase
+        rate takes (robots may run their own gains); None: the receiver's.
     """
 
     sender: int
     phase: float
     Omega_r: float
     forcing: float
+    K_phi: float | None = None
+    Omega: float | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -253,11 +253,7 @@ class Agent(Carrier):
         from encircle_core.sim.sensing_config import agent_params
 
         params = agent_params(scenario.localization)
-        gains = scenario.robot_gains([r.id for r in scenario.robots])
-        col = [r.id for r in scenario.robots].index(rid)
-        per = {k: getattr(gains, k)[col:col + 1] for k in ("K_rho", "K_phi", "Omega")
-               if isinstance(getattr(gains, k), np.ndarray)}
-        gains = gains.per_robot(**per) if per else gains
+        gains = scenario.robot_gains([rid])  # its own, as (1,) arrays when per robot
         control = RobotController(rid, gains, scenario.tracker.gains, scenario.robot.params,
                                   scenario.dt, scenario.planner.forcing.get(rid, 0.0))
         return cls(rid, params, controller=control,
