@@ -138,6 +138,14 @@ def test_a_silent_target_runs_on_the_batched_team_or_the_reference() -> None:
     assert type(team) is TeamLocalization and type(reference) is LaserLocalization
 
 
+def test_an_agent_for_a_silent_target_is_refused_in_one_line() -> None:
+    """Driven agent by agent it would never localize (no target talks): refused."""
+    with pytest.raises(ec.ConfigError) as err:
+        ec.Agent.from_scenario(load_scenario("noncooperating"), 1)
+    text = str(err.value)
+    assert "\n" not in text and text.startswith("agent 1: a silent target")
+
+
 def test_an_unknown_onboard_is_a_config_error() -> None:
     sc = load_scenario("paper-fig4")
     with pytest.raises(ec.ConfigError, match="unknown onboard 'fast'"):

@@ -249,9 +249,21 @@ class Agent(Carrier):
     @classmethod
     def from_scenario(cls, scenario: Scenario, rid: int) -> Agent:
         """Robot ``rid``'s software as ``scenario`` configures it (sensing, filters,
-        planner, tracker, wheels; scans every ``round(period / dt)`` control steps)."""
+        planner, tracker, wheels; scans every ``round(period / dt)`` control steps).
+
+        Raises
+        ------
+        ConfigError
+            For a silent target: its phase frames need the teammates' locks taken after
+            this period's offers, a fourth radio round that :meth:`sense`, :meth:`plan`
+            and :meth:`act` do not have (:class:`~encircle_core.sim.team.Team` runs it).
+        """
         from encircle_core.sim.sensing_config import agent_params
 
+        if not scenario.target.cooperating:
+            raise ConfigError(f"agent {rid}: a silent target (target.cooperating: false) "
+                              "runs on the batched ec.Team only: its phase frames need a "
+                              "fourth radio round that sense, plan and act do not have")
         params = agent_params(scenario.localization)
         gains = scenario.robot_gains([rid])  # its own, as (1,) arrays when per robot
         control = RobotController(rid, gains, scenario.tracker.gains, scenario.robot.params,
