@@ -130,6 +130,18 @@ def test_the_batched_team_gives_the_reference_numbers_with_a_silent_target(chang
     assert identified.sum() >= 2  # robots locked on the target: the frames were in use
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper-fig4", "noncooperating"])
+def test_the_batched_team_scans_a_silent_robot_like_body_as_the_reference(name) -> None:
+    """A marker carried by a body that neither scans nor talks (``world.clutter`` with a
+    marker: a robot that fell silent) is in every carrier's scan on the team too."""
+    sc = load_scenario(name).replace(duration=20.0, world={"clutter": [
+        {"position": [0.9, 0.9], "heading": 0.0, "marker": True}]})
+    runs = _both(sc)
+    for key, ref in runs["reference"].items():
+        np.testing.assert_array_equal(runs["team"][key], ref, err_msg=key)
+
+
 def test_a_silent_target_runs_on_the_batched_team_or_the_reference() -> None:
     sc = load_scenario("noncooperating")
     ids = [r.id for r in sc.robots]

@@ -38,7 +38,10 @@ def cast_scans(poses: ArrayLike, silent: ArrayLike | None, bodies: WorldBodies,
     p = np.asarray(poses, dtype=float).reshape(-1, 3)
     markers = p if silent is None else np.vstack([p, silent])
     if params.backend == "compiled" and not len(bodies.posts):
-        return marker_scan_compiled(p, markers, params.marker, params.laser, rng)
+        # the scene's markers in scene_of's order: the scanners, then the silent bodies'
+        every = np.vstack([markers, bodies.silent_markers]) if len(bodies.silent_markers) \
+            else markers
+        return marker_scan_compiled(p, every, params.marker, params.laser, rng)
     cast = scan_compiled if params.backend == "compiled" else scan
     return cast(p, scene_of(markers, bodies, params.marker), params.laser, rng)
 
