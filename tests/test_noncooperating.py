@@ -109,9 +109,10 @@ def test_the_silent_target_neither_scans_nor_talks(silent_run):
     loc, _ = silent_run
     from encircle_core.sim.agent import TARGET
 
-    ag = loc.agents
-    assert TARGET not in ag.scans and all(TARGET not in h for h in ag.held.values())
-    assert all(TARGET not in lz.filters for lz in ag.localizers.values())
+    team = loc.agents
+    assert TARGET not in team.carriers and all(TARGET not in a.held
+                                               for a in team.agents.values())
+    assert all(TARGET not in a.localizer.filters for a in team.agents.values())
 
 
 def test_robots_lock_on_the_target_and_know_their_distance(silent_run):
@@ -162,10 +163,11 @@ def test_the_scenario_sets_the_phase_frames(silent_run):
     every robot has locked its teammates' frames within 12 s; asking for more agreeing
     scans than 12 s hold (200 at 10 Hz) leaves every frame unlocked."""
     default, _ = silent_run
-    assert all(len(f.locked) == 2 for f in default.agents.frames.values())
+    assert all(len(a.frames.locked) == 2 for a in default.agents.agents.values())
     loc, _ = _silent({"frames": {"lock_scans": 200}})
-    assert loc.agents.frame_params.lock_scans == 200
-    assert loc.agents.frames and not any(f.locked for f in loc.agents.frames.values())
+    assert loc.agents.params.frames.lock_scans == 200
+    frames = [a.frames for a in loc.agents.agents.values()]
+    assert frames and not any(f.locked for f in frames)
 
 
 @pytest.mark.parametrize(("section", "needle"), [
