@@ -63,6 +63,24 @@ def test_a_hand_loop_over_three_agents_reproduces_simulate() -> None:
 
 
 @pytest.mark.slow
+def test_a_hand_loop_over_agents_with_their_own_gains_reproduces_simulate() -> None:
+    """Robots with their own planner gains: each agent computes its neighbours' phase
+    rates with the neighbours' gains (their phase messages carry them), as the loop's
+    batch does."""
+    sc = _three_robots(30.0)
+    own = [{"K_phi": 0.3}, {"Omega": 0.1, "K_rho": 0.2}, None]
+    sc = sc.replace(robots=[{"id": r.id, "pose": list(r.pose), "planner": g}
+                            for r, g in zip(sc.robots, own, strict=True)])
+    poses, agents = _hand_loop(sc)
+    run = ec.simulate(sc)
+    assert all(a.belief is not None for a in agents)
+    np.testing.assert_array_equal(poses, run.arrays["pose"])
+    same = ec.simulate(sc.replace(robots=[{"id": r.id, "pose": list(r.pose)}
+                                          for r in sc.robots]))
+    assert np.abs(same.arrays["pose"] - run.arrays["pose"]).max() > 1e-3  # the gains act
+
+
+@pytest.mark.slow
 def test_a_hand_loop_with_another_seed_differs() -> None:
     """The comparison above can fail: another seed's sensing gives other poses."""
     sc = _three_robots(15.0)
@@ -95,11 +113,49 @@ def test_the_batched_team_gives_the_reference_numbers(changes) -> None:
     assert np.isfinite(runs["team"]["est_polar"]).any()
 
 
-def test_a_silent_target_runs_on_the_reference() -> None:
+@pytest.mark.slow
+@pytest.mark.parametrize("changes", [
+    {"duration": 150.0, "seed": 5},
+    {"duration": 60.0, "radio": {"loss": 0.3, "delay": 0.2},
+     "events": [{"time": 20.0, "kind": "join", "robot": 4},
+                {"time": 40.0, "kind": "kidnap", "robot": 2}]},
+], ids=["150s", "lossy-delayed-radio-join-and-kidnap"])
+def test_the_batched_team_gives_the_reference_numbers_with_a_silent_target(changes) -> None:
+    """The silent target's software (identification, phase frames) on the agents gives
+    the shared-state reference's numbers."""
+    runs = _both(load_scenario("noncooperating").replace(**changes))
+    for key, ref in runs["reference"].items():
+        np.testing.assert_array_equal(runs["team"][key], ref, err_msg=key)
+    identified = np.isfinite(runs["team"]["est_polar"][-1, :, 0])
+    assert identified.sum() >= 2  # robots locked on the target: the frames were in use
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper-fig4", "noncooperating"])
+def test_the_batched_team_scans_a_silent_robot_like_body_as_the_reference(name) -> None:
+    """A marker carried by a body that neither scans nor talks (``world.clutter`` with a
+    marker: a robot that fell silent) is in every carrier's scan on the team too."""
+    sc = load_scenario(name).replace(duration=20.0, world={"clutter": [
+        {"position": [0.9, 0.9], "heading": 0.0, "marker": True}]})
+    runs = _both(sc)
+    for key, ref in runs["reference"].items():
+        np.testing.assert_array_equal(runs["team"][key], ref, err_msg=key)
+
+
+def test_a_silent_target_runs_on_the_batched_team_or_the_reference() -> None:
     sc = load_scenario("noncooperating")
-    loc = make_localization("laser", sc, [r.id for r in sc.robots],
-                            np.random.default_rng(0), "team")
-    assert type(loc) is LaserLocalization
+    ids = [r.id for r in sc.robots]
+    team = make_localization("laser", sc, ids, np.random.default_rng(0), "team")
+    reference = make_localization("laser", sc, ids, np.random.default_rng(0), "reference")
+    assert type(team) is TeamLocalization and type(reference) is LaserLocalization
+
+
+def test_an_agent_for_a_silent_target_is_refused_in_one_line() -> None:
+    """Driven agent by agent it would never localize (no target talks): refused."""
+    with pytest.raises(ec.ConfigError) as err:
+        ec.Agent.from_scenario(load_scenario("noncooperating"), 1)
+    text = str(err.value)
+    assert "\n" not in text and text.startswith("agent 1: a silent target")
 
 
 def test_an_unknown_onboard_is_a_config_error() -> None:
