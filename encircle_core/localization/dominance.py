@@ -88,11 +88,16 @@ class DominanceLog:
     """Counts, scan step by scan step, how often each pair's dominant hypothesis is true
     (:func:`true_dominates` at the log's tolerances), as :func:`true_hypothesis_fraction`
     would over the whole run; it keeps counts, not poses, so its memory does not grow with
-    the run's duration."""
+    the run's duration. ``backend``: ``"compiled"`` checks a scan's pairs in one call of
+    :func:`~encircle_core.kernel.onboard.dominance_rows` (the same arithmetic, the same
+    flags, tested), ``"reference"`` with :func:`relative_pose_rows` and
+    :func:`true_dominates`."""
 
-    def __init__(self, tol_xy: float = 0.05, tol_theta: float = float(np.deg2rad(5.0))) -> None:
+    def __init__(self, tol_xy: float = 0.05, tol_theta: float = float(np.deg2rad(5.0)),
+                 backend: str = "reference") -> None:
         self.tol_xy = float(tol_xy)
         self.tol_theta = float(tol_theta)
+        self.backend = backend
         self.steps = 0
         #: per pair: [scan steps with a filter, of them with the true dominant, first fix]
         self._counts: dict[Pair, list[int]] = {}
@@ -116,19 +121,29 @@ class DominanceLog:
         pairs = list(dominants)
         if not pairs:
             return
-        w = np.asarray(poses, dtype=float).reshape(-1, 3).tolist()
         row = {c: k for k, c in enumerate(carriers)}
-        # the same numbers as relative_pose on arrays, row by row on floats
-        truth = relative_pose_rows([w[row[i]] for i, _ in pairs], [w[row[j]] for _, j in pairs])
         est = np.array([dominants[p] for p in pairs], dtype=float).reshape(-1, 3)
-        ok = true_dominates(est, truth, self.tol_xy, self.tol_theta)
-        has = np.all(np.isfinite(est), axis=-1)
-        for k, pair in enumerate(pairs):
-            if not has[k]:
+        if self.backend == "compiled":
+            from encircle_core.kernel.onboard import dominance_flags_compiled
+
+            world = np.ascontiguousarray(poses, dtype=float).reshape(-1, 3)
+            obs = np.array([row[i] for i, _ in pairs], dtype=np.int64)
+            car = np.array([row[j] for _, j in pairs], dtype=np.int64)
+            ok, has = dominance_flags_compiled(world, obs, car, est, self.tol_xy,
+                                               self.tol_theta)
+        else:
+            w = np.asarray(poses, dtype=float).reshape(-1, 3).tolist()
+            # the same numbers as relative_pose on arrays, row by row on floats
+            truth = relative_pose_rows([w[row[i]] for i, _ in pairs],
+                                       [w[row[j]] for _, j in pairs])
+            ok = true_dominates(est, truth, self.tol_xy, self.tol_theta)
+            has = np.all(np.isfinite(est), axis=-1)
+        for pair, fine, good in zip(pairs, has.tolist(), ok.tolist(), strict=True):
+            if not fine:
                 continue
             counts = self._counts.setdefault(pair, [0, 0, step])
             counts[0] += 1
-            counts[1] += int(ok[k])
+            counts[1] += good
 
     def summary(self, carrier: int | None = None) -> dict[str, object]:
         """What :func:`true_hypothesis_fraction` gives for everything recorded, or only for

@@ -179,7 +179,7 @@ class LaserLocalization:
         self.start_heading = np.array([r.pose[2] for r in scenario.robots])
         from encircle_core.localization.dominance import DominanceLog
 
-        self.dominance = DominanceLog()
+        self.dominance = DominanceLog(backend=params.backend)
         self._seen: dict[tuple[int, int], int] = {}
         self._truth: dict[int, tuple[list[int], NDArray[np.float64]]] = {}
         self._scan = -1
@@ -333,6 +333,13 @@ class TeamLocalization(LaserLocalization):
 
     def odometry(self, before: World, after: World) -> None:
         carriers, on = self._step
+        if self.agents.params.backend == "compiled":
+            m = len(on)
+            p0, p1 = np.empty((m + 1, 3)), np.empty((m + 1, 3))
+            p0[:m], p0[m] = before.pose[on], before.target
+            p1[:m], p1[m] = after.pose[on], after.target
+            self.agents.odometry_between(carriers, p0, p1, self.dt)
+            return
         p0 = before.pose[on].tolist() + [before.target.tolist()]
         p1 = after.pose[on].tolist() + [after.target.tolist()]
         self.agents.odometry(carriers, relative_pose_rows(p0, p1), self.dt)

@@ -83,6 +83,21 @@ class Team:
         self.read_odometry(carriers, odometry_readings(true_increments, self.params, self.rng,
                                                        dt))
 
+    def odometry_between(self, carriers: list[int], before: NDArray[np.float64],
+                         after: NDArray[np.float64], dt: float) -> None:
+        """:meth:`odometry` of the carriers moving from world poses ``before (C, 3)`` to
+        ``after (C, 3)``: the increments, the noise (the same one draw) and the readings
+        in one compiled call (:func:`~encircle_core.kernel.onboard.odometry_rows`, the
+        numbers of :func:`~encircle_core.localization.se2.relative_pose_rows` and
+        :func:`~encircle_core.sim.agent.odometry_readings`)."""
+        from encircle_core.kernel.onboard import odometry_readings_compiled
+
+        prm = self.params
+        normals = self.rng.standard_normal(before.shape)
+        self.read_odometry(carriers, odometry_readings_compiled(
+            before, after, normals, prm.odo_rel_xy, prm.odo_rel_theta, prm.odo_theta_per_m,
+            prm.odo_bias, dt))
+
     def read_odometry(self, carriers: list[int], readings: NDArray[np.float64]) -> None:
         """The odometry ``readings (C, 3)`` of one control step, carrier by carrier."""
         if self.tap is not None:
