@@ -149,8 +149,8 @@ def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
     _check_backend(backend)
     if not jobs:
         return
-    _check_increments(jobs)
     if backend == "reference":
+        _check_increments(jobs)
         for job in jobs:
             job.filt.predict(job.u_i, job.u_j)
         centre = [marker_predictions(j.filt.x[int(np.argmax(j.filt.logw))], ekf.offset)[0]
@@ -166,19 +166,37 @@ def advance_filters(jobs: Sequence[Advance], ekf: MultiEKFParams,
     u_rows: list[ArrayLike] = []
     dets: list[Detections] = []
     obs = []
+    shared = True  # every job's u_i is its group's first (then the kernel's rows hold all)
     for job in jobs:
         row = group_row.get(job.group)
         if row is None:
             row = group_row[job.group] = len(u_rows)
             u_rows.append(job.u_i)
             dets.append(job.det_i)
+        elif job.u_i is not u_rows[row]:
+            shared = False
         obs.append(row)
     car = np.arange(len(u_rows), len(u_rows) + len(jobs), dtype=np.int64)
     u_rows += [job.u_j for job in jobs]
     dets += [job.det_j for job in jobs]
+    u = _finite_rows(u_rows)
+    if u is None or not shared:  # job by job: the first bad increment named
+        _check_increments(jobs)
+        u = np.array(u_rows, dtype=float)
     prm, blind = _packed(ekf)
     _bank_step_compiled([j.filt for j in jobs], np.array(obs, dtype=np.int64), car,
-                        np.array(u_rows, dtype=float), dets, prm, blind)
+                        u, dets, prm, blind)
+
+
+def _finite_rows(rows: Sequence[ArrayLike]) -> NDArray[np.float64] | None:
+    """``rows`` as an ``(n, 3)`` float array when every row is 3 finite numbers, else
+    None: the check of :func:`_check_increments` on the kernel's odometry rows (when
+    every job's increments are among them), without stacking them twice."""
+    try:
+        u = np.array(rows, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    return u if u.shape == (len(rows), 3) and bool(np.isfinite(u).all()) else None
 
 
 def _bank_step_compiled(fs: Sequence[MultiEKF], obs: NDArray[np.int64],

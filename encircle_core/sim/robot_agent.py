@@ -331,7 +331,9 @@ class Agent(Carrier):
             if m < oldest or msg.detections is None:
                 continue
             u_own = u_j = None
-            if f is not None:
+            if f is not None and m == f + 1:  # one scan on: _span's fold of one each
+                u_own, u_j = self.increments.get(m), msg.increment(m, oldest)
+            elif f is not None:
                 u_own, u_j = self._span(msg, f, m)
             job = loc.prepare(j, m, own, msg.detections, u_own, u_j,
                               (self.id, m, -1 if f is None else f))
@@ -363,11 +365,22 @@ class Agent(Carrier):
 
     def pose_in_target_frame3(self) -> Pose3 | None:
         """:meth:`pose_in_target_frame` as a tuple of floats (the team stacks them)."""
+        return self.pose_from_estimate(self.target_estimate())
+
+    def target_estimate(self) -> tuple[int, Pose3] | None:
+        """The scan of the filter on the target and its dominant hypothesis (None without
+        that filter); only the filter steps, registrations and drops change it."""
         bank = self.localizer.filters.get(TARGET)
         if bank is None:
             return None
-        f = self.localizer.at[TARGET]
-        est = tuple(bank.x[int(bank.logw.argmax())].tolist())
+        return self.localizer.at[TARGET], tuple(bank.x[int(bank.logw.argmax())].tolist())
+
+    def pose_from_estimate(self, estimate: tuple[int, Pose3] | None) -> Pose3 | None:
+        """:meth:`pose_in_target_frame3` from :meth:`target_estimate` (which the team
+        keeps between its filter steps)."""
+        if estimate is None:
+            return None
+        f, est = estimate
         msg = self.held.get(TARGET)
         oldest = self._oldest()
         key = (f, self.last_scan, oldest, None if msg is None else msg.scan,

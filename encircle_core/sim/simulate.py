@@ -221,9 +221,9 @@ def _start_exosystems(st: _Loop, cols: NDArray[np.int64], polar: NDArray[np.floa
 
 def _update_ready(st: _Loop, belief: Belief, on: NDArray[np.int64]) -> None:
     """Robots with a belief act; those with a first belief start their exosystems."""
-    has = np.zeros_like(st.active)
+    has = np.zeros(len(st.active), dtype=bool)
     has[on] = np.isfinite(belief.pose[:, 0])
-    if np.array_equal(has, st.ready):
+    if has.tobytes() == st.ready.tobytes():  # (array_equal costs more on a few rows)
         return
     st.ready &= has
     new = np.flatnonzero(has & ~st.ready)

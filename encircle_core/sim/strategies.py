@@ -203,8 +203,9 @@ class LaserLocalization:
         on = world.active.nonzero()[0]
         if not self.cooperating:
             return [self.ids[c] for c in on], world.pose[on]
-        poses = np.vstack([world.pose[on], world.target])
-        return [self.ids[c] for c in on] + [self.target_id], poses
+        poses = np.concatenate((world.pose[on], world.target.reshape(1, 3)))
+        ids = self.ids
+        return [ids[c] for c in on.tolist()] + [self.target_id], poses
 
     def sense(self, k: int, world: World) -> None:
         carriers, poses = self._carriers(world)

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.bank import Advance, advance_filters
+from encircle_core.localization.se2 import Pose3
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import detect
 from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, odometry_readings
@@ -55,11 +56,15 @@ class Team:
         self.sent: dict[int, dict[int, Broadcast]] = {}
         self._scans = -1
         self.tap: SensorTap | None = None
+        #: per agent, until the next filter step, join or leave: its target estimate
+        #: (:meth:`Agent.target_estimate`) and how many hypotheses it holds
+        self._estimates: dict[int, tuple[tuple[int, Pose3] | None, int]] = {}
 
     def join(self, rid: int) -> None:
         """Robot ``rid`` starts (again) with a fresh agent."""
         self.leave(rid)
         self.agents[rid] = self.carriers[rid] = Agent(rid, self.params, self.history)
+        self._estimates.clear()
 
     def leave(self, rid: int) -> None:
         """Robot ``rid`` is removed from the world (its messages in flight with it)."""
@@ -67,6 +72,7 @@ class Team:
             self.tap.left(rid)
         self.agents.pop(rid, None)
         self.carriers.pop(rid, None)
+        self._estimates.clear()
         self.sent.pop(rid, None)
         if self.channel is not None and rid in self.stations:
             self.channel.forget(self.stations[rid])
@@ -140,6 +146,7 @@ class Team:
 
     def localize(self, targets_only: bool = False) -> None:
         """Every agent's filter steps in one batch, then every agent's registrations."""
+        self._estimates.clear()
         jobs: list[Advance] = []
         news = []
         for agent in self.agents.values():
@@ -167,9 +174,18 @@ class Team:
     def identify(self, scanned: bool) -> None:
         """Nothing to identify: the target cooperates."""
 
+    def _estimate(self, rid: int) -> tuple[tuple[int, Pose3] | None, int]:
+        """Agent ``rid``'s target estimate and hypothesis count, kept until the filters
+        change (the steps between scans ask for them again)."""
+        got = self._estimates.get(rid)
+        if got is None:
+            agent = self.agents[rid]
+            got = self._estimates[rid] = (agent.target_estimate(), agent.hypotheses())
+        return got
+
     def hypothesis_counts(self, rids: list[int]) -> NDArray[np.float64]:
         """``(n,)`` how many hypotheses each robot's filters hold in all."""
-        return np.array([float(self.agents[r].hypotheses()) if r in self.agents else 0.0
+        return np.array([float(self._estimate(r)[1]) if r in self.agents else 0.0
                          for r in rids])
 
     def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
@@ -183,6 +199,6 @@ class Team:
         rows = []
         for rid in rids:
             agent = self.agents.get(rid)
-            q = None if agent is None else agent.pose_in_target_frame3()
+            q = None if agent is None else agent.pose_from_estimate(self._estimate(rid)[0])
             rows.append(_NO_POSE if q is None else q)
         return np.array(rows, dtype=float).reshape(-1, 3)
