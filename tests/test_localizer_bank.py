@@ -232,6 +232,19 @@ def test_bad_backend_spawn_weight_and_increments_raise_config_error():
     assert f.x.tolist() == [[1.0, 0.0, 0.0]]
 
 
+def test_a_bad_increment_of_a_group_s_second_observer_view_is_refused():
+    """The compiled backend checks the kernel's odometry rows, one per group: a job whose
+    observer increment is not its group's first (a caller's inconsistent group) is still
+    checked, job by job, before any filter changes."""
+    u, none = np.zeros(3), Detections(np.zeros((0, 2)), np.zeros((0, 2, 2)))
+    f = MultiEKF(np.array([[1.0, 0.0, 0.0]]), 1e-4 * np.eye(3)[None], params=EKF)
+    ok = Advance(MultiEKF(f.x, f.P, params=EKF), u, u, none, none, 0)
+    with pytest.raises(ConfigError, match="odometry of i must be 3 finite numbers"):
+        advance_filters([ok, Advance(f, np.array([np.nan, 0.0, 0.0]), u, none, none, 0)], EKF,
+                        "compiled")
+    assert np.array_equal(ok.filt.x, f.x) and f.x.tolist() == [[1.0, 0.0, 0.0]]
+
+
 @pytest.mark.parametrize(("key", "value"), [("backend", "fast"), ("spawn_weight", 1.0)])
 def test_the_scenario_refuses_a_bad_backend_or_spawn_weight(key, value):
     from encircle_core.sim.scenario import builtin_text, parse_scenario
