@@ -47,8 +47,10 @@ def test_warm_up_fills_an_empty_cache_and_a_fresh_process_then_compiles_nothing(
     assert line.startswith("numba kernels ready:")
     assert all(f"{name}/{mode}" in line for name, mode in PATHS)
     cached = {p.name.split(".")[0] for p in tmp_path.rglob("*.nbi")}
-    # the block of periods, the control period, the radio ring, the filter bank and the scan
-    assert {"period", "control", "ring", "localization", "compiled"} <= cached, cached
+    # the block of periods, the control period, the radio ring, the filter bank, the scan,
+    # and the laser loop's odometry and dominance check
+    assert {"period", "control", "ring", "localization", "compiled", "onboard"} <= cached, \
+        cached
     again = subprocess.run([sys.executable, "-c", _COUNT], env=env, capture_output=True,
                            text=True, check=True)
     counts = json.loads(again.stdout.strip().splitlines()[-1])
