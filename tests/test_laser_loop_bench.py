@@ -16,6 +16,9 @@ def test_laser_loop_record_is_well_formed_and_says_how_it_was_scaled():
     assert math.isclose(rec["ratio"], rec["baseline"] / rec["value"])
     assert "over 2 s scaled to 700 s" in rec["note"] and "over 1 s scaled" in rec["note"]
     assert "quick mode" in rec["note"] and "CPU " in rec["note"]
+    # the baseline is this checkout's reference on-board code: the note says what it shares
+    assert "sharing the loop" in rec["note"] and "not a figure against earlier code" in \
+        rec["note"]
 
 
 def test_the_backend_is_chosen_by_the_scenario():

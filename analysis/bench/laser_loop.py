@@ -9,6 +9,12 @@ run the same scenario and seed; the baseline over a possibly shorter run scaled 
 to 700 s. ``ratio`` is ``baseline / value`` (the speed-up). The note adds both runs'
 CPU seconds (``process_time``, steadier than wall time on a shared machine). Quick
 mode times shorter runs, scaled the same way, and says so in the record's ``note``.
+
+The baseline is this checkout's reference, not an earlier version of the code: it shares
+the loop, the compiled control period, scans, filters and dominance check with the
+batched agents, so the ratio is the batching's gain alone and understates the speed-up
+over earlier code (measured process against process, docs/architecture.md, "Where the
+laser loop's time goes"); the note says so.
 """
 
 from __future__ import annotations
@@ -56,7 +62,8 @@ def measure(fast_duration: float, reference_duration: float, quick: bool
         f" over {reference_duration:g} s scaled to 700 s"
     note = (f"value: the batched agents (Team){scaled or ' over the full 700 s'}; "
             f"baseline: the reference on-board code (Agents){ref_scaled or ' over 700 s'}, "
-            "same process, same compiled filters; CPU "
+            "same process, sharing the loop, the compiled period, scans, filters and "
+            "dominance check (so not a figure against earlier code); CPU "
             f"{fast_cpu:.2f} s against {ref_cpu:.2f} s ({ref_cpu / fast_cpu:.2f}x)"
             + ("; quick mode (shorter runs)" if quick else ""))
     return {"name": "sim_fig4_laser_700s", "value": fast, "unit": "s", "baseline": ref,
