@@ -177,7 +177,7 @@ class LaserLocalization:
         self.start_heading = np.array([r.pose[2] for r in scenario.robots])
         from encircle_core.localization.dominance import DominanceLog
 
-        self.dominance = DominanceLog()
+        self.dominance = DominanceLog(backend=params.backend)
         self._seen: dict[tuple[int, int], int] = {}
         self._truth: dict[int, tuple[list[int], NDArray[np.float64]]] = {}
         self._scan = -1
@@ -201,8 +201,9 @@ class LaserLocalization:
         on = world.active.nonzero()[0]
         if not self.cooperating:
             return [self.ids[c] for c in on], world.pose[on]
-        poses = np.vstack([world.pose[on], world.target])
-        return [self.ids[c] for c in on] + [self.target_id], poses
+        poses = np.concatenate((world.pose[on], world.target.reshape(1, 3)))
+        ids = self.ids
+        return [ids[c] for c in on.tolist()] + [self.target_id], poses
 
     def sense(self, k: int, world: World) -> None:
         carriers, poses = self._carriers(world)
@@ -337,6 +338,15 @@ class TeamLocalization(LaserLocalization):
 
     def odometry(self, before: World, after: World) -> None:
         carriers, on = self._step
+        m = len(on)
+        if self.agents.params.backend == "compiled":
+            rows = m + 1 if self.cooperating else m
+            p0, p1 = np.empty((rows, 3)), np.empty((rows, 3))
+            p0[:m], p1[:m] = before.pose[on], after.pose[on]
+            if self.cooperating:
+                p0[m], p1[m] = before.target, after.target
+            self.agents.odometry_between(carriers, p0, p1, self.dt)
+            return
         p0, p1 = before.pose[on].tolist(), after.pose[on].tolist()
         if self.cooperating:
             p0.append(before.target.tolist())

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.bank import Advance, advance_filters
+from encircle_core.localization.se2 import Pose3
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import detect
 from encircle_core.sim.agent import NO_BODIES, AgentParams, WorldBodies, odometry_readings
@@ -63,12 +64,16 @@ class Team:
         self.sent: dict[int, dict[int, Broadcast]] = {}
         self._scans = -1
         self.tap: SensorTap | None = None
+        #: per agent, until the next filter step, join or leave: its target estimate
+        #: (:meth:`Agent.target_estimate`) and how many hypotheses it holds
+        self._estimates: dict[int, tuple[tuple[int, Pose3] | None, int]] = {}
 
     def join(self, rid: int) -> None:
         """Robot ``rid`` starts (again) with a fresh agent."""
         self.leave(rid)
         self.agents[rid] = self.carriers[rid] = Agent(rid, self.params, self.history,
                                                       target=self.target_params, lag=self.lag)
+        self._estimates.clear()
 
     def leave(self, rid: int) -> None:
         """Robot ``rid`` is removed from the world (its messages in flight with it)."""
@@ -76,6 +81,7 @@ class Team:
             self.tap.left(rid)
         self.agents.pop(rid, None)
         self.carriers.pop(rid, None)
+        self._estimates.clear()
         self.sent.pop(rid, None)
         for agent in self.agents.values():
             agent.forget(rid)
@@ -93,6 +99,21 @@ class Team:
         the run's generator, one draw for all; the reading as a twist over ``dt``)."""
         self.read_odometry(carriers, odometry_readings(true_increments, self.params, self.rng,
                                                        dt))
+
+    def odometry_between(self, carriers: list[int], before: NDArray[np.float64],
+                         after: NDArray[np.float64], dt: float) -> None:
+        """:meth:`odometry` of the carriers moving from world poses ``before (C, 3)`` to
+        ``after (C, 3)``: the increments, the noise (the same one draw) and the readings
+        in one compiled call (:func:`~encircle_core.kernel.onboard.odometry_rows`, the
+        numbers of :func:`~encircle_core.localization.se2.relative_pose_rows` and
+        :func:`~encircle_core.sim.agent.odometry_readings`)."""
+        from encircle_core.kernel.onboard import odometry_readings_compiled
+
+        prm = self.params
+        normals = self.rng.standard_normal(before.shape)
+        self.read_odometry(carriers, odometry_readings_compiled(
+            before, after, normals, prm.odo_rel_xy, prm.odo_rel_theta, prm.odo_theta_per_m,
+            prm.odo_bias, dt))
 
     def read_odometry(self, carriers: list[int], readings: NDArray[np.float64]) -> None:
         """The odometry ``readings (C, 3)`` of one control step, carrier by carrier."""
@@ -136,6 +157,7 @@ class Team:
 
     def localize(self, targets_only: bool = False) -> None:
         """Every agent's filter steps in one batch, then every agent's registrations."""
+        self._estimates.clear()
         jobs: list[Advance] = []
         news = []
         for agent in self.agents.values():
@@ -165,6 +187,7 @@ class Team:
         (:meth:`~encircle_core.sim.robot_agent.Agent.identify`); nothing otherwise."""
         if not scanned:
             return
+        self._estimates.clear()
         for agent in self.agents.values():
             agent.identify()
 
@@ -203,9 +226,18 @@ class Team:
         self._rotations = (key, out.copy())
         return out
 
+    def _estimate(self, rid: int) -> tuple[tuple[int, Pose3] | None, int]:
+        """Agent ``rid``'s target estimate and hypothesis count, kept until the filters
+        change (the steps between scans ask for them again)."""
+        got = self._estimates.get(rid)
+        if got is None:
+            agent = self.agents[rid]
+            got = self._estimates[rid] = (agent.target_estimate(), agent.hypotheses())
+        return got
+
     def hypothesis_counts(self, rids: list[int]) -> NDArray[np.float64]:
         """``(n,)`` how many hypotheses each robot's filters hold in all."""
-        return np.array([float(self.agents[r].hypotheses()) if r in self.agents else 0.0
+        return np.array([float(self._estimate(r)[1]) if r in self.agents else 0.0
                          for r in rids])
 
     def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
@@ -219,7 +251,7 @@ class Team:
         rows = []
         for rid in rids:
             agent = self.agents.get(rid)
-            q = None if agent is None else agent.pose_in_target_frame3()
+            q = None if agent is None else agent.pose_from_estimate(self._estimate(rid)[0])
             rows.append(_NO_POSE if q is None else q)
         return np.array(rows, dtype=float).reshape(-1, 3)
 
