@@ -141,6 +141,32 @@ def roa_simulation(c: float, Kd_model: float = 2.0) -> dict[str, Any]:
             "starts": z0.tolist()}
 
 
+def exact_check_tightness(Pf: tuple[Any, ...], P: np.ndarray, p: cl.LoopParams
+                          ) -> dict[str, Any]:
+    """Whether :func:`proofs.closed_loop.lyapunov_exact` accepts exactly what ``P``
+    certifies: the decay rate (half the least generalized eigenvalue of ``-(A'P + PA)``
+    against ``P``) and the per-step contraction (the largest of ``F'PF`` against ``P``),
+    computed in floats, must be accepted 0.1% inside and rejected 0.1% outside."""
+    from scipy.linalg import eigh
+
+    A, F = cl.tracker_matrices(p.Kp, p.Kd, p.h)
+    rate = float(eigh(-(A.T @ P + P @ A), P, eigvals_only=True)[0]) / 2
+    contraction = float(eigh(F.T @ P @ F, P, eigvals_only=True)[-1])
+
+    def holds(alpha: float, lam: float, key: str) -> bool:
+        return cl.lyapunov_exact(Pf, p.Kp, p.Kd, p.h, alpha, lam)[key]
+
+    margin = 1e-3 * abs(rate)
+    out = {"rate_P_certifies": rate, "contraction_P_certifies": contraction,
+           "continuous_inside": holds(rate - margin, p.lam, "continuous_lyapunov"),
+           "continuous_outside": holds(rate + margin, p.lam, "continuous_lyapunov"),
+           "sampled_inside": holds(p.alpha, 1.001 * contraction, "sampled_lyapunov"),
+           "sampled_outside": holds(p.alpha, 0.999 * contraction, "sampled_lyapunov")}
+    out["ok"] = bool(out["continuous_inside"] and not out["continuous_outside"]
+                     and out["sampled_inside"] and not out["sampled_outside"])
+    return out
+
+
 def _roa(a: Mapping[str, Any]) -> Result:
     p = loop_params()
     rb = _rb(p)
@@ -166,6 +192,10 @@ def _roa(a: Mapping[str, Any]) -> Result:
           "reference_bounds": rb.__dict__, "exact": exact,
           "conditions": {k: v for k, v in cond.items()},
           "reference_class": {"eps_rho_m": EPS_RHO, "eps_phi_rad": EPS_PHI}}
+    ev["exact_check_tightness"] = exact_check_tightness(sh["P_fraction"], P, p)
+    if not ev["exact_check_tightness"]["ok"]:
+        # the exact check and P's float certificate disagree: neither can be trusted
+        return Result("open", methods, ev)
     failed = [k for k, v in exact.items() if not v] + \
         [k for k in ("speed", "wheels", "sampled") if not cond[k][0]]
     if failed:
@@ -295,7 +325,39 @@ def _gain_formula(expr: str) -> dict[str, Any]:
     return worst
 
 
+@lru_cache(maxsize=1)
+def planner_gain_by_matrix_powers() -> dict[str, Any]:
+    """:func:`proofs.closed_loop_iss.planner_gain` at ``paper-fig4``'s ``h K_phi``, n = 3..6,
+    held to the l1 norm of the impulse response by direct matrix powers
+    (:func:`~proofs.closed_loop_iss.planner_impulse_rows`) over its ``K`` steps and on
+    until ``rho`` has decayed a thousandfold more: the truncated sum plus the tail bound
+    must cover that sum (gamma is an upper bound) and exceed it by at most the tail."""
+    from proofs.closed_loop_iss import planner_gain, planner_impulse_rows
+
+    p = loop_params()
+    rows = {}
+    for n in range(3, 7):
+        g = planner_gain(n, p.K_phi, p.h)
+        steps = g["K"] + int(np.ceil(np.log(1e-3) / np.log(g["rho"])))
+        direct = float(np.abs(planner_impulse_rows(n, p.K_phi, p.h, steps)).sum())
+        rows[str(n)] = {"gamma": g["gamma"], "tail": g["tail"], "steps": steps,
+                        "matrix_powers": direct,
+                        "ok": bool(direct * (1 - 1e-14) <= g["gamma"]
+                                   <= direct + g["tail"] + 1e-14 * direct)}
+    return {"by_n": rows, "ok": all(r["ok"] for r in rows.values())}
+
+
 def _iss(a: Mapping[str, Any]) -> Result:
+    methods = ("circulant-dft", "l1-impulse-response", "simulation")
+    powers = planner_gain_by_matrix_powers()
+    if not powers["ok"]:
+        # the bound's gamma is not the gain it names: no run can confirm the bound
+        return Result("refuted", methods[:2], {"planner_gain_matrix_powers": powers},
+                      counterexample={"failures": [{
+                          "run": "planner gain", "detail": powers["by_n"],
+                          "what": "not the impulse response's l1 norm by matrix powers"}],
+                          "rerun": "analysis.claims_closed_loop."
+                                   "planner_gain_by_matrix_powers()"})
     formula = _gain_formula(a["planner_gain"])
     inj = iss_bound(_measured("injected"), a, max(abs(w) for w in W_PHASE), rotations=True)
     las = iss_bound(_measured("laser"), a, 0.0, rotations=False)
@@ -316,7 +378,6 @@ def _iss(a: Mapping[str, Any]) -> Result:
         "injected_ideal_loop": inj["ratio_true_max"], "laser_loop": las["ratio_true_max"],
         "reference_channel_tightness": {"injected_ideal_loop": inj["ratio_ref_max"],
                                         "laser_loop": las["ratio_ref_max"]}}
-    methods = ("circulant-dft", "l1-impulse-response", "simulation")
     bad = []
     for name, r in (("injected_ideal_loop", inj), ("laser_loop", las)):
         if not all(r["assumptions"].values()):
@@ -326,6 +387,7 @@ def _iss(a: Mapping[str, Any]) -> Result:
                                                  "ratio_true_max": r["ratio_true_max"]}))
     if formula["rel_err"] > 1e-9:
         bad.append(("planner gain formula", "differs from the computed gain", formula))
+    ev["planner_gain_matrix_powers"] = powers
     if bad:
         return Result("refuted", methods, ev, counterexample={
             "failures": [{"run": b[0], "what": b[1], "detail": b[2]} for b in bad],

@@ -43,12 +43,27 @@ def _derived_model() -> dict[str, sp.Expr]:
     return kin.polar_model_derived()
 
 
+def _printed_in_code() -> dict[str, str]:
+    """Which entries of the code's printed model (:func:`proofs.kinematics.polar_model_paper`,
+    the one the derivation notebook sets beside the derived model) differ from the model as
+    the paper prints it (:data:`_PRINTED_POLAR`): ``{entry: code minus print}``."""
+    code = kin.polar_model_paper()
+    diffs = {k: sp.simplify(code[k] - _expr(_PRINTED_POLAR[k])) for k in _PRINTED_POLAR}
+    return {k: str(d) for k, d in diffs.items() if d != 0}
+
+
 def _kinematics_polar(a: Mapping[str, Any]) -> Result:
     der = _derived_model()
     diffs = {k: sp.simplify(der[k] - _expr(a[k])) for k in der}
+    misprinted = _printed_in_code()
     ev = {"derived": {k: str(e) for k, e in der.items()},
           "paper": {k: str(a[k]) for k in der},
-          "derived_minus_paper": {k: str(e) for k, e in diffs.items()}}
+          "derived_minus_paper": {k: str(e) for k, e in diffs.items()},
+          "code_printed_model_minus_print": misprinted}
+    if misprinted:
+        # the code's transcription of the print is what the notebook compares: a slip
+        # there leaves nothing to judge the print by
+        return Result("open", ("sympy",), ev)
     wrong = [k for k, d in diffs.items() if d != 0]
     if not wrong:
         return Result("proved", ("sympy",), ev)
@@ -62,6 +77,11 @@ def _kinematics_polar(a: Mapping[str, Any]) -> Result:
 
 
 def _flatness(a: Mapping[str, Any]) -> Result:
+    # the code's flat map (flat_map_symbolic: the lambdified map flatness-code holds to the
+    # runtime) must meet the polar model and the heading too, as check_flat_map computes
+    code_residuals = {k: r for k, r in kin.check_flat_map().items() if r != "0"}
+    if code_residuals:
+        return Result("open", ("sympy",), {"code_flat_map_residuals": code_residuals})
     fm = {k: _expr(a[k]) for k in ("v", "gamma", "omega")}
     fm["theta"] = kin.p0 + sp.pi - fm["gamma"]
     der = _derived_model()
@@ -202,11 +222,13 @@ def _init_typo(a: Mapping[str, Any]) -> Result:
 
 _FLAT = {"v": "sqrt(r1**2 + r0**2*p1**2)", "gamma": "atan2(r0*p1, -r1)",
          "omega": "(p1**3*r0**2 - p1*r0*r2 + 2*p1*r1**2 + p2*r0*r1)/(p1**2*r0**2 + r1**2)"}
+#: the polar model as Sec. 4 prints it (the statement of kinematics-polar)
+_PRINTED_POLAR = {"rho_dot": "-v*cos(gamma)", "gamma_dot": "sin(gamma)/rho - omega",
+                  "phi_dot": "v*sin(gamma)/rho"}
 CLAIMS = (
     Claim("kinematics-polar", "Sec. 4, polar unicycle model (Aicardi et al.)",
           "rho' = -v cos g, gamma' = sin(g)/rho - omega, phi' = v sin(g)/rho", _kinematics_polar,
-          {"rho_dot": "-v*cos(gamma)", "gamma_dot": "sin(gamma)/rho - omega",
-           "phi_dot": "v*sin(gamma)/rho"},
+          _PRINTED_POLAR,
           (mutant("gamma' with the factor v", gamma_dot="v*sin(gamma)/rho - omega"),
            mutant("gamma' with v, phi' written differently", gamma_dot="v*sin(gamma)/rho - omega",
                   phi_dot="v*rho*sin(gamma)/rho**2")),

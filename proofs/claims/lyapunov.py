@@ -57,9 +57,15 @@ def _version_certificates(version: int) -> tuple[dict[str, Any], list[float], bo
     red = sdp.reduced_certificate(version, 300, g)
     rd = check.check_dense(red.A, red.P, red.alpha, version, 300)
     rb = check.check_blocks(red.A_blocks, red.P_blocks, red.alpha, version, 300, g)
+    # the normalisation the block LMIs state (Q_k >= I, P_k = T_k Q_k T_k with the
+    # balancing T_k): it fixes the scale the LMI margin eps is measured against
+    _, T, _ = sdp.balance(red.A_blocks)
+    Q = red.P_blocks / (T[:, :, None] * T[:, None, :])
+    q_min = float(np.min(np.linalg.eigvalsh(Q)))
     ev["reduced_n300"] = {"alpha": red.alpha, "exact_rate": red.exact, "ratio": red.ratio,
-                          "numpy": rd, "blocks": rb, "seconds": round(red.seconds, 3)}
-    ok &= bool(rd["ok"] and rb["ok"])
+                          "numpy": rd, "blocks": rb, "normalised_blocks_min_eig": q_min,
+                          "seconds": round(red.seconds, 3)}
+    ok &= bool(rd["ok"] and rb["ok"] and q_min >= 1 - 1e-6)
     ratios.append(red.ratio)
     from proofs.lyapunov import exact as exact_family
 
@@ -301,7 +307,7 @@ def _planner_error_step(version: int, n: int, h: float, rng: np.random.Generator
 
 
 def _control_check(a: Mapping[str, Any]) -> Result:
-    from proofs.lyapunov import pyctrl
+    from proofs.lyapunov import pyctrl, sampled
 
     g = _gains()
     ev: dict[str, object] = {"asserted": dict(a)}
@@ -316,9 +322,13 @@ def _control_check(a: Mapping[str, Any]) -> Result:
         e0, e1 = _planner_error_step(version, 5, H, rng)
         c2d_err = float(np.abs(Ad @ e0 - e1).max())
         dl = pyctrl.dlyap_pd(c.basis.T @ Ad @ c.basis)
-        ok &= at_cert[0] and not above[0] and c2d_err < 1e-12 and dl[0]
+        # python-control's Euler step is the matrix lyapunov-sampled-data certifies
+        euler_err = float(np.abs(pyctrl.euler_c2d(c.A, H)
+                                 - sampled.euler_matrix(version, 5, g, H)).max())
+        ok &= at_cert[0] and not above[0] and c2d_err < 1e-12 and dl[0] and euler_err < 1e-14
         ev[f"v{version}_n5"] = {"lyap_at_alpha": at_cert[1], "lyap_at_asserted": above[1],
-                                "c2d_vs_planner_step": c2d_err, "dlyap_min_eig": dl[1]}
+                                "c2d_vs_planner_step": c2d_err, "dlyap_min_eig": dl[1],
+                                "euler_c2d_vs_sampled_euler_matrix": euler_err}
     return Result("confirmed" if ok else "open", ("python-control", "planner-step"), ev)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 import sympy as sp
 
 from proofs import ordering as od
-from proofs.reference import Case
+from proofs.reference import TWO_PI, Case, gaps
 from proofs.registry import Claim, Result, mutant
 
 Ks, ss = sp.symbols("K_phi s", real=True)
@@ -65,6 +65,19 @@ def _v3_thresholds() -> dict[str, Any]:
     return {str(k): (v if np.isfinite(v) else "none") for k, v in ratios.items()}
 
 
+def _initial_order(case: Case) -> dict[str, Any]:
+    """Whether a counterexample starts from a valid initial order in the form the crossing
+    search parametrises (:func:`proofs.ordering.phases_from_free`: phases increasing from 0
+    below 2 pi, their gaps a softmax of free variables): the free-variable phases of the
+    case's own gaps must give back its phases, and they must increase from 0 below 2 pi."""
+    phi0 = np.asarray(case.phi0, dtype=float)
+    free = np.asarray(od.phases_from_free(np.log(gaps(phi0))))
+    err = float(np.max(np.abs(free - phi0)))
+    ok = bool(err <= 1e-12 and free[0] == 0.0 and np.all(np.diff(free) > 0)
+              and free[-1] < TWO_PI)
+    return {"ok": ok, "free_variable_phases_minus_case": err}
+
+
 def _order(a: Mapping[str, Any]) -> Result:
     version = int(a["version"])
     taps = _taps(version)
@@ -97,6 +110,9 @@ def _order(a: Mapping[str, Any]) -> Result:
         kphi = -0.5 if a["K_phi"] == "real" else 0.0
         case = Case(version, (0.0, 0.25, 0.5), K_phi=kphi, Omega=0.3, s=0.5)
         cond = "K_phi >= 0"
+    ev["initial_order"] = _initial_order(case)
+    if not ev["initial_order"]["ok"]:
+        return Result("open", methods, ev)
     rec = _crossing(case, 10.0)
     if rec["t_cross"] is None:
         return Result("open", methods, ev)
@@ -144,6 +160,9 @@ def _order_v3(a: Mapping[str, Any] | None = None, thresholds: bool = True) -> Re
         ev["xi_equal_threshold_K_Omega_over_K_phi^2"] = _v3_thresholds()
     case = od.v3_counterexample_equal_xi() if a["xi"] == "equal" else \
         od.v3_forcing_counterexample()
+    ev["initial_order"] = _initial_order(case)
+    if not ev["initial_order"]["ok"]:
+        return Result("open", ("expm",), ev)
     rec = _crossing(case, 20.0)
     ev["single_forcing_counterexample"] = _crossing(od.v3_forcing_counterexample(), 20.0)
     if rec["t_cross"] is not None:

@@ -155,13 +155,18 @@ def _spectra(a: Mapping[str, Any]) -> Result:
     block = sp.Matrix([[0, KO], [mu, K * mu]])
     ok["v3"] = sp.simplify(sp.expand(quad - block.charpoly(lam).as_expr())) == 0
     proof = gr.dft_proof()
+    # the closed forms of proofs.circulant (Props. 1-3's eigenvalue formulas, which the
+    # notebooks and fft_check read) must be the derived spectra too, for symbolic m and n
+    code = {"C-I": circ.eig_C_minus_I(m, n), "D": circ.eig_D(m, n)}
+    code_ok = {key: sp.simplify(sp.expand_complex(code[key] - derived[key])) == 0
+               for key in code}
     ev = {"eigvec": "v_m = (w^{m k})_k, w = exp(2 pi i/n), m = 0..n-1",
           "dft_steps": proof, "C-I": str(derived["C-I"]), "D": str(derived["D"]),
           "D_printed": str(-derived["D"]), "version3_block": str(block.tolist()),
           "version3_charpoly": str(block.charpoly(lam).as_expr()),
-          "asserted_matches": ok}
+          "asserted_matches": ok, "code_closed_forms_match": code_ok}
     steps_ok = proof["row"] == "0" and proof["wrap"] == "0" and proof["orthogonality"] == "0"
-    if not steps_ok:
+    if not steps_ok or not all(code_ok.values()):
         return Result("open", ("sympy", "dft"), ev)
     if all(ok.values()):
         return Result("proved", ("sympy", "dft", "group-ring"), ev)
