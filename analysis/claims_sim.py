@@ -178,16 +178,24 @@ def _local(a: Mapping[str, Any]) -> Result:
     return Result("confirmed", ("simulation", "closed-form"), ev)
 
 
+TARGET_HEADING = np.pi / 6  # rad: the target's straight path, 30 degrees off the x axis
+
+
 @lru_cache(maxsize=16)
 def target_speed_error(ratio: float, horizon: float = 200.0) -> float:
     """``max |rho - R| / R`` over the last 60 s of ``paper-fig6`` with the target walking a
-    straight line at ``ratio`` times the robots' reference speed ``R Omega``."""
+    straight line (heading :data:`TARGET_HEADING`) at ``ratio`` times the robots'
+    reference speed ``R Omega``."""
     from encircle_core.sim.scenario import load_scenario, scenario_from_dict
     from encircle_core.sim.simulate import simulate
 
     data = load_scenario("paper-fig6").model_dump()
     vt = ratio * data["planner"]["R"] * data["planner"]["Omega"]
-    data["target"]["waypoints"] = [[0.0, 0.0, 0.0], [horizon, vt * horizon, 0.0]]
+    # a heading that moves both coordinates (and each by its own amount), so that a slip
+    # in how the loop follows either coordinate of the target shows
+    dx, dy = np.cos(TARGET_HEADING), np.sin(TARGET_HEADING)
+    data["target"]["waypoints"] = [[0.0, 0.0, 0.0],
+                                   [horizon, vt * horizon * dx, vt * horizon * dy]]
     data["duration"] = horizon
     run = simulate(scenario_from_dict(data), localization="ideal", seed=0)
     a = run.arrays

@@ -70,6 +70,42 @@ def loop_run(version: int, localization: str) -> dict[str, Any]:
             "seconds": seconds}
 
 
+LOCALIZER_SECONDS = 10.0
+LOCALIZER_TOLERANCE = 1e-9
+
+
+@lru_cache(maxsize=4)
+def localizer_agreement(version: int) -> dict[str, Any]:
+    """The laser loop's first :data:`LOCALIZER_SECONDS` with the numpy localizer
+    (``filter.backend: reference``: :class:`~encircle_core.localization.MultiEKF` and
+    :func:`~encircle_core.localization.register`, filter by filter) against the compiled
+    bank, which the laser runs use: the two differ only by round-off, so the largest
+    difference of every float array (NaN where NaN) must stay within
+    :data:`LOCALIZER_TOLERANCE` and every other array must be equal. This puts the numpy
+    reference, which no other run uses, in a loop."""
+    import encircle_core as ec
+
+    sc = _scenario(version)
+    runs = {b: ec.simulate(sc.replace(localization={"filter": {"backend": b}}),
+                           localization="laser", duration=LOCALIZER_SECONDS, seed=0,
+                           backend="reference").arrays for b in ("compiled", "reference")}
+    worst, unequal = 0.0, []
+    for key, want in runs["compiled"].items():
+        got = runs["reference"].get(key)
+        if got is None or got.shape != want.shape:
+            unequal.append(key)
+        elif want.dtype.kind == "f":
+            if not np.array_equal(np.isnan(got), np.isnan(want)):
+                unequal.append(key)
+            else:
+                worst = max(worst, float(np.max(np.abs(np.nan_to_num(got - want)),
+                                                initial=0.0)))
+        elif not np.array_equal(got, want):
+            unequal.append(key)
+    return {"seconds": LOCALIZER_SECONDS, "max_abs_difference": worst, "unequal": unequal,
+            "ok": not unequal and worst <= LOCALIZER_TOLERANCE}
+
+
 def _mode_one(phase: np.ndarray) -> np.ndarray:
     """DFT mode 1 of the gap errors ``d_j - 2 pi/n`` (``d_j = phi_{j+1} - phi_j``)."""
     n = phase.shape[1]
@@ -167,6 +203,11 @@ def _check(a: Mapping[str, Any]) -> Result:
                 bad = bad or {"localization": loc, "what": "mode-1 eigenvalues", **row}
         ev[loc] = row
     methods = ("simulation", "group-ring", "prony")
+    if version == 2:
+        # the laser loop above ran the compiled localizer; its numpy reference must agree
+        ev["localizer_reference_vs_compiled"] = localizer_agreement(version)
+        if not ev["localizer_reference_vs_compiled"]["ok"]:
+            return Result("open", methods, ev)
     if bad is not None:
         return Result("refuted", methods, ev, counterexample={
             "scenario": "paper-fig4 robots 1-3", "version": version, "seed": 0, **bad})
