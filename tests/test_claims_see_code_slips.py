@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from analysis.commands.verify import SIM_CLAIMS
-from analysis.mutate.mapping import ROOT
+from analysis.mutate.mapping import ROOT, numba_sensitive
 from analysis.mutate.operators import find_site
 from analysis.mutate.runner import run_mutant
 from proofs.registry import _run_check, all_claims
@@ -64,12 +64,34 @@ HEAVY_SLIPS = {
 }
 
 
+#: slips in the loop's code: the numpy localizer (in v2-closed-loop's loop since it is
+#: held to the compiled bank) and the compiled block's following of a moving target
+LOOP_SLIPS = {
+    "multi-EKF update skipped on one detection": (
+        "v2-closed-loop", "encircle_core/localization/multi_ekf.py", "constant", "0", "1",
+        "if len(points) == 0:", 0, "confirmed"),
+    "greedy matching reading one row off": (
+        "v2-closed-loop", "encircle_core/localization/registration.py", "index",
+        "d2[rows, cols]", "d2[rows + 1, cols]", "order = np.argsort(d2[rows, cols]", None,
+        "confirmed"),
+    "target's y added in the block": (
+        "sec6-target-speed", "encircle_core/kernel/period.py", "sign", "pose[c, 1] - ty",
+        "pose[c, 1] + ty", "dy = pose[c, 1] - ty", None, "confirmed"),
+    "target's y read as its x in the block": (
+        "sec6-target-speed", "encircle_core/kernel/period.py", "index", "target[j, 0]",
+        "target[j, 1]", "tx, ty = target[j, 0], target[j, 1]", None, "confirmed"),
+}
+
+
 def _planted(cid: str, rel: str, operator: str, original: str, replacement: str,
-             line: str, nth: int | None, before: str) -> dict[str, Any]:
+             line: str, nth: int | None, before: str, seconds: float = 60.0
+             ) -> dict[str, Any]:
+    """The mutant's record; ``seconds`` stands for the claim's unmutated seconds, which
+    sets its timeout (five times that, plus the kernels' recompilation when they must)."""
     site = find_site((ROOT / rel).read_text(), operator, original, replacement, line, nth)
     task = {"file": rel, "site": site.as_dict(), "claims": [cid], "tests": [],
-            "numba": False, "test_timeout": 60.0,
-            "baseline": {cid: {"verdict": before, "seconds": 60.0}}}
+            "numba": numba_sensitive(rel), "test_timeout": 60.0,
+            "baseline": {cid: {"verdict": before, "seconds": seconds}}}
     return run_mutant(task)
 
 
@@ -90,3 +112,21 @@ def test_the_claim_on_the_module_changes_its_verdict_before_simulating(slip: str
     rec = _planted(cid, *where, before)
     assert rec["killed_by_claims"] == [cid], rec.get("claims_note")
     assert not rec["claim_outcomes"][cid].endswith(f"-> {before}")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("slip", sorted(LOOP_SLIPS))
+def test_the_loop_claim_changes_its_verdict_under_the_slip(slip: str) -> None:
+    cid, *where, before = LOOP_SLIPS[slip]
+    rec = _planted(cid, *where, before, seconds=300.0)  # a timeout is no verdict
+    assert rec["killed_by_claims"] == [cid], rec.get("claims_note")
+    assert not rec["claim_outcomes"][cid].endswith(f"-> {before}")
+
+
+def test_the_numpy_localizer_follows_the_compiled_bank_to_round_off() -> None:
+    from analysis.claims_versions import LOCALIZER_TOLERANCE, localizer_agreement
+
+    agreement = localizer_agreement(2)
+    assert agreement["ok"] and not agreement["unequal"]
+    assert agreement["max_abs_difference"] <= LOCALIZER_TOLERANCE
+
