@@ -13,8 +13,9 @@ radius, phase and tracker modes each above its noise floor (:mod:`analysis.forma
 and takes the slowest as the formation's rate. Runs: ``paper-fig4`` with
 ideal localization for 420 s (the join at 200 s, n = 3 -> 4, and the kidnap at 310 s,
 n = 4 -> 3), seed 0; mutants that break the assumption change ``K_phi``. Target speed:
-``paper-fig6``'s gains with the target on a straight line at ``ratio R Omega``; "breaks down"
-means a radial error above ``tol R`` over the last 60 s of 200 s.
+``paper-fig6``'s gains with the target on a straight line at ``ratio R Omega``, 30 degrees
+off the x axis (both of its coordinates move); "breaks down" means a radial error above
+``tol R`` over the last 60 s of 200 s.
 """
 
 from __future__ import annotations
