@@ -309,6 +309,30 @@ def test_failing_notebook_fails_the_build_naming_it(tmp_path: Path,
     assert not out.exists()
 
 
+@pytest.mark.slow
+def test_each_notebook_kernel_is_shut_down_once_it_ran_or_failed(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from jupyter_client import manager
+
+    from analysis.report import notebooks
+
+    started: list = []
+
+    class Recorded(manager.KernelManager):
+        def __init__(self, *args, **keywords) -> None:
+            super().__init__(*args, **keywords)
+            started.append(self)
+
+    monkeypatch.setattr(manager, "KernelManager", Recorded)
+    (tmp_path / "ok.py").write_text("# %%\nprint('fine')\n")
+    (tmp_path / "broken.py").write_text("# %%\nraise ValueError('on purpose')\n")
+    notebooks.execute(tmp_path / "ok.py", quick=True)
+    with pytest.raises(notebooks.NotebookError, match="on purpose"):
+        notebooks.execute(tmp_path / "broken.py", quick=True)
+    assert len(started) == 2
+    assert not any(km.has_kernel for km in started), "a kernel is still running"
+
+
 def test_parse_sympy_takes_expressions_not_prose() -> None:
     import sympy as sp
 

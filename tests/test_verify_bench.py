@@ -37,3 +37,19 @@ def test_verify_bench_refuses_a_warm_run_that_computed(monkeypatch) -> None:
 def test_verify_bench_reports_a_failing_run() -> None:
     with pytest.raises(RuntimeError, match="exited 2"):
         vb.measure(["no-such-claim"])
+
+
+def test_quick_mode_times_a_few_ungrouped_proofs_claims_and_full_mode_every_claim(
+        monkeypatch) -> None:
+    from proofs.registry import all_claims
+
+    calls = []
+    monkeypatch.setattr(vb, "measure", lambda ids=None, suffix="": calls.append((ids, suffix)))
+    vb.run(quick=True)
+    vb.run(quick=False)
+    (quick_ids, quick_suffix), full = calls
+    proofs = {c.id: c for c in all_claims()}
+    assert quick_suffix == "_quick" and full == (None, "")
+    assert set(quick_ids) <= set(proofs) and len(set(quick_ids)) >= 4
+    assert len(quick_ids) <= len(proofs) // 5  # not every claim computed twice more
+    assert all(proofs[i].group is None for i in quick_ids)  # spread over the workers

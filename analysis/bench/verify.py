@@ -9,9 +9,11 @@ Records, unit "s" (wall time of one ``encircle verify`` process, start-up includ
 * ``verify_warm``: the same command again, every record taken from the cache (the run
   fails if one is not); baseline: ``verify_cold``.
 
-Quick mode times the claims of :mod:`proofs` only (no simulator claims), as
-``verify_cold_proofs`` and ``verify_warm_proofs``. Each run has a cache folder of its own,
-so the user's cache is neither read nor filled.
+Quick mode (the report's tests) times :data:`QUICK_CLAIMS` only, a few of the quickest
+claims of :mod:`proofs`, as ``verify_cold_quick`` and ``verify_warm_quick``: the same
+three runs, mostly start-up, so the cold, warm and serial paths are exercised without
+computing every claim twice more. Each run has a cache folder of its own, so the user's
+cache is neither read nor filled.
 """
 
 from __future__ import annotations
@@ -27,6 +29,10 @@ from pathlib import Path
 from typing import Any
 
 NAME = "verify"
+#: The claims quick mode times: proofs-only, each a fraction of a second, none in a group
+#: (so the cold run spreads them over its workers).
+QUICK_CLAIMS = ("lemma", "order-v1", "sec4-ties", "footnote3-laplacian", "footnote4-laplacian",
+                "appendix-circulant-definitions")
 
 _MAIN = "from analysis.cli import main; import sys; sys.exit(main({argv!r}))"
 
@@ -66,9 +72,5 @@ def measure(ids: Sequence[str] | None = None, suffix: str = "") -> list[dict[str
 
 
 def run(quick: bool) -> list[dict[str, Any]]:
-    """Every claim (quick: the claims of :mod:`proofs` only)."""
-    if not quick:
-        return measure()
-    from proofs.registry import all_claims
-
-    return measure([c.id for c in all_claims()], "_proofs")
+    """Every claim (quick: :data:`QUICK_CLAIMS`)."""
+    return measure(QUICK_CLAIMS, "_quick") if quick else measure()

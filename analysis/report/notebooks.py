@@ -7,7 +7,8 @@ nbconvert's ``HTMLExporter`` writes the page.
 Choices:
 
 * The kernel is this very interpreter (a kernel spec written to a temporary folder), so the
-  pages show the code of this checkout whatever kernels the user has installed.
+  pages show the code of this checkout whatever kernels the user has installed. Each
+  kernel is shut down as soon as its notebook has run or failed.
 * The kernel's working directory is a temporary folder, deleted afterwards; its environment
   is ours plus ``MPLBACKEND=Agg`` and, for ``encircle report --quick``,
   ``ENCIRCLE_NOTEBOOK_QUICK=1`` (the notebooks' documented quick mode).
@@ -105,7 +106,9 @@ def execute(path: Path, quick: bool) -> Any:
         client = NotebookClient(nb, km=km, timeout=TIMEOUT,
                                 resources={"metadata": {"path": str(work)}})
         try:
-            client.execute(env=env, cwd=str(work))
+            # cleanup_kc: a client given its kernel manager leaves the kernel running
+            # otherwise (until this process exits), one idle kernel per notebook
+            client.execute(env=env, cwd=str(work), cleanup_kc=True)
         except CellExecutionError as exc:
             plain = re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", str(exc))  # ANSI colours
             last = [ln for ln in plain.strip().splitlines() if ln.strip()]
