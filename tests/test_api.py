@@ -51,6 +51,7 @@ def test_version3_gains_on_a_version3_scenario(fig4: ec.Scenario) -> None:
     assert v3.planner.K_Omega == 0.02 and v3.planner.forcing == {1: 0.06}  # xi: the older key
 
 
+@pytest.mark.slow
 def test_run_round_trip_and_scenario_as_run(fig4: ec.Scenario, tmp_path: Path) -> None:
     run = ec.simulate(fig4, duration=20.0, localization="ideal", seed=3)
     assert run.scenario.duration == 20.0 and run.scenario.seed == 3

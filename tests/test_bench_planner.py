@@ -5,6 +5,7 @@ the format of docs/architecture.md, "Contracts"."""
 import json
 
 import numpy as np
+import pytest
 
 from analysis.bench import planner
 from analysis.cli import main
@@ -26,6 +27,7 @@ def test_three_implementations_agree(rng):
         pose, st = vp, vs
 
 
+@pytest.mark.slow
 def test_bench_command_writes_records(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--only", "planner", "--quick", "--json", str(out)]) == 0

@@ -91,6 +91,7 @@ def local(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_separate_scheduler_and_workers_give_the_local_results(lab, local, tmp_path):
     out = tmp_path / "lab"
     assert main([*ARGS, "--executor", "dask", "--scheduler", lab, "--out", str(out)]) == 0
@@ -109,6 +110,7 @@ def _suspicious(key: str):
     return count
 
 
+@pytest.mark.slow
 def test_worker_killed_mid_task_is_retried_with_the_same_results(lab, local, tmp_path):
     out = tmp_path / "killed"
     camp = subprocess.Popen([sys.executable, "-m", "analysis.cli", *ARGS, "--executor",
@@ -151,6 +153,7 @@ BROKEN = [sys.executable, "-c",
           "--no-nanny"]
 
 
+@pytest.mark.slow
 def test_a_worker_without_the_package_is_one_line_not_a_hang(tmp_path, capsys):
     with cluster([BROKEN]) as addr:
         out = tmp_path / "x"
@@ -162,6 +165,7 @@ def test_a_worker_without_the_package_is_one_line_not_a_hang(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_scheduler_without_workers_is_one_line_after_the_wait(tmp_path, capsys,
                                                                 monkeypatch):
     from analysis.campaign import executors

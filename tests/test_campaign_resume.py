@@ -59,6 +59,7 @@ def kill_mid_run(out: Path) -> dict[str, tuple[int, bytes]]:
     return seed_files(out)
 
 
+@pytest.mark.slow
 def test_sigkilled_campaign_resumes_without_recomputing_a_finished_run(uninterrupted,
                                                                         tmp_path, capsys):
     out = tmp_path / "camp"

@@ -31,24 +31,28 @@ def _slip(rel: str, cid: str, operator: str, original: str, replacement: str,
     return run_against_claims(rel, site, [cid])
 
 
+@pytest.mark.slow
 def test_omega_as_phi_dot_plus_gamma_dot_in_the_derived_flatness_map_refutes() -> None:
     rec = _slip("proofs/kinematics.py", "flatness-code", "sign", "p1 - dgam", "p1 + dgam",
                 '"omega": sp.simplify(p1 - dgam)')
     assert rec["claim_outcomes"] == {"flatness-code": "confirmed -> refuted"}
 
 
+@pytest.mark.slow
 def test_half_dropped_from_the_k_term_of_the_derived_gap_flow_refutes() -> None:
     rec = _slip("proofs/ordering.py", "gap-flow-code", "constant", "2", "1",
                 "return f * (d_ahead + d_behind) / 2 + K * (d_ahead - d_behind) / 2", nth=1)
     assert rec["claim_outcomes"] == {"gap-flow-code": "confirmed -> refuted"}
 
 
+@pytest.mark.slow
 def test_omega_sign_slipped_in_the_implemented_flatness_map_refutes() -> None:
     rec = _slip("encircle_core/control/flatness.py", "flatness-code", "sign",
                 "dphi - dgamma", "dphi + dgamma", "omega = np.where")
     assert rec["claim_outcomes"] == {"flatness-code": "confirmed -> refuted"}
 
 
+@pytest.mark.slow
 def test_gain_slipped_in_the_implemented_dfl_refutes_the_tracker_matrix_pair() -> None:
     rec = _slip("encircle_core/control/dfl.py", "tracker-matrix-code", "arithmetic",
                 "gains.Kp * (ref.x - x)", "gains.Kp / (ref.x - x)", "u1 = ")

@@ -36,6 +36,7 @@ def test_second_silent_robot_is_the_stated_limit_and_reruns(record):
     assert max(again["position_error_m"]) > 0.3  # a robot encircles the silent robot
 
 
+@pytest.mark.slow
 def test_verdict_flips_when_the_frame_rotations_are_broken(monkeypatch):
     from encircle_core.sim import strategies
 

@@ -33,6 +33,7 @@ def test_version_2_speed_and_mode_come_from_its_law() -> None:
 
 
 @pytest.mark.parametrize("cid", sorted(BY_ID))
+@pytest.mark.slow
 def test_each_version_in_the_loop_is_confirmed_and_its_mutants_refuted(cid: str) -> None:
     claim = BY_ID[cid]
     rec = _run_check(claim, claim.asserted)
@@ -47,6 +48,7 @@ def _plant(rel: str, original: str, replacement: str, line: str) -> dict[str, An
     return run_against_claims(rel, site, ["v2-closed-loop"], source)
 
 
+@pytest.mark.slow
 def test_version_2_term_negated_in_the_numpy_exosystem_refutes() -> None:
     rec = _plant("encircle_core/control/exosystems.py", "nb.delta / gains.s",
                  "-nb.delta / gains.s", "return nb.delta / gains.s")

@@ -64,6 +64,7 @@ def test_bad_design_input_is_one_line_per_problem_and_writes_nothing(tmp_path, c
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_noise_gains_match_matrix_powers_and_the_casadi_expression():
     import casadi as ca
 
@@ -292,6 +293,7 @@ def test_no_worse_check_flips_when_the_objective_is_broken(monkeypatch):
     assert bad.steady["angular_speed"] > bad.steady_hand_picked["angular_speed"]
 
 
+@pytest.mark.slow
 def test_report_shows_stored_validations_with_their_verdicts(tmp_path, monkeypatch):
     """The report's design section reads the stored validations (none run in the build)
     and states each verdict as its intervals give it."""

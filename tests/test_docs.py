@@ -135,6 +135,7 @@ def small_site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp / "html"
 
 
+@pytest.mark.slow
 def test_site_has_every_page_and_the_executed_notebook(small_site: Path) -> None:
     for page in ("index", "readme", "architecture", "api", "schema", "cli", "notebooks",
                  "changelog", "citing", "notebooks/tiny"):
@@ -170,6 +171,7 @@ def _chromium() -> str | None:
 @pytest.mark.skipif(_chromium() is None and not os.environ.get("CI"),
                     reason="Chromium is not installed (apt-get install chromium; .ci/run "
                            "installs it)")
+@pytest.mark.slow
 def test_site_passes_the_browser_check(small_site: Path,
                                        capsys: pytest.CaptureFixture[str]) -> None:
     from analysis.report.browser_check import main as check

@@ -195,6 +195,7 @@ def check_common(r, sigma, rates, g, start, n=None, period=None):
 @cfg
 @given(**common, Omega=st.floats(-1.0, 1.0).filter(lambda w: abs(w) > 1e-3),
        K_rho=st.floats(0.05, 2.0))
+@pytest.mark.slow
 def test_prop1_version1(n, K_phi, seed, Omega, K_rho):
     g = PlannerGains(1, 1.0, K_rho, K_phi, Omega=Omega)
     r, sigma, rates, _, start = run(g, n, seed)

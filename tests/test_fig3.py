@@ -54,6 +54,7 @@ def test_a_laser_strategy_is_refused_for_reference_only_in_one_line():
     assert "\n" not in str(exc.value)
 
 
+@pytest.mark.slow
 def test_simulate_paper_fig3_with_the_defaults_draws_fig3(tmp_path, capsys):
     assert main(["simulate", "paper-fig3", "--plot", "--check", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr()

@@ -47,6 +47,7 @@ def test_min_speed_finds_the_zero_between_grid_points():
        phi0=st.floats(-3, 3), Om=st.floats(0.05, 1.0), A=st.floats(-1, 1),
        c=st.floats(0.1, 1.0))
 @example(R=1.0, rho0=1.003, K=1.0, phi0=0.0, Om=0.5, A=-1.0, c=1.0)  # v^r down to 1.5e-3
+@pytest.mark.slow
 def test_round_trip(R, rho0, K, phi0, Om, A, c):
     args = (R, rho0, K, phi0, Om, A, c)
     T = 20.0

@@ -9,6 +9,7 @@ import io
 import tempfile
 from pathlib import Path
 
+import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -35,6 +36,7 @@ def snapshot(folder: Path) -> dict[str, bytes]:
 
 @settings(max_examples=60, deadline=None)
 @given(bad_scenarios(), st.booleans())
+@pytest.mark.slow
 def test_simulate_bad_scenario_file(case, out_exists):
     data, expected = case
     with tempfile.TemporaryDirectory() as tmp:

@@ -161,6 +161,7 @@ def test_the_old_engine_word_warns_and_maps_to_the_backend():
         simulate(sc, duration=5.0, engine="fortran")
 
 
+@pytest.mark.slow
 def test_ideal_runs_hand_the_stretches_between_events_to_the_compiled_block(monkeypatch):
     calls = []
     real = kernel_period.advance
@@ -272,6 +273,7 @@ def _with_robot_gains_and_a_moved_join():
 
 
 @pytest.mark.parametrize("case", ["lossy radio", "per-robot gains and a moved join"])
+@pytest.mark.slow
 def test_scenarios_the_old_kernel_refused_run_compiled_and_agree(case, monkeypatch):
     base = load_scenario("paper-fig4")
     if case == "lossy radio":

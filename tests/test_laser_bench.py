@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from analysis.bench import available
 
 
+@pytest.mark.slow
 def test_laser_bench_quick_records_are_well_formed():
     module = available()["laser"]
     recs = module.run(quick=True)

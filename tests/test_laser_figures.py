@@ -8,6 +8,7 @@ import pytest
 from analysis.figures.scan import detection_statistics_figure, plot_scan
 
 
+@pytest.mark.slow
 def test_plot_scan_writes_png_with_detections(tmp_path):
     out = plot_scan(tmp_path / "scan.png", np.random.default_rng(0))
     assert (tmp_path / "scan.png").stat().st_size > 10_000

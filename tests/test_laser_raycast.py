@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -51,6 +52,7 @@ def _agree(fast, strict, lenient):
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes())
+@pytest.mark.slow
 def test_cast_rays_matches_reference_on_random_scenes(scene):
     o, h, a, s, own, rmax = scene
     exclude = np.arange(o.shape[0])

@@ -165,6 +165,7 @@ def test_compiled_step_equals_the_reference_to_round_off(monkeypatch, occlusion,
     assert worst[0] < 1e-9 and worst[1] < 1e-7 and worst[2] < 1e-7, worst
 
 
+@pytest.mark.slow
 def test_the_scenario_exercises_the_occlusion_model(monkeypatch):
     """Without this the comparison above could pass with the occlusion model switched off
     in both backends: in this scenario the filters with and without it part (measured:

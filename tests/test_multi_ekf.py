@@ -172,6 +172,7 @@ def test_converges_from_an_offset_initial_guess(rng):
     assert np.all(err[-10:, 0] < 0.03) and np.all(err[-10:, 1] < np.deg2rad(3.0))
 
 
+@pytest.mark.slow
 def test_covariance_is_consistent_mean_nees_near_three():
     """Mean NEES of the tracked pose over seeds and steps is about dim = 3."""
     nees = []

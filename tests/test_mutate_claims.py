@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from analysis.commands.verify import SIM_CLAIMS
 from analysis.mutate.mapping import ROOT
 from analysis.mutate.operators import find_site
@@ -24,6 +26,7 @@ def _planted(rel: str, claim_id: str, operator: str, original: str, replacement:
     return run_mutant(task)
 
 
+@pytest.mark.slow
 def test_order_v2_sees_the_half_dropped_from_the_gap_flow_k_term() -> None:
     # the slip of the issue: phi_i' = f (a + b)/2 + K (a - b) makes the threshold K s >= 1/2;
     # the condition is now derived from the taps and held against the Appendix's C and D
@@ -54,6 +57,7 @@ def test_eq2_radius_refutes_a_diverging_flow_stated_with_a_negative_rate() -> No
     assert rec["counterexample"]["rho_r(t)"] > 50 * rec["counterexample"]["rho_0"]
 
 
+@pytest.mark.slow
 def test_eq2_radius_verdict_follows_its_check_code() -> None:
     rec = _planted("proofs/claims/kinematics.py", "eq2-radius", "arithmetic",
                    "(sol - limit) * sp.exp(rate * kin.t)",
@@ -61,6 +65,7 @@ def test_eq2_radius_verdict_follows_its_check_code() -> None:
     assert rec["claim_outcomes"] == {"eq2-radius": "proved -> refuted"}
 
 
+@pytest.mark.slow
 def test_sec4_locality_code_sees_the_version_2_term_of_the_planner_changed() -> None:
     # Delta/s -> Delta*s in encircle_core's Eq. (4): no claim simulated Version 2 before
     rec = _planted("encircle_core/control/exosystems.py", "sec4-locality-code", "arithmetic",
@@ -83,6 +88,7 @@ def test_sec5_subnets_merge_derives_its_exceptional_team_size() -> None:
     assert rec["counterexample"]["angle_between_target_and_neighbour"] == 0.0
 
 
+@pytest.mark.slow
 def test_sec5_subnets_merge_verdict_follows_its_occlusion_geometry() -> None:
     # Cauchy-Schwarz with the wrong sign finds no occluded team size: n = 2 would be proved
     rec = _planted("proofs/claims/paper_rest.py", "sec5-subnets-merge", "sign",
@@ -100,6 +106,7 @@ def test_prop3_derives_its_mode_blocks_from_the_checked_error_dynamics() -> None
     assert ev["critical_mode_jordan"]["geometric"] == 1
 
 
+@pytest.mark.slow
 def test_prop3_verdict_follows_the_omega_rate_of_eq_5() -> None:
     # e_Omega' = K_Omega e_phi was never checked: the mode block was a literal matrix
     rec = _planted("proofs/claims/propositions.py", "prop3", "arithmetic", "KO * e_phi",
@@ -107,6 +114,7 @@ def test_prop3_verdict_follows_the_omega_rate_of_eq_5() -> None:
     assert rec["claim_outcomes"] == {"prop3": "proved -> open"}
 
 
+@pytest.mark.slow
 def test_sec4_transient_is_conditional_only_while_the_singular_transient_reproduces() -> None:
     # the robot's velocity y' = y_d' - e' with the sign slipped never vanishes: no blow-up
     rec = _planted("proofs/dfl.py", "sec4-transient", "sign", "np.array([c, 0.0]) - de",

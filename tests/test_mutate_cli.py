@@ -53,6 +53,7 @@ def test_a_small_run_writes_the_documented_file(tmp_path: Path,
     assert "proofs/ordering.py" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_the_claim_worker_stops_at_the_first_kill() -> None:
     from analysis.mutate.worker import run_spec
 

@@ -108,6 +108,7 @@ def test_the_hook_serves_the_mutant_for_that_module_only(tmp_path: Path) -> None
     assert (pkg / "toy_a.py").read_text() == "def f():\n    return 1 + 2\n"
 
 
+@pytest.mark.slow
 def test_module_maps_are_computed_from_the_code() -> None:
     targets = mapping.target_files()
     assert "proofs/ordering.py" in targets and "encircle_core/control/exosystems.py" in targets

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from proofs import ordering as od
 
@@ -38,6 +39,7 @@ def test_recorded_equivalent_mutants_still_name_a_mutant_of_the_code() -> None:
                                       other) is None
 
 
+@pytest.mark.slow
 def test_the_surviving_slip_is_now_killed_by_that_test() -> None:
     from analysis.mutate.mapping import ROOT
     from analysis.mutate.operators import find_site
@@ -148,6 +150,7 @@ def test_exact_lyapunov_check_accepts_exactly_the_rates_its_matrix_certifies() -
         assert not check(Pf, Kp, Kd, 0.05, 1.001 * certified, lam)["continuous_lyapunov"]
 
 
+@pytest.mark.slow
 def test_the_lowpass_slip_is_killed_by_the_filter_test() -> None:
     # proofs/lyapunov/l2gain.py: (hold/tau) * (3 w - x) -> (hold/tau) / (3 w - x) in the
     # Monte Carlo's low-pass inputs survived: the bound stays a (weaker) lower bound
@@ -166,6 +169,7 @@ def test_the_lowpass_slip_is_killed_by_the_filter_test() -> None:
     assert rec["killed_by_tests"] == [test]
 
 
+@pytest.mark.slow
 def test_both_slips_of_the_block_normalisation_are_killed_by_its_test() -> None:
     # proofs/lyapunov/sdp.py, _blocks_lmi: P >= I as the cone p + r - 2 >= ||(p - r, 2 q)||;
     # either 2 -> 1 leaves the certified rates as they were (a P that meets the LMI below

@@ -105,6 +105,7 @@ def silent_run():
     return loc, _run_loop(sc, loc, rng)
 
 
+@pytest.mark.slow
 def test_the_silent_target_neither_scans_nor_talks(silent_run):
     loc, _ = silent_run
     from encircle_core.sim.agent import TARGET

@@ -24,6 +24,7 @@ def test_quick_mode_reads_the_environment(monkeypatch: pytest.MonkeyPatch) -> No
     assert not quick_mode()
 
 
+@pytest.mark.slow
 def test_polar_model_differs_from_the_paper_only_in_gamma() -> None:
     rows = {r["name"]: r for r in polar_model_comparison()}
     assert [rows[k]["agree"] for k in ("rho_dot", "gamma_dot", "phi_dot")] == [True, False, True]

@@ -41,6 +41,7 @@ def short_run():
     return peer, tap, start, run
 
 
+@pytest.mark.slow
 def test_irsim_lidar_ranges_are_what_our_detector_reads(short_run):
     peer, tap, _, _ = short_run
     assert tap.count == 301  # 10 Hz over 30 s, the first scan at t = 0
@@ -83,6 +84,7 @@ def test_our_commands_move_the_irsim_robots(short_run):
     assert wheels.max() <= peer.scenario.robot.params.max_wheel_speed + 1e-9
 
 
+@pytest.mark.slow
 def test_estimates_converge_to_irsim_truth(short_run):
     _, _, _, run = short_run
     est = run.arrays["est_polar"][-20:]
@@ -120,6 +122,7 @@ def test_paper_fig4_without_events_meets_the_two_percent_windows_on_irsim():
     assert errors["target_distance"] < 0.01 and errors["consecutive_distance"] < 0.01
 
 
+@pytest.mark.slow
 def test_example_writes_the_run_and_its_figures(tmp_path, capsys):
     import importlib.util
     from pathlib import Path

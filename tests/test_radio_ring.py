@@ -88,6 +88,7 @@ def test_component_rings_and_pair_neighbours_against_the_matrix(rng):
                                                     ring_neighbours(ph), strict=True))
 
 
+@pytest.mark.slow
 def test_large_team_numpy_and_compiled_agree(rng):
     xy = rng.uniform(-20, 20, (2000, 2))
     ph = rng.uniform(-np.pi, np.pi, 2000)

@@ -23,6 +23,7 @@ def test_readme_has_api_examples() -> None:
 
 
 @pytest.mark.parametrize("k", range(len(_api_blocks())))
+@pytest.mark.slow
 def test_readme_api_example_runs(k: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                  capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.chdir(tmp_path)

@@ -103,12 +103,14 @@ def run_runtime_only(code: str, cwd: Path) -> subprocess.CompletedProcess[str]:
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_blocked_modules_are_the_extras_not_the_runtime() -> None:
     blocked = set(blocked_modules())
     assert {"sympy", "cvxpy", "casadi", "matplotlib", "dask", "nbclient", "sphinx"} <= blocked
     assert not {"numpy", "scipy", "yaml", "pydantic", "numba"} & blocked
 
 
+@pytest.mark.slow
 def test_runtime_simulates_both_localization_modes_without_any_extra(tmp_path: Path) -> None:
     code = """
 import encircle_core as ec
@@ -154,6 +156,7 @@ print("exit", code, "leaked", leaked)
     (["campaign", "--fault", "kidnap", "--seeds", "1", "--executor", "dask", "--out", "c"],
      "the 'plot' and 'dask' extras: pip install \"encircle[plot,dask]\""),
 ])
+@pytest.mark.slow
 def test_command_without_its_extra_names_the_extra_in_one_line(
         argv: list[str], needs: str, tmp_path: Path) -> None:
     code = f"from analysis.cli import main\nsys.exit(main({argv!r}))\n"
@@ -163,6 +166,7 @@ def test_command_without_its_extra_names_the_extra_in_one_line(
     assert list(tmp_path.iterdir()) == []  # refused before anything was written
 
 
+@pytest.mark.slow
 def test_an_extra_import_deep_in_a_command_is_named_too() -> None:
     from analysis.extras import extra_for_module
 
@@ -223,6 +227,7 @@ def test_pyproject_declares_license_authors_and_the_extras_layout() -> None:
     assert install is not None and set(install.group(1).split(",")) == {"all", "test", "dev"}
 
 
+@pytest.mark.slow
 def test_wheel_carries_the_builtin_scenarios_and_the_license(tmp_path: Path) -> None:
     src = tmp_path / "src"
     skip = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")

@@ -290,6 +290,7 @@ def test_notebook_pages_are_linked_and_offline(built: Path) -> None:
         assert not re.search(r"<(script|link)[^>]+(src|href)=\"https?:", html), stem
 
 
+@pytest.mark.slow
 def test_failing_notebook_fails_the_build_naming_it(tmp_path: Path,
                                                    monkeypatch: pytest.MonkeyPatch,
                                                    capsys: pytest.CaptureFixture[str]) -> None:
@@ -375,6 +376,7 @@ def test_markdown_escapes_code_spans_and_details() -> None:
     assert folded.endswith("</details>")
 
 
+@pytest.mark.slow
 def test_spectrum_check_flags_a_wrong_closed_form(tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
     from analysis.report import spectra

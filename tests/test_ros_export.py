@@ -50,6 +50,7 @@ def _close_angles(a, b) -> bool:
     return bool(np.all(np.abs(wrap_angle(np.asarray(a) - np.asarray(b))) <= TOL))
 
 
+@pytest.mark.slow
 def test_every_run_sample_is_a_message_and_nan_samples_are_skipped(exported):
     root, run = exported
     got = _read(root / "bag")
@@ -65,6 +66,7 @@ def test_every_run_sample_is_a_message_and_nan_samples_are_skipped(exported):
     assert not any(f"/robot_4/{n}" in got for n in ("scan", "odom", "cmd_vel"))  # never joins
 
 
+@pytest.mark.slow
 def test_tf_commands_estimates_and_references_equal_run_npz(exported):
     root, run = exported
     got = _read(root / "bag")
@@ -144,6 +146,7 @@ def test_scans_and_odometry_are_what_the_localizers_read(exported):
                            atol=TOL)
 
 
+@pytest.mark.slow
 def test_sqlite3_bag_holds_the_same_messages(exported, tmp_path):
     root, _ = exported
     assert main(["export", str(root / "run"), "--out", str(tmp_path / "db"),

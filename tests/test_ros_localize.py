@@ -58,6 +58,7 @@ def _max_error(a, b):
     return float(np.nanmax(err))
 
 
+@pytest.mark.slow
 def test_localize_reproduces_the_runs_estimates(laser_bag, capsys):
     root, run = laser_bag
     bare = root / "bag" / "bag.mcap"  # the storage file alone also carries the scenario
@@ -75,6 +76,7 @@ def test_localize_reproduces_the_runs_estimates(laser_bag, capsys):
     assert info["target"].startswith("cooperating")
 
 
+@pytest.mark.slow
 def test_a_silent_target_is_identified_offline_as_in_the_run(tmp_path):
     """No /target topics: each robot identifies the target; its phases come out in its
     odometric axes, which the run turned to the world's by its start heading."""
@@ -103,6 +105,7 @@ def _copy(bag, out, keep):
     write_bag(out, "mcap", items)
 
 
+@pytest.mark.slow
 def test_a_bag_without_a_scenario_localizes_with_the_scans_geometry(laser_bag):
     root, run = laser_bag
     _copy(root / "bag", root / "users", lambda topic, _: topic != "/encircle/scenario")
@@ -115,6 +118,7 @@ def test_a_bag_without_a_scenario_localizes_with_the_scans_geometry(laser_bag):
     assert info["parameters"] == "defaults, laser from scans"
 
 
+@pytest.mark.slow
 def test_bad_bags_are_one_line_each_and_nothing_is_written(laser_bag, tmp_path, capsys):
     root, _ = laser_bag
     no_scans = tmp_path / "no-scans"

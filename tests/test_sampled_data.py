@@ -60,6 +60,7 @@ def test_euler_map_is_i_plus_hA_on_the_appendix_errors():
 
 @pytest.mark.parametrize("n", [5, 6])
 @pytest.mark.parametrize("version", [1, 2, 3])
+@pytest.mark.slow
 def test_appendix_recursion_converges_below_and_diverges_above(version, n):
     a_cert, _ = sampled.certified_a_max(version, n, b_of(version))
     for fac, converges in ((0.99, True), (1.01, False)):
@@ -71,6 +72,7 @@ def test_appendix_recursion_converges_below_and_diverges_above(version, n):
 
 @pytest.mark.parametrize("n", [5, 6])
 @pytest.mark.parametrize("version", [1, 2, 3])
+@pytest.mark.slow
 def test_encircle_core_planner_converges_below_and_diverges_above(version, n):
     exo = pytest.importorskip("encircle_core.control.exosystems")
     a_cert, _ = sampled.certified_a_max(version, n, b_of(version))
@@ -94,6 +96,7 @@ def test_version3_komega_bound_certified(a):
 
 
 @pytest.mark.parametrize("use_core", [False, True])
+@pytest.mark.slow
 def test_version3_komega_bound_confirmed_by_simulation(use_core):
     n, a = 6, 0.5
     b_cert = sampled.certified_b_max(n, a)

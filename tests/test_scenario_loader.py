@@ -42,6 +42,7 @@ def scenarios(draw):
 
 @settings(max_examples=60, deadline=None)
 @given(scenarios())
+@pytest.mark.slow
 def test_valid_scenarios_round_trip(data):
     sc = scenario_from_dict(data)
     again = parse_scenario(yaml.safe_dump(sc.model_dump(mode="json")))

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from analysis.sil.transport import free_port
 
 PEER = Path(__file__).with_name("sil_peer.py")
@@ -19,6 +21,7 @@ def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
+@pytest.mark.slow
 def test_three_processes_hear_each_other_through_one_listener() -> None:
     port = free_port()
     procs = [subprocess.Popen([sys.executable, str(PEER), "listen", str(port)],
@@ -32,6 +35,7 @@ def test_three_processes_hear_each_other_through_one_listener() -> None:
         assert set(got) == {"world", "a", "b"}, heard
 
 
+@pytest.mark.slow
 def test_a_peer_with_nothing_to_connect_to_hears_only_itself() -> None:
     """The check above can fail: without the listener, nobody is introduced."""
     port = free_port()

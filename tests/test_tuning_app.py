@@ -119,6 +119,7 @@ def test_export_writes_nothing_on_error(app: TuningApp, tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.json"]  # no temporary left
 
 
+@pytest.mark.slow
 def test_a_scenario_file_sets_the_sliders_from_its_gains(app: TuningApp,
                                                          tmp_path: Path) -> None:
     text = builtin_text("paper-fig4").replace("K_phi: 0.1", "K_phi: 0.3")
@@ -139,6 +140,7 @@ def test_a_scenario_file_sets_the_sliders_from_its_gains(app: TuningApp,
     assert not app.controls["n"].disabled
 
 
+@pytest.mark.slow
 def test_values_set_while_held_give_one_update(app: TuningApp) -> None:
     calls = []
     original = app.refresh
@@ -172,6 +174,7 @@ def test_watched_laser_run_is_the_simulate_run() -> None:
         run_watched(sc, stop)
 
 
+@pytest.mark.slow
 def test_laser_mode_previews_ideal_then_shows_the_laser_run(app: TuningApp) -> None:
     app.set(duration=8.0)
     app.localization.value = "laser"
@@ -184,6 +187,7 @@ def test_laser_mode_previews_ideal_then_shows_the_laser_run(app: TuningApp) -> N
     assert "laser localization" in app.html
 
 
+@pytest.mark.slow
 def test_a_new_move_cancels_the_laser_run_under_way() -> None:
     events: list[tuple[str, int]] = []
     worker = LaserWorker(lambda j, f: events.append(("progress", j)),
@@ -214,6 +218,7 @@ def _gone(pid: int) -> bool:
     return "\nState:\tZ" in state
 
 
+@pytest.mark.slow
 def test_the_laser_worker_exits_when_its_parent_is_killed() -> None:
     import os
     import signal

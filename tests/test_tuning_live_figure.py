@@ -35,6 +35,7 @@ def test_a_small_step_reuses_the_frame_and_a_new_team_redraws_it(results) -> Non
     assert fig.frames == 3
 
 
+@pytest.mark.slow
 def test_a_blitted_update_is_the_full_redraw_pixel_for_pixel(results) -> None:
     blitted, full = LiveFigure(), LiveFigure()
     blitted.png(results[0], "a")
