@@ -290,6 +290,7 @@ def test_notebook_pages_are_linked_and_offline(built: Path) -> None:
         assert not re.search(r"<(script|link)[^>]+(src|href)=\"https?:", html), stem
 
 
+@pytest.mark.slow
 def test_failing_notebook_fails_the_build_naming_it(tmp_path: Path,
                                                    monkeypatch: pytest.MonkeyPatch,
                                                    capsys: pytest.CaptureFixture[str]) -> None:
@@ -307,6 +308,30 @@ def test_failing_notebook_fails_the_build_naming_it(tmp_path: Path,
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert "broken.py" in err and "on purpose" in err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_each_notebook_kernel_is_shut_down_once_it_ran_or_failed(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from jupyter_client import manager
+
+    from analysis.report import notebooks
+
+    started: list = []
+
+    class Recorded(manager.KernelManager):
+        def __init__(self, *args, **keywords) -> None:
+            super().__init__(*args, **keywords)
+            started.append(self)
+
+    monkeypatch.setattr(manager, "KernelManager", Recorded)
+    (tmp_path / "ok.py").write_text("# %%\nprint('fine')\n")
+    (tmp_path / "broken.py").write_text("# %%\nraise ValueError('on purpose')\n")
+    notebooks.execute(tmp_path / "ok.py", quick=True)
+    with pytest.raises(notebooks.NotebookError, match="on purpose"):
+        notebooks.execute(tmp_path / "broken.py", quick=True)
+    assert len(started) == 2
+    assert not any(km.has_kernel for km in started), "a kernel is still running"
 
 
 def test_parse_sympy_takes_expressions_not_prose() -> None:
@@ -351,6 +376,7 @@ def test_markdown_escapes_code_spans_and_details() -> None:
     assert folded.endswith("</details>")
 
 
+@pytest.mark.slow
 def test_spectrum_check_flags_a_wrong_closed_form(tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
     from analysis.report import spectra
