@@ -234,6 +234,7 @@ def _rows(settle_delta, radius_delta):
     for seed, base in enumerate([40.0, 50.0, 45.0, 55.0]):
         for label, sign in (("hand-picked", 0.0), ("designed", 1.0)):
             w = {"start": 170.0, "end": 200.0, "n": 3, "settled": True,
+                 "settled_by": "angular_speed",
                  "settle_time": base + sign * settle_delta[seed],
                  "radius": 0.004 + sign * radius_delta[seed], "spacing": 0.004,
                  "angular_speed": 0.01}
@@ -244,11 +245,22 @@ def _rows(settle_delta, radius_delta):
 def test_verdict_is_computed_from_the_intervals():
     ok = summarize(_rows([-20, -25, -18, -30], [0.0, 0.001, -0.001, 0.0]))
     assert ok["verdict"]["pass"], ok["verdict"]
+    assert ok["windows"][0]["settled_by"]["designed"] == {
+        "radius": 0, "spacing": 0, "phase": 0, "angular_speed": 4}
     assert ok["windows"][0]["settle_time"]["mean"] == pytest.approx(-23.25)
     late = summarize(_rows([-20, 5, -18, 10], [0.0, 0.0, 0.0, 0.0]))
     assert not late["verdict"]["pass"] and "settle time" in late["verdict"]["reasons"][0]
     worse = summarize(_rows([-20, -25, -18, -30], [0.002, 0.003, 0.002, 0.0025]))
     assert not worse["verdict"]["pass"] and "radius" in worse["verdict"]["reasons"][0]
+
+
+def test_printed_validation_names_the_quantity_that_set_the_settle_time():
+    from analysis.commands.design import validation_lines
+
+    summary = summarize(_rows([-20, -25, -18, -30], [0.0, 0.0, 0.0, 0.0]))
+    summary.update(scenario="short", duration=200.0, wall_s=1.0, cpu_s=1.0)
+    line = validation_lines(summary)[1]
+    assert "settled 4/4, settle time set by angular_speed 4/4)" in line, line
 
 
 def test_window_settle_time_counts_from_the_stretch_start():
@@ -262,6 +274,12 @@ def test_window_settle_time_counts_from_the_stretch_start():
     from analysis.design.settle import settle_times
 
     assert first["settle_time"] == pytest.approx(settle_times(run)["settle_time"])
+    ref = settle_times(run)["per_quantity"]
+    assert first["settle_per_quantity"] == pytest.approx(ref)
+    for w in wins:  # the quantity named set the formation's settle time
+        per = w["settle_per_quantity"]
+        assert w["settle_time"] == pytest.approx(per[w["settled_by"]])
+        assert per[w["settled_by"]] == max(per.values())
 
 
 @pytest.mark.slow

@@ -287,8 +287,12 @@ def validation_lines(summary: dict[str, Any]) -> list[str]:
                           ("angular_speed", "")):
             c = w[key]
             parts.append(f"{key} {c['mean']:+.3g}{unit} [{c['low']:.3g}, {c['high']:.3g}]")
+        by = w.get("settled_by")
+        set_by = "" if by is None else ", settle time set by " + ", ".join(
+            f"{q} {by['designed'][q]}/{by['hand-picked'][q]}" for q in by["designed"]
+            if by["designed"][q] or by["hand-picked"][q])
         lines.append(f"  window {w['start']:.0f}-{w['end']:.0f} s (n={w['n']}, settled "
-                     f"{w['settled']['designed']}/{w['settled']['hand-picked']}): "
+                     f"{w['settled']['designed']}/{w['settled']['hand-picked']}{set_by}): "
                      + "; ".join(parts))
     v = summary["verdict"]
     lines.append("verdict: PASS" if v["pass"] else "verdict: FAIL: " + "; ".join(v["reasons"]))

@@ -59,7 +59,9 @@ class ValidationTask:
 def window_settle_times(run: Any, band: float = 0.02) -> list[dict[str, Any]]:
     """Per steady-state window of ``run.metrics``: the settle time of its stretch (module
     notes: the angular speed against the delayed loop's steady state), whether it
-    settled, and the window's steady-state errors."""
+    settled, each quantity's settle time (None: not settled), the quantity that set the
+    formation's (``settled_by``: the latest, or the first never settled), and the window's
+    steady-state errors."""
     t = run.arrays["t"]
     settle_rate = delayed_ring_rate(run.scenario)
     events = sorted(float(e["time"]) for e in run.events)
@@ -71,11 +73,16 @@ def window_settle_times(run: Any, band: float = 0.02) -> list[dict[str, Any]]:
         ks = np.flatnonzero((t >= start - 1e-9) & (t <= w["end"] + 1e-9)) if not before else (
             np.flatnonzero((t > start + 1e-9) & (t <= w["end"] + 1e-9)))
         errs = stretch_errors(run, ks, k_end, settle_rate)
-        per = [band_settle_time(errs["t"], errs[q], band) for q in QUANTITIES]
-        settled = all(v is not None for v in per)
-        settle = max(per) - start if settled else float(w["end"] - start)  # type: ignore
+        per = {q: band_settle_time(errs["t"], errs[q], band) for q in QUANTITIES}
+        settled = all(v is not None for v in per.values())
+        settle = max(per.values()) - start if settled else float(w["end"] - start)  # type: ignore
+        # the quantity that set it: the latest settle, or the first one never settled
+        late = [q for q in QUANTITIES if per[q] is None] or [max(per, key=per.get)]  # type: ignore
         out.append({"start": w["start"], "end": w["end"], "n": w["n"], "stretch_start": start,
                     "settle_time": float(settle), "settled": settled,
+                    "settle_per_quantity": {q: None if v is None else float(v - start)
+                                            for q, v in per.items()},
+                    "settled_by": late[0],
                     "settle_angular_speed": settle_rate,
                     **{q: float(w[key]) for q, key in STEADY_KEYS.items()}})
     return out
@@ -114,6 +121,8 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
             entry[metric] = paired_interval(a, b)
         entry["settled"] = {lab: sum(by[lab][s]["windows"][j]["settled"] for s in seeds)
                             for lab in LABELS}
+        entry["settled_by"] = {lab: _count(by[lab][s]["windows"][j].get("settled_by")
+                                           for s in seeds) for lab in LABELS}
         windows.append(entry)
     return {"seeds": seeds, "method": "paired t, 95% two-sided", "windows": windows,
             "verdict": verdict(windows)}
@@ -145,6 +154,15 @@ def validate_in_laser_loop(scenario: Any, gains: dict[str, float], seeds: list[i
                                                      "hand-picked": _own_gains(scenario)},
                 "duration": data["duration"], "runs": rows, "executor": where, "wall_s": wall,
                 "cpu_s": float(sum(r["cpu_s"] for r in rows))})
+    return out
+
+
+def _count(names: Any) -> dict[str, int]:
+    """How many runs each quantity's settle time set (runs without the record skipped)."""
+    out = {q: 0 for q in QUANTITIES}
+    for q in names:
+        if q is not None:
+            out[q] += 1
     return out
 
 
