@@ -188,6 +188,28 @@ def test_an_optimum_above_the_hand_picked_gains_is_refused(monkeypatch):
     assert robust_design(sc, noise, _quick(sc), weight=2.0).steady_index == pytest.approx(1)
 
 
+@pytest.mark.slow
+def test_design_does_not_depend_on_the_noises_fourth_digit():
+    """noncooperating against 2.104 mm, 3.531 mrad and against 2.10 mm, 3.50 mrad: from
+    the hand-picked gains alone IPOPT ends in a worse basin at the first (K_rho at its
+    bound, above the hand-picked objective); the best of the starts gives the same design
+    for both, below it."""
+    sc = ec.load_scenario("noncooperating")
+    opts = DesignOptions.quick(sc)
+    hand = {"K_rho": 0.1, "K_phi": 0.1, "Kp": 1.0, "Kd": 2.0}
+    lone = robust_design(sc, stated_noise(sc, 0.002104, 0.003531), opts, start=hand,
+                         refuse_worse=False)
+    at_hand = lone.result.objective_start + 1.0
+    assert lone.result.objective > at_hand
+    designs = [robust_design(sc, stated_noise(sc, p, h), opts)
+               for p, h in ((0.002104, 0.003531), (0.0021, 0.0035))]
+    for d in designs:
+        assert d.result.objective < at_hand - 0.5
+        assert len(d.result.solver["starts"]) == 3
+    a, b = (d.result.gains for d in designs)
+    assert a == pytest.approx(b, rel=0.02)
+
+
 def strip_events_scenario(**changes):
     """paper-fig4's three robots without events, 40 s, with ``changes``."""
     data = strip_events(ec.load_scenario("paper-fig4").model_dump(mode="json",
@@ -330,3 +352,4 @@ def test_report_shows_stored_validations_with_their_verdicts(tmp_path, monkeypat
     assert "**good**" in text and "**worse**" in text and len(figs) == 2 and not errors
     good, worse = text.split("**worse**")
     assert "**PASS**" in good and "**FAIL**" in worse and "radius error worse" in worse
+    assert "| angular_speed 4/4 |" in good  # the quantity that set the settle times

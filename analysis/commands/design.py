@@ -277,6 +277,8 @@ def _validate(scenario: Any, gains: dict[str, float], args: Any) -> int:
 
 def validation_lines(summary: dict[str, Any]) -> list[str]:
     """The printed table: per window and metric the paired mean difference and interval."""
+    from analysis.design.laser_validation import settled_by_text
+
     lines = [f"laser validation of {summary['scenario']} ({summary['duration']:g} s), "
              f"seeds {summary['seeds'][0]}-{summary['seeds'][-1]} ({summary['method']}; "
              f"designed - hand-picked), "
@@ -287,10 +289,8 @@ def validation_lines(summary: dict[str, Any]) -> list[str]:
                           ("angular_speed", "")):
             c = w[key]
             parts.append(f"{key} {c['mean']:+.3g}{unit} [{c['low']:.3g}, {c['high']:.3g}]")
-        by = w.get("settled_by")
-        set_by = "" if by is None else ", settle time set by " + ", ".join(
-            f"{q} {by['designed'][q]}/{by['hand-picked'][q]}" for q in by["designed"]
-            if by["designed"][q] or by["hand-picked"][q])
+        by = settled_by_text(w)
+        set_by = f", settle time set by {by}" if by else ""
         lines.append(f"  window {w['start']:.0f}-{w['end']:.0f} s (n={w['n']}, settled "
                      f"{w['settled']['designed']}/{w['settled']['hand-picked']}{set_by}): "
                      + "; ".join(parts))

@@ -33,8 +33,8 @@ from analysis.design.noise import delayed_ring_rate
 from analysis.design.paired import paired_interval, verdict
 from analysis.design.settle import QUANTITIES, band_settle_time, stretch_errors
 
-__all__ = ["LABELS", "ValidationTask", "run_one", "summarize", "validate_in_laser_loop",
-           "window_settle_times"]
+__all__ = ["LABELS", "ValidationTask", "run_one", "settled_by_text", "summarize",
+           "validate_in_laser_loop", "window_settle_times"]
 
 #: The two gain sets, in the order of the report.
 LABELS = ("hand-picked", "designed")
@@ -155,6 +155,16 @@ def validate_in_laser_loop(scenario: Any, gains: dict[str, float], seeds: list[i
                 "duration": data["duration"], "runs": rows, "executor": where, "wall_s": wall,
                 "cpu_s": float(sum(r["cpu_s"] for r in rows))})
     return out
+
+
+def settled_by_text(window: dict[str, Any]) -> str:
+    """``"angular_speed 9/10, radius 1/0"``: per quantity, in how many runs (designed /
+    hand-picked) it set the window's settle time; empty for a summary without the count."""
+    by = window.get("settled_by")
+    if by is None:
+        return ""
+    return ", ".join(f"{q} {by['designed'][q]}/{by['hand-picked'][q]}" for q in QUANTITIES
+                     if by["designed"][q] or by["hand-picked"][q])
 
 
 def _count(names: Any) -> dict[str, int]:

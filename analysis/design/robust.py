@@ -28,7 +28,8 @@ times a constant; no worse than the hand-picked gains by the model, within
 :data:`NO_WORSE_SLACK`), and, with a delay, the exact delay bias no larger than the
 hand-picked gains' (so ``K_phi`` at most theirs): the bias is exact and the noise part a
 conservative bound, and a sum of the two let the design trade a real bias for a bound's
-reduction. Hand-picked gains that respect these are a feasible point.
+reduction. Hand-picked gains that respect these are a feasible point. Without a given start the
+design is solved from each of :data:`STARTS` and the best optimum kept.
 ``--pareto K`` sweeps ``weight`` over K values: the front of the time outside the band
 against the steady-state index.
 """
@@ -51,7 +52,7 @@ from analysis.design.optimize import DesignError, DesignOptions, DesignResult, d
 from encircle_core.errors import ConfigError
 from encircle_core.sim.scenario import Scenario
 
-__all__ = ["STEADY_QUANTITIES", "RobustDesign", "pareto_weights", "robust_design",
+__all__ = ["STARTS", "STEADY_QUANTITIES", "RobustDesign", "pareto_weights", "robust_design",
            "steady_errors", "tracker_noise_gains"]
 
 #: The steady-state quantities, as the run's windows name them.
@@ -65,6 +66,16 @@ KD_MIN = 0.3
 NO_WORSE_SLACK = 0.05
 #: ``|x|`` as ``sqrt(x^2 + eps^2) - eps`` in the optimizer: at most eps off per term.
 SMOOTH_ABS = 1e-9
+#: Starts of a design without a given one, as factors of the hand-picked gains: those
+#: gains; the tracker's natural frequency halved (Kp / 4, Kd / 2: the damping kept); that
+#: and K_rho x 3, K_phi x 2. The best converged optimum is kept: from any one start IPOPT
+#: can end in a worse basin (K_rho at its bound, K_phi about 0.5) when the noise changes
+#: in its fourth digit (docs/architecture.md, "Robust gain design").
+STARTS: tuple[dict[str, float], ...] = (
+    {"K_rho": 1.0, "K_phi": 1.0, "Kp": 1.0, "Kd": 1.0},
+    {"K_rho": 1.0, "K_phi": 1.0, "Kp": 0.25, "Kd": 0.5},
+    {"K_rho": 3.0, "K_phi": 2.0, "Kp": 0.25, "Kd": 0.5},
+)
 
 
 def tracker_noise_gains(Kp: Any, Kd: Any, h: float, steps: int | None = None
@@ -178,9 +189,10 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
                   progress: Callable[[int, float, float], None] | None = None,
                   refuse_worse: bool = True) -> RobustDesign:
     """Design the gains against ``noise`` (module notes); ``weight`` >= 0 prices the
-    steady-state term against the time outside the band; ``refuse_worse``: an optimum
-    above the hand-picked gains' objective is an error (the Pareto sweep's forward pass
-    keeps it, for its backward pass to replace).
+    steady-state term against the time outside the band; ``start``: the initial gains
+    (default: the best of the :data:`STARTS`); ``refuse_worse``: an optimum above the
+    hand-picked gains' objective is an error (the Pareto sweep's forward pass keeps it,
+    for its backward pass to replace).
 
     Raises
     ------
@@ -188,8 +200,8 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
         For a negative weight, or hand-picked gains outside the tracker's sampled
         stability (no finite steady-state bound to be no worse than).
     DesignError
-        When IPOPT does not converge, or (``refuse_worse``) converges above the
-        hand-picked gains' objective (a feasible point).
+        When IPOPT converges from no start, or (``refuse_worse``) its best optimum is
+        above the hand-picked gains' objective (a feasible point).
     """
     if not (math.isfinite(weight) and weight >= 0):
         raise ConfigError(f"design weight must be a non-negative number, not {weight!r}")
@@ -220,11 +232,13 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
 
     lo_kd, hi_kd = options.bounds.get("Kd", (KD_MIN, 10.0))
     bounds = {**options.bounds, "Kd": (max(lo_kd, KD_MIN), hi_kd)}
-    res = design_gains(scenario, replace(options, bounds=bounds), start=start, extra=extra,
-                       progress=progress)
+    starts = [start] if start is not None else [
+        {g: hand[g] * f[g] for g in DESIGN_GAINS} for f in STARTS]
+    res = _best_of(scenario, replace(options, bounds=bounds), starts, extra, progress)
     # the hand-picked gains are feasible, with steady-state index 1: an optimum above
-    # them is a worse basin IPOPT wandered into (noncooperating, noise 2.104 mm and
-    # 3.531 mrad: 3.137 against 2.887), not a design
+    # them is a worse basin IPOPT wandered into from every start (from the hand-picked
+    # gains alone: noncooperating, noise 2.104 mm and 3.531 mrad, 3.137 against 2.887),
+    # not a design
     at_hand = res.objective_start + weight
     if refuse_worse and res.objective > at_hand + 1e-6 * max(1.0, abs(at_hand)) + options.tol:
         raise DesignError(f"IPOPT ended at objective {res.objective:.4g}, above the "
@@ -232,6 +246,29 @@ def robust_design(scenario: Scenario, noise: NoiseModel, options: DesignOptions,
                           f"optimum worse than the start, not a design")
     steady = {q: float(v) for q, v in steady_errors(scenario, noise, res.gains).items()}
     return RobustDesign(res, float(weight), steady, ss_hand)
+
+
+def _best_of(scenario: Scenario, options: DesignOptions, starts: list[dict[str, float]],
+             extra: Any, progress: Any) -> DesignResult:
+    """The lowest converged optimum of :func:`design_gains` over ``starts`` (the first on a
+    tie); every start's status and objective in ``solver["starts"]``. DesignError (the
+    first start's) when none converged."""
+    best, first_error, tried = None, None, []
+    for st in starts:
+        try:
+            res = design_gains(scenario, options, start=st, extra=extra, progress=progress)
+        except DesignError as exc:
+            first_error = first_error or exc
+            tried.append({"start": st, "objective": None, "error": str(exc)})
+            continue
+        tried.append({"start": st, "objective": res.objective})
+        if best is None or res.objective < best.objective:
+            best = res
+    if best is None:
+        assert first_error is not None
+        raise first_error
+    best.solver = {**best.solver, "starts": tried}
+    return best
 
 
 def pareto_weights(k: int) -> list[float]:

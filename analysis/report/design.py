@@ -44,6 +44,8 @@ def _quantities(summary: dict[str, Any]) -> list[str]:
 
 
 def _validation_rows(summary: dict[str, Any]) -> list[tuple[Any, ...]]:
+    from analysis.design.laser_validation import settled_by_text
+
     rows = []
     for w in summary["windows"]:
         cells = []
@@ -53,7 +55,8 @@ def _validation_rows(summary: dict[str, Any]) -> list[tuple[Any, ...]]:
             cells.append(f"{scale * c['mean']:+.3g}{unit} [{scale * c['low']:.3g}, "
                          f"{scale * c['high']:.3g}]")
         rows.append((f"{w['start']:.0f}-{w['end']:.0f} s", w["n"],
-                     f"{w['settled']['designed']}/{w['settled']['hand-picked']}", *cells))
+                     f"{w['settled']['designed']}/{w['settled']['hand-picked']}",
+                     settled_by_text(w) or "not recorded", *cells))
     return rows
 
 
@@ -71,7 +74,8 @@ def laser_validations(ctx: Context) -> tuple[list[str], list[Path], list[str]]:
                 "speed against the steady state its own loop predicts (Omega / (1 + K_phi "
                 "d) with a radio delay d, each gain set with its K_phi); the steady-state "
                 "errors against the paper's values.", ""], []
-    header = ("window", "n", "settled (designed/hand)", "settle time [s]", "radius [%]",
+    header = ("window", "n", "settled (designed/hand)", "settle time set by (designed/hand)",
+              "settle time [s]", "radius [%]",
               "spacing [%]", "angular speed [%]")
     for f in files:
         summary = json.loads(f.read_text())
