@@ -313,7 +313,10 @@ def test_no_worse_check_flips_when_the_objective_is_broken(monkeypatch):
     sc = ec.load_scenario("paper-fig4")
     noise = stated_noise(sc, 0.001, 0.015)
     good = robust_design(sc, noise, _quick(sc), weight=1.0)
-    allowed = 1 + NO_WORSE_SLACK + 1e-6
+    # IPOPT holds the row to its tolerance (1e-8) in absolute terms; the radius bound is
+    # 4.0e-3, so 1e-5 relative is 4e-8 (the best of the starts ends 3e-6 relative over,
+    # 1.2e-8 absolute)
+    allowed = 1 + NO_WORSE_SLACK + 1e-5
     assert all(good.steady[q] <= good.steady_hand_picked[q] * allowed
                for q in STEADY_QUANTITIES)
     assert good.steady["angular_speed"] < good.steady_hand_picked["angular_speed"]
