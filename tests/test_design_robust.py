@@ -189,6 +189,28 @@ def test_an_optimum_above_the_hand_picked_gains_is_refused(monkeypatch):
     assert robust_design(sc, noise, _quick(sc), weight=2.0).steady_index == pytest.approx(1)
 
 
+@pytest.mark.slow
+def test_design_does_not_depend_on_the_noises_fourth_digit():
+    """noncooperating against 2.104 mm, 3.531 mrad and against 2.10 mm, 3.50 mrad: from
+    the hand-picked gains alone IPOPT ends in a worse basin at the first (K_rho at its
+    bound, above the hand-picked objective); the best of the starts gives the same design
+    for both, below it."""
+    sc = ec.load_scenario("noncooperating")
+    opts = DesignOptions.quick(sc)
+    hand = {"K_rho": 0.1, "K_phi": 0.1, "Kp": 1.0, "Kd": 2.0}
+    lone = robust_design(sc, stated_noise(sc, 0.002104, 0.003531), opts, start=hand,
+                         refuse_worse=False)
+    at_hand = lone.result.objective_start + 1.0
+    assert lone.result.objective > at_hand
+    designs = [robust_design(sc, stated_noise(sc, p, h), opts)
+               for p, h in ((0.002104, 0.003531), (0.0021, 0.0035))]
+    for d in designs:
+        assert d.result.objective < at_hand - 0.5
+        assert len(d.result.solver["starts"]) == 3
+    a, b = (d.result.gains for d in designs)
+    assert a == pytest.approx(b, rel=0.02)
+
+
 def strip_events_scenario(**changes):
     """paper-fig4's three robots without events, 40 s, with ``changes``."""
     data = strip_events(ec.load_scenario("paper-fig4").model_dump(mode="json",
@@ -235,6 +257,7 @@ def _rows(settle_delta, radius_delta):
     for seed, base in enumerate([40.0, 50.0, 45.0, 55.0]):
         for label, sign in (("hand-picked", 0.0), ("designed", 1.0)):
             w = {"start": 170.0, "end": 200.0, "n": 3, "settled": True,
+                 "settled_by": "angular_speed",
                  "settle_time": base + sign * settle_delta[seed],
                  "radius": 0.004 + sign * radius_delta[seed], "spacing": 0.004,
                  "angular_speed": 0.01}
@@ -245,11 +268,22 @@ def _rows(settle_delta, radius_delta):
 def test_verdict_is_computed_from_the_intervals():
     ok = summarize(_rows([-20, -25, -18, -30], [0.0, 0.001, -0.001, 0.0]))
     assert ok["verdict"]["pass"], ok["verdict"]
+    assert ok["windows"][0]["settled_by"]["designed"] == {
+        "radius": 0, "spacing": 0, "phase": 0, "angular_speed": 4}
     assert ok["windows"][0]["settle_time"]["mean"] == pytest.approx(-23.25)
     late = summarize(_rows([-20, 5, -18, 10], [0.0, 0.0, 0.0, 0.0]))
     assert not late["verdict"]["pass"] and "settle time" in late["verdict"]["reasons"][0]
     worse = summarize(_rows([-20, -25, -18, -30], [0.002, 0.003, 0.002, 0.0025]))
     assert not worse["verdict"]["pass"] and "radius" in worse["verdict"]["reasons"][0]
+
+
+def test_printed_validation_names_the_quantity_that_set_the_settle_time():
+    from analysis.commands.design import validation_lines
+
+    summary = summarize(_rows([-20, -25, -18, -30], [0.0, 0.0, 0.0, 0.0]))
+    summary.update(scenario="short", duration=200.0, wall_s=1.0, cpu_s=1.0)
+    line = validation_lines(summary)[1]
+    assert "settled 4/4, settle time set by angular_speed 4/4)" in line, line
 
 
 def test_window_settle_time_counts_from_the_stretch_start():
@@ -263,6 +297,12 @@ def test_window_settle_time_counts_from_the_stretch_start():
     from analysis.design.settle import settle_times
 
     assert first["settle_time"] == pytest.approx(settle_times(run)["settle_time"])
+    ref = settle_times(run)["per_quantity"]
+    assert first["settle_per_quantity"] == pytest.approx(ref)
+    for w in wins:  # the quantity named set the formation's settle time
+        per = w["settle_per_quantity"]
+        assert w["settle_time"] == pytest.approx(per[w["settled_by"]])
+        assert per[w["settled_by"]] == max(per.values())
 
 
 @pytest.mark.slow
@@ -274,7 +314,10 @@ def test_no_worse_check_flips_when_the_objective_is_broken(monkeypatch):
     sc = ec.load_scenario("paper-fig4")
     noise = stated_noise(sc, 0.001, 0.015)
     good = robust_design(sc, noise, _quick(sc), weight=1.0)
-    allowed = 1 + NO_WORSE_SLACK + 1e-6
+    # IPOPT holds the row to its tolerance (1e-8) in absolute terms; the radius bound is
+    # 4.0e-3, so 1e-5 relative is 4e-8 (the best of the starts ends 3e-6 relative over,
+    # 1.2e-8 absolute)
+    allowed = 1 + NO_WORSE_SLACK + 1e-5
     assert all(good.steady[q] <= good.steady_hand_picked[q] * allowed
                for q in STEADY_QUANTITIES)
     assert good.steady["angular_speed"] < good.steady_hand_picked["angular_speed"]
@@ -314,3 +357,4 @@ def test_report_shows_stored_validations_with_their_verdicts(tmp_path, monkeypat
     assert "**good**" in text and "**worse**" in text and len(figs) == 2 and not errors
     good, worse = text.split("**worse**")
     assert "**PASS**" in good and "**FAIL**" in worse and "radius error worse" in worse
+    assert "| angular_speed 4/4 |" in good  # the quantity that set the settle times
