@@ -12,6 +12,7 @@ from sil_support import three_robots
 import encircle_core as ec
 from analysis.sil.reference import run_in_process
 from analysis.sil.supervisor import run_sil
+from encircle_core.localization.se2 import relative_pose_rows
 from encircle_core.sensing import compiled, laser
 from encircle_core.sim import onboard, team
 from encircle_core.sim.agent import noisy_increments
@@ -79,8 +80,12 @@ def test_without_either_rounding_in_simulate_the_runs_differ(monkeypatch) -> Non
         def plain(u, params, rng, dt):
             return noisy_increments(u, params, rng)
 
+        def through_readings(self, carriers, before, after, dt):  # the compiled twin's path
+            self.odometry(carriers, relative_pose_rows(before, after), dt)
+
         m.setattr(team, "odometry_readings", plain)
         m.setattr(onboard, "odometry_readings", plain)
+        m.setattr(team.Team, "odometry_between", through_readings)
         plain_odometry = ec.simulate(sc)
     assert _gap(wire, float64_ranges) > 0
     assert _gap(wire, plain_odometry) > 0
