@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from encircle_core.localization.se2 import inverse, transform
 from encircle_core.parameters import Count, Positive, UnitInterval, check_fields
 
 __all__ = ["FrameParams", "FrameLocks", "consensus", "angle_diff"]
@@ -172,3 +173,26 @@ def consensus(i: int, locks: dict[int, dict[int, float]], agree: float
             locks[i][j] = value
         out[j] = value
     return out
+
+
+def offer_rotation(locks: FrameLocks, j: int, hypotheses: np.ndarray, weights: np.ndarray,
+                   odometric: tuple[np.ndarray, np.ndarray],
+                   targets: tuple[np.ndarray, np.ndarray], params: FrameParams) -> None:
+    """One estimate of ``R_ij`` to robot i's ``locks`` from its filter on j:
+    ``theta(Q_i) + theta(X_ij) - theta(Q_j)``, ``X_ij`` the heaviest of the filter's
+    ``hypotheses (H, 3)`` that maps j's target onto i's within ``tol``, if its weight is at
+    least ``dominance`` (else a miss). ``odometric``: ``(Q_i, Q_j)``, both odometric poses
+    at the filter's scan; ``targets``: each robot's target estimate in its frame F."""
+    (qa, qb), (target_a, target_b) = odometric, targets
+    p_a = transform(inverse(qa), target_a)
+    p_b = transform(inverse(qb), target_b)
+    miss = np.linalg.norm(transform(hypotheses, p_b) - p_a, axis=-1)
+    ok = np.flatnonzero(miss <= params.tol)
+    if not len(ok):
+        locks.miss(j)
+        return
+    k = ok[np.argmax(weights[ok])]
+    if weights[k] < params.dominance:
+        locks.miss(j)
+        return
+    locks.offer(j, float(qa[2] + hypotheses[k, 2] - qb[2]))

@@ -29,8 +29,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.bank import Advance, advance_filters, register_pair, spawn_into
 from encircle_core.localization.multi_ekf import MultiEKF
-from encircle_core.localization.phase_frames import FrameLocks, FrameParams, consensus
-from encircle_core.localization.se2 import compose, inverse, transform
+from encircle_core.localization.phase_frames import (
+    FrameLocks,
+    FrameParams,
+    consensus,
+    offer_rotation,
+)
+from encircle_core.localization.se2 import compose, inverse
 from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.compiled import detect_compiled, scan_compiled
 from encircle_core.sensing.detector import Detections, detect
@@ -487,20 +492,8 @@ class Agents:
             if qa is None or qb is None or \
                     loc.travel.get(j, 0.0) < self.target_params.confirm_travel:
                 continue
-            p_a = transform(inverse(qa), tgt[i])
-            p_b = transform(inverse(qb), tgt[j])
             bank = loc.filters[j]
-            hyps = bank.x
-            miss = np.linalg.norm(transform(hyps, p_b) - p_a, axis=-1)
-            ok = np.flatnonzero(miss <= prm.tol)
-            if not len(ok):
-                locks.miss(j)
-                continue
-            k = ok[np.argmax(bank.weights[ok])]
-            if bank.weights[k] < prm.dominance:
-                locks.miss(j)
-                continue
-            locks.offer(j, float(qa[2] + hyps[k, 2] - qb[2]))
+            offer_rotation(locks, j, bank.x, bank.weights, (qa, qb), (tgt[i], tgt[j]), prm)
 
     def pose_about_silent_target(self, rid: int) -> NDArray[np.float64] | None:
         """Robot ``rid``'s pose in its target frame (F's axes, centred at the identified

@@ -24,8 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.errors import ConfigError
 from encircle_core.localization.bank import Advance, advance_filters
-from encircle_core.localization.phase_frames import FrameLocks, consensus
-from encircle_core.localization.se2 import Pose3, compose3, inverse, inverse3, transform
+from encircle_core.localization.phase_frames import FrameLocks, consensus, offer_rotation
+from encircle_core.localization.se2 import Pose3, compose3, inverse3
 from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import Detections, detect
@@ -527,21 +527,9 @@ class Agent(Carrier):
             if qa is None or qb is None or \
                     loc.travel.get(j, 0.0) < self.tracker.params.confirm_travel:
                 continue
-            qa_, qb_ = np.array(qa), np.array(qb)
-            p_a = transform(inverse(qa_), tgt)
-            p_b = transform(inverse(qb_), msg.target)
             bank = loc.filters[j]
-            hyps = bank.x
-            miss = np.linalg.norm(transform(hyps, p_b) - p_a, axis=-1)
-            ok = np.flatnonzero(miss <= prm.tol)
-            if not len(ok):
-                locks.miss(j)
-                continue
-            k = ok[np.argmax(bank.weights[ok])]
-            if bank.weights[k] < prm.dominance:
-                locks.miss(j)
-                continue
-            locks.offer(j, float(qa_[2] + hyps[k, 2] - qb_[2]))
+            offer_rotation(locks, j, bank.x, bank.weights, (np.array(qa), np.array(qb)),
+                           (tgt, msg.target), prm)
 
     def locks(self) -> dict[int, float]:
         """A copy of its locked rotations ``{j: R_ij}`` (what it tells its teammates)."""
