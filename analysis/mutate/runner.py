@@ -7,7 +7,8 @@ module, :mod:`analysis.mutate.mapping`) and pytest on the test files that import
 (``-x``: the first failure kills). The working tree is never written. A claim kills the
 mutant when its verdict differs from the baseline's, or its check crashes or overruns
 its timeout (five times its baseline seconds plus 5 s, at least 10 s; 180 s more when
-the kernels recompile); the claims run cheapest first (a group together, as in the
+the kernels recompile) twice: an overrun is run again once with four times the time, as
+is a test run that overruns; the claims run cheapest first (a group together, as in the
 baseline) and the first kill ends them, and
 the tests run only on a mutant no claim killed (either decides both scores). A test
 kills it when it fails (a failing test is re-run once on the
@@ -48,6 +49,8 @@ QUICK_EXTRA = ("proofs/kinematics.py", "proofs/dfl.py", "proofs/ordering.py",
 FULL_PER_FILE = 20
 #: seconds a claim may take on top of its timeout when the kernels recompile
 NUMBA_COMPILE_ALLOWANCE = 180.0
+#: a claim or a test run that overruns its time runs once more with this many times it
+RETRY_FACTOR = 4.0
 _FAILED = re.compile(r"^(?:FAILED|ERROR) (.+?)(?: - .*)?$", re.MULTILINE)
 
 
@@ -126,6 +129,41 @@ def _claims(timeouts: dict[str, float], hard: float, env: dict[str, str], tmp: P
     if rc == 0 and out.is_file():
         return json.loads(out.read_text()), text
     return None, text
+
+
+def decide_claims(ids: list[str], per_claim: dict[str, float], groups: dict[str, str | None],
+                  env: dict[str, str], tmp: Path, expected: dict[str, str]
+                  ) -> tuple[dict[str, Any] | None, str]:
+    """The claim worker on ``ids`` (stopping at the first kill), where a claim that
+    overruns its timeout does not kill yet: its unit (its group's claims from the first,
+    which computes the shared run) runs again from there with ``RETRY_FACTOR`` times the
+    time, once. A wall-clock timeout on a loaded machine is no verdict; a second overrun
+    (a mutant that hangs or slows the check that much) kills. Outcomes of a rerun carry
+    ``retried``."""
+    res, text = _claims({cid: per_claim[cid] for cid in ids}, sum(per_claim[c] for c in ids)
+                        + 30.0, env, tmp, expected)
+    if res is None:
+        return None, text
+    retried: set[str] = set()
+    while True:
+        late = next((cid for cid in res if res[cid]["status"] == "timeout"), None)
+        if late is None:
+            return res, text
+        unit = groups.get(late)
+        start = next(k for k, cid in enumerate(ids)
+                     if cid == late or (unit is not None and groups.get(cid) == unit))
+        if ids[start] in retried:
+            return res, text
+        rest = ids[start:]
+        budget = {cid: per_claim[cid] * (RETRY_FACTOR if unit is not None and
+                                         groups.get(cid) == unit or cid == late else 1.0)
+                  for cid in rest}
+        again, text = _claims(budget, sum(budget.values()) + 30.0, env, tmp, expected)
+        if again is None:
+            return None, text
+        retried.add(ids[start])
+        res = {cid: res[cid] for cid in ids[:start]}
+        res.update({cid: {**row, "retried": True} for cid, row in again.items()})
 
 
 def baseline(workers: int = 1, root: Path | None = None, only: Sequence[str] = ()
@@ -225,9 +263,8 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             compile_s = NUMBA_COMPILE_ALLOWANCE if task["numba"] else 0.0
             per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) + compile_s
                          for cid in ids}
-            hard = sum(per_claim.values()) + 30.0
-            res, text = _claims(per_claim, hard, env, tmp,
-                                {cid: base[cid]["verdict"] for cid in ids})
+            res, text = decide_claims(ids, per_claim, task.get("groups", {}), env, tmp,
+                                      {cid: base[cid]["verdict"] for cid in ids})
             if res is None:
                 rec["killed_by_claims"] = ids
                 rec["claims_note"] = "the claim worker died or overran: " + \
@@ -240,6 +277,9 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
                 rec["claim_outcomes"] = {cid: f"{base[cid]['verdict']} -> " + (
                     res[cid]["verdict"] if res[cid]["status"] == "ok" else res[cid]["status"])
                     for cid in rec["killed_by_claims"]}
+                retried = [cid for cid in rec["claims_run"] if res[cid].get("retried")]
+                if retried:
+                    rec["claims_retried"] = retried
         rec["claims_seconds"] = round(time.perf_counter() - claims_start, 1)
         tests_start = time.perf_counter()
         if rec["killed_by_claims"] and not task.get("tests_after_kill", False):
@@ -247,6 +287,10 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
             rec["tests_run"] = []
         else:
             failed, timed_out = _tests(list(task["tests"]), env, task["test_timeout"])
+            if timed_out:  # a loaded machine, or a mutant that hangs: once more, longer
+                failed, timed_out = _tests(list(task["tests"]), env,
+                                           RETRY_FACTOR * task["test_timeout"])
+                rec["tests_retried"] = True
             rec["killed_by_tests"] = failed
             if timed_out:
                 rec["tests_timed_out"] = True
@@ -364,6 +408,7 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
                 "tests": mapping.tests_for(rel, direct_only=options.quick),
                 "numba": mapping.numba_sensitive(rel), "test_timeout": test_timeout}
         task["baseline"] = {cid: base[cid] for cid in task["claims"]}
+        task["groups"] = {cid: groups[cid] for cid in task["claims"] if groups[cid]}
         tasks.append((task, why))
     # --quick leaves the recorded equivalent mutants unrun (they leave the scores either
     # way); the full run runs them, so that a kill shows an argument wrong
