@@ -329,7 +329,10 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
     Fault("odometry-bias", "every odometry is scaled wrongly, from the start (the filters "
           "do not know it). Measured, laser loop, paper-fig4 200 s: 0.0025 recovers in 40 of "
           "40 seeds, 0.005 in 29 of 40, 0.01 in 75 of 100, 0.02 in 1 of 40; the failures "
-          "hold a steady error just above the 2% band (2.4-2.9% at 0.005), not a loss",
+          "hold an error just above the 2% band (2.4-2.9% at 0.005), not a loss: on the "
+          "circle nothing observes the target's heading, so each robot's estimate of it "
+          "drifts by the bias times its turn, and the phase gaps are off by up to about 5 "
+          "times the bias after 200 s (docs/architecture.md, section 13)",
           "fractional scale error", "fraction", 0.01, _odometry_bias,
           needs=("localization.odometry.bias",), laser_only=True),
     Fault("clutter", "objects stand 2-4 R from the target, alternately a robot-sized body "
