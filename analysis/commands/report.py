@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                       help="reduced sizes: short runs, few trials, quick benchmarks")
     size.add_argument("--full", action="store_true",
                       help="enlarged studies: fault campaigns of 100 seeds per fault on a "
-                           "local Dask cluster (hours on two cores)")
+                           "local Dask cluster (80 min on two cores)")
     p.add_argument("--seed", type=int, default=0, help="base seed of the random draws")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

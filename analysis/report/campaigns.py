@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -73,11 +74,12 @@ def _task_key(task: Any) -> tuple:
             task.hold, task.sweep_key, task.sweep_value)
 
 
-def _run_all(jobs: list[list[Any]], executor: str) -> list[list[dict[str, Any]]]:
+def _run_all(jobs: list[list[Any]], executor: str
+             ) -> tuple[list[list[dict[str, Any]]], list[list[float]]]:
     """Every campaign's tasks in one map (one cluster, no core idle between campaigns),
     each distinct task once (the target-speed curve's default level repeats seeds of the
-    target-speed campaign); the rows split back per campaign (a row depends on its task
-    alone)."""
+    target-speed campaign); the rows, and each run's wall-clock seconds on its worker,
+    split back per campaign (a row depends on its task alone)."""
     from analysis.campaign import run_campaign
 
     unique: dict[tuple, Any] = {}
@@ -85,9 +87,26 @@ def _run_all(jobs: list[list[Any]], executor: str) -> list[list[dict[str, Any]]]
         for t in tasks:
             unique.setdefault(_task_key(t), t)
     keys = list(unique)
-    rows, _ = run_campaign(list(unique.values()), executor=executor) if keys else ([], {})
+    rows, timings = run_campaign(list(unique.values()), executor=executor) if keys else (
+        [], {"run_seconds": []})
     row_of = dict(zip(keys, rows, strict=True))
-    return [[row_of[_task_key(t)] for t in tasks] for tasks in jobs]
+    seconds_of = dict(zip(keys, timings["run_seconds"], strict=True))
+    seconds: list[list[float]] = []
+    for tasks in jobs:  # a repeated task's seconds go to the campaign that ran it first
+        seconds.append([seconds_of.pop(k) for t in tasks if (k := _task_key(t)) in seconds_of])
+    return [[row_of[_task_key(t)] for t in tasks] for tasks in jobs], seconds
+
+
+def cost_table(names: list[str], seconds: list[list[float]]) -> str:
+    """Where a campaign's time goes: per campaign, its runs' median and total seconds on
+    the workers (wall-clock of each run, the worker's CPU while it has a core) and the
+    total's share."""
+    totals = [sum(s) for s in seconds]
+    grand = sum(totals) or 1.0
+    rows = [(name, len(s), round(float(np.median(s)), 2) if s else None, round(total, 1),
+             f"{100 * total / grand:.1f}%")
+            for name, s, total in zip(names, seconds, totals, strict=True)]
+    return table(("campaign", "runs", "median run [s]", "total [s]", "share"), rows)
 
 
 def _summary(rows: list[dict[str, Any]], tasks: list[Any], seeds: int) -> dict[str, Any]:
@@ -132,7 +151,8 @@ def build(ctx: Context) -> SectionResult:
         jobs[name] = _plan(base, name, size.seeds, size.localization, None, ctx)
     curve_tasks = _plan(base, "target-speed", size.curve_seeds, size.curve_localization,
                         list(size.curve_levels), ctx)
-    *fault_rows, curve_rows = _run_all([*jobs.values(), curve_tasks], size.executor)
+    (*fault_rows, curve_rows), seconds = _run_all([*jobs.values(), curve_tasks],
+                                                  size.executor)
     curve = _summary(curve_rows, curve_tasks, size.curve_seeds)
     for (name, tasks), rows in zip(jobs.items(), fault_rows, strict=True):
         f = FAULTS[name]
@@ -173,7 +193,12 @@ def build(ctx: Context) -> SectionResult:
                   (g["recovery_time_quantiles_s"] or {}).get("q50"),
                   g["worst_final_err_rel"]["radius_err"]) for g in curve["levels"]]),
           image(ctx, curve_png, "success rate against target speed"),
-          _breakdown_sentence(curve)]
+          _breakdown_sentence(curve),
+          "### What the campaigns cost",
+          "Each run's seconds on its worker (one run per worker at a time), summed per "
+          "campaign (a run two campaigns share, the curve's default level, is counted "
+          "once, in the first):",
+          cost_table([*jobs, "target-speed curve"], seconds)]
     if unsupported:
         md += ["### Faults not run", "\n".join(f"- `{n}`: {why}." for n, why in unsupported)]
     figs = [ctx.rel(rec_png), ctx.rel(curve_png)]
