@@ -3,11 +3,14 @@ not one, or that claims another sender than its key's, is refused."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import encircle_core as ec
 from analysis.sil import codec
+from encircle_core.localization.chaining import TargetEstimate
 from encircle_core.localization.se2 import relative_pose_rows
 from encircle_core.sensing.detector import Detections
 from encircle_core.sensing.laser import LaserParams, add_noise
@@ -41,6 +44,23 @@ def test_a_broadcast_without_scan_or_partial_round_trips() -> None:
     b = ec.Broadcast(3, -1, None, 0, (), None)
     _, back = codec.decode_broadcast(codec.encode_broadcast(0, DT_NS, b), "robot_3/radio/broadcast")
     assert back == b
+
+
+def test_a_broadcast_carries_its_target_estimate_bit_for_bit() -> None:
+    """The estimate teammates localize through (its scan, the target's pose, the hops)."""
+    est = TargetEstimate(6, (0.1 + 1e-17, -1.0 / 3.0, 2.5), 2)
+    b = dataclasses.replace(_broadcast(2), estimate=est)
+    _, back = codec.decode_broadcast(codec.encode_broadcast(12, DT_NS, b),
+                                     "robot_2/radio/broadcast")
+    assert back.estimate == est
+    assert codec.decode_broadcast(codec.encode_broadcast(12, DT_NS, _broadcast(2)),
+                                  "robot_2/radio/broadcast")[1].estimate is None
+
+
+def test_a_broadcast_with_a_target_estimate_that_is_not_finite_is_refused() -> None:
+    b = dataclasses.replace(_broadcast(2), estimate=TargetEstimate(6, (np.nan, 0.0, 0.0), 0))
+    with pytest.raises(codec.WireError, match="target estimate"):
+        codec.decode_broadcast(codec.encode_broadcast(12, DT_NS, b), "robot_2/radio/broadcast")
 
 
 @pytest.mark.parametrize("phase", [ec.PhaseMessage(4, 1.25, 0.06, 0.0), None])

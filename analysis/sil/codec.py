@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from analysis.ros import messages as ros
+from encircle_core.localization.chaining import TargetEstimate
 from encircle_core.sensing.detector import Detections
 from encircle_core.sim.agent import TARGET, reading_of_twist
 from encircle_core.sim.agent_control import PhaseMessage
@@ -169,7 +170,7 @@ def encode_twist(v: float, omega: float) -> bytes:
 
 def encode_broadcast(k: int, dt_ns: int, b: Broadcast) -> bytes:
     """``encircle_msgs/msg/Broadcast`` of step ``k``."""
-    det = b.detections
+    det, est = b.detections, b.estimate
     points = np.zeros(0) if det is None else np.asarray(det.points, dtype=float).ravel()
     covs = np.zeros(0) if det is None else np.asarray(det.covs, dtype=float).ravel()
     msg = _t(MESSAGE_TYPES["Broadcast"])(
@@ -178,7 +179,10 @@ def encode_broadcast(k: int, dt_ns: int, b: Broadcast) -> bytes:
         points=points, covariances=covs, first=b.first,
         increments=np.array(b.increments, dtype=float).reshape(-1),
         has_partial=b.partial is not None,
-        partial=np.array(b.partial if b.partial is not None else (0.0, 0.0, 0.0)))
+        partial=np.array(b.partial if b.partial is not None else (0.0, 0.0, 0.0)),
+        has_estimate=est is not None, estimate_scan=-1 if est is None else est.scan,
+        estimate=np.array((0.0, 0.0, 0.0) if est is None else est.pose, dtype=float),
+        estimate_hops=0 if est is None else est.hops)
     return _serialize(msg, MESSAGE_TYPES["Broadcast"])
 
 
@@ -201,8 +205,16 @@ def decode_broadcast(data: bytes, key_expr: str) -> tuple[int, Broadcast]:
         else None
     increments = tuple(tuple(row) for row in incs.reshape(-1, 3).tolist())
     partial = tuple(np.asarray(msg.partial, dtype=float).tolist()) if msg.has_partial else None
+    estimate = None
+    if msg.has_estimate:
+        pose = np.asarray(msg.estimate, dtype=float)
+        if not np.isfinite(pose).all() or int(msg.estimate_hops) < 0:
+            raise WireError(f"{key_expr}: a target estimate with numbers that are not "
+                            f"finite or {msg.estimate_hops} hops")
+        estimate = TargetEstimate(int(msg.estimate_scan), tuple(pose.tolist()),  # type: ignore[arg-type]
+                                  int(msg.estimate_hops))
     return int(msg.step), Broadcast(int(msg.sender), int(msg.scan), det, int(msg.first),
-                                    increments, partial)  # type: ignore[arg-type]
+                                    increments, partial, estimate)  # type: ignore[arg-type]
 
 
 def encode_phase(k: int, dt_ns: int, sender: int, phase: PhaseMessage | None) -> bytes:

@@ -67,6 +67,7 @@ import numpy as np
 from annotated_types import Gt, Lt
 from numpy.typing import ArrayLike, NDArray
 
+from encircle_core.localization.chaining import ChainParams
 from encircle_core.localization.multi_ekf import MultiEKFParams
 from encircle_core.localization.phase_frames import FrameParams
 from encircle_core.localization.registration import RegistrationParams
@@ -130,6 +131,10 @@ class AgentParams:
         (:class:`~encircle_core.localization.target.TargetParams`) and the phase frames
         the robots lock from it (:class:`~encircle_core.localization.phase_frames.
         FrameParams`); unused while the target cooperates.
+    chaining
+        Localization through teammates for a robot with no filter on the target
+        (:class:`~encircle_core.localization.chaining.ChainParams`; ``max_hops`` 0:
+        off); unused with a silent target.
     """
 
     laser: LaserParams = field(default_factory=LaserParams)
@@ -147,6 +152,7 @@ class AgentParams:
     backend: Literal["compiled", "reference"] = "compiled"
     target: TargetParams = field(default_factory=TargetParams)
     frames: FrameParams = field(default_factory=FrameParams)
+    chaining: ChainParams = field(default_factory=ChainParams)
 
     def __post_init__(self) -> None:
         check_fields(self, "AgentParams")

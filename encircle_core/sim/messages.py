@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from encircle_core.localization.chaining import TargetEstimate
 from encircle_core.localization.se2 import Pose3
 from encircle_core.sensing.detector import Detections
 
@@ -36,6 +37,11 @@ class Broadcast:
         scan s-1 to scan s), the last ``history`` of them.
     partial
         Its odometry accumulated since scan ``scan`` (None: none since).
+    estimate
+        Its estimate of the target as it stood when sent (before this period's filter
+        steps), with its hop count, for teammates that localize through it
+        (:mod:`encircle_core.localization.chaining`); None: it has none (the target's
+        own carrier, a robot not localized yet, a silent target).
     """
 
     sender: int
@@ -44,6 +50,7 @@ class Broadcast:
     first: int
     increments: tuple[Pose3, ...]
     partial: Pose3 | None
+    estimate: TargetEstimate | None = None
 
     def increment(self, s: int, oldest: int) -> Pose3 | None:
         """``U(s)`` if this message carries it and ``s >= oldest``, else None."""

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.bank import Advance, advance_filters, register_pair, spawn_into
+from encircle_core.localization.chaining import TargetEstimate, chained_estimate
 from encircle_core.localization.multi_ekf import MultiEKF
 from encircle_core.localization.phase_frames import (
     FrameLocks,
@@ -35,7 +36,7 @@ from encircle_core.localization.phase_frames import (
     consensus,
     offer_rotation,
 )
-from encircle_core.localization.se2 import compose, inverse
+from encircle_core.localization.se2 import Pose3, compose, inverse
 from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.compiled import detect_compiled, scan_compiled
 from encircle_core.sensing.detector import Detections, detect
@@ -130,6 +131,7 @@ class _State(NamedTuple):
 
     scan: int
     partial: NDArray[np.float64] | None
+    estimate: TargetEstimate | None = None
 
 
 class Localizer:
@@ -331,8 +333,8 @@ class Agents:
         ``hears (C, C)``: who is within range of whom (carriers' order). With the ideal
         radio robot i holds exactly the current states of the carriers it hears.
         """
-        now = {c: _State(self.last_scan.get(c, -1), self.partial.get(c))
-               for c in talking}
+        now = {c: _State(self.last_scan.get(c, -1), self.partial.get(c),
+                         self.sent_estimate(c)) for c in talking}
         if self.channel is None:
             row = {c: r for r, c in enumerate(carriers)}
             for i in self.localizers:
@@ -516,14 +518,66 @@ class Agents:
             parts.append(upto.partial)
         return fold(parts) if parts else _ZERO
 
+    def sent_estimate(self, c: int) -> TargetEstimate | None:
+        """Carrier c's target estimate as it stands (what it broadcasts): hop 0 from its
+        own filter on the target, else :meth:`chained_estimate`; None for the target."""
+        loc = self.localizers.get(c)
+        got = None if loc is None else loc.estimate(TARGET)
+        if got is None:
+            return None if loc is None else self.chained_estimate(c)
+        return TargetEstimate(got[1], tuple(got[0].tolist()), 0)  # type: ignore[arg-type]
+
+    def chained_estimate(self, rid: int) -> TargetEstimate | None:
+        """Robot ``rid``'s target estimate through a teammate it holds a filter on
+        (:func:`~encircle_core.localization.chaining.chained_estimate`: the teammates'
+        estimates as it holds them, their increments and the target's from the shared
+        history as far as its held states and its own last ``history`` scans reach), or
+        None (also with a silent target). Use it only without a filter on the target."""
+        prm = self.params.chaining
+        loc = self.localizers.get(rid)
+        if loc is None or self.target_params is not None or prm.max_hops <= 0:
+            return None
+        held = self.held.get(rid, {})
+        oldest = self.last_scan.get(rid, -1) - self.history + 1
+
+        def filter_on(j: int) -> tuple[int, Pose3, float]:
+            bank = loc.filters[j]
+            k = int(bank.logw.argmax())
+            return loc.at[j], tuple(bank.x[k].tolist()), float(np.exp(bank.logw[k]))
+
+        def estimate_of(j: int) -> TargetEstimate | None:
+            state = held.get(j)
+            return None if state is None else state.estimate
+
+        def kept(c: int, scans: range) -> list[Pose3 | None]:
+            state, hist = held.get(c), self.scans.get(c, {})
+            return [tuple(hist[s][1].tolist()) if state is not None and s in hist
+                    and oldest <= s <= state.scan else None for s in scans]
+
+        def increments_of(j: int, scans: range) -> list[Pose3] | None:
+            parts = kept(j, scans)
+            return None if None in parts else parts  # type: ignore[return-value]
+
+        def target_increments(scans: range) -> list[Pose3]:
+            return [u for u in kept(TARGET, scans) if u is not None]
+
+        return chained_estimate([j for j in loc.filters if j != TARGET], filter_on,
+                                estimate_of, increments_of, target_increments, prm)
+
     def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:
         """Robot ``rid``'s estimate of its own pose ``(x, y, theta)`` in the target's frame.
 
-        The inverse of the dominant hypothesis of its filter on the target, moved by both
-        carriers' motion since the filter's scan; None while it has no filter.
+        The inverse of the dominant hypothesis of its filter on the target (without that
+        filter, of its estimate through a teammate, :meth:`chained_estimate`), moved by
+        both carriers' motion since the estimate's scan; None without either.
         """
         loc = self.localizers.get(rid)
-        got = None if loc is None else loc.estimate(TARGET)
+        if loc is None:
+            return None
+        got = loc.estimate(TARGET)
+        if got is None:
+            chained = self.chained_estimate(rid)
+            got = None if chained is None else (np.array(chained.pose), chained.scan)
         if got is None:
             return None
         est, f = got

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.errors import ConfigError
 from encircle_core.localization.bank import Advance, advance_filters
+from encircle_core.localization.chaining import TargetEstimate, chained_estimate
 from encircle_core.localization.phase_frames import FrameLocks, consensus, offer_rotation
 from encircle_core.localization.se2 import Pose3, compose3, inverse3
 from encircle_core.localization.target import TargetParams, TargetTracker
@@ -159,10 +160,15 @@ class Carrier:
         return (None if u is None else tuple(u.tolist())), ranges, m  # type: ignore[return-value]
 
     def broadcast(self) -> Broadcast:
-        """This step's message: the latest scan's detections and the increments."""
+        """This step's message: the latest scan's detections, the increments and its
+        target estimate (:meth:`sent_estimate`)."""
         first, incs = self._sent
         return Broadcast(self.id, self.last_scan, self.detections.get(self.last_scan),
-                         first, incs, self.partial)
+                         first, incs, self.partial, self.sent_estimate())
+
+    def sent_estimate(self) -> TargetEstimate | None:
+        """The target estimate it broadcasts: none for a carrier without a localizer."""
+        return None
 
     def motion_since(self, f: int) -> Pose3:
         """Own motion since scan ``f``: the increments after it and the partial."""
@@ -397,14 +403,57 @@ class Agent(Carrier):
 
     def pose_in_target_frame(self) -> NDArray[np.float64] | None:
         """The own pose ``(x, y, theta)`` in the target's frame: the inverse of the
-        dominant hypothesis on the target, moved by both carriers' motion since the
-        filter's scan; None without a filter on the target."""
+        dominant hypothesis on the target (without that filter, of the estimate through a
+        teammate, :meth:`chained_estimate`), moved by both carriers' motion since the
+        estimate's scan; None without either."""
         q = self.pose_in_target_frame3()
         return None if q is None else np.array(q)
 
     def pose_in_target_frame3(self) -> Pose3 | None:
         """:meth:`pose_in_target_frame` as a tuple of floats (the team stacks them)."""
-        return self.pose_from_estimate(self.target_estimate())
+        own = self.target_estimate()
+        if own is None:
+            chained = self.chained_estimate()
+            own = None if chained is None else (chained.scan, chained.pose)
+        return self.pose_from_estimate(own)
+
+    def sent_estimate(self) -> TargetEstimate | None:
+        """Its estimate of the target as it stands (hop 0 from its own filter on the
+        target, else :meth:`chained_estimate`): what it broadcasts, before this period's
+        filter steps."""
+        own = self.target_estimate()
+        return self.chained_estimate() if own is None else TargetEstimate(*own, 0)
+
+    def chained_estimate(self) -> TargetEstimate | None:
+        """The target estimate through a teammate it holds a filter on
+        (:func:`~encircle_core.localization.chaining.chained_estimate`, from the
+        teammates' broadcasts it holds), or None (also with a silent target, which it
+        identifies by itself). Use it only without a filter on the target."""
+        prm = self.params.chaining
+        if self.tracker is not None or prm.max_hops <= 0:
+            return None
+        loc, held, oldest = self.localizer, self.held, self._oldest()
+
+        def filter_on(j: int) -> tuple[int, Pose3, float]:
+            bank = loc.filters[j]
+            k = int(bank.logw.argmax())
+            return loc.at[j], tuple(bank.x[k].tolist()), float(np.exp(bank.logw[k]))
+
+        def estimate_of(j: int) -> TargetEstimate | None:
+            msg = held.get(j)
+            return None if msg is None else msg.estimate
+
+        def increments_of(j: int, scans: range) -> list[Pose3] | None:
+            parts = [held[j].increment(s, oldest) for s in scans]
+            return None if None in parts else parts  # type: ignore[return-value]
+
+        def target_increments(scans: range) -> list[Pose3]:
+            msg = held.get(TARGET)
+            return [] if msg is None else [u for s in scans
+                                           if (u := msg.increment(s, oldest)) is not None]
+
+        return chained_estimate([j for j in loc.filters if j != TARGET], filter_on,
+                                estimate_of, increments_of, target_increments, prm)
 
     def target_estimate(self) -> tuple[int, Pose3] | None:
         """The scan of the filter on the target and its dominant hypothesis (None without

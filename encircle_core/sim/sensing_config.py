@@ -1,5 +1,5 @@
-"""The scenario's sensing sections: ``localization`` (laser, detector, odometry, filter, and
-a silent target's identification and phase frames) and
+"""The scenario's sensing sections: ``localization`` (laser, detector, odometry, filter, a
+silent target's identification and phase frames, and localization through teammates) and
 ``world`` (extra bodies in the scans), and ``radio``'s loss and delay.
 
 These pydantic models are the schema (validated like the rest of the scenario, one-line
@@ -34,6 +34,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, create_model, model_validator
 
+from encircle_core.localization.chaining import ChainParams
 from encircle_core.localization.multi_ekf import MultiEKFParams
 from encircle_core.localization.phase_frames import FrameParams
 from encircle_core.localization.registration import RegistrationParams
@@ -45,7 +46,8 @@ from encircle_core.sim.agent import AgentParams
 from encircle_core.sim.scenario_problems import checked_outside
 
 __all__ = ["LaserConfig", "DetectorConfig", "OdometryConfig", "RegistrationConfig",
-           "FilterConfig", "IdentificationConfig", "FramesConfig", "LocalizationConfig",
+           "FilterConfig", "IdentificationConfig", "FramesConfig", "ChainingConfig",
+           "LocalizationConfig",
            "ClutterSpec", "FalseFeatureSpec", "WorldConfig", "BurstConfig", "SECTION_RULES",
            "agent_params", "section_rule_problems"]
 
@@ -166,6 +168,13 @@ FramesConfig = _section(
     (:class:`~encircle_core.localization.phase_frames.FrameParams`: ``tol`` [m], ``agree``
     [rad], ``lock_scans`` [scans], ``dominance`` a filter weight).""",
     (FrameParams, _keys(FrameParams)))
+ChainingConfig = _section(
+    "ChainingConfig",
+    """Localization through teammates with a cooperating target
+    (:class:`~encircle_core.localization.chaining.ChainParams`: ``max_hops`` the most
+    teammates an estimate may come through, 0 off; ``dominance`` the weight the filter
+    on the teammate must give its dominant hypothesis).""",
+    (ChainParams, _keys(ChainParams)))
 
 
 class LocalizationConfig(_Model):
@@ -181,6 +190,7 @@ class LocalizationConfig(_Model):
     filter: FilterConfig = Field(default_factory=FilterConfig)
     identification: IdentificationConfig = Field(default_factory=IdentificationConfig)
     frames: FramesConfig = Field(default_factory=FramesConfig)
+    chaining: ChainingConfig = Field(default_factory=ChainingConfig)
 
 
 class ClutterSpec(_Model):
@@ -236,4 +246,5 @@ def agent_params(cfg: LocalizationConfig | None) -> AgentParams:
                    registration=replace(base.registration, **cfg.filter.registration.given()),
                    ekf=replace(base.ekf, **f),
                    target=replace(base.target, **cfg.identification.given()),
-                   frames=replace(base.frames, **cfg.frames.given()), **odo, **own)
+                   frames=replace(base.frames, **cfg.frames.given()),
+                   chaining=replace(base.chaining, **cfg.chaining.given()), **odo, **own)

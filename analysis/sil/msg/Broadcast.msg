@@ -11,3 +11,7 @@ int64 first              # scan index of the first increment
 float64[] increments     # (n, 3) row-major: odometry between consecutive scans (dx [m], dy [m], dtheta [rad])
 bool has_partial         # false: no odometry since the latest scan
 float64[3] partial       # odometry accumulated since the latest scan
+bool has_estimate        # false: no estimate of the target (the target itself, a robot not localized yet)
+int64 estimate_scan      # the scan of its target estimate
+float64[3] estimate      # the target's pose (x [m], y [m], theta [rad]) in the sender's frame at that scan
+int32 estimate_hops      # 0: from its own filter on the target; h + 1: through a teammate with h
