@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import encircle_core as ec
+from encircle_core.control.geometry import polar_of_pose
 from encircle_core.localization.chaining import (
     ChainParams,
     TargetEstimate,
@@ -232,10 +233,12 @@ def line_up_runs() -> dict[str, dict[str, np.ndarray]]:
 def test_in_the_laser_loop_a_joining_robot_out_of_the_targets_range_localizes_through_a_teammate(
         line_up_runs) -> None:
     run = line_up_runs["team"]
-    est, truth = run["est_polar"][-1, 1], run["polar"][-1, 1]
+    about_target = run["pose"][-1, 1] - [*run["target"][-1], 0.0]  # its heading is 0
+    truth = polar_of_pose(about_target[None, :])[0]
+    est = run["est_polar"][-1, 1]
     assert np.isfinite(est).all()
     assert abs(est[0] - truth[0]) < 0.05  # rho [m]
-    assert abs(np.angle(np.exp(1j * (est[1] - truth[1])))) < 0.05  # gamma [rad]
+    assert np.abs(np.angle(np.exp(1j * (est[1:] - truth[1:])))).max() < 0.05  # [rad]
     off = ec.simulate(_line_up(max_hops=0)).arrays
     assert np.isnan(off["est_polar"][-1, 1]).all()  # it never sees the target: no pose
 

@@ -103,6 +103,8 @@ TABLE = [
     ("frames", "agree", "frames", "agree", POSITIVE),
     ("frames", "lock_scans", "frames", "lock_scans", COUNT),
     ("frames", "dominance", "frames", "dominance", UNIT),
+    ("chaining", "max_hops", "chaining", "max_hops", NON_NEGATIVE_INTEGER),
+    ("chaining", "dominance", "chaining", "dominance", UNIT),
 ]
 # Refused by every number field (the models refuse NaN, infinities, strings and bools).
 NOT_NUMBERS = [math.nan, math.inf, "0.5", True]
@@ -158,7 +160,8 @@ def test_the_table_holds_every_key_of_every_sensing_section() -> None:
                 "filter": sensing_config.FilterConfig,
                 "filter.registration": sensing_config.RegistrationConfig,
                 "identification": sensing_config.IdentificationConfig,
-                "frames": sensing_config.FramesConfig}
+                "frames": sensing_config.FramesConfig,
+                "chaining": sensing_config.ChainingConfig}
     keys = {(s, k) for s, model in sections.items() for k in model.model_fields
             if (s, k) != ("filter", "registration")}
     assert keys == {(row[0], row[1]) for row in TABLE}

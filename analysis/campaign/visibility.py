@@ -1,12 +1,15 @@
 """Why a robot that (re)joins a campaign run does not localize: the view at its join.
 
-The localizer gives a robot its pose in the target's frame only from its own filter on
-the target, and a filter starts from a registration of the two carriers' scans, so the
-robot and the target must see each other (docs/architecture.md, "Campaigns at scale").
-:func:`join_view` says, for a run whose fault puts a robot in by a join event, whether at
-that moment the target is inside the robot's laser sector and the robot inside the
-target's (the scenario's laser: range and field of view; the target's heading is 0), and
-:func:`view_table` counts a campaign's runs and failures per case.
+A filter starts from a registration of the two carriers' scans, so a robot has its own
+filter on the target only when it and the target see each other; without one it localizes
+through a teammate it has a filter on (:mod:`encircle_core.localization.chaining`), which
+needs it and that teammate to see each other (docs/architecture.md, "Campaigns at scale").
+The cases below are the view with the target only: a run without that mutual view
+recovers when the robot meets a teammate instead. :func:`join_view` says, for a run whose
+fault puts a robot in by a join event, whether at that moment the target is inside the
+robot's laser sector and the robot inside the target's (the scenario's laser: range and
+field of view; the target's heading is 0), and :func:`view_table` counts a campaign's
+runs and failures per case.
 """
 
 from __future__ import annotations

@@ -216,12 +216,12 @@ def join_views(jobs: dict[str, list[Any]], rows_by_fault: dict[str, list[dict[st
     mutual = sum(f for _, c, _, f in body if c == CASES[0])
     failed = sum(f for *_, f in body)
     return ["### Why (re)joining robots fail",
-            "A robot gets its pose in the target's frame only from its own filter on the "
-            "target, which starts from a registration of the two scans: the robot and the "
-            "target must see each other (range and field of view of the laser, at the "
-            "join). The paper's localizer works within a weakly connected subnet of the "
-            "detection graph, through teammates; this one does not (docs/architecture.md, "
-            "\"Campaigns at scale\").",
+            "A robot's own filter on the target starts from a registration of the two "
+            "scans: the robot and the target must see each other (range and field of view "
+            "of the laser, at the join). Without that view it localizes through a teammate "
+            "when the two see each other, as the paper's localizer works within a weakly "
+            "connected subnet of the detection graph (docs/architecture.md, \"Campaigns "
+            "at scale\"); the table counts the view with the target only.",
             table(("fault", "at the join", "runs", "failed"), body),
             f"Of the {failed} failed runs of these faults, {failed - mutual} began without "
             "that mutual view."]
