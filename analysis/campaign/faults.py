@@ -301,15 +301,16 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
     Fault("kidnap", "robots are removed at 30-45% of the run", "robots removed", "count",
           1, _kidnap),
     Fault("join", "a new robot joins at 30-45% of the run from a free spot, any heading. "
-          "It localizes only when it and the target see each other at the join (the "
-          "localizer does not chain through teammates). Measured, laser loop, paper-fig4 "
-          "200 s, 100 seeds: 52% recover; 47 of 51 with that mutual view, 5 of 49 without",
+          "It localizes through its own filter on the target when the two see each other, "
+          "else through a teammate when it and that teammate do; one that sees neither "
+          "stands still. Measured, laser loop, paper-fig4 200 s, seeds 0-39: 32 recover "
+          "(25 without localization through teammates)",
           "its start distance from the target", "m", 1.5, _join),
     Fault("kidnap-relocate", "a robot is removed at 30-45% of the run and put back "
           "elsewhere (1.35-1.65 m from the target, any heading): its teammates' filters on "
-          "it are stale. As for join, it localizes again only when it and the target see "
-          "each other. Measured (100 seeds): 49% recover; 40 of 44 with that view, 9 of 56 "
-          "without",
+          "it are stale. As for join, it localizes again through its own filter on the "
+          "target or through a teammate. Measured, seeds 0-39: 30 recover (14 without "
+          "localization through teammates)",
           "time away", "s", 1.0, _kidnap_relocate),
     Fault("short-radio", "radio range cut to a multiple of the splay chord 2R sin(pi/n) "
           "from the start (below 1 the ring cannot close; in the laser loop a robot that "
