@@ -101,8 +101,9 @@ def test_the_sections_campaigns_run_each_distinct_task_once(monkeypatch):
         return real(tasks, **kw)
 
     monkeypatch.setattr(campaign, "run_campaign", counting)
-    fault_rows, curve_rows = campaigns._run_all([fault, curve], "processes")
+    (fault_rows, curve_rows), seconds = campaigns._run_all([fault, curve], "processes")
     assert sorted(seen) == [(0.1, 5), (0.1, 6), (0.1, 7), (0.5, 5), (0.5, 6)]
+    assert [len(s) for s in seconds] == [3, 2]  # the shared runs timed in the first
     assert curve_rows[:2] == fault_rows[:2]
     assert [(r["level"], r["seed"]) for r in curve_rows] == [
         (0.1, 5), (0.1, 6), (0.5, 5), (0.5, 6)]
