@@ -14,15 +14,17 @@ an own filter's estimate is, the target at scan f in i's frame at scan f.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
+
+import numpy as np
 
 from encircle_core.localization.se2 import Pose3, compose3, inverse3
 from encircle_core.parameters import NonNegativeInteger, UnitInterval, check_fields
 
 __all__ = ["ChainParams", "TargetEstimate", "chained_estimate", "through_teammate",
-           "scans_between"]
+           "scans_between", "dominant_filter"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,15 @@ class TargetEstimate(NamedTuple):
     scan: int
     pose: Pose3
     hops: int
+
+
+def dominant_filter(filters: Mapping[int, Any], at: Mapping[int, int], j: int
+                    ) -> tuple[int, Pose3, float]:
+    """The scan of the filter on carrier ``j`` (``at``), its dominant hypothesis and that
+    hypothesis' weight: what :func:`chained_estimate` asks of each filter."""
+    bank = filters[j]
+    k = int(bank.logw.argmax())
+    return at[j], tuple(bank.x[k].tolist()), float(np.exp(bank.logw[k]))
 
 
 def scans_between(a: int, b: int) -> range:

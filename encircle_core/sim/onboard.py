@@ -28,7 +28,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from encircle_core.localization.bank import Advance, advance_filters, register_pair, spawn_into
-from encircle_core.localization.chaining import TargetEstimate, chained_estimate
+from encircle_core.localization.chaining import (
+    TargetEstimate,
+    chained_estimate,
+    dominant_filter,
+)
 from encircle_core.localization.multi_ekf import MultiEKF
 from encircle_core.localization.phase_frames import (
     FrameLocks,
@@ -541,9 +545,7 @@ class Agents:
         oldest = self.last_scan.get(rid, -1) - self.history + 1
 
         def filter_on(j: int) -> tuple[int, Pose3, float]:
-            bank = loc.filters[j]
-            k = int(bank.logw.argmax())
-            return loc.at[j], tuple(bank.x[k].tolist()), float(np.exp(bank.logw[k]))
+            return dominant_filter(loc.filters, loc.at, j)
 
         def estimate_of(j: int) -> TargetEstimate | None:
             state = held.get(j)

@@ -24,7 +24,11 @@ from numpy.typing import ArrayLike, NDArray
 from encircle_core.control.geometry import polar_of_pose
 from encircle_core.errors import ConfigError
 from encircle_core.localization.bank import Advance, advance_filters
-from encircle_core.localization.chaining import TargetEstimate, chained_estimate
+from encircle_core.localization.chaining import (
+    TargetEstimate,
+    chained_estimate,
+    dominant_filter,
+)
 from encircle_core.localization.phase_frames import FrameLocks, consensus, offer_rotation
 from encircle_core.localization.se2 import Pose3, compose3, inverse3
 from encircle_core.localization.target import TargetParams, TargetTracker
@@ -435,9 +439,7 @@ class Agent(Carrier):
         loc, held, oldest = self.localizer, self.held, self._oldest()
 
         def filter_on(j: int) -> tuple[int, Pose3, float]:
-            bank = loc.filters[j]
-            k = int(bank.logw.argmax())
-            return loc.at[j], tuple(bank.x[k].tolist()), float(np.exp(bank.logw[k]))
+            return dominant_filter(loc.filters, loc.at, j)
 
         def estimate_of(j: int) -> TargetEstimate | None:
             msg = held.get(j)
