@@ -26,6 +26,9 @@ from encircle_core.sim.strategies import make_localization
 
 LAST = 12  # the last scan of the hand-made situation
 
+#: chaining on, as a scenario turns it on (off by default)
+ON_PARAMS = dataclasses.replace(AgentParams(), chaining=ChainParams(max_hops=3))
+
 
 def _walk(rng: np.random.Generator, start: tuple[float, float, float], steps: int
           ) -> np.ndarray:
@@ -55,7 +58,7 @@ class Situation:
         self.world = {1: _walk(rng, (2.0, 1.3, -1.9), n), 2: _walk(rng, (1.0, 0.0, 2.1), n),
                       TARGET: _walk(rng, (0.0, 0.0, 0.0), n)}
         self.partial = {c: tuple(rng.normal(0.0, 0.01, 3).tolist()) for c in self.world}
-        agent = Agent(1, params or AgentParams())
+        agent = Agent(1, params or ON_PARAMS)
         inc = _increments(self.world[1])
         for s in range(n):
             agent.read_odometry(inc[s])
@@ -112,7 +115,7 @@ def test_a_robot_that_sees_only_a_teammate_takes_its_pose_through_it(f, g) -> No
 
 
 def test_with_chaining_off_a_robot_without_a_filter_on_the_target_has_no_pose() -> None:
-    off = dataclasses.replace(AgentParams(), chaining=ChainParams(max_hops=0))
+    off = AgentParams()  # chaining is off by default
     sit = Situation(9, 11, params=off)
     assert sit.agent.pose_in_target_frame() is None
     assert sit.agent.sent_estimate() is None
@@ -144,7 +147,7 @@ def test_a_robot_with_its_own_filter_on_the_target_uses_its_own() -> None:
     assert agent.sent_estimate() == TargetEstimate(8, held_pose, 0)
 
 
-DEFAULT = ChainParams()
+DEFAULT = ChainParams(max_hops=3)
 
 
 def _offers(table: dict[int, tuple[int, float]], params: ChainParams = DEFAULT,
@@ -178,7 +181,7 @@ def test_a_stale_estimate_passed_around_a_loop_dies_at_the_cap() -> None:
     """Robots 1 and 2 hold filters on each other and none on the target; 2 broadcasts an
     estimate once (as a robot whose own filter on the target just went). Passed back and
     forth it gains a hop each period, and after ``max_hops`` periods nobody has one."""
-    params = AgentParams()
+    params = ON_PARAMS
     agents = {}
     for rid, other in ((1, 2), (2, 1)):
         a = Agent(rid, params)
@@ -204,7 +207,7 @@ def test_a_stale_estimate_passed_around_a_loop_dies_at_the_cap() -> None:
 
 # --- the laser loop ---------------------------------------------------------------------
 
-def _line_up(max_hops: int | None = None, duration: float = 6.0) -> ec.Scenario:
+def _line_up(max_hops: int | None = 3, duration: float = 6.0) -> ec.Scenario:
     """Robot 1 sees the target and is seen by it; robot 2, joining at 1 s 2.25 m from
     the target (beyond the laser's 2 m range), sees only robot 1, which sees it."""
     sc = ec.load_scenario("paper-fig4")

@@ -35,14 +35,15 @@ class ChainParams:
     ----------
     max_hops
         The most hops an estimate may have travelled (1: only teammates with their own
-        filter on the target); 0 turns chaining off. A stale estimate passed around a
+        filter on the target); 0 (the default) turns chaining off; 3 is the value
+        measured in docs/architecture.md, section 13. A stale estimate passed around a
         loop of teammates gains a hop every control period and dies at the cap.
     dominance
         The weight (of the filter's normalized weights) the dominant hypothesis of the
         filter on a teammate must have for the teammate to be used.
     """
 
-    max_hops: NonNegativeInteger = 3
+    max_hops: NonNegativeInteger = 0
     dominance: UnitInterval = 0.8
 
     def __post_init__(self) -> None:
