@@ -155,14 +155,19 @@ def test_a_malformed_payload_is_a_wire_error(decode) -> None:
             decode(junk)
 
 
-def test_a_broadcast_with_inconsistent_arrays_is_refused() -> None:
+def _tampered_broadcast(field: str, keep: slice) -> bytes:
+    """A well-formed broadcast on the wire with one of its arrays cut to ``keep``."""
     store = codec.typestore()
     msg = store.deserialize_cdr(codec.encode_broadcast(1, DT_NS, _broadcast(1)),
                                 codec.MESSAGE_TYPES["Broadcast"])
-    msg.covariances = msg.covariances[:-1]
-    bad = bytes(store.serialize_cdr(msg, codec.MESSAGE_TYPES["Broadcast"]))
+    setattr(msg, field, getattr(msg, field)[keep])
+    return bytes(store.serialize_cdr(msg, codec.MESSAGE_TYPES["Broadcast"]))
+
+
+def test_a_broadcast_with_inconsistent_arrays_is_refused() -> None:
     with pytest.raises(codec.WireError, match="covariance"):
-        codec.decode_broadcast(bad, "robot_1/radio/broadcast")
+        codec.decode_broadcast(_tampered_broadcast("covariances", slice(None, -1)),
+                               "robot_1/radio/broadcast")
 
 
 def test_the_message_definitions_are_kept_as_msg_files() -> None:
@@ -172,13 +177,9 @@ def test_the_message_definitions_are_kept_as_msg_files() -> None:
 
 
 def test_a_broadcast_whose_increments_do_not_span_its_scans_is_refused() -> None:
-    store = codec.typestore()
-    msg = store.deserialize_cdr(codec.encode_broadcast(1, DT_NS, _broadcast(1)),
-                                codec.MESSAGE_TYPES["Broadcast"])
-    msg.increments = msg.increments[:-3]
-    bad = bytes(store.serialize_cdr(msg, codec.MESSAGE_TYPES["Broadcast"]))
     with pytest.raises(codec.WireError, match="carries 2 of them"):
-        codec.decode_broadcast(bad, "robot_1/radio/broadcast")
+        codec.decode_broadcast(_tampered_broadcast("increments", slice(None, -3)),
+                               "robot_1/radio/broadcast")
 
 
 def test_a_missed_scan_restarts_what_a_carrier_sends() -> None:
