@@ -1,8 +1,11 @@
-"""The laser-loop benchmark returns a well-formed record (no timing asserted)."""
+"""The laser-loop benchmark returns well-formed records (no timing asserted), against this
+checkout's reference and, with ``--against REV``, against an earlier revision."""
 
 from __future__ import annotations
 
 import math
+
+import pytest
 
 from analysis.bench import available
 
@@ -31,3 +34,25 @@ def test_the_backend_is_chosen_by_the_scenario():
     assert agent_params(ref.localization).backend == "reference"
     assert agent_params(sc.localization).backend == "compiled"
     assert sc.localization is None or sc.localization.filter.backend is None
+
+
+@pytest.mark.slow
+def test_against_a_revision_times_both_trees_and_removes_the_worktree(monkeypatch):
+    from analysis.bench import _revision
+
+    monkeypatch.setenv("NUMBA_DISABLE_JIT", "1")  # a 1 s reference run, no compilation
+    before = _revision._git("worktree", "list").stdout
+    got = _revision.compare("HEAD", "paper-fig3", 1.0, 1)
+    assert got["wall"] > 0 and got["old_wall"] > 0 and got["cpu"] > 0 and got["old_cpu"] > 0
+    assert got["commit"] == _revision.resolve("HEAD")[:10]
+    assert _revision._git("worktree", "list").stdout == before
+
+
+def test_against_refuses_a_bad_revision_and_other_benchmarks_in_one_line(capsys):
+    from analysis.cli import main
+
+    assert main(["bench", "--only", "laser_loop", "--against", "no-such-rev"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "unknown revision 'no-such-rev'" in err
+    assert main(["bench", "--only", "cli", "--against", "HEAD"]) == 2
+    assert "--only laser_loop" in capsys.readouterr().err

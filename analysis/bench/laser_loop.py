@@ -14,7 +14,9 @@ The baseline is this checkout's reference, not an earlier version of the code: i
 the loop, the compiled control period, scans, filters and dominance check with the
 batched agents, so the ratio is the batching's gain alone and understates the speed-up
 over earlier code (measured process against process, docs/architecture.md, "Where the
-laser loop's time goes"); the note says so.
+laser loop's time goes"); the note says so. ``--against REV`` adds that figure in the same
+run: this checkout's ``encircle simulate paper-fig4`` against the one of git revision REV,
+each in a subprocess (record ``simulate_fig4_laser_vs_revision``, also in the note).
 """
 
 from __future__ import annotations
@@ -70,8 +72,36 @@ def measure(fast_duration: float, reference_duration: float, quick: bool
             "ratio": ref / fast, "note": note}
 
 
-def run(quick: bool) -> list[dict[str, Any]]:
-    """Full mode: both runs over the whole 700 s; quick: 35 s of each."""
-    if quick:
-        return [measure(35.0, 35.0, True)]
-    return [measure(TARGET, TARGET, False)]
+def against_revision(revision: str, duration: float, quick: bool) -> dict[str, Any]:
+    """``simulate_fig4_laser_vs_revision``: ``encircle simulate paper-fig4`` (the laser
+    loop) of this checkout (``value``) against git revision ``revision``'s
+    (``baseline``), best of alternated subprocess runs; ``ratio`` the speed-up."""
+    from analysis.bench._revision import compare
+
+    got = compare(revision, "paper-fig4", duration, 1 if quick else 2)
+    scaled = "" if duration == TARGET else f" over {duration:g} s"
+    note = (f"encircle simulate paper-fig4{scaled} in a subprocess, this checkout against "
+            f"{revision} ({got['commit']}), best of {1 if quick else 2} alternated runs "
+            f"after a warm-up each; CPU {got['cpu']:.2f} s against {got['old_cpu']:.2f} s "
+            f"({got['old_cpu'] / got['cpu']:.2f}x)")
+    return {"name": "simulate_fig4_laser_vs_revision", "value": got["wall"], "unit": "s",
+            "baseline": got["old_wall"], "ratio": got["old_wall"] / got["wall"],
+            "note": note}
+
+
+def run(quick: bool, against: str | None = None) -> list[dict[str, Any]]:
+    """Full mode: both runs over the whole 700 s; quick: 35 s of each. With ``against``
+    (a git revision) also :func:`against_revision`, whose figure the first note repeats."""
+    if against is not None:
+        from analysis.bench._revision import resolve
+
+        resolve(against)  # a bad revision is refused before anything runs
+    duration = 35.0 if quick else TARGET
+    records = [measure(duration, duration, quick)]
+    if against is not None:
+        rec = against_revision(against, duration, quick)
+        records[0]["note"] += (f"; encircle simulate against {against}: {rec['value']:.2f} s "
+                               f"against {rec['baseline']:.2f} s wall ({rec['ratio']:.2f}x; "
+                               "record simulate_fig4_laser_vs_revision)")
+        records.append(rec)
+    return records
