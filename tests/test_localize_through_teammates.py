@@ -26,8 +26,9 @@ from encircle_core.sim.strategies import make_localization
 
 LAST = 12  # the last scan of the hand-made situation
 
-#: chaining on, as a scenario turns it on (off by default)
-ON_PARAMS = dataclasses.replace(AgentParams(), chaining=ChainParams(max_hops=3))
+#: chaining on without the confirming travel (the hand-made filters have seen no motion)
+ON_PARAMS = dataclasses.replace(AgentParams(), chaining=ChainParams(max_hops=3,
+                                                                    confirm_travel=0.0))
 
 
 def _walk(rng: np.random.Generator, start: tuple[float, float, float], steps: int
@@ -115,7 +116,7 @@ def test_a_robot_that_sees_only_a_teammate_takes_its_pose_through_it(f, g) -> No
 
 
 def test_with_chaining_off_a_robot_without_a_filter_on_the_target_has_no_pose() -> None:
-    off = AgentParams()  # chaining is off by default
+    off = dataclasses.replace(AgentParams(), chaining=ChainParams(max_hops=0))
     sit = Situation(9, 11, params=off)
     assert sit.agent.pose_in_target_frame() is None
     assert sit.agent.sent_estimate() is None
@@ -124,6 +125,17 @@ def test_with_chaining_off_a_robot_without_a_filter_on_the_target_has_no_pose() 
 def test_a_filter_below_the_dominance_threshold_is_not_chained_through() -> None:
     assert Situation(9, 11, weight=0.7).agent.pose_in_target_frame() is None
     assert Situation(9, 11, weight=0.9).agent.pose_in_target_frame() is not None
+
+
+def test_a_filter_that_has_not_seen_the_confirming_travel_is_not_chained_through() -> None:
+    confirm = dataclasses.replace(ON_PARAMS, chaining=ChainParams(max_hops=3,
+                                                                  confirm_travel=0.5))
+    sit = Situation(9, 11, params=confirm)
+    sit.agent.localizer.travel[2] = 0.49
+    assert sit.agent.pose_in_target_frame() is None and sit.agent.sent_estimate() is None
+    sit.agent.localizer.travel[2] = 0.5
+    np.testing.assert_allclose(sit.agent.pose_in_target_frame(), sit.truth(), rtol=0,
+                               atol=1e-12)
 
 
 def test_a_teammate_whose_increments_do_not_reach_the_estimate_is_skipped() -> None:
@@ -147,7 +159,7 @@ def test_a_robot_with_its_own_filter_on_the_target_uses_its_own() -> None:
     assert agent.sent_estimate() == TargetEstimate(8, held_pose, 0)
 
 
-DEFAULT = ChainParams(max_hops=3)
+DEFAULT = ChainParams(max_hops=3, confirm_travel=0.0)
 
 
 def _offers(table: dict[int, tuple[int, float]], params: ChainParams = DEFAULT,
@@ -207,9 +219,10 @@ def test_a_stale_estimate_passed_around_a_loop_dies_at_the_cap() -> None:
 
 # --- the laser loop ---------------------------------------------------------------------
 
-def _line_up(max_hops: int | None = 3, duration: float = 6.0) -> ec.Scenario:
+def _line_up(max_hops: int | None = 3, duration: float = 12.0) -> ec.Scenario:
     """Robot 1 sees the target and is seen by it; robot 2, joining at 1 s 2.25 m from
-    the target (beyond the laser's 2 m range), sees only robot 1, which sees it."""
+    the target (beyond the laser's 2 m range), sees only robot 1, which sees it (its
+    filter on robot 1 has seen the confirming 0.5 m of travel from about 10 s)."""
     sc = ec.load_scenario("paper-fig4")
     changes = {"duration": duration, "events": [{"time": 1.0, "kind": "join", "robot": 2}],
                "robots": [{"id": 1, "pose": [1.0, 0.0, 2.0944], "active": True},

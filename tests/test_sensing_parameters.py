@@ -105,6 +105,7 @@ TABLE = [
     ("frames", "dominance", "frames", "dominance", UNIT),
     ("chaining", "max_hops", "chaining", "max_hops", NON_NEGATIVE_INTEGER),
     ("chaining", "dominance", "chaining", "dominance", UNIT),
+    ("chaining", "confirm_travel", "chaining", "confirm_travel", NON_NEGATIVE),
 ]
 # Refused by every number field (the models refuse NaN, infinities, strings and bools).
 NOT_NUMBERS = [math.nan, math.inf, "0.5", True]

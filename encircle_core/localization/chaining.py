@@ -21,10 +21,10 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from encircle_core.localization.se2 import Pose3, compose3, inverse3
-from encircle_core.parameters import NonNegativeInteger, UnitInterval, check_fields
+from encircle_core.parameters import NonNegative, NonNegativeInteger, UnitInterval, check_fields
 
 __all__ = ["ChainParams", "TargetEstimate", "chained_estimate", "through_teammate",
-           "scans_between", "dominant_filter"]
+           "scans_between", "dominant_filter", "confirmed_teammates"]
 
 
 @dataclass(frozen=True)
@@ -35,16 +35,23 @@ class ChainParams:
     ----------
     max_hops
         The most hops an estimate may have travelled (1: only teammates with their own
-        filter on the target); 0 (the default) turns chaining off; 3 is the value
-        measured in docs/architecture.md, section 13. A stale estimate passed around a
-        loop of teammates gains a hop every control period and dies at the cap.
+        filter on the target; 3, the default, measured in docs/architecture.md, section
+        13); 0 turns chaining off. A stale estimate passed around a loop of teammates
+        gains a hop every control period and dies at the cap.
     dominance
         The weight (of the filter's normalized weights) the dominant hypothesis of the
         filter on a teammate must have for the teammate to be used.
+    confirm_travel
+        The distance [m] the two carriers must have moved since the filter on the
+        teammate began (the sum of their odometry, as a silent target's views count it)
+        before it is used: in the first scans of a run a robot waits for its own filter
+        on the target rather than lending its motion to a young one (docs/architecture.md,
+        section 16, "Through teammates").
     """
 
-    max_hops: NonNegativeInteger = 0
+    max_hops: NonNegativeInteger = 3
     dominance: UnitInterval = 0.8
+    confirm_travel: NonNegative = 0.5
 
     def __post_init__(self) -> None:
         check_fields(self, "ChainParams")
@@ -67,6 +74,15 @@ def dominant_filter(filters: Mapping[int, Any], at: Mapping[int, int], j: int
     bank = filters[j]
     k = int(bank.logw.argmax())
     return at[j], tuple(bank.x[k].tolist()), float(np.exp(bank.logw[k]))
+
+
+def confirmed_teammates(filters: Iterable[int], travel: Mapping[int, float],
+                        target: int, params: ChainParams) -> list[int]:
+    """The carriers (not ``target``) whose filters have seen ``confirm_travel`` of
+    motion (``travel``: each filter's, in the localizer): the teammates
+    :func:`chained_estimate` may go through."""
+    return [j for j in filters
+            if j != target and travel.get(j, 0.0) >= params.confirm_travel]
 
 
 def scans_between(a: int, b: int) -> range:

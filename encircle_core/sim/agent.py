@@ -133,8 +133,8 @@ class AgentParams:
         FrameParams`); unused while the target cooperates.
     chaining
         Localization through teammates for a robot with no filter on the target
-        (:class:`~encircle_core.localization.chaining.ChainParams`; ``max_hops`` 0:
-        off); unused with a silent target.
+        (:class:`~encircle_core.localization.chaining.ChainParams`; on by default,
+        ``max_hops`` 0: off); unused with a silent target.
     """
 
     laser: LaserParams = field(default_factory=LaserParams)

@@ -31,6 +31,7 @@ from encircle_core.localization.bank import Advance, advance_filters, register_p
 from encircle_core.localization.chaining import (
     TargetEstimate,
     chained_estimate,
+    confirmed_teammates,
     dominant_filter,
 )
 from encircle_core.localization.multi_ekf import MultiEKF
@@ -563,7 +564,8 @@ class Agents:
         def target_increments(scans: range) -> list[Pose3]:
             return [u for u in kept(TARGET, scans) if u is not None]
 
-        return chained_estimate([j for j in loc.filters if j != TARGET], filter_on,
+        return chained_estimate(confirmed_teammates(loc.filters, loc.travel, TARGET, prm),
+                                filter_on,
                                 estimate_of, increments_of, target_increments, prm)
 
     def pose_in_target_frame(self, rid: int) -> NDArray[np.float64] | None:

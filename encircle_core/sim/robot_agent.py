@@ -27,6 +27,7 @@ from encircle_core.localization.bank import Advance, advance_filters
 from encircle_core.localization.chaining import (
     TargetEstimate,
     chained_estimate,
+    confirmed_teammates,
     dominant_filter,
 )
 from encircle_core.localization.phase_frames import FrameLocks, consensus, offer_rotation
@@ -454,7 +455,8 @@ class Agent(Carrier):
             return [] if msg is None else [u for s in scans
                                            if (u := msg.increment(s, oldest)) is not None]
 
-        return chained_estimate([j for j in loc.filters if j != TARGET], filter_on,
+        return chained_estimate(confirmed_teammates(loc.filters, loc.travel, TARGET, prm),
+                                filter_on,
                                 estimate_of, increments_of, target_increments, prm)
 
     def target_estimate(self) -> tuple[int, Pose3] | None:

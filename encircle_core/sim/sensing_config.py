@@ -173,7 +173,8 @@ ChainingConfig = _section(
     """Localization through teammates with a cooperating target
     (:class:`~encircle_core.localization.chaining.ChainParams`: ``max_hops`` the most
     teammates an estimate may come through, 0 off; ``dominance`` the weight the filter
-    on the teammate must give its dominant hypothesis).""",
+    on the teammate must give its dominant hypothesis; ``confirm_travel`` [m] the motion
+    that filter must have seen).""",
     (ChainParams, _keys(ChainParams)))
 
 
