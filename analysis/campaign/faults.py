@@ -301,17 +301,16 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
     Fault("kidnap", "robots are removed at 30-45% of the run", "robots removed", "count",
           1, _kidnap),
     Fault("join", "a new robot joins at 30-45% of the run from a free spot, any heading. "
-          "It localizes through its own filter on the target when the two see each other "
-          "(and, with localization.chaining on, through a teammate when it and that "
-          "teammate do); one that sees neither stands still. Measured, laser loop, "
-          "paper-fig4 200 s, seeds 0-39: 25 recover at the defaults (chaining off), 32 "
-          "with chaining on (max_hops 3)",
+          "It localizes through its own filter on the target when the two see each other, "
+          "else through a teammate when it and that teammate do (localization.chaining); "
+          "one that sees neither stands still. Measured, laser loop, paper-fig4 200 s, "
+          "seeds 0-39: 32 recover at the defaults, 25 with chaining off",
           "its start distance from the target", "m", 1.5, _join),
     Fault("kidnap-relocate", "a robot is removed at 30-45% of the run and put back "
           "elsewhere (1.35-1.65 m from the target, any heading): its teammates' filters on "
           "it are stale. As for join, it localizes again through its own filter on the "
-          "target (or, with chaining on, through a teammate). Measured, seeds 0-39: 14 "
-          "recover at the defaults, 30 with chaining on (max_hops 3)",
+          "target or through a teammate. Measured, seeds 0-39: 29 recover at the "
+          "defaults, 14 with chaining off",
           "time away", "s", 1.0, _kidnap_relocate),
     Fault("short-radio", "radio range cut to a multiple of the splay chord 2R sin(pi/n) "
           "from the start (below 1 the ring cannot close; in the laser loop a robot that "
