@@ -106,6 +106,8 @@ TABLE = [
     ("chaining", "max_hops", "chaining", "max_hops", NON_NEGATIVE_INTEGER),
     ("chaining", "dominance", "chaining", "dominance", UNIT),
     ("chaining", "confirm_travel", "chaining", "confirm_travel", NON_NEGATIVE),
+    ("search", "after", "search", "after", POSITIVE),
+    ("search", "turn_rate", "search", "turn_rate", NON_NEGATIVE),
 ]
 # Refused by every number field (the models refuse NaN, infinities, strings and bools).
 NOT_NUMBERS = [math.nan, math.inf, "0.5", True]
@@ -162,7 +164,8 @@ def test_the_table_holds_every_key_of_every_sensing_section() -> None:
                 "filter.registration": sensing_config.RegistrationConfig,
                 "identification": sensing_config.IdentificationConfig,
                 "frames": sensing_config.FramesConfig,
-                "chaining": sensing_config.ChainingConfig}
+                "chaining": sensing_config.ChainingConfig,
+                "search": sensing_config.SearchConfig}
     keys = {(s, k) for s, model in sections.items() for k in model.model_fields
             if (s, k) != ("filter", "registration")}
     assert keys == {(row[0], row[1]) for row in TABLE}

@@ -76,6 +76,7 @@ from encircle_core.parameters import NonNegative, NonNegativeInteger, Probabilit
 from encircle_core.sensing.detector import DetectorParams
 from encircle_core.sensing.laser import LaserParams
 from encircle_core.sensing.scene import MarkerParams
+from encircle_core.sim.search import SearchParams
 
 __all__ = ["TARGET", "AgentParams", "WorldBodies", "NO_BODIES", "world_bodies",
            "noisy_increments", "twist_of_reading", "reading_of_twist", "odometry_twists",
@@ -135,6 +136,9 @@ class AgentParams:
         Localization through teammates for a robot with no filter on the target
         (:class:`~encircle_core.localization.chaining.ChainParams`; on by default,
         ``max_hops`` 0: off); unused with a silent target.
+    search
+        What a robot without a belief does (:class:`~encircle_core.sim.search.
+        SearchParams`: it turns in place after a few seconds).
     """
 
     laser: LaserParams = field(default_factory=LaserParams)
@@ -153,6 +157,7 @@ class AgentParams:
     target: TargetParams = field(default_factory=TargetParams)
     frames: FrameParams = field(default_factory=FrameParams)
     chaining: ChainParams = field(default_factory=ChainParams)
+    search: SearchParams = field(default_factory=SearchParams)
 
     def __post_init__(self) -> None:
         check_fields(self, "AgentParams")

@@ -35,6 +35,7 @@ from encircle_core.localization.se2 import Pose3, compose3, inverse3
 from encircle_core.localization.target import TargetParams, TargetTracker
 from encircle_core.sensing.compiled import detect_compiled
 from encircle_core.sensing.detector import Detections, detect
+from encircle_core.sim import search
 from encircle_core.sim.agent import TARGET, AgentParams, scan_steps
 from encircle_core.sim.agent_control import RobotController
 from encircle_core.sim.messages import (
@@ -250,6 +251,8 @@ class Agent(Carrier):
         self.held: dict[int, Broadcast] = {}
         self.controller = controller
         self.belief: NDArray[np.float64] | None = None
+        #: seconds without a belief, counted in :meth:`act` (:mod:`encircle_core.sim.search`)
+        self.waited = 0.0
         #: the increments behind the pose in the target's frame, kept until a scan or a
         #: filter step changes them (the key, the sender's increments, own, the sender's)
         self._scans_since: tuple | None = None  # type: ignore[type-arg]
@@ -309,8 +312,10 @@ class Agent(Carrier):
         """Round 3: the wheel command over the coming period, from the phases heard."""
         ctl = self._controller()
         _check_messages(self.id, list(phases), PhaseMessage, "phases")
-        if self.belief is None:
-            return STOP
+        self.waited = search.waited(self.waited, self.belief is None, ctl.dt)
+        if self.belief is None:  # still, then turning in place (the loop's rule)
+            turn = search.turn_rate(self.waited, self.params.search)
+            return STOP if turn == 0.0 else Command(0.0, turn)
         return ctl.act(self.belief, [p for p in phases if p is not None])
 
     def step(self, t: float, scan: ArrayLike | None, odometry: Pose3 | ArrayLike | None,

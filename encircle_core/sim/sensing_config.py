@@ -44,9 +44,11 @@ from encircle_core.sensing.detector import DetectorParams, detector_problems
 from encircle_core.sensing.laser import LaserParams, laser_problems
 from encircle_core.sim.agent import AgentParams
 from encircle_core.sim.scenario_problems import checked_outside
+from encircle_core.sim.search import SearchParams
 
 __all__ = ["LaserConfig", "DetectorConfig", "OdometryConfig", "RegistrationConfig",
            "FilterConfig", "IdentificationConfig", "FramesConfig", "ChainingConfig",
+           "SearchConfig",
            "LocalizationConfig",
            "ClutterSpec", "FalseFeatureSpec", "WorldConfig", "BurstConfig", "SECTION_RULES",
            "agent_params", "section_rule_problems"]
@@ -176,6 +178,12 @@ ChainingConfig = _section(
     on the teammate must give its dominant hypothesis; ``confirm_travel`` [m] the motion
     that filter must have seen).""",
     (ChainParams, _keys(ChainParams)))
+SearchConfig = _section(
+    "SearchConfig",
+    """What a robot without a belief does
+    (:class:`~encircle_core.sim.search.SearchParams`: after ``after`` [s] without one it
+    turns in place at ``turn_rate`` [rad/s]; 0 keeps it still).""",
+    (SearchParams, _keys(SearchParams)))
 
 
 class LocalizationConfig(_Model):
@@ -192,6 +200,7 @@ class LocalizationConfig(_Model):
     identification: IdentificationConfig = Field(default_factory=IdentificationConfig)
     frames: FramesConfig = Field(default_factory=FramesConfig)
     chaining: ChainingConfig = Field(default_factory=ChainingConfig)
+    search: SearchConfig = Field(default_factory=SearchConfig)
 
 
 class ClutterSpec(_Model):
@@ -248,4 +257,5 @@ def agent_params(cfg: LocalizationConfig | None) -> AgentParams:
                    ekf=replace(base.ekf, **f),
                    target=replace(base.target, **cfg.identification.given()),
                    frames=replace(base.frames, **cfg.frames.given()),
-                   chaining=replace(base.chaining, **cfg.chaining.given()), **odo, **own)
+                   chaining=replace(base.chaining, **cfg.chaining.given()),
+                   search=replace(base.search, **cfg.search.given()), **odo, **own)

@@ -33,6 +33,7 @@ from encircle_core.control.flatness import flat_map
 from encircle_core.control.geometry import pose_of_polar
 from encircle_core.control.unicycle import unicycle_step
 from encircle_core.errors import ConfigError, SimulationError
+from encircle_core.sim import search
 from encircle_core.sim.control_period import BACKENDS, ControlPeriod, gains_of_robots
 from encircle_core.sim.metrics import run_metrics
 from encircle_core.sim.phase_radio import PhaseRadio
@@ -159,6 +160,8 @@ class _Loop:
     ctrl: ControllerState
     pending: list[Event]
     happened: list[dict[str, Any]] = field(default_factory=list)
+    #: seconds each robot has been active without a belief (:mod:`encircle_core.sim.search`)
+    waited: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def start(cls, scenario: Scenario) -> _Loop:
@@ -168,7 +171,7 @@ class _Loop:
                    np.array([scenario.planner.forcing.get(rid, 0.0) for rid in ids]),
                    np.full((N, 3), np.nan), np.zeros(N, dtype=bool), np.zeros(N, dtype=bool),
                    ControllerState(*(np.zeros(N) for _ in range(4))),
-                   sorted(scenario.events, key=lambda e: e.time))
+                   sorted(scenario.events, key=lambda e: e.time), waited=np.zeros(N))
 
     def world(self, target: NDArray[np.float64]) -> World:
         """The world now, the target at ``target`` ``(x, y)`` (a row of the run's path)."""
@@ -357,6 +360,11 @@ def _one_step(st: _Loop, k: int, steps: int, loc: Localization, path: NDArray[np
             res = period(idx, sub, rel, nb, st.forcing[idx], heard_dphi)
         v[idx], omega[idx] = res.v, res.omega
         radio.sent_rates(k, idx, res.rates.dphi)
+    if loc.search is not None:  # the robots without a belief: still, then turning
+        waiting = st.active & ~st.ready
+        st.waited = search.waited(st.waited, waiting, dt)
+        if len(idx) < len(on):
+            omega[waiting] = search.turn_rate(st.waited[waiting], loc.search)
     before = World(st.pose.copy(), st.active.copy(), world.target) if loc.odometric \
         else world
     if scenario.reference_only and res is not None:

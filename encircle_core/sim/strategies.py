@@ -30,6 +30,7 @@ from encircle_core.errors import ConfigError
 from encircle_core.localization.se2 import relative_pose, relative_pose_rows
 from encircle_core.sim.estimation_metrics import localization_metrics
 from encircle_core.sim.radio_ideal import hearing_matrix
+from encircle_core.sim.search import SearchParams
 
 if TYPE_CHECKING:
     from encircle_core.sensing.radio import Channel
@@ -82,6 +83,8 @@ class Localization(Protocol):
     mode: str
     odometric: bool
     """Whether :meth:`odometry` wants to be called."""
+    search: SearchParams | None
+    """What a robot without a belief does (None: it stands still)."""
 
     def join(self, col: int) -> None:
         """Robot column ``col`` enters the world (at its scenario pose)."""
@@ -111,6 +114,7 @@ class IdealLocalization:
 
     mode = "ideal"
     odometric = False
+    search = None  # every active robot has a belief
 
     def join(self, col: int) -> None:
         pass
@@ -165,6 +169,7 @@ class LaserLocalization:
         self.ids = ids
         self.radio = scenario.radio
         self.dt = scenario.dt
+        self.search = params.search
         self.scan_every = scan_steps(params, scenario.dt)
         channel = None if self.radio.ideal else radio_channel(self.radio, len(ids) + 1,
                                                              scenario.dt)
