@@ -303,14 +303,16 @@ FAULTS: dict[str, Fault] = {f.name: f for f in (
     Fault("join", "a new robot joins at 30-45% of the run from a free spot, any heading. "
           "It localizes through its own filter on the target when the two see each other, "
           "else through a teammate when it and that teammate do (localization.chaining); "
-          "one that sees neither stands still. Measured, laser loop, paper-fig4 200 s, "
-          "seeds 0-39: 32 recover at the defaults, 25 with chaining off",
+          "one that sees neither turns in place after 5 s to look (localization.search). "
+          "Measured, laser loop, paper-fig4 200 s, seeds 0-39: 40 recover at the defaults, "
+          "32 without the search, 25 without chaining either",
           "its start distance from the target", "m", 1.5, _join),
     Fault("kidnap-relocate", "a robot is removed at 30-45% of the run and put back "
           "elsewhere (1.35-1.65 m from the target, any heading): its teammates' filters on "
           "it are stale. As for join, it localizes again through its own filter on the "
-          "target or through a teammate. Measured, seeds 0-39: 29 recover at the "
-          "defaults, 14 with chaining off",
+          "target or through a teammate, turning in place to look when it sees neither. "
+          "Measured, seeds 0-39: 40 recover at the defaults, 29 without the search, 14 "
+          "without chaining either",
           "time away", "s", 1.0, _kidnap_relocate),
     Fault("short-radio", "radio range cut to a multiple of the splay chord 2R sin(pi/n) "
           "from the start (below 1 the ring cannot close; in the laser loop a robot that "

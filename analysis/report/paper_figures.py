@@ -136,9 +136,10 @@ def build(ctx: Context) -> SectionResult:
           "and the cooperating target scan at 10 Hz, detect the anonymous markers, exchange "
           "detections and odometry by radio, and each robot steers from its own estimate "
           "of its pose about the target (mutual localization with a multi-EKF per heard "
-          "carrier), standing still until it has one. Fig. 3 is the reference trajectories "
-          "alone. Unicycles with wheel-speed saturation, tracked by the DFL controller. The "
-          "run files are in `runs/<scenario>/` (`run.npz`, `run.json`)."]
+          "carrier), standing still until it has one (turning in place to search after "
+          "5 s). Fig. 3 is the reference trajectories alone. Unicycles with wheel-speed "
+          "saturation, tracked by the DFL controller. The run files are in "
+          "`runs/<scenario>/` (`run.npz`, `run.json`)."]
     figures: list[str] = []
     missing: list[str] = []
     from encircle_core.errors import ConfigError

@@ -236,7 +236,8 @@ class Agent(Carrier):
        received; with a belief of its pose in the target's frame its exosystem runs
        (starting at the first), and it sends its reference phase.
     3. :meth:`act` ``(phases) -> Command``: the controller's period from the phases
-       received (standing still without a belief).
+       received (without a belief: still, then turning in place to search,
+       :mod:`encircle_core.sim.search`).
 
     The team's agents are localized in one batch by :class:`~encircle_core.sim.team.Team`
     (the loop's own controller then acts for them); :meth:`localize` is the same for one.

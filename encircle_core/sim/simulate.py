@@ -10,8 +10,9 @@ The control period is one definition with a numpy and a compiled implementation
 the ideal radio and the unicycle, the compiled backend hands each stretch between two
 events to :func:`encircle_core.kernel.period.advance` (the same period, the ring and the
 unicycle step, no events, target path or recording of its own); everything else runs
-step by step here. A robot without a belief commands ``v = omega = 0`` and is not on the
-ring; its exosystem starts at its first belief (with ideal localization, at its join). See
+step by step here. A robot without a belief is not on the ring and stands still, then
+turns in place to search (``localization.search``, :mod:`encircle_core.sim.search`); its
+exosystem starts at its first belief (with ideal localization, at its join). See
 docs/architecture.md ("The loop and the period", "Run files").
 """
 
@@ -86,8 +87,9 @@ def simulate(
     localization
         Overrides the scenario's ``localization.mode`` (whose default is ``"laser"``).
         ``"laser"``: each robot estimates it with its laser, detector and mutual
-        localizer (:mod:`encircle_core.sim.agent`); it stands still until it has an
-        estimate (``est_polar`` NaN until then). ``"ideal"``: each robot knows its true
+        localizer (:mod:`encircle_core.sim.agent`); until it has an estimate
+        (``est_polar`` NaN until then) it stands still, then turns in place to search
+        (:mod:`encircle_core.sim.search`). ``"ideal"``: each robot knows its true
         (rho, gamma, phi) about the target. See :mod:`encircle_core.sim.strategies`.
         A ``reference_only`` scenario runs ideal in every mode: its robots ride their
         references, which need no sensing (``run.localization`` says ``"ideal"``).
