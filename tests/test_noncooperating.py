@@ -152,8 +152,9 @@ def test_without_confirmation_a_wrong_registration_hides_the_target():
     """With confirm_travel = 0 (set in the scenario file), robots 1 and 2 (standing, both
     seeing only the target, which each takes for the other's marker when they register)
     explain their views of the target away and never lock within 12 s; with the default
-    they lock within 3 s (test above)."""
-    loc, run = _silent({"identification": {"confirm_travel": 0}})
+    they lock within 3 s (test above). They stand because searching is off here: turning
+    in place after 5 s without a belief, robot 1 locks at 10.3 s."""
+    loc, run = _silent({"identification": {"confirm_travel": 0}, "search": {"turn_rate": 0}})
     assert loc.agents.target_params.confirm_travel == 0.0
     first = run.metrics["localization"]["first_estimate_time"]
     assert first["1"] is None and first["2"] is None and first["3"] is not None
