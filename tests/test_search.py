@@ -37,7 +37,6 @@ def test_the_wait_grows_without_a_belief_and_restarts_with_one() -> None:
     rows = search.waited(np.array([0.1, 0.1]), np.array([True, False]), 0.05)
     np.testing.assert_array_equal(search.turn_rate(rows, params), [0.4, 0.0])
     assert search.turn_rate(1.0, SearchParams(turn_rate=0.0)) == 0.0
-    assert search.turn_rate(1.0, None) == 0.0
 
 
 @pytest.mark.slow

@@ -422,11 +422,16 @@ class Agent(Carrier):
 
     def pose_in_target_frame3(self) -> Pose3 | None:
         """:meth:`pose_in_target_frame` as a tuple of floats (the team stacks them)."""
-        own = self.target_estimate()
-        if own is None:
-            chained = self.chained_estimate()
-            own = None if chained is None else (chained.scan, chained.pose)
-        return self.pose_from_estimate(own)
+        return self.pose_from_estimate(self.estimate_to_steer_by(self.target_estimate()))
+
+    def estimate_to_steer_by(self, own: tuple[int, Pose3] | None
+                             ) -> tuple[int, Pose3] | None:
+        """``own`` (:meth:`target_estimate`), or without it the estimate through a
+        teammate (:meth:`chained_estimate`): what :meth:`pose_from_estimate` moves."""
+        if own is not None:
+            return own
+        chained = self.chained_estimate()
+        return None if chained is None else (chained.scan, chained.pose)
 
     def sent_estimate(self) -> TargetEstimate | None:
         """Its estimate of the target as it stands (hop 0 from its own filter on the

@@ -42,17 +42,12 @@ class SearchParams:
 def waited(before: NDArray[np.float64] | float, waiting: NDArray[np.bool_] | bool,
            dt: float) -> NDArray[np.float64] | float:
     """The time without a belief after one more control step of ``dt``: grown by ``dt``
-    where ``waiting`` (active, no belief), 0 elsewhere."""
-    return np.where(waiting, before + dt, 0.0) if isinstance(before, np.ndarray) else \
-        (before + dt if waiting else 0.0)
+    where ``waiting`` (active, no belief), 0 elsewhere (rows or one robot)."""
+    return (before + dt) * waiting
 
 
-def turn_rate(time_waited: NDArray[np.float64] | float, params: SearchParams | None
+def turn_rate(time_waited: NDArray[np.float64] | float, params: SearchParams
               ) -> NDArray[np.float64] | float:
-    """The turn rate of a robot that has waited ``time_waited`` without a belief (0 until
-    ``after``, and without ``params``)."""
-    if params is None or params.turn_rate == 0.0:
-        return np.zeros_like(time_waited) if isinstance(time_waited, np.ndarray) else 0.0
-    if isinstance(time_waited, np.ndarray):
-        return np.where(time_waited > params.after, params.turn_rate, 0.0)
-    return params.turn_rate if time_waited > params.after else 0.0
+    """The turn rate of a robot that has waited ``time_waited`` without a belief: 0
+    until ``after``, then ``turn_rate`` (rows or one robot)."""
+    return params.turn_rate * (time_waited > params.after)

@@ -251,13 +251,8 @@ class Team:
         rows = []
         for rid in rids:
             agent = self.agents.get(rid)
-            q = None
-            if agent is not None:
-                own = self._estimate(rid)[0]
-                if own is None:  # through a teammate: it follows the broadcasts held
-                    chained = agent.chained_estimate()
-                    own = None if chained is None else (chained.scan, chained.pose)
-                q = agent.pose_from_estimate(own)
+            q = None if agent is None else agent.pose_from_estimate(
+                agent.estimate_to_steer_by(self._estimate(rid)[0]))
             rows.append(_NO_POSE if q is None else q)
         return np.array(rows, dtype=float).reshape(-1, 3)
 
