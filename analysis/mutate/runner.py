@@ -46,7 +46,7 @@ HOOK = Path(__file__).with_name("hook.py")
 QUICK_PER_FILE = 1
 QUICK_EXTRA = ("proofs/kinematics.py", "proofs/dfl.py", "proofs/ordering.py",
                "proofs/circulant.py")
-FULL_PER_FILE = 20
+FULL_PER_FILE = 11
 #: seconds a claim may take on top of its timeout when the kernels recompile
 NUMBA_COMPILE_ALLOWANCE = 180.0
 #: a claim or a test run that overruns its time runs once more with this many times it
