@@ -145,6 +145,7 @@ SLOW_FIXTURES = frozenset({
     "lossy",                        # test_radio_laser: a laser run on a lossy radio
     "outputs",                      # test_campaign_dask: a campaign on three executors
     "family_v3",                    # test_lyapunov: the all-n certificate family
+    "whole_run",                    # test_mutate_resume: a small mutation run
 })
 
 

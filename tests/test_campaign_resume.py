@@ -8,14 +8,10 @@ the kill lands while runs are still going."""
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
+from kill_support import sigkill_after
 
 from analysis.cli import main
 
@@ -39,23 +35,7 @@ def uninterrupted(tmp_path_factory):
 def kill_mid_run(out: Path) -> dict[str, tuple[int, bytes]]:
     """Start the campaign in its own process group, SIGKILL the group once
     :data:`KILL_AFTER` runs are on disk; returns the files the kill left."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    proc = subprocess.Popen([sys.executable, "-m", "analysis.cli", *ARGS, "--workers", "2",
-                             "--out", str(out)], env=env, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 300
-        while len(list((out / "seeds").glob("*.json"))) < KILL_AFTER:
-            assert proc.poll() is None, "the campaign ended before the kill"
-            assert time.monotonic() < deadline, "no run finished in 300 s"
-            time.sleep(0.02)
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=30)
-    assert proc.returncode == -signal.SIGKILL
+    sigkill_after([*ARGS, "--workers", "2", "--out", str(out)], out / "seeds", KILL_AFTER)
     return seed_files(out)
 
 

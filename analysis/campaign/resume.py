@@ -7,7 +7,7 @@ seconds), each written atomically by the parent process as the run's result arri
 run killed at any moment therefore leaves only whole files. ``--resume`` reads them back
 (:meth:`SeedStore.done`) and runs only the rest; the rows are the same Python values they
 were (JSON keeps floats exactly), so ``results.csv`` comes out byte-identical to an
-uninterrupted campaign's.
+uninterrupted campaign's. The store itself is :class:`analysis.result_store.ResultStore`.
 """
 
 from __future__ import annotations
@@ -19,8 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.campaign.runner import Task
-from encircle_core.errors import ConfigError
-from encircle_core.io import write_atomic, write_json_atomic
+from analysis.result_store import ResultStore
 
 MANIFEST = "campaign.json"
 SEEDS = "seeds"
@@ -54,63 +53,25 @@ def _describe(key: str, value: Any) -> str:
     return json.dumps(value)
 
 
-class SeedStore:
-    """The per-run result files of one campaign in ``out`` (module notes)."""
+class SeedStore(ResultStore):
+    """The per-run result files of one campaign in ``out`` (module notes): each a run's
+    ``(row, seconds)``."""
 
     def __init__(self, out: Path, tasks: Sequence[Task]) -> None:
-        self.out, self.tasks = Path(out), list(tasks)
-        self.identity = identity(self.tasks)
-        self._manifest_written = False
+        self.tasks = list(tasks)
+        super().__init__(out, identity(self.tasks), [task_name(t) for t in self.tasks],
+                         manifest=MANIFEST, folder=SEEDS, what="campaign", unit="runs",
+                         describe=_describe)
 
     @property
     def seeds_dir(self) -> Path:
-        return self.out / SEEDS
-
-    def earlier(self) -> dict[str, Any] | None:
-        """The identity recorded in ``out`` by an earlier start, if any."""
-        path = self.out / MANIFEST
-        if not path.is_file():
-            return None
-        try:
-            return json.loads(path.read_text())["identity"]
-        except (ValueError, KeyError, TypeError):
-            raise ConfigError(f"{path} is not a campaign file (it has no readable "
-                              "identity)") from None
-
-    def check(self, resume: bool) -> None:
-        """Refuse, in one line, to mix two campaigns in ``out``: ``--resume`` into a folder
-        made with other arguments, or a fresh start into a folder that holds results."""
-        old = self.earlier()
-        if old is None:
-            return
-        if not resume:
-            n = len(list(self.seeds_dir.glob("*.json"))) if self.seeds_dir.is_dir() else 0
-            raise ConfigError(f"{self.out} already holds a campaign ({n} of its runs done): "
-                              "--resume continues it, or choose another --out")
-        diff = [k for k in self.identity if old.get(k) != self.identity[k]]
-        if diff:
-            what = "; ".join(f"{k} {_describe(k, old.get(k))} there, "
-                             f"{_describe(k, self.identity[k])} here" for k in diff)
-            raise ConfigError(f"--resume: {self.out} was made by a different campaign "
-                              f"({what})")
-        self._manifest_written = True
+        return self.results_dir
 
     def done(self) -> dict[int, tuple[dict[str, Any], float]]:
         """Task index -> (row, seconds) of every run already on disk."""
-        out = {}
-        for k, t in enumerate(self.tasks):
-            path = self.seeds_dir / f"{task_name(t)}.json"
-            if path.is_file():
-                rec = json.loads(path.read_text())
-                out[k] = (rec["row"], float(rec["seconds"]))
-        return out
+        return {k: (rec["row"], float(rec["seconds"])) for k, rec in super().done().items()}
 
     def save(self, k: int, result: tuple[dict[str, Any], float]) -> None:
         """Write task ``k``'s result (the manifest first, once)."""
-        if not self._manifest_written:
-            write_json_atomic(self.out / MANIFEST, {"identity": self.identity})
-            self._manifest_written = True
         row, seconds = result
-        text = json.dumps({"row": row, "seconds": seconds}, allow_nan=True) + "\n"
-        write_atomic(self.seeds_dir / f"{task_name(self.tasks[k])}.json",
-                     lambda fh: fh.write(text.encode()))
+        super().save(k, {"row": row, "seconds": seconds})

@@ -1,14 +1,17 @@
-"""``encircle mutate [--quick] [--executor processes|dask] [--workers N] --out DIR``:
+"""``encircle mutate [--quick] [--resume] [--executor processes|dask] [--workers N] --out DIR``:
 mutation testing of the code the claims rest on.
 
 Applies the operators of :mod:`analysis.mutate.operators` to the target modules
 (:data:`analysis.mutate.mapping.TARGETS`), one mutant at a time in fresh processes; each
 faces the claims that can reach its module and the tests that import it.
-Writes ``DIR/mutation.json`` (docs/architecture.md, "Contracts") atomically and prints
-the scores per module and the survivors. ``--only GLOB`` restricts the target files and
-``--per-file K`` sets how many mutants each contributes (default 20; 1 with ``--quick``,
-2 in the derivation modules of ``proofs``); ``--claims ID ...`` lets only those claims
-face the mutants. Bad arguments: one line each, exit status 2, nothing written.
+Writes each mutant's record to ``DIR/mutants/`` as it finishes (``DIR/run.json`` says
+which run they belong to), then ``DIR/mutation.json`` (docs/architecture.md,
+"Contracts") atomically, and prints the scores per module and the survivors. An
+interrupted run continues with ``--resume``, running only the mutants without a record.
+``--only GLOB`` restricts the target files and ``--per-file K`` sets how many mutants
+each contributes (default 11; 1 with ``--quick``, 2 in the derivation modules of
+``proofs``); ``--claims ID ...`` lets only those claims face the mutants. Bad
+arguments: one line each, exit status 2, nothing written.
 """
 
 from __future__ import annotations
@@ -25,6 +28,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quick", action="store_true",
                    help="one mutant per target file (two in the proofs derivations) and "
                         "only the tests that import the mutated module")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the interrupted run in --out: its finished mutants are "
+                        "taken from DIR/mutants, not run again")
     p.add_argument("--executor", default="processes", help="processes (default) or dask")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="mutants run at once (default: the number of CPUs)")
@@ -96,9 +102,11 @@ def run(args: argparse.Namespace) -> int:
     options = Options(quick=args.quick, executor=args.executor, workers=args.workers,
                       files=tuple(args.only or ()), per_file=args.per_file,
                       claims=tuple(args.claims or ()))
-    doc = run_mutants(options, progress=True)
+    doc = run_mutants(options, progress=True, out=Path(args.out), resume=args.resume)
     path = write_json_atomic(Path(args.out) / "mutation.json", doc)
     print(format_scores(doc))
+    resumed = doc["run"]["resumed"]
     print(f"wrote {path} ({len(doc['mutants'])} mutants, {doc['run']['seconds']:.0f} s, "
-          f"{doc['run']['executor']} x {doc['run']['workers']})")
+          f"{doc['run']['executor']} x {doc['run']['workers']}"
+          + (f"; {resumed} taken from {Path(args.out) / 'mutants'}" if resumed else "") + ")")
     return 0

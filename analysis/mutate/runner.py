@@ -381,14 +381,50 @@ def plan(options: Options) -> list[tuple[str, Site]]:
     return select_sites(files, per_file, QUICK_EXTRA if options.quick else ())
 
 
-def run(options: Options, progress: bool = False) -> dict[str, Any]:
+def mutant_name(rel: str, site: Site) -> str:
+    """The file stem of a mutant's record in a run's folder (its file, node and change)."""
+    return f"{rel.replace('/', '.')}-{site.line}-{site.col}-{site.index}-{site.operator}-" \
+           f"{site.variant}"
+
+
+def store_for(out: Path, options: Options, chosen: Sequence[tuple[str, Site]]) -> Any:
+    """The record files of a run in ``out`` (:class:`analysis.result_store.ResultStore`):
+    ``run.json`` holds what makes two runs the same one (the code the claims reach, the
+    options that change a record, the mutants chosen), ``mutants/`` one record per
+    finished mutant. The executor and the workers are not part of it: a record does not
+    depend on them, so a run started on processes may resume on Dask."""
+    from analysis.result_store import ResultStore
+
+    identity = {"code": code_key(), "quick": options.quick,
+                "per_file": options.per_file or (QUICK_PER_FILE if options.quick
+                                                 else FULL_PER_FILE),
+                "files": sorted(options.files), "claims": sorted(options.claims),
+                "test_timeout": options.test_timeout, "mutants": len(chosen)}
+
+    def describe(key: str, value: Any) -> str:
+        return ("other sources" if value else "none") if key == "code" else json.dumps(value)
+
+    return ResultStore(out, identity, [mutant_name(rel, site) for rel, site in chosen],
+                       manifest="run.json", folder="mutants", what="mutation run",
+                       unit="mutants", describe=describe)
+
+
+def run(options: Options, progress: bool = False, out: Path | None = None,
+        resume: bool = False) -> dict[str, Any]:
     """The whole mutation run: the ``mutation.json`` document (docs/architecture.md,
-    "Mutation testing of the code")."""
+    "Mutation testing of the code"). With ``out``, each mutant's record is written to
+    ``out/mutants/`` as it arrives (:func:`store_for`); ``resume`` takes the records
+    already there instead of running their mutants again (ConfigError, before anything
+    runs, for a fresh start into a run's folder or a resume into another run's)."""
     from analysis.campaign.executors import default_workers, map_tasks
 
     start = time.perf_counter()
     workers = options.workers or default_workers()
     chosen = plan(options)
+    store = None if out is None else store_for(out, options, chosen)
+    if store is not None:
+        store.check(resume)
+    saved = {} if store is None else store.done()
     base = baseline(workers, only=options.claims)
     from analysis.commands.verify import SIM_CLAIMS
     from proofs.registry import all_claims
@@ -412,12 +448,20 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
         tasks.append((task, why))
     # --quick leaves the recorded equivalent mutants unrun (they leave the scores either
     # way); the full run runs them, so that a kill shows an argument wrong
-    run_now = [t for t, why in tasks if not (options.quick and why)]
-    computed, where = map_tasks(run_mutant, run_now, executor=options.executor,
-                                workers=workers, progress=progress, desc="mutants")
-    done = iter(computed)
-    results = [next(done) if not (options.quick and why) else _unrun(task)
-               for task, why in tasks]
+    run_now = [k for k, (_task, why) in enumerate(tasks)
+               if not (options.quick and why) and k not in saved]
+
+    def arrived(j: int, rec: dict[str, Any]) -> None:
+        if store is not None:
+            store.save(run_now[j], rec)
+
+    computed, where = map_tasks(run_mutant, [tasks[k][0] for k in run_now],
+                                executor=options.executor, workers=workers,
+                                progress=progress, desc="mutants", on_result=arrived) \
+        if run_now else ([], {"executor": options.executor, "workers": workers})
+    fresh = dict(zip(run_now, computed, strict=True))
+    results = [saved[k] if k in saved else fresh[k] if k in fresh else _unrun(task)
+               for k, (task, _why) in enumerate(tasks)]
     verdict_of: dict[str, bool] = {}
     broken: set[str] = set()
     for (_task, why), rec in zip(tasks, results, strict=True):
@@ -436,7 +480,8 @@ def run(options: Options, progress: bool = False) -> dict[str, Any]:
     doc = document(records)
     doc["run"] = {"quick": options.quick, **where, "seconds": round(time.perf_counter() - start, 1),
                   "tests_failing_unmutated": sorted(broken),
-                  "baseline_claims": len(base)}
+                  "baseline_claims": len(base), "resumed": len(saved),
+                  "computed": len(run_now)}
     return doc
 
 
