@@ -197,6 +197,54 @@ def numba_sensitive(target: str, root: Path = ROOT) -> bool:
     return bool(_CACHED_JIT.search((root / target).read_text()))
 
 
+@cache
+def _module_imports(rel: str, root: Path = ROOT) -> frozenset[str]:
+    """The repository files ``rel`` takes names from: the modules it imports (not the
+    packages around them, whose ``__init__`` puts nothing into ``rel``'s globals) and the
+    defining file of each name it takes from a package."""
+    files = _module_files(root)
+    out: set[str] = set()
+    for node in ast.walk(ast.parse((root / rel).read_text())):
+        if isinstance(node, ast.Import):
+            out.update(files[a.name] for a in node.names if a.name in files)
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module in files:
+            source = files[node.module]
+            if not source.endswith("__init__.py"):
+                out.add(source)
+                continue
+            provided = _reexports(source, root)
+            for a in node.names:
+                sub = f"{node.module}.{a.name}"
+                if sub in files:
+                    out.add(files[sub])
+                elif a.name in provided:
+                    out.add(provided[a.name])
+    out.discard(rel)
+    return frozenset(out)
+
+
+def numba_reusable(target: str, root: Path = ROOT) -> list[str]:
+    """The files whose cached kernels a mutant of ``target`` may load from the shared
+    numba cache: every file with cached kernels that cannot hold ``target``'s code, i.e.
+    from which ``target`` is not reachable through the names each file takes from the
+    modules it imports (a kernel calls only the compiled functions in its globals, and
+    numba compiles a callee into its caller's cached object). :func:`numba_sensitive`
+    says why the others recompile."""
+    files = _module_files(root).values()
+    cached = sorted(f for f in files if numba_sensitive(f, root))
+    out = []
+    for rel in cached:
+        seen, todo = set(), [rel]
+        while todo:
+            cur = todo.pop()
+            if cur not in seen:
+                seen.add(cur)
+                todo.extend(_module_imports(cur, root) - seen)
+        if target not in seen:
+            out.append(rel)
+    return out
+
+
 def matches(rel: str, patterns: Iterable[str]) -> bool:
     """Whether ``rel`` matches one of the glob ``patterns``."""
     return any(fnmatch.fnmatch(rel, p) for p in patterns)

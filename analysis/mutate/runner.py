@@ -229,6 +229,26 @@ def _tests(files: list[str], env: dict[str, str], timeout: float) -> tuple[list[
     return failed or [f"pytest exit status {rc}"], False
 
 
+def seed_numba_cache(cache_dir: Path, files: Iterable[str]) -> int:
+    """Copy the shared cache's compiled kernels of ``files`` (those a mutant cannot reach,
+    :func:`~analysis.mutate.mapping.numba_reusable`) into ``cache_dir``, where numba
+    looks when ``NUMBA_CACHE_DIR`` names it, so that only the kernels holding the
+    mutated code compile; returns how many files were copied."""
+    from numba.core.caching import _CacheLocator
+
+    import encircle_core.kernel  # noqa: F401 - its import clears a shared cache gone stale
+
+    count = 0
+    for rel in files:
+        source = ROOT / rel
+        dest = cache_dir / _CacheLocator.get_suitable_cache_subpath(str(source))
+        for path in sorted((source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]")):
+            dest.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, dest / path.name)
+            count += 1
+    return count
+
+
 def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
     """Run one mutant (``task``: file, site, claims with their baseline, test files,
     timeouts) and return its record (without the baseline re-check of failing tests)."""
@@ -253,13 +273,14 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
                  "HYPOTHESIS_STORAGE_DIRECTORY": str(tmp / "hypothesis")}
         if task["numba"]:
             extra["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
+            seed_numba_cache(tmp / "numba-cache", task.get("numba_reusable", ()))
         env = _env(extra, [str(tmp)])
         base = task["baseline"]
         ids = list(task["claims"])  # in the order given (cheapest_first)
         claims_start = time.perf_counter()
         if ids:
-            # a fresh numba cache recompiles the kernels (about 35 s) in whichever claim
-            # first runs one: each may take that long on top
+            # a fresh numba cache recompiles the kernels holding the mutated code (about
+            # 35 s) in whichever claim first runs one: each may take that long on top
             compile_s = NUMBA_COMPILE_ALLOWANCE if task["numba"] else 0.0
             per_claim = {cid: max(10.0, 5.0 * base[cid]["seconds"] + 5.0) + compile_s
                          for cid in ids}
@@ -360,7 +381,8 @@ def run_against_claims(rel: str, site: Site, claim_ids: Sequence[str],
     base = {cid: {"verdict": _run_check(by_id[cid], by_id[cid].asserted)["verdict"],
                   "seconds": 20.0} for cid in claim_ids}
     task = {"file": rel, "site": site.as_dict(), "claims": list(claim_ids), "tests": [],
-            "numba": mapping.numba_sensitive(rel), "test_timeout": 60.0, "baseline": base}
+            "numba": mapping.numba_sensitive(rel), "test_timeout": 60.0, "baseline": base,
+            "numba_reusable": mapping.numba_reusable(rel)}
     if source is not None:
         task["source"] = source
     return run_mutant(task)
@@ -442,7 +464,8 @@ def run(options: Options, progress: bool = False, out: Path | None = None,
                 "claims": cheapest_first(mapping.claims_for(rel, files_by_claim), groups,
                                          base),
                 "tests": mapping.tests_for(rel, direct_only=options.quick),
-                "numba": mapping.numba_sensitive(rel), "test_timeout": test_timeout}
+                "numba": mapping.numba_sensitive(rel), "test_timeout": test_timeout,
+                "numba_reusable": mapping.numba_reusable(rel)}
         task["baseline"] = {cid: base[cid] for cid in task["claims"]}
         task["groups"] = {cid: groups[cid] for cid in task["claims"] if groups[cid]}
         tasks.append((task, why))
