@@ -4,8 +4,8 @@ Every other figure here is wall-clock on "2 cores"; on a virtual machine a core 
 at a fraction of another's speed (the host's other guests), and the guest counts that
 time as its own CPU time, with no steal time to show it. This group times one fixed
 pure-Python workload (:func:`spin`) in a fresh process pinned to each CPU alone, then in
-one process per CPU at once, so that a report or a benchmark run states what the machine
-delivered while it ran.
+one process per CPU at once (the best of three such rounds), so that a report or a
+benchmark run states what the machine delivered while it ran.
 
 Records: ``core<k>_alone`` (seconds of the workload pinned to CPU ``k``; baseline the
 fastest CPU's seconds, so ``ratio`` 1 is the fastest and 3 a CPU at a third of its speed)
@@ -26,6 +26,9 @@ from analysis.bench import record
 
 NAME = "cores"
 ITERATIONS = {True: 3_000_000, False: 20_000_000}
+#: rounds (each CPU alone, then all at once), the best of each kept: the host's share of
+#: a CPU changes from second to second
+ROUNDS = {True: 1, False: 3}
 
 
 def spin(iterations: int) -> float:
@@ -55,12 +58,16 @@ def run(quick: bool) -> list[dict[str, Any]]:
     """The records of this group (module notes); ``quick``: a shorter workload."""
     cpus = sorted(os.sched_getaffinity(0))
     n = ITERATIONS[quick]
-    alone = {cpu: _seconds(_start(cpu, n)) for cpu in cpus}
-    together = [_start(cpu, n) for cpu in cpus]
-    t0 = time.perf_counter()
-    for proc in together:
-        _seconds(proc)
-    wall = time.perf_counter() - t0
+    alone = dict.fromkeys(cpus, float("inf"))
+    wall = float("inf")
+    for _ in range(ROUNDS[quick]):
+        for cpu in cpus:
+            alone[cpu] = min(alone[cpu], _seconds(_start(cpu, n)))
+        together = [_start(cpu, n) for cpu in cpus]
+        t0 = time.perf_counter()
+        for proc in together:
+            _seconds(proc)
+        wall = min(wall, time.perf_counter() - t0)
     fastest = min(alone.values())
     out = [record(f"core{cpu}_alone", seconds, "s", fastest) for cpu, seconds in alone.items()]
     out.append(record("cores_at_once_throughput", len(cpus) / wall, "workloads/s",
