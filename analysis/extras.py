@@ -34,7 +34,7 @@ COMMAND_EXTRAS: dict[str, tuple[str, ...]] = {
     "report": ("notebooks",),
     "export": ("ros",),
     "localize": ("ros",),
-    "mutate": ("verify",),
+    "mutate": ("verify", "test"),  # it runs the tests, the full run under coverage.py
     "sil": ("sil",),
 }
 _NAME = re.compile(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)\s*(?:\[([^\]]*)\])?")

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.mutate import mapping
+from analysis.mutate import coverage_map, mapping
 from analysis.mutate.equivalent import why_equivalent
 from analysis.mutate.hook import MODULE_VAR, SOURCE_VAR
 from analysis.mutate.operators import Site, enumerate_sites, mutate_source
@@ -261,7 +261,8 @@ def run_mutant(task: dict[str, Any]) -> dict[str, Any]:
                            "original": site.original, "replacement": site.replacement,
                            "killed_by_claims": [], "killed_by_tests": [],
                            "equivalent": None, "claims_run": list(task["claims"]),
-                           "tests_run": list(task["tests"])}
+                           "tests_run": list(task["tests"]),
+                           "tests_by": task.get("tests_by", "imports")}
     with tempfile.TemporaryDirectory(prefix="encircle-mutant-") as tmpdir:
         tmp = Path(tmpdir)
         shutil.copy(HOOK, tmp / "sitecustomize.py")
@@ -455,15 +456,21 @@ def run(options: Options, progress: bool = False, out: Path | None = None,
     files_by_claim = mapping.claim_files(claims)
     groups = {c.id: c.group for c in claims}
     test_timeout = options.test_timeout or (90.0 if options.quick else 600.0)
+    # the full run's tests: those that ran the mutated line (coverage_map), else the
+    # import map's; --quick: the test files importing the module
+    covered = {} if options.quick else coverage_map.line_map(
+        sorted({rel for rel, _ in chosen}), code_key())
     tasks, records = [], []
     for rel, site in chosen:
         line = (ROOT / rel).read_text().splitlines()[site.line - 1]
         why = why_equivalent(rel, line, site.operator, site.original, site.replacement,
                              rank_on_line(rel, site))
+        ran_it = covered.get(rel, {}).get(site.line, [])
         task = {"file": rel, "site": site.as_dict(),
                 "claims": cheapest_first(mapping.claims_for(rel, files_by_claim), groups,
                                          base),
-                "tests": mapping.tests_for(rel, direct_only=options.quick),
+                "tests": ran_it or mapping.tests_for(rel, direct_only=options.quick),
+                "tests_by": "coverage" if ran_it else "imports",
                 "numba": mapping.numba_sensitive(rel), "test_timeout": test_timeout,
                 "numba_reusable": mapping.numba_reusable(rel)}
         task["baseline"] = {cid: base[cid] for cid in task["claims"]}
