@@ -1,5 +1,6 @@
 """The full mutation run's test selection: per line of a target, the tests that ran it
-(coverage.py's test-function contexts), none for a line run only at import."""
+(their setup, call and teardown under their node ids), none for a line run only at
+import."""
 
 from __future__ import annotations
 
@@ -21,13 +22,14 @@ def line_of(rel: str, text: str) -> int:
     return hits[0]
 
 
-def test_contexts_name_the_tests_as_pytest_does() -> None:
-    assert coverage_map.test_id("test_kernel.test_paper_fig4_whole_run_agrees") == \
-        "tests/test_kernel.py::test_paper_fig4_whole_run_agrees"
-    assert coverage_map.test_id("test_kernel.TestRing.test_sorted") == \
-        "tests/test_kernel.py::TestRing::test_sorted"
+def test_contexts_name_the_tests_by_their_node_ids() -> None:
+    node = "tests/test_kernel.py::test_paper_fig4_whole_run_agrees"
+    assert coverage_map.test_id(node) == node
+    assert coverage_map.test_id("tests/test_kernel.py::TestRing::test_x[3]") == \
+        "tests/test_kernel.py::TestRing::test_x[3]"
     assert coverage_map.test_id("") is None
-    assert coverage_map.test_id("numpy.linalg.solve") is None
+    assert coverage_map.test_id("tests/no_such_file.py::test_x") is None
+    assert coverage_map.test_id("numpy/linalg.py::solve") is None
 
 
 @pytest.mark.slow

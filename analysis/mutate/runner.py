@@ -422,7 +422,9 @@ def store_for(out: Path, options: Options, chosen: Sequence[tuple[str, Site]]) -
                 "per_file": options.per_file or (QUICK_PER_FILE if options.quick
                                                  else FULL_PER_FILE),
                 "files": sorted(options.files), "claims": sorted(options.claims),
-                "test_timeout": options.test_timeout, "mutants": len(chosen)}
+                "test_timeout": options.test_timeout, "mutants": len(chosen),
+                "tests": "direct importers" if options.quick
+                else f"coverage ({coverage_map.ATTRIBUTION})"}
 
     def describe(key: str, value: Any) -> str:
         return ("other sources" if value else "none") if key == "code" else json.dumps(value)
