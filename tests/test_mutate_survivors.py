@@ -214,3 +214,30 @@ def test_the_extra_white_noise_block_returns_the_same_ratios() -> None:
                 l2gain.monte_carlo_gain(*args, np.random.default_rng(2), **kwargs)
     finally:
         del sys.modules[mutant.__name__]
+
+
+def test_the_controller_starts_at_the_measured_polar_state_and_the_reference_speed(
+        rng: np.random.Generator) -> None:
+    # encircle_core/control/controller.py, init_state: its column indices and the order of
+    # flat_map's arguments survived the claims, and its only test compared three
+    # implementations that all start from it; held here to the polar speed of the
+    # exosystems' first rates, sqrt(rho'^2 + (rho phi')^2), computed independently
+    from encircle_core.control.controller import init_state
+    from encircle_core.control.dfl import TrackerGains
+    from encircle_core.control.exosystems import PlannerGains, planner_rates
+    from encircle_core.control.ordering import ring_neighbours
+
+    gains = PlannerGains(version=1, R=0.5, K_rho=0.1, K_phi=0.1, Omega=0.06)
+    tracker = TrackerGains()
+    for n in (3, 5):
+        polar = np.column_stack([rng.uniform(0.3, 2.0, n), rng.uniform(-np.pi, np.pi, n),
+                                 rng.uniform(-np.pi, np.pi, n)])
+        nb = ring_neighbours(polar[:, 2])
+        state = init_state(polar, nb, np.zeros(n), gains, tracker)
+        np.testing.assert_array_equal(state.rho_r, polar[:, 0])
+        np.testing.assert_array_equal(state.phi_r, polar[:, 2])
+        np.testing.assert_array_equal(state.Omega_r, np.zeros(n))
+        rates = planner_rates(polar[:, 0], nb, np.zeros(n), np.zeros(n), gains)
+        speed = np.hypot(rates.drho, polar[:, 0] * rates.dphi)
+        np.testing.assert_allclose(state.xi, np.maximum(speed, tracker.xi_min), rtol=1e-12)
+        assert np.all(speed > tracker.xi_min)  # the speed decides, not the floor
